@@ -1,0 +1,111 @@
+"""The controller contract: ``reset()`` and ``step(observation) -> Command``.
+
+Every controller in hitchtrack is a thin stateful wrapper around pure laws
+(:mod:`hitchtrack.laws`). It is built from a frozen parameter dataclass, the implement point and
+the vehicle, and it exposes ``preview_distance``: how far ahead of the rear-axle centre the
+caller must read the path curvature for :attr:`hitchtrack.types.Observation.curvature_ahead`.
+:func:`hitchtrack.testing.check_controller` checks the contract on any implementation.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Protocol, runtime_checkable
+
+from hitchtrack.laws import heading_rate_ratio
+from hitchtrack.laws._numeric import DENOMINATOR_FLOOR
+from hitchtrack.params import ImplementPoint, VehicleParams
+from hitchtrack.types import Command, Observation
+
+__all__ = ["YAW_RATE_SOURCES", "Controller", "clip_steering", "observed_gamma"]
+
+#: Where a controller takes γ = ψ̃̇/v from: ``"steering"`` evaluates eq. defalphagamma with the
+#: measured steering angle and the sideslip estimates; ``"gyro"`` uses the measured yaw rate,
+#: γ = (ψ̇ − c v cos ψ̃ / α) / v (the paper's ω̄ / v).
+YAW_RATE_SOURCES = ("steering", "gyro")
+
+#: Below this speed [m/s] a gyro-based γ is meaningless and the steering model is used instead.
+_GYRO_MIN_SPEED = 0.1
+
+
+@runtime_checkable
+class Controller(Protocol):
+    """Structural type of every hitchtrack controller."""
+
+    #: Distance ahead of O's matched point where ``Observation.curvature_ahead`` is read [m].
+    preview_distance: float
+    #: The implement point the controller steers.
+    implement: ImplementPoint
+    #: The robot it steers (wheelbase, steering range).
+    vehicle: VehicleParams
+
+    def reset(self) -> None:
+        """Forget all internal state, so that the next run starts as the first one did."""
+        ...
+
+    def step(self, observation: Observation) -> Command:
+        """Return the steering command for one tick."""
+        ...
+
+
+def clip_steering(steering: float, limit: float) -> tuple[float, bool]:
+    """Clip a steering angle to ``±limit`` [rad] and say whether it was clipped.
+
+    A non-finite input (which the laws never produce for finite observations) becomes 0 with
+    ``saturated = True``, so the output is always a usable angle.
+    """
+    if not math.isfinite(steering):
+        return 0.0, True
+    if steering > limit:
+        return limit, True
+    if steering < -limit:
+        return -limit, True
+    return steering, False
+
+
+def observed_gamma(
+    observation: Observation, curvature: float, *, wheelbase: float, source: str = "steering"
+) -> float:
+    """γ = ψ̃̇ / v for ``observation``, evaluated with the path curvature ``curvature`` [1/m].
+
+    Parameters
+    ----------
+    observation : Observation
+        Current measurement (y, ψ̃, δ, β, speed, yaw rate).
+    curvature : float
+        The curvature to use in γ's path term: the current c(s_R) for the feedback part, or
+        c(s_R + s_h) for the predictive law's e''_I at the horizon end [1/m].
+    wheelbase : float
+        L [m].
+    source : {"steering", "gyro"}
+        See :data:`YAW_RATE_SOURCES`. ``"gyro"`` needs ``observation.yaw_rate`` and falls back
+        to the steering model below 0.1 m/s.
+
+    Returns
+    -------
+    float
+        γ [1/m].
+    """
+    use_gyro = (
+        source == "gyro"
+        and observation.yaw_rate is not None
+        and abs(observation.speed) >= _GYRO_MIN_SPEED
+    )
+    if not use_gyro:
+        return heading_rate_ratio(
+            steering=observation.steering,
+            sideslip_rear=observation.sideslip_rear,
+            sideslip_front=observation.sideslip_front,
+            wheelbase=wheelbase,
+            curvature=curvature,
+            heading_error=observation.heading_error,
+            lateral_error=observation.lateral_error,
+        )
+    alpha = 1.0 - curvature * observation.lateral_error
+    if abs(alpha) < DENOMINATOR_FLOOR:
+        alpha = math.copysign(DENOMINATOR_FLOOR, alpha)
+    assert observation.yaw_rate is not None  # narrowed by use_gyro
+    return (
+        observation.yaw_rate / observation.speed
+        - curvature * math.cos(observation.heading_error) / alpha
+    )

@@ -1,0 +1,284 @@
+"""Backstepping and predictive controllers of the implement point (paper, APPROACH §B.2–B.3).
+
+Both compute the controller's e_I (eq. RelationEcart) from the rear-axle Frenet errors, choose a
+desired heading error (stage S1: eq. Step01 for :class:`Backstepping`, eqs.
+PredictiveControlLaw3/optimal_psi for :class:`Predictive`) and steer towards it with the same
+stage S2 (eq. ControlLawB). The steering angle is clipped to the vehicle's range.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from hitchtrack._validation import require_range
+from hitchtrack.controllers.base import YAW_RATE_SOURCES, clip_steering, observed_gamma
+from hitchtrack.laws import (
+    backstepping_heading,
+    horizon_sums,
+    implement_error,
+    predictive_heading_from_sums,
+    steering_for_heading,
+)
+from hitchtrack.params import ALPO, ImplementPoint, VehicleParams
+from hitchtrack.types import Command, Observation
+
+__all__ = [
+    "BACKSTEPPING_PRESETS",
+    "PREDICTIVE_PRESETS",
+    "Backstepping",
+    "BacksteppingParams",
+    "Predictive",
+    "PredictiveParams",
+]
+
+
+def _check_source(owner: str, source: str) -> None:
+    if source not in YAW_RATE_SOURCES:
+        raise ValueError(
+            f"{owner}.yaw_rate_source must be one of {YAW_RATE_SOURCES}, got {source!r}"
+        )
+
+
+@dataclass(frozen=True)
+class BacksteppingParams:
+    """Gains of the two-stage backstepping law.
+
+    Parameters
+    ----------
+    position_gain : float
+        k_y of eq. Cond01 [1/m], > 0: e_I settles (95 %) over ≈ 3/k_y metres.
+    heading_gain : float
+        k_ψ (the paper's k_θ) of eq. Cond02 [1/m], > 0: ψ̃ settles over ≈ 3/k_ψ metres.
+    yaw_rate_source : {"steering", "gyro"}
+        Where γ comes from, see :data:`hitchtrack.controllers.YAW_RATE_SOURCES`.
+    """
+
+    position_gain: float = 0.15
+    heading_gain: float = 0.6
+    yaw_rate_source: str = "steering"
+
+    def __post_init__(self) -> None:
+        owner = type(self).__name__
+        require_range(owner, "position_gain", self.position_gain, low=0.0, high=10.0,
+                      low_inclusive=False, unit="1/m")
+        require_range(owner, "heading_gain", self.heading_gain, low=0.0, high=10.0,
+                      low_inclusive=False, unit="1/m")
+        _check_source(owner, self.yaw_rate_source)
+
+
+#: The paper's backstepping gains. ``"expe3"``: Table "parameters_expe3" (k_y = 0.15,
+#: k_θ = 0.6), the only backstepping set the paper prints.
+BACKSTEPPING_PRESETS: dict[str, BacksteppingParams] = {
+    "expe3": BacksteppingParams(position_gain=0.15, heading_gain=0.6),
+}
+
+
+@dataclass(frozen=True)
+class PredictiveParams:
+    """Parameters of the closed-form predictive law.
+
+    Parameters
+    ----------
+    convergence_rate : float
+        λ of the convergence profile h [1/m], > 0 (≈ 3/λ metres to converge).
+    heading_gain : float
+        k_ψ (k_θ) of stage S2 [1/m], > 0.
+    horizon_length : float
+        s_h, prediction horizon [m], in (0, 50].
+    horizon_points : int
+        n_h, samples of the horizon, 1 … 1000. The paper does not give it; 10 by default
+        (``docs/choices.md``).
+    yaw_rate_source : {"steering", "gyro"}
+        Where γ comes from, see :data:`hitchtrack.controllers.YAW_RATE_SOURCES`.
+    """
+
+    convergence_rate: float = 0.15
+    heading_gain: float = 0.4
+    horizon_length: float = 0.5
+    horizon_points: int = 10
+    yaw_rate_source: str = "steering"
+
+    def __post_init__(self) -> None:
+        owner = type(self).__name__
+        require_range(owner, "convergence_rate", self.convergence_rate, low=0.0, high=10.0,
+                      low_inclusive=False, unit="1/m")
+        require_range(owner, "heading_gain", self.heading_gain, low=0.0, high=10.0,
+                      low_inclusive=False, unit="1/m")
+        require_range(owner, "horizon_length", self.horizon_length, low=0.0, high=50.0,
+                      low_inclusive=False, unit="m")
+        if isinstance(self.horizon_points, bool) or not isinstance(self.horizon_points, int):
+            raise TypeError(f"{owner}.horizon_points must be an int, got {self.horizon_points!r}")
+        require_range(owner, "horizon_points", self.horizon_points, low=1, high=1000)
+        _check_source(owner, self.yaw_rate_source)
+
+
+#: The paper's predictive parameters. ``"expe2-front"``: Table "parameters_expe2" for FL/FR
+#: (λ = 0.15, k_θ = 0.4, s_h = 0.5 m), also Table "parameters_expe3"; ``"expe2-rear"``: RL/RR
+#: (λ = 0.2, k_θ = 0.8, s_h = 2.0 m); ``"simulation"``: the SIMULATIONS section's gains
+#: (λ = 0.15, k_ψ = 0.6) with s_h = 3.0 m, the horizon hitchtrack's grid search on the training
+#: paths picks for all four mounts at 1 m/s in the paper's simulator (``docs/choices.md``).
+PREDICTIVE_PRESETS: dict[str, PredictiveParams] = {
+    "expe2-front": PredictiveParams(convergence_rate=0.15, heading_gain=0.4, horizon_length=0.5),
+    "expe2-rear": PredictiveParams(convergence_rate=0.2, heading_gain=0.8, horizon_length=2.0),
+    "simulation": PredictiveParams(convergence_rate=0.15, heading_gain=0.6, horizon_length=3.0),
+}
+
+
+class _OffsetPointController:
+    """Shared stage S2 and bookkeeping of the two offset-point controllers."""
+
+    preview_distance: float = 0.0
+
+    def __init__(self, implement: ImplementPoint, vehicle: VehicleParams) -> None:
+        if not isinstance(implement, ImplementPoint):
+            raise TypeError(f"implement must be an ImplementPoint, got {implement!r}")
+        if not isinstance(vehicle, VehicleParams):
+            raise TypeError(f"vehicle must be a VehicleParams, got {vehicle!r}")
+        self.implement = implement
+        self.vehicle = vehicle
+
+    def reset(self) -> None:
+        """Nothing to forget: both laws are memoryless."""
+
+    def _finish(self, observation: Observation, error: float, desired: float,
+                heading_gain: float) -> Command:
+        steering = steering_for_heading(
+            heading_error=observation.heading_error,
+            desired_heading_error=desired,
+            lateral_error=observation.lateral_error,
+            curvature=observation.curvature,
+            sideslip_rear=observation.sideslip_rear,
+            sideslip_front=observation.sideslip_front,
+            wheelbase=self.vehicle.wheelbase,
+            gain=heading_gain,
+        )
+        clipped, saturated = clip_steering(steering, self.vehicle.max_steering)
+        return Command(
+            steering=clipped,
+            saturated=saturated,
+            info={"implement_error": error, "desired_heading_error": desired},
+        )
+
+    def _implement_error(self, observation: Observation) -> float:
+        return implement_error(
+            lateral_error=observation.lateral_error,
+            heading_error=observation.heading_error,
+            curvature=observation.curvature,
+            implement_forward=self.implement.forward,
+            implement_left=self.implement.left,
+        )
+
+
+class Backstepping(_OffsetPointController):
+    """Two-stage backstepping on the implement point (eqs. Step01 and ControlLawB).
+
+    Parameters
+    ----------
+    params : BacksteppingParams
+        Gains.
+    implement : ImplementPoint
+        The controlled point I.
+    vehicle : VehicleParams
+        The robot (wheelbase and steering range are used).
+
+    Examples
+    --------
+    >>> from hitchtrack.controllers import Backstepping
+    >>> from hitchtrack.params import mount
+    >>> from hitchtrack.types import Observation
+    >>> ctrl = Backstepping(implement=mount("FL"))
+    >>> obs = Observation(lateral_error=-0.5, heading_error=0.0, curvature=0.0, speed=1.0,
+    ...                   steering=0.0)
+    >>> ctrl.step(obs).steering
+    0.0
+    """
+
+    def __init__(
+        self,
+        params: BacksteppingParams | None = None,
+        *,
+        implement: ImplementPoint,
+        vehicle: VehicleParams = ALPO,
+    ) -> None:
+        super().__init__(implement, vehicle)
+        self.params = params if params is not None else BacksteppingParams()
+        self.preview_distance = 0.0
+
+    def step(self, observation: Observation) -> Command:
+        """Return the steering command for ``observation`` (raises ``ValueError`` on NaN input)."""
+        observation.validate()
+        error = self._implement_error(observation)
+        gamma = observed_gamma(observation, observation.curvature,
+                               wheelbase=self.vehicle.wheelbase,
+                               source=self.params.yaw_rate_source)
+        desired = backstepping_heading(
+            implement_error=error,
+            lateral_error=observation.lateral_error,
+            curvature=observation.curvature,
+            gamma=gamma,
+            sideslip_rear=observation.sideslip_rear,
+            implement_left=self.implement.left,
+            gain=self.params.position_gain,
+        )
+        return self._finish(observation, error, desired, self.params.heading_gain)
+
+
+class Predictive(_OffsetPointController):
+    """The paper's closed-form predictive law.
+
+    Stage S1 by eqs. PredictiveControlLaw3 and optimal_psi, stage S2 by eq. ControlLawB.
+
+    Parameters
+    ----------
+    params : PredictiveParams
+        λ, k_ψ, s_h, n_h.
+    implement : ImplementPoint
+        The controlled point I.
+    vehicle : VehicleParams
+        The robot (wheelbase and steering range are used).
+
+    Notes
+    -----
+    ``preview_distance`` equals s_h: the observation's ``curvature_ahead`` must be
+    c(s_R + s_h). The horizon sums are computed once, at construction.
+    """
+
+    def __init__(
+        self,
+        params: PredictiveParams | None = None,
+        *,
+        implement: ImplementPoint,
+        vehicle: VehicleParams = ALPO,
+    ) -> None:
+        super().__init__(implement, vehicle)
+        self.params = params if params is not None else PredictiveParams()
+        self.preview_distance = self.params.horizon_length
+        self._sums = horizon_sums(
+            horizon_length=self.params.horizon_length,
+            horizon_points=self.params.horizon_points,
+            convergence_rate=self.params.convergence_rate,
+        )
+
+    def step(self, observation: Observation) -> Command:
+        """Return the steering command for ``observation`` (raises ``ValueError`` on NaN input)."""
+        observation.validate()
+        error = self._implement_error(observation)
+        wheelbase = self.vehicle.wheelbase
+        source = self.params.yaw_rate_source
+        gamma = observed_gamma(observation, observation.curvature, wheelbase=wheelbase,
+                               source=source)
+        gamma_ahead = observed_gamma(observation, observation.ahead, wheelbase=wheelbase,
+                                     source=source)
+        desired = predictive_heading_from_sums(
+            implement_error=error,
+            lateral_error=observation.lateral_error,
+            heading_error=observation.heading_error,
+            curvature=observation.curvature,
+            curvature_ahead=observation.ahead,
+            gamma=gamma,
+            gamma_ahead=gamma_ahead,
+            sideslip_rear=observation.sideslip_rear,
+            implement_left=self.implement.left,
+            sums=self._sums,
+        )
+        return self._finish(observation, error, desired, self.params.heading_gain)

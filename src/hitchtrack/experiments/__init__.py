@@ -1,0 +1,37 @@
+"""Studies built on the simulator: metrics, controller registry, comparisons."""
+
+from hitchtrack.experiments.compare import MOUNT_NAMES, Comparison, RunRecord, compare, run_case
+from hitchtrack.experiments.metrics import (
+    TRANSITION_WINDOW,
+    ErrorSummary,
+    error_statistics,
+    segment_medians,
+    summarize,
+    transition_labels,
+    transition_maxima,
+)
+from hitchtrack.experiments.registry import (
+    CONTROLLER_LABELS,
+    CONTROLLERS,
+    make_controller,
+    paper_params,
+)
+
+__all__ = [
+    "CONTROLLERS",
+    "CONTROLLER_LABELS",
+    "MOUNT_NAMES",
+    "TRANSITION_WINDOW",
+    "Comparison",
+    "ErrorSummary",
+    "RunRecord",
+    "compare",
+    "error_statistics",
+    "make_controller",
+    "paper_params",
+    "run_case",
+    "segment_medians",
+    "summarize",
+    "transition_labels",
+    "transition_maxima",
+]

@@ -1,0 +1,216 @@
+"""The default study: backstepping against the predictive law for the four mounts.
+
+``compare()`` is what ``hitchtrack compare`` runs: on the embedded validation path
+(:func:`hitchtrack.paths.validation_path`) at 1 m/s, on the paper's simulated wet soil, with the
+paper's parameters (:func:`hitchtrack.experiments.registry.paper_params`) and no sideslip
+estimate, each controller drives each mount FL, FR, RL, RR once.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+from tqdm.auto import tqdm
+
+from hitchtrack.experiments.metrics import ErrorSummary, summarize
+from hitchtrack.experiments.registry import make_controller
+from hitchtrack.observers import NoSideslip, SideslipEstimator
+from hitchtrack.params import ImplementPoint, mount
+from hitchtrack.paths import Path
+from hitchtrack.paths.library import validation_path
+from hitchtrack.simulation import Scenario, SimResult, simulate
+
+__all__ = ["MOUNT_NAMES", "Comparison", "RunRecord", "compare", "run_case"]
+
+#: The paper's four mounts, in its order.
+MOUNT_NAMES = ("FL", "FR", "RL", "RR")
+
+
+@dataclass(frozen=True)
+class RunRecord:
+    """One run of one controller with one implement: its settings and error statistics.
+
+    Attributes
+    ----------
+    controller : str
+        Registry name (``"backstepping"``, ``"predictive"``, …).
+    mount : str
+        ``"FL"``, ``"FR"``, ``"RL"``, ``"RR"`` or a custom label.
+    implement_forward, implement_left : float
+        I_s, I_y [m].
+    speed : float
+        [m/s].
+    summary : ErrorSummary
+        Statistics of |true implement error| [m].
+    status : str
+        How the run ended (``"completed"``, ``"diverged"``, ``"timeout"``).
+    params : dict
+        The controller's parameters, for the record.
+    extra : dict
+        Study-specific fields added to the JSON row.
+    """
+
+    controller: str
+    mount: str
+    implement_forward: float
+    implement_left: float
+    speed: float
+    summary: ErrorSummary
+    status: str
+    params: dict[str, Any] = field(default_factory=dict)
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    def to_json_row(self) -> dict[str, Any]:
+        """The row of the ``--json`` schema (metres, m/s)."""
+        summary = self.summary
+        row: dict[str, Any] = {
+            "controller": self.controller,
+            "mount": self.mount,
+            "implement_forward": self.implement_forward,
+            "implement_left": self.implement_left,
+            "speed": self.speed,
+            "median": summary.median,
+            "iqr": summary.iqr,
+            "rmse": summary.rmse,
+            "max": summary.max,
+            "transition_max": list(summary.transition_max),
+            "status": self.status,
+            "params": self.params,
+        }
+        row.update(self.extra)
+        return row
+
+
+@dataclass(frozen=True)
+class Comparison:
+    """The runs of a study, with their full traces for plotting.
+
+    Attributes
+    ----------
+    path : Path
+        The reference path all runs followed.
+    records : tuple of RunRecord
+        One per run, in run order.
+    results : tuple of SimResult
+        The traces, aligned with ``records``.
+    """
+
+    path: Path
+    records: tuple[RunRecord, ...]
+    results: tuple[SimResult, ...]
+
+    def to_json(self) -> dict[str, Any]:
+        """``{"runs": [row, ...]}`` as written by ``--json``."""
+        return {"runs": [record.to_json_row() for record in self.records]}
+
+    def record(self, controller: str, mount_name: str) -> RunRecord:
+        """The record of ``controller`` on ``mount_name`` (``KeyError`` if absent)."""
+        for record in self.records:
+            if record.controller == controller and record.mount == mount_name:
+                return record
+        raise KeyError(f"no run of {controller!r} with mount {mount_name!r}")
+
+
+def _mount_label(implement: ImplementPoint) -> str:
+    return implement.name or f"({implement.forward:g},{implement.left:g})"
+
+
+def run_case(
+    path: Path,
+    controller: str,
+    implement: ImplementPoint,
+    *,
+    speed: float = 1.0,
+    params: Any = None,
+    sideslip: SideslipEstimator | None = None,
+    scenario_options: dict[str, Any] | None = None,
+) -> tuple[RunRecord, SimResult]:
+    """Simulate one controller with one implement on ``path`` and summarise the run.
+
+    Parameters
+    ----------
+    path : Path
+        Reference path.
+    controller : str
+        Registry name of the controller.
+    implement : ImplementPoint
+        The controlled point.
+    speed : float
+        Forward speed [m/s].
+    params : optional
+        Controller parameters; the paper's (:func:`~hitchtrack.experiments.registry.paper_params`)
+        when omitted.
+    sideslip : SideslipEstimator, optional
+        Sideslip source (none by default).
+    scenario_options : dict, optional
+        Extra :class:`~hitchtrack.simulation.Scenario` fields (``terrain``, ``dt``, …).
+
+    Returns
+    -------
+    tuple of (RunRecord, SimResult)
+        The summary row and the full traces.
+    """
+    scenario = Scenario(path=path, implement=implement, speed=speed, **(scenario_options or {}))
+    built = make_controller(controller, implement, vehicle=scenario.vehicle, params=params)
+    result = simulate(scenario, built, sideslip=sideslip if sideslip is not None else NoSideslip())
+    chosen = getattr(built, "params", None)
+    record = RunRecord(
+        controller=controller,
+        mount=_mount_label(implement),
+        implement_forward=implement.forward,
+        implement_left=implement.left,
+        speed=speed,
+        summary=summarize(result, path),
+        status=result.status,
+        params=dataclasses.asdict(chosen) if dataclasses.is_dataclass(chosen) else {},
+    )
+    return record, result
+
+
+def compare(
+    *,
+    path: Path | None = None,
+    mounts: Iterable[str | ImplementPoint] = MOUNT_NAMES,
+    controllers: Sequence[str] = ("backstepping", "predictive"),
+    speed: float = 1.0,
+    progress: bool = False,
+    scenario_options: dict[str, Any] | None = None,
+) -> Comparison:
+    """Run every controller on every mount and collect the paper's statistics.
+
+    Parameters
+    ----------
+    path : Path, optional
+        Reference path; the embedded validation path by default.
+    mounts : iterable of str or ImplementPoint
+        Mount names (``"FL"`` …) or custom implement points.
+    controllers : sequence of str
+        Registry names.
+    speed : float
+        Forward speed [m/s].
+    progress : bool
+        Show a progress bar on stderr.
+    scenario_options : dict, optional
+        Extra scenario fields applied to every run.
+
+    Returns
+    -------
+    Comparison
+        Records and traces, mount-major then controller order.
+    """
+    reference = path if path is not None else validation_path()
+    implements = [item if isinstance(item, ImplementPoint) else mount(item) for item in mounts]
+    cases = [(implement, name) for implement in implements for name in controllers]
+    records: list[RunRecord] = []
+    results: list[SimResult] = []
+    bar = tqdm(cases, desc="compare", unit="run", disable=not progress, leave=False)
+    for implement, name in bar:
+        bar.set_postfix_str(f"{name} {_mount_label(implement)}")
+        record, result = run_case(reference, name, implement, speed=speed,
+                                  scenario_options=scenario_options)
+        records.append(record)
+        results.append(result)
+    return Comparison(path=reference, records=tuple(records), results=tuple(results))

@@ -1,0 +1,170 @@
+"""Error statistics of a run, as the paper reports them (Tables "quantitative_comparison_*").
+
+All statistics are of the absolute true implement error |e| over the samples whose implement
+abscissa lies on the path (0 ≤ s ≤ length). The plant trace is uniform in time, hence in
+distance at the constant speed of every study.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from hitchtrack.paths import Path
+from hitchtrack.simulation import SimResult
+
+__all__ = [
+    "TRANSITION_WINDOW",
+    "ErrorSummary",
+    "error_statistics",
+    "segment_medians",
+    "summarize",
+    "transition_labels",
+    "transition_maxima",
+]
+
+#: Half-width of the window around a curvature transition in which its peak error is taken
+#: (the paper's "t.p. max": "within a window of 10 m before and after each transition") [m].
+TRANSITION_WINDOW = 10.0
+
+
+@dataclass(frozen=True)
+class ErrorSummary:
+    """Statistics of |implement error| over one run [m].
+
+    Attributes
+    ----------
+    median, iqr, rmse, max : float
+        Median, inter-quartile range (75th − 25th percentile), root mean square and maximum of
+        |e| [m].
+    transition_max : tuple of float
+        For each curvature transition of the path, in order, the max of |e| within
+        ±``TRANSITION_WINDOW`` of it [m] (NaN if the run never got there).
+    segment_median : dict of str to float
+        Median of |e| over each named segment of the path [m] (NaN if never reached).
+    segment_max : dict of str to float
+        Max of |e| over each named segment [m].
+    samples : int
+        Number of samples used.
+    """
+
+    median: float
+    iqr: float
+    rmse: float
+    max: float
+    transition_max: tuple[float, ...]
+    segment_median: dict[str, float] = field(default_factory=dict)
+    segment_max: dict[str, float] = field(default_factory=dict)
+    samples: int = 0
+
+
+def error_statistics(errors: np.ndarray) -> tuple[float, float, float, float]:
+    """Median, IQR, RMSE and max of ``|errors|`` [m]; all NaN for an empty array.
+
+    Parameters
+    ----------
+    errors : ndarray
+        Signed errors [m].
+
+    Returns
+    -------
+    tuple of float
+        (median, iqr, rmse, max) of the absolute errors.
+    """
+    magnitude = np.abs(np.asarray(errors, dtype=float))
+    if magnitude.size == 0:
+        return (float("nan"),) * 4
+    q25, q50, q75 = np.percentile(magnitude, [25.0, 50.0, 75.0])
+    return (
+        float(q50),
+        float(q75 - q25),
+        float(np.sqrt(np.mean(magnitude**2))),
+        float(np.max(magnitude)),
+    )
+
+
+def transition_maxima(
+    abscissa: np.ndarray,
+    errors: np.ndarray,
+    transitions: Sequence[float],
+    window: float = TRANSITION_WINDOW,
+) -> tuple[float, ...]:
+    """Max |error| within ±``window`` [m] of each transition abscissa [m] (NaN when no sample)."""
+    s = np.asarray(abscissa, dtype=float)
+    magnitude = np.abs(np.asarray(errors, dtype=float))
+    maxima = []
+    for where in transitions:
+        inside = np.abs(s - where) <= window
+        maxima.append(float(np.max(magnitude[inside])) if np.any(inside) else float("nan"))
+    return tuple(maxima)
+
+
+def segment_medians(
+    abscissa: np.ndarray, errors: np.ndarray, path: Path
+) -> tuple[dict[str, float], dict[str, float]]:
+    """Median and max of |error| [m] over each named segment of ``path``.
+
+    Returns
+    -------
+    tuple of dict
+        ``(medians, maxima)`` keyed by segment name; NaN for a segment without samples.
+    """
+    s = np.asarray(abscissa, dtype=float)
+    magnitude = np.abs(np.asarray(errors, dtype=float))
+    medians: dict[str, float] = {}
+    maxima: dict[str, float] = {}
+    for span in path.segments:
+        inside = (s >= span.start) & (s <= span.end)
+        if np.any(inside):
+            medians[span.name] = float(np.median(magnitude[inside]))
+            maxima[span.name] = float(np.max(magnitude[inside]))
+        else:
+            medians[span.name] = float("nan")
+            maxima[span.name] = float("nan")
+    return medians, maxima
+
+
+def summarize(result: SimResult, path: Path, *, window: float = TRANSITION_WINDOW) -> ErrorSummary:
+    """Summarise the true implement error of ``result`` on ``path``.
+
+    Parameters
+    ----------
+    result : SimResult
+        A closed-loop run on ``path``.
+    path : Path
+        The reference path of the run (its transitions and segments define the windows).
+    window : float
+        Half-width of the transition windows [m].
+
+    Returns
+    -------
+    ErrorSummary
+        The paper's statistics plus RMSE and per-segment medians.
+    """
+    s = result.trace.implement_s
+    errors = result.trace.implement_error
+    on_path = (s >= 0.0) & (s <= path.length)
+    s = s[on_path]
+    errors = errors[on_path]
+    median, iqr, rmse, peak = error_statistics(errors)
+    medians, maxima = segment_medians(s, errors, path)
+    return ErrorSummary(
+        median=median,
+        iqr=iqr,
+        rmse=rmse,
+        max=peak,
+        transition_max=transition_maxima(s, errors, path.transitions, window),
+        segment_median=medians,
+        segment_max=maxima,
+        samples=int(errors.size),
+    )
+
+
+def transition_labels(path: Path) -> list[str]:
+    """Names of the path's curvature transitions, e.g. ``["L1→C1", "C1→L2", …]``."""
+    return [
+        f"{path.segment_at(where - 1e-6)}→{path.segment_at(where + 1e-6)}"
+        for where in path.transitions
+    ]

@@ -1,0 +1,137 @@
+"""Tables and machine-readable files of study results."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import tempfile
+from collections.abc import Sequence
+from typing import Any
+
+from hitchtrack.experiments.compare import Comparison, RunRecord
+from hitchtrack.experiments.metrics import transition_labels
+
+__all__ = ["format_comparison_table", "ordinal", "write_json_atomic"]
+
+
+def ordinal(number: int) -> str:
+    """Return the English ordinal of ``number``: 1st, 2nd, 3rd, 4th, …, 11th, 21st."""
+    if 10 <= number % 100 <= 20:
+        suffix = "th"
+    else:
+        suffix = {1: "st", 2: "nd", 3: "rd"}.get(number % 10, "th")
+    return f"{number}{suffix}"
+
+
+def _cell(value: float) -> str:
+    return "  –  " if math.isnan(value) else f"{value:.3f}"
+
+
+def _short(controller: str) -> str:
+    return {"backstepping": "Backst.", "predictive": "Predict."}.get(controller, controller[:8])
+
+
+def format_comparison_table(comparison: Comparison, *, title: str | None = None) -> str:
+    """The comparison as a text table in the paper's layout (metrics as rows) [m].
+
+    Rows: median, IQR, RMSE and max of |implement error|, then the max within ±10 m of each
+    curvature transition ("t.p. max"). Columns: one group per mount, one column per controller.
+    The best value of each row within a mount is marked with ``*``.
+
+    Parameters
+    ----------
+    comparison : Comparison
+        The runs.
+    title : str, optional
+        A heading line.
+
+    Returns
+    -------
+    str
+        The table, ready to print.
+    """
+    records = list(comparison.records)
+    mounts = list(dict.fromkeys(record.mount for record in records))
+    controllers = list(dict.fromkeys(record.controller for record in records))
+    names = transition_labels(comparison.path)
+    rows: list[tuple[str, Any]] = [
+        ("Median", lambda r: r.summary.median),
+        ("IQR", lambda r: r.summary.iqr),
+        ("RMSE", lambda r: r.summary.rmse),
+        ("Max", lambda r: r.summary.max),
+    ]
+    for index, name in enumerate(names):
+        rows.append((f"{ordinal(index + 1)} t.p. max ({name})",
+                     lambda r, i=index: r.summary.transition_max[i]))
+    label_width = max(len(label) for label, _ in rows) + 2
+    cell_width = 9
+    group_width = cell_width * len(controllers)
+    lines = []
+    if title:
+        lines.append(title)
+    header1 = "Implement error [m]".ljust(label_width) + "".join(
+        f"{mount_name:^{group_width}}|" for mount_name in mounts)
+    header2 = " " * label_width + "".join(
+        "".join(f"{_short(name):>{cell_width}}" for name in controllers) + "|"
+        for _ in mounts)
+    lines += [header1, header2, "-" * len(header2)]
+    for label, getter in rows:
+        line = label.ljust(label_width)
+        for mount_name in mounts:
+            values = []
+            for name in controllers:
+                match = _find(records, name, mount_name)
+                values.append(getter(match) if match is not None else float("nan"))
+            finite = [value for value in values if not math.isnan(value)]
+            best = min(finite) if finite else None
+            for value in values:
+                text = _cell(value)
+                if best is not None and len(finite) > 1 and value == best:
+                    text += "*"
+                line += f"{text:>{cell_width}}"
+            line += "|"
+        lines.append(line)
+    statuses = [f"{r.controller}/{r.mount}: {r.status}" for r in records if r.status != "completed"]
+    if statuses:
+        lines.append("not completed: " + ", ".join(statuses))
+    lines.append("* best of the row within the mount. t.p. = transient phase: max |error| "
+                 "within ±10 m of a curvature transition.")
+    return "\n".join(lines)
+
+
+def _find(records: Sequence[RunRecord], controller: str, mount_name: str) -> RunRecord | None:
+    for record in records:
+        if record.controller == controller and record.mount == mount_name:
+            return record
+    return None
+
+
+def write_json_atomic(data: Any, file: str | os.PathLike[str]) -> None:
+    """Write ``data`` as indented JSON to ``file`` atomically (temporary file, then rename).
+
+    An interrupted write never leaves a truncated file behind. NaN is written as ``null``.
+    """
+    target = os.fspath(file)
+    directory = os.path.dirname(os.path.abspath(target))
+    os.makedirs(directory, exist_ok=True)
+    handle, temporary = tempfile.mkstemp(dir=directory, prefix=".tmp-", suffix=".json")
+    try:
+        with os.fdopen(handle, "w", encoding="utf-8") as stream:
+            json.dump(_null_nan(data), stream, indent=2)
+            stream.write("\n")
+        os.replace(temporary, target)
+    except BaseException:
+        if os.path.exists(temporary):
+            os.unlink(temporary)
+        raise
+
+
+def _null_nan(value: Any) -> Any:
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {key: _null_nan(item) for key, item in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_null_nan(item) for item in value]
+    return value

@@ -1,0 +1,193 @@
+"""Dynamic bicycle with linear tyres and a lagged steering actuator (the simulation plant).
+
+The paper simulates "an Ackermann-steering vehicle ... with lateral tyre slip ... using the
+linear Pacejka tyre model", C = 7500 N/rad, and a steering actuator with a 1 s response
+(SIMULATIONS section). The model below is the standard single-track model (theory notes §6a)
+at constant forward speed v_x:
+
+* slip angles ``α_f = δ − atan((v_y + l_f r)/v_x)``, ``α_r = −atan((v_y − l_r r)/v_x)``;
+* tyre forces ``F_yf = C_f α_f``, ``F_yr = C_r α_r`` (per axle);
+* ``m (v̇_y + v_x r) = F_yf cos δ + F_yr``, ``I_z ṙ = l_f F_yf cos δ − l_r F_yr``;
+* ``Ẋ = v_x cos ψ − v_y sin ψ``, ``Ẏ = v_x sin ψ + v_y cos ψ`` for the centre of gravity;
+* ``δ̇`` from :func:`hitchtrack.models.actuator.steering_rate`.
+
+Its sideslip angles in the controllers' (Lenain) convention are ``β_R = −α_r`` and
+``β_F = −α_f`` (``docs/conventions.md``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from enum import IntEnum
+
+from hitchtrack._validation import require_range
+from hitchtrack.models.actuator import steering_rate
+from hitchtrack.params import (
+    ALPO,
+    FIRST_ORDER_1S,
+    WET_SOIL,
+    SteeringActuatorParams,
+    TerrainParams,
+    VehicleParams,
+)
+
+__all__ = ["DynamicBicycle", "DynamicState"]
+
+
+class DynamicState(IntEnum):
+    """Indices of the dynamic bicycle's state vector."""
+
+    #: x of the centre of gravity in the world frame [m].
+    X = 0
+    #: y of the centre of gravity in the world frame [m].
+    Y = 1
+    #: Heading ψ [rad].
+    HEADING = 2
+    #: Lateral speed of the centre of gravity in the body frame v_y [m/s].
+    LATERAL_SPEED = 3
+    #: Yaw rate r [rad/s].
+    YAW_RATE = 4
+    #: Actual front steering angle δ [rad].
+    STEERING = 5
+
+
+@dataclass(frozen=True)
+class DynamicBicycle:
+    """Single-track plant with linear tyres, constant forward speed and a steering actuator.
+
+    Parameters
+    ----------
+    speed : float
+        Constant forward speed v_x of the body [m/s], > 0.
+    vehicle : VehicleParams
+        Geometry and inertia.
+    terrain : TerrainParams
+        Cornering stiffness per axle.
+    actuator : SteeringActuatorParams
+        Steering lag, saturation and rate limit.
+    """
+
+    speed: float
+    vehicle: VehicleParams = ALPO
+    terrain: TerrainParams = WET_SOIL
+    actuator: SteeringActuatorParams = FIRST_ORDER_1S
+    state_labels: tuple[str, ...] = field(
+        default=("x", "y", "heading", "lateral_speed", "yaw_rate", "steering"), init=False
+    )
+
+    def __post_init__(self) -> None:
+        require_range(type(self).__name__, "speed", self.speed, low=0.0, high=30.0,
+                      low_inclusive=False, unit="m/s")
+
+    def derivative(self, t: float, x: list[float], u: float) -> list[float]:
+        """State derivative at time ``t`` [s] for state ``x`` and steering command ``u`` [rad].
+
+        Parameters
+        ----------
+        t : float
+            Time [s] (the model is time invariant).
+        x : list of float
+            State, indexed by :class:`DynamicState`.
+        u : float
+            Commanded steering angle δ_c [rad].
+
+        Returns
+        -------
+        list of float
+            dx/dt in the same order.
+        """
+        vehicle = self.vehicle
+        l_f = vehicle.cog_to_front
+        l_r = vehicle.cog_to_rear
+        v_x = self.speed
+        heading = x[2]
+        v_y = x[3]
+        r = x[4]
+        delta = x[5]
+        slip_front = delta - math.atan2(v_y + l_f * r, v_x)
+        slip_rear = -math.atan2(v_y - l_r * r, v_x)
+        force_front = self.terrain.cornering_stiffness_front * slip_front
+        force_rear = self.terrain.cornering_stiffness_rear * slip_rear
+        cos_delta = math.cos(delta)
+        cos_h = math.cos(heading)
+        sin_h = math.sin(heading)
+        return [
+            v_x * cos_h - v_y * sin_h,
+            v_x * sin_h + v_y * cos_h,
+            r,
+            (force_front * cos_delta + force_rear) / vehicle.mass - v_x * r,
+            (l_f * force_front * cos_delta - l_r * force_rear) / vehicle.yaw_inertia,
+            steering_rate(delta, u, self.actuator),
+        ]
+
+    def initial_state(self, rear_axle_x: float, rear_axle_y: float, heading: float,
+                      steering: float = 0.0) -> list[float]:
+        """State at rest laterally (v_y = r = 0) with the rear-axle centre at the given pose.
+
+        Parameters
+        ----------
+        rear_axle_x, rear_axle_y : float
+            World position of O [m].
+        heading : float
+            ψ [rad].
+        steering : float
+            Initial wheel angle [rad].
+
+        Returns
+        -------
+        list of float
+            The state vector.
+        """
+        l_r = self.vehicle.cog_to_rear
+        return [
+            rear_axle_x + l_r * math.cos(heading),
+            rear_axle_y + l_r * math.sin(heading),
+            heading,
+            0.0,
+            0.0,
+            steering,
+        ]
+
+    def rear_axle_pose(self, x: list[float]) -> tuple[float, float, float]:
+        """World pose (x [m], y [m], heading [rad]) of the rear-axle centre O."""
+        l_r = self.vehicle.cog_to_rear
+        heading = x[2]
+        return x[0] - l_r * math.cos(heading), x[1] - l_r * math.sin(heading), heading
+
+    def sideslip(self, x: list[float]) -> tuple[float, float]:
+        """True sideslip angles (β_R, β_F) [rad] in the controllers' convention."""
+        v_x = self.speed
+        v_y = x[3]
+        r = x[4]
+        beta_rear = math.atan2(v_y - self.vehicle.cog_to_rear * r, v_x)
+        beta_front = math.atan2(v_y + self.vehicle.cog_to_front * r, v_x) - x[5]
+        return beta_rear, beta_front
+
+    def steering(self, x: list[float]) -> float:
+        """Actual wheel angle δ [rad]."""
+        return x[5]
+
+    def yaw_rate(self, x: list[float]) -> float:
+        """Yaw rate ψ̇ [rad/s]."""
+        return x[4]
+
+    def stable_step(self) -> float:
+        """Largest integration step [s] that keeps RK4 well inside its stability region.
+
+        The lateral and yaw modes have eigenvalues of magnitude ≈ (C_f + C_r)/(m v_x) and
+        ≈ (C_f l_f² + C_r l_r²)/(I_z v_x); they grow stiff at low speed. The simulator splits its
+        step into sub-steps no longer than this.
+        """
+        terrain = self.terrain
+        vehicle = self.vehicle
+        v_x = self.speed
+        lateral = (terrain.cornering_stiffness_front + terrain.cornering_stiffness_rear) / (
+            vehicle.mass * v_x
+        )
+        yaw = (
+            terrain.cornering_stiffness_front * vehicle.cog_to_front**2
+            + terrain.cornering_stiffness_rear * vehicle.cog_to_rear**2
+        ) / (vehicle.yaw_inertia * v_x)
+        fastest = max(lateral + yaw, 1.0 / self.actuator.time_constant)
+        return 1.0 / fastest

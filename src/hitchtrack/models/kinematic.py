@@ -1,0 +1,116 @@
+"""Extended kinematic bicycle with imposed sideslip angles (Lenain's model, theory notes §0).
+
+``Ẋ_O = v cos(ψ + β_R)``, ``Ẏ_O = v sin(ψ + β_R)``,
+``ψ̇ = v cos β_R (tan(δ + β_F) − tan β_R) / L``, with v the speed of the rear-axle centre O and
+the steering angle δ following the actuator. With β_R = β_F = 0 it is the classic kinematic
+bicycle. It is the plant for closed-form checks (no tyre dynamics) and for imposing known
+sideslip angles.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from enum import IntEnum
+
+from hitchtrack._validation import require_range
+from hitchtrack.models.actuator import steering_rate
+from hitchtrack.params import ALPO, FIRST_ORDER_1S, SteeringActuatorParams, VehicleParams
+
+__all__ = ["KinematicBicycle", "KinematicState"]
+
+
+class KinematicState(IntEnum):
+    """Indices of the kinematic bicycle's state vector."""
+
+    #: x of the rear-axle centre O [m].
+    X = 0
+    #: y of O [m].
+    Y = 1
+    #: Heading ψ [rad].
+    HEADING = 2
+    #: Actual front steering angle δ [rad].
+    STEERING = 3
+
+
+@dataclass(frozen=True)
+class KinematicBicycle:
+    """Kinematic plant of the rear-axle centre, optionally with constant sideslip angles.
+
+    Parameters
+    ----------
+    speed : float
+        Speed of O [m/s], > 0.
+    vehicle : VehicleParams
+        Only the wheelbase is used.
+    actuator : SteeringActuatorParams
+        Steering lag, saturation and rate limit.
+    sideslip_rear : float
+        Imposed β_R [rad], |β_R| < π/4.
+    sideslip_front : float
+        Imposed β_F [rad], |β_F| < π/4.
+    """
+
+    speed: float
+    vehicle: VehicleParams = ALPO
+    actuator: SteeringActuatorParams = FIRST_ORDER_1S
+    sideslip_rear: float = 0.0
+    sideslip_front: float = 0.0
+    state_labels: tuple[str, ...] = field(default=("x", "y", "heading", "steering"), init=False)
+
+    def __post_init__(self) -> None:
+        owner = type(self).__name__
+        require_range(owner, "speed", self.speed, low=0.0, high=30.0, low_inclusive=False,
+                      unit="m/s")
+        quarter = math.pi / 4
+        require_range(owner, "sideslip_rear", self.sideslip_rear, low=-quarter, high=quarter,
+                      unit="rad")
+        require_range(owner, "sideslip_front", self.sideslip_front, low=-quarter, high=quarter,
+                      unit="rad")
+
+    def derivative(self, t: float, x: list[float], u: float) -> list[float]:
+        """State derivative for state ``x`` (:class:`KinematicState`) and command ``u`` [rad]."""
+        v = self.speed
+        beta_r = self.sideslip_rear
+        heading = x[2]
+        delta = x[3]
+        yaw_rate = (
+            v * math.cos(beta_r) * (math.tan(delta + self.sideslip_front) - math.tan(beta_r))
+            / self.vehicle.wheelbase
+        )
+        return [
+            v * math.cos(heading + beta_r),
+            v * math.sin(heading + beta_r),
+            yaw_rate,
+            steering_rate(delta, u, self.actuator),
+        ]
+
+    def initial_state(self, rear_axle_x: float, rear_axle_y: float, heading: float,
+                      steering: float = 0.0) -> list[float]:
+        """State with O at the given pose [m, m, rad] and the wheels at ``steering`` [rad]."""
+        return [rear_axle_x, rear_axle_y, heading, steering]
+
+    def rear_axle_pose(self, x: list[float]) -> tuple[float, float, float]:
+        """World pose (x [m], y [m], heading [rad]) of O."""
+        return x[0], x[1], x[2]
+
+    def sideslip(self, x: list[float]) -> tuple[float, float]:
+        """The imposed sideslip angles (β_R, β_F) [rad]."""
+        return self.sideslip_rear, self.sideslip_front
+
+    def steering(self, x: list[float]) -> float:
+        """Actual wheel angle δ [rad]."""
+        return x[3]
+
+    def yaw_rate(self, x: list[float]) -> float:
+        """Yaw rate ψ̇ [rad/s]."""
+        beta_r = self.sideslip_rear
+        return (
+            self.speed * math.cos(beta_r)
+            * (math.tan(x[3] + self.sideslip_front) - math.tan(beta_r))
+            / self.vehicle.wheelbase
+        )
+
+    def stable_step(self) -> float:
+        """Largest safe integration step [s]; only the actuator lag limits it here."""
+        return self.actuator.time_constant

@@ -1,0 +1,25 @@
+"""Reference paths: exact segments (straight, arc, clothoid) or sampled points.
+
+Build a :class:`Path` with :meth:`Path.from_segments` or :meth:`Path.from_points`, then query
+it by arc length s [m] (``position``, ``heading_at``, ``curvature_at``, ``segment_at``) or
+project world points onto it (``project``, ``project_many``) to get Frenet coordinates
+(s [m], d [m], + left). See ``docs/conventions.md`` for frames and signs.
+"""
+
+from hitchtrack.paths.library import training_paths, validation_path
+from hitchtrack.paths.path import FrenetPoint, Path, PathSamples, SegmentSpan
+from hitchtrack.paths.segments import Arc, Clothoid, PathError, Segment, Straight
+
+__all__ = [
+    "Arc",
+    "Clothoid",
+    "FrenetPoint",
+    "Path",
+    "PathError",
+    "PathSamples",
+    "Segment",
+    "SegmentSpan",
+    "Straight",
+    "training_paths",
+    "validation_path",
+]

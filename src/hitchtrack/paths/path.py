@@ -1,0 +1,833 @@
+"""The :class:`Path` class: a planar reference path parametrised by arc length.
+
+A path is a chain of pieces whose curvature is affine in arc length (see
+:mod:`hitchtrack.paths.segments`), built either from exact segment specifications
+(:meth:`Path.from_segments`) or from sampled points (:meth:`Path.from_points`). Every query
+(position, heading, curvature, projection) evaluates that chain exactly, so that
+``project(position(s, d))`` returns ``(s, d)`` to round-off.
+
+Beyond its ends (s < 0 or s > length) the path is extended by straight lines along the end
+tangents: positions and headings are extrapolated and the curvature is 0 there.
+"""
+
+from __future__ import annotations
+
+import math
+from bisect import bisect_right
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from hitchtrack.paths.segments import (
+    MAX_PIECE_PHASE,
+    Arc,
+    Clothoid,
+    PathError,
+    PieceTable,
+    Straight,
+    advance,
+    advance_many,
+)
+
+__all__ = ["FrenetPoint", "Path", "PathSamples", "SegmentSpan"]
+
+#: Spacing of the coarse lookup table used by :meth:`Path.project` [m] (upper bound; it is
+#: reduced on sharply curved paths so that it stays below a quarter of the smallest radius).
+TABLE_SPACING = 0.05
+#: Largest number of entries of the coarse lookup table.
+_TABLE_MAX = 2_000_000
+#: Curvature [1/m] and curvature-slope [1/m²] differences below which two adjoining segments
+#: are considered to join smoothly (no transition between them).
+TRANSITION_TOLERANCE = 1e-9
+#: Newton iterations of the projection stop once the step is below this [m].
+_NEWTON_STEP_TOL = 1e-8
+_NEWTON_MAX_ITER = 16
+_TWO_PI = 2.0 * math.pi
+
+
+class FrenetPoint(NamedTuple):
+    """Frenet coordinates of a point relative to a path.
+
+    Attributes
+    ----------
+    s : float
+        Curvilinear abscissa of the matched path point [m] (may be < 0 or > length on the
+        straight extensions).
+    d : float
+        Signed lateral offset along the left normal n(s) [m], + left.
+    """
+
+    s: float
+    d: float
+
+
+class SegmentSpan(NamedTuple):
+    """Where one segment of a path lies along it.
+
+    Attributes
+    ----------
+    name : str
+        Segment name (``"S1"``, ``"S2"``, ... for unnamed segments).
+    kind : str
+        ``"straight"``, ``"arc"``, ``"clothoid"`` or ``"sampled"``.
+    start : float
+        Abscissa of the start of the segment [m].
+    end : float
+        Abscissa of the end of the segment [m].
+    """
+
+    name: str
+    kind: str
+    start: float
+    end: float
+
+
+@dataclass(frozen=True)
+class PathSamples:
+    """Regular samples of a path, for plots and export.
+
+    Attributes
+    ----------
+    s : ndarray
+        Abscissae, from 0 to the path length inclusive [m], shape (N,).
+    x, y : ndarray
+        World positions [m], shape (N,).
+    heading : ndarray
+        Tangent heading wrapped to (−π, π] [rad], shape (N,).
+    curvature : ndarray
+        Curvature [1/m], + left, shape (N,).
+    """
+
+    s: np.ndarray
+    x: np.ndarray
+    y: np.ndarray
+    heading: np.ndarray
+    curvature: np.ndarray
+
+
+def _wrap(angle: float) -> float:
+    wrapped = math.remainder(angle, _TWO_PI)
+    return math.pi if wrapped == -math.pi else wrapped
+
+
+def _wrap_many(angle: np.ndarray) -> np.ndarray:
+    return math.pi - np.mod(math.pi - angle, _TWO_PI)
+
+
+def _finite(name: str, value: object, unit: str) -> float:
+    try:
+        number = float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        raise PathError(f"{name} must be a number [{unit}], got {value!r}") from None
+    if not math.isfinite(number):
+        raise PathError(f"{name} must be finite [{unit}], got {value!r}")
+    return number
+
+
+def _check_max_curvature(max_curvature: float | None) -> float | None:
+    if max_curvature is None:
+        return None
+    limit = _finite("max_curvature", max_curvature, "1/m")
+    if limit <= 0.0:
+        raise PathError(f"max_curvature must be > 0 [1/m], got {max_curvature!r}")
+    return limit
+
+
+class Path:
+    """A planar reference path, parametrised by its arc length s [m].
+
+    Build paths with :meth:`from_segments` (exact straight/arc/clothoid geometry) or
+    :meth:`from_points` (a smoothing spline through sampled points); the constructor is
+    internal.
+
+    Notes
+    -----
+    * s runs from 0 to :attr:`length`; outside that range the path continues straight along
+      its end tangents (curvature 0), so every point of the plane has Frenet coordinates.
+    * Headings are returned wrapped to (−π, π]; internally the heading is continuous.
+    * The Frenet frame at s is the unit tangent τ(s) and the left normal n(s) = τ rotated by
+      +90°; ``position(s, d) = p(s) + d·n(s)``.
+    * Paths are immutable and picklable.
+
+    Parameters
+    ----------
+    pieces : PieceTable
+        Internal: the chained pieces (curvature affine in s on each).
+    spans : sequence of SegmentSpan
+        Internal: the named segments, tiling [0, length].
+    transitions : sequence of float
+        Internal: abscissae of abrupt curvature changes [m].
+    """
+
+    def __init__(
+        self,
+        pieces: PieceTable,
+        spans: Sequence[SegmentSpan],
+        transitions: Sequence[float],
+    ) -> None:
+        self._pieces = pieces
+        self._spans = tuple(spans)
+        self._span_starts = [span.start for span in self._spans]
+        self._transitions = tuple(float(v) for v in transitions)
+        self._length = float(self._spans[-1].end)
+        # Scalar access: one tuple per piece (list indexing is much cheaper than numpy's).
+        self._piece_starts = [float(v) for v in pieces.start]
+        self._piece_rows = [
+            (float(s0), float(x0), float(y0), float(th0), float(c0), float(a), int(order))
+            for s0, x0, y0, th0, c0, a, order in zip(
+                pieces.start, pieces.x0, pieces.y0, pieces.th0, pieces.c0, pieces.a,
+                pieces.order, strict=True,
+            )
+        ]
+        end_c = pieces.c0 + pieces.a * pieces.length
+        self._max_abs_curvature = float(max(np.max(np.abs(pieces.c0)), np.max(np.abs(end_c))))
+        # End poses, for the straight extensions.
+        x_start, y_start, th_start = float(pieces.x0[0]), float(pieces.y0[0]), float(pieces.th0[0])
+        s0, x0, y0, th0, c0, a, order = self._piece_rows[-1]
+        x_end, y_end, th_end, _ = advance(x0, y0, th0, c0, a, order, self._length - s0)
+        self._start_pose = (x_start, y_start, th_start, math.cos(th_start), math.sin(th_start))
+        self._end_pose = (x_end, y_end, th_end, math.cos(th_end), math.sin(th_end))
+        self._build_table()
+
+    # ------------------------------------------------------------------------------------------
+    # Construction
+    # ------------------------------------------------------------------------------------------
+
+    @classmethod
+    def from_segments(
+        cls,
+        segments: Iterable[Straight | Arc | Clothoid],
+        *,
+        start: tuple[float, float] = (0.0, 0.0),
+        start_heading: float = 0.0,
+        max_curvature: float | None = None,
+    ) -> Path:
+        """Chain exact segments end to end.
+
+        Parameters
+        ----------
+        segments : iterable of Straight, Arc or Clothoid
+            The segments, in the direction of travel (at least one). Unnamed segments are
+            called ``"S<i>"`` with i their 1-based position; names must be unique.
+        start : tuple of float
+            World position of the path start (x, y) [m].
+        start_heading : float
+            Heading of the path at its start [rad].
+        max_curvature : float or None
+            If given, largest allowed |curvature| [1/m]; a sharper segment raises
+            :class:`PathError` naming it, its curvature, where it occurs and the limit.
+
+        Returns
+        -------
+        Path
+            The path; position, heading and curvature are continuous at segment boundaries
+            (positions to round-off), curvature may jump there.
+
+        Raises
+        ------
+        PathError
+            If ``segments`` is empty, holds something other than a segment, repeats a name,
+            a start value is not finite, or a segment is sharper than ``max_curvature``.
+        """
+        segments = list(segments)
+        if not segments:
+            raise PathError("from_segments needs at least one segment, got none")
+        x_start = _finite("start[0]", start[0], "m")
+        y_start = _finite("start[1]", start[1], "m")
+        heading = _finite("start_heading", start_heading, "rad")
+        limit = _check_max_curvature(max_curvature)
+
+        spans: list[SegmentSpan] = []
+        piece_start: list[np.ndarray] = []
+        piece_length: list[np.ndarray] = []
+        piece_c0: list[np.ndarray] = []
+        piece_a: list[np.ndarray] = []
+        slopes: list[tuple[float, float, float]] = []  # (c_start, c_end, slope) per segment
+        seen: set[str] = set()
+        s = 0.0
+        for index, segment in enumerate(segments, start=1):
+            if not isinstance(segment, (Straight, Arc, Clothoid)):
+                raise PathError(
+                    f"segment {index} must be a Straight, Arc or Clothoid, got {segment!r}"
+                )
+            name = segment.name if segment.name is not None else f"S{index}"
+            if name in seen:
+                raise PathError(f"segment {index} repeats the name {name!r}; names must be unique")
+            seen.add(name)
+            length = segment.length
+            c_start, c_end = segment.curvature_start, segment.curvature_end
+            if limit is not None:
+                sharpest = max(abs(c_start), abs(c_end))
+                if sharpest > limit:
+                    where = s if abs(c_start) >= abs(c_end) else s + length
+                    raise PathError(
+                        f"segment {name!r} ({segment.kind}) has curvature {sharpest:.6g} 1/m "
+                        f"at s = {where:.6g} m, sharper than max_curvature = {limit:.6g} 1/m"
+                    )
+            slope = (c_end - c_start) / length
+            if slope == 0.0:
+                count = 1
+            else:
+                phase = max(abs(c_start), abs(c_end)) * length + abs(slope) * length * length
+                count = max(1, math.ceil(phase / MAX_PIECE_PHASE))
+            fractions = np.arange(count) / count
+            piece_start.append(s + length * fractions)
+            piece_length.append(np.full(count, length / count))
+            piece_c0.append(c_start + slope * length * fractions)
+            piece_a.append(np.full(count, slope))
+            spans.append(SegmentSpan(name, segment.kind, s, s + length))
+            slopes.append((c_start, c_end, slope))
+            s += length
+
+        transitions = [
+            spans[k].start
+            for k in range(1, len(spans))
+            if abs(slopes[k - 1][1] - slopes[k][0]) > TRANSITION_TOLERANCE
+            or abs(slopes[k - 1][2] - slopes[k][2]) > TRANSITION_TOLERANCE
+        ]
+        pieces = PieceTable.chain(
+            (x_start, y_start),
+            heading,
+            np.concatenate(piece_length),
+            np.concatenate(piece_c0),
+            np.concatenate(piece_a),
+            start=np.concatenate(piece_start),
+        )
+        return cls(pieces, spans, transitions)
+
+    @classmethod
+    def from_points(
+        cls,
+        xy: ArrayLike,
+        *,
+        smoothing: float = 0.5,
+        max_curvature: float | None = None,
+        name: str | None = None,
+        transition_threshold: float = 0.02,
+        transition_length: float = 2.0,
+    ) -> Path:
+        """Build a smooth path through sampled points.
+
+        The points are fitted by a cubic smoothing spline of x(t) and y(t) over the chord
+        length t, which is then reparametrised by its true arc length s and stored as a chain
+        of short clothoid pieces (curvature linear in s, pieces of at most 0.05 m) matching the
+        spline's heading exactly at every piece boundary; see :mod:`hitchtrack.paths.sampled`.
+
+        Parameters
+        ----------
+        xy : array_like, shape (N, 2)
+            Points in the direction of travel [m], N >= 2, no two consecutive ones equal.
+        smoothing : float
+            Smoothing length ℓ [m], >= 0. The spline minimises
+            ``∑ w_i |r(t_i) − r_i|² + ℓ⁶ ∫ |r⁽³⁾(t)|² dt`` with w_i the spacing around point
+            i, so that ℓ does not depend on the sampling density: the fit is a low-pass filter
+            of gain 1/(1 + (ℓ·ω)⁶) on wiggles of angular wavenumber ω [rad/m]. Wiggles much
+            shorter than 2π·ℓ are removed; arcs of radius R ≫ ℓ keep their curvature (the
+            third-derivative penalty leaves circles and straight lines nearly untouched, also
+            at the ends of the path); a curvature step (line → arc) is blurred over about
+            ±2ℓ, with an overshoot of about 6 %. Noise of standard deviation σ [m] on points
+            spaced by Δ [m] leaves a curvature noise of about σ·√(Δ/(5π))·ℓ^(−5/2) [1/m] rms.
+            The default 0.5 m suits RTK-GPS recordings of field paths (centimetre noise,
+            headland radii of 2.5 m or more: about 1.5 cm deviation in a 2.5 m turn). 0
+            interpolates the points exactly (not-a-knot cubic spline), as happens whatever
+            ``smoothing`` is with fewer than 5 points.
+        max_curvature : float or None
+            If given, largest allowed |curvature| [1/m] of the fitted path; a sharper fit
+            raises :class:`PathError` giving the curvature, where it occurs and the limit.
+        name : str or None
+            Name of the single ``"sampled"`` segment; ``"S1"`` by default.
+        transition_threshold : float
+            Smallest curvature change [1/m] reported in :attr:`transitions` (see Notes), > 0.
+        transition_length : float
+            Length ℓ_t [m] within which a curvature change must happen to count as abrupt, > 0.
+
+        Returns
+        -------
+        Path
+            A path with one segment of kind ``"sampled"``.
+
+        Raises
+        ------
+        PathError
+            If ``xy`` is not (N, 2), has fewer than 2 rows, a NaN or infinite value (the
+            message names the row, 0-based), repeated consecutive points (naming the rows),
+            zero total length, a degenerate fit (cusp), or a fitted curvature sharper than
+            ``max_curvature``.
+
+        Notes
+        -----
+        Transitions are detected on the fitted heading θ(s):
+        J(s) = (θ(s + ℓ_t) − 2θ(s) + θ(s − ℓ_t)) / ℓ_t is the mean curvature over the next
+        ℓ_t minus the mean curvature over the previous ℓ_t, a tent of height Δ centred on a
+        curvature step of height Δ. A transition is a local maximum of |J| that reaches
+        ``transition_threshold`` (raised to 6 robust standard deviations of J on noisy data),
+        stands at least half that above |J| one ℓ_t before and after (so gradual curvature
+        ramps such as clothoids are not reported), and is more than ℓ_t from any larger one
+        and from the path ends. Its position is refined to a fraction of the 0.05 m grid.
+        """
+        from hitchtrack.paths.sampled import fit_points
+
+        limit = _check_max_curvature(max_curvature)
+        if name is not None and (not isinstance(name, str) or not name):
+            raise PathError(f"name must be a non-empty string or None, got {name!r}")
+        fitted = fit_points(
+            xy,
+            smoothing=smoothing,
+            transition_threshold=transition_threshold,
+            transition_length=transition_length,
+        )
+        pieces = fitted.pieces
+        span = SegmentSpan(name or "S1", "sampled", 0.0, fitted.length)
+        path = cls(pieces, [span], fitted.transitions)
+        if limit is not None and path.max_abs_curvature > limit:
+            curvature = np.concatenate(
+                (pieces.c0, [pieces.c0[-1] + pieces.a[-1] * pieces.length[-1]])
+            )
+            where = np.concatenate((pieces.start, [fitted.length]))
+            worst = int(np.argmax(np.abs(curvature)))
+            raise PathError(
+                f"the fitted path has curvature {curvature[worst]:.6g} 1/m at s = "
+                f"{where[worst]:.6g} m, sharper than max_curvature = {limit:.6g} 1/m "
+                "(increase smoothing or check the points there)"
+            )
+        return path
+
+    # ------------------------------------------------------------------------------------------
+    # Properties
+    # ------------------------------------------------------------------------------------------
+
+    @property
+    def length(self) -> float:
+        """Total arc length of the path [m]."""
+        return self._length
+
+    @property
+    def segments(self) -> tuple[SegmentSpan, ...]:
+        """The segments in order, with their names, kinds and extents [m]."""
+        return self._spans
+
+    @property
+    def transitions(self) -> tuple[float, ...]:
+        """Interior abscissae [m] where the curvature changes abruptly, increasing.
+
+        For segment paths: the boundaries between adjoining segments whose curvature or
+        curvature slope differ by more than :data:`TRANSITION_TOLERANCE`. For sampled paths:
+        see :meth:`from_points`. The path ends (0 and length) are never listed.
+        """
+        return self._transitions
+
+    @property
+    def max_abs_curvature(self) -> float:
+        """Largest |curvature| along the path [1/m] (the extensions, of curvature 0, aside)."""
+        return self._max_abs_curvature
+
+    def __repr__(self) -> str:
+        names = ", ".join(f"{span.name}:{span.kind}" for span in self._spans)
+        return f"Path(length={self._length:.6g} m, segments=[{names}])"
+
+    # ------------------------------------------------------------------------------------------
+    # Evaluation
+    # ------------------------------------------------------------------------------------------
+
+    def _eval(self, s: float) -> tuple[float, float, float, float]:
+        """Position [m], unwrapped heading [rad] and curvature [1/m] at scalar s [m]."""
+        if s < 0.0:
+            x, y, th, cos_th, sin_th = self._start_pose
+            return x + s * cos_th, y + s * sin_th, th, 0.0
+        if s > self._length:
+            x, y, th, cos_th, sin_th = self._end_pose
+            u = s - self._length
+            return x + u * cos_th, y + u * sin_th, th, 0.0
+        index = bisect_right(self._piece_starts, s) - 1
+        s0, x0, y0, th0, c0, a, order = self._piece_rows[index]
+        return advance(x0, y0, th0, c0, a, order, s - s0)
+
+    def _eval_many(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Vectorised :meth:`_eval` on a 1-D array of abscissae [m]."""
+        p = self._pieces
+        index = np.clip(np.searchsorted(p.start, s, side="right") - 1, 0, p.start.size - 1)
+        x, y, th, c = advance_many(
+            p.x0[index], p.y0[index], p.th0[index], p.c0[index], p.a[index], p.order[index],
+            s - p.start[index],
+        )
+        for mask, pose, offset in (
+            (s < 0.0, self._start_pose, 0.0),
+            (s > self._length, self._end_pose, self._length),
+        ):
+            if mask.any():
+                x0, y0, th0, cos_th, sin_th = pose
+                u = s[mask] - offset
+                x[mask] = x0 + u * cos_th
+                y[mask] = y0 + u * sin_th
+                th[mask] = th0
+                c[mask] = 0.0
+        return x, y, th, c
+
+    def position(self, s: ArrayLike, d: ArrayLike = 0.0) -> np.ndarray:
+        """World position of the point at abscissa ``s`` and lateral offset ``d``.
+
+        Parameters
+        ----------
+        s : float or array_like
+            Abscissa(e) [m]; values outside [0, length] lie on the straight extensions.
+        d : float or array_like
+            Lateral offset(s) along the left normal [m], + left; broadcast against ``s``.
+
+        Returns
+        -------
+        ndarray
+            Shape (2,) for scalar ``s`` and ``d``, otherwise ``broadcast(s, d).shape + (2,)``
+            (so (N, 2) for s of shape (N,)) [m].
+        """
+        if np.ndim(s) == 0 and np.ndim(d) == 0:
+            x, y, th, _ = self._eval(float(s))  # type: ignore[arg-type]
+            offset = float(d)  # type: ignore[arg-type]
+            return np.array((x - offset * math.sin(th), y + offset * math.cos(th)))
+        s_arr, d_arr = np.broadcast_arrays(np.asarray(s, dtype=float), np.asarray(d, dtype=float))
+        x, y, th, _ = self._eval_many(s_arr.ravel())
+        offset = d_arr.ravel()
+        out = np.stack((x - offset * np.sin(th), y + offset * np.cos(th)), axis=-1)
+        return out.reshape((*s_arr.shape, 2))
+
+    def heading_at(self, s: ArrayLike) -> float | np.ndarray:
+        """Heading of the tangent τ(s), wrapped to (−π, π] [rad].
+
+        Parameters
+        ----------
+        s : float or array_like
+            Abscissa(e) [m]; outside [0, length] the end headings are returned.
+
+        Returns
+        -------
+        float or ndarray
+            Float for scalar ``s``, else an array of the shape of ``s`` [rad].
+        """
+        if np.ndim(s) == 0:
+            return _wrap(self._eval(float(s))[2])  # type: ignore[arg-type]
+        s_arr = np.asarray(s, dtype=float)
+        return _wrap_many(self._eval_many(s_arr.ravel())[2]).reshape(s_arr.shape)
+
+    def curvature_at(self, s: ArrayLike) -> float | np.ndarray:
+        """Signed curvature c(s) = dθ/ds [1/m], + for a left turn.
+
+        Parameters
+        ----------
+        s : float or array_like
+            Abscissa(e) [m]; 0 is returned outside [0, length]. At a segment boundary the
+            curvature of the segment that starts there is returned.
+
+        Returns
+        -------
+        float or ndarray
+            Float for scalar ``s``, else an array of the shape of ``s`` [1/m].
+        """
+        if np.ndim(s) == 0:
+            return self._eval(float(s))[3]  # type: ignore[arg-type]
+        s_arr = np.asarray(s, dtype=float)
+        return self._eval_many(s_arr.ravel())[3].reshape(s_arr.shape)
+
+    def segment_at(self, s: float) -> str:
+        """Name of the segment containing abscissa ``s`` [m].
+
+        Segments are half-open [start, end) except the last, which includes the path end.
+        Before the start the first segment's name is returned, after the end the last one's.
+        """
+        index = bisect_right(self._span_starts, float(s)) - 1
+        return self._spans[max(index, 0)].name
+
+    def sample(self, spacing: float = 0.1) -> PathSamples:
+        """Sample the path at regular abscissae from 0 to its length, both included.
+
+        Parameters
+        ----------
+        spacing : float
+            Largest distance between consecutive samples [m], > 0; the actual spacing is
+            ``length / ceil(length / spacing)``.
+
+        Returns
+        -------
+        PathSamples
+            Arrays ``s``, ``x``, ``y``, ``heading`` (wrapped to (−π, π]) and ``curvature``.
+        """
+        spacing = _finite("spacing", spacing, "m")
+        if spacing <= 0.0:
+            raise PathError(f"spacing must be > 0 [m], got {spacing!r}")
+        count = max(1, math.ceil(self._length / spacing - 1e-9)) + 1
+        s = np.linspace(0.0, self._length, count)
+        x, y, th, c = self._eval_many(s)
+        return PathSamples(s=s, x=x, y=y, heading=_wrap_many(th), curvature=c)
+
+    # ------------------------------------------------------------------------------------------
+    # Projection
+    # ------------------------------------------------------------------------------------------
+
+    def _build_table(self) -> None:
+        spacing = TABLE_SPACING
+        if self._max_abs_curvature > 0.0:
+            spacing = min(spacing, 0.25 / self._max_abs_curvature)
+        count = int(min(_TABLE_MAX, max(2, math.ceil(self._length / spacing) + 1)))
+        s = np.linspace(0.0, self._length, count)
+        x, y, _, _ = self._eval_many(s)
+        self._table_x = np.ascontiguousarray(x)
+        self._table_y = np.ascontiguousarray(y)
+        self._table_count = count
+        self._table_step = self._length / (count - 1)
+        self._kdtree = None
+
+    def _newton(
+        self, x: float, y: float, s: float, low: float, high: float
+    ) -> tuple[float, float, float]:
+        """Root of f(s) = (xy − p(s))·τ(s) in [low, high] from ``s``: returns (s, d, dist²)."""
+        d = 0.0
+        dist2 = math.inf
+        for _ in range(_NEWTON_MAX_ITER):
+            px, py, th, c = self._eval(s)
+            cos_th = math.cos(th)
+            sin_th = math.sin(th)
+            dx = x - px
+            dy = y - py
+            f = dx * cos_th + dy * sin_th
+            d = dy * cos_th - dx * sin_th
+            slope = c * d - 1.0
+            if slope > -1e-3:  # beyond the centre of curvature: fall back to a gradient step
+                slope = -1.0
+            target = s - f / slope
+            if target < low:
+                target = low
+            elif target > high:
+                target = high
+            step = target - s
+            s = target
+            # Squared distance at the new s: d² plus the along-track residual (0 unless the
+            # step was clamped), from the linear model f(s + step) ≈ f + f'·step.
+            residual = f + slope * step
+            dist2 = d * d + residual * residual
+            if -_NEWTON_STEP_TOL < step < _NEWTON_STEP_TOL:
+                break
+        return s, d, dist2
+
+    def project(
+        self, xy: ArrayLike, s_hint: float | None = None, window: float = 5.0
+    ) -> FrenetPoint:
+        """Frenet coordinates (s, d) of the closest point of the (extended) path to ``xy``.
+
+        Parameters
+        ----------
+        xy : array_like, shape (2,)
+            World point (x, y) [m].
+        s_hint : float or None
+            Expected abscissa [m] (e.g. the previous match). When given, only abscissae in
+            ``[s_hint − window, s_hint + window]`` are searched, so that a path passing close
+            to itself (U-turn, neighbouring rows) never snaps to the wrong branch. ``None``
+            searches the whole path, including its straight extensions.
+        window : float
+            Half-width of the search interval around ``s_hint`` [m], > 0.
+
+        Returns
+        -------
+        FrenetPoint
+            ``(s, d)`` with ``position(s, d) == xy`` to round-off whenever the closest point
+            is interior to the searched interval and |d| is below the local radius of
+            curvature. If the constrained minimum lies on a bound of the window, ``s`` is
+            that bound and ``d`` the component of ``xy − p(s)`` along n(s).
+
+        Raises
+        ------
+        ValueError
+            If ``window`` is not > 0 or ``s_hint`` is not finite.
+
+        Notes
+        -----
+        The window is an interval of abscissa on the extended path: it may reach below 0 or
+        beyond the length, where the straight extensions are searched (in closed form). Inside
+        [0, length] the closest entry of a precomputed table (spacing ≤ 0.05 m, and ≤ a quarter
+        of the smallest radius) is found, then refined by Newton iterations on
+        f(s) = (xy − p(s))·τ(s), f'(s) = c(s)·d − 1, kept within one table step of it and
+        within the window; all evaluations are exact. About 6–9 µs per call with a hint
+        (``benchmarks/bench_paths.py``); a global search scans the whole table.
+        """
+        x = float(xy[0])  # type: ignore[index]
+        y = float(xy[1])  # type: ignore[index]
+        if s_hint is None:
+            low, high = -math.inf, math.inf
+            first, stop = 0, self._table_count
+        else:
+            if not window > 0.0:
+                raise ValueError(f"window must be > 0 [m], got {window!r}")
+            hint = float(s_hint)
+            if not math.isfinite(hint):
+                raise ValueError(f"s_hint must be finite [m] or None, got {s_hint!r}")
+            low, high = hint - window, hint + window
+            step = self._table_step
+            first = max(0, math.ceil(low / step)) if low > 0.0 else 0
+            stop = min(self._table_count, math.floor(high / step) + 1) if high >= 0.0 else 0
+        best_s, best_d, best_dist2 = math.nan, math.nan, math.inf
+        if first < stop:
+            dx = self._table_x[first:stop] - x
+            dy = self._table_y[first:stop] - y
+            index = first + int((dx * dx + dy * dy).argmin())
+            step = self._table_step
+            best_s, best_d, best_dist2 = self._newton(
+                x, y, index * step, max(low, (index - 1) * step), min(high, (index + 1) * step)
+            )
+        if low < 0.0:  # straight extension before the start
+            x0, y0, _, cos_th, sin_th = self._start_pose
+            along = (x - x0) * cos_th + (y - y0) * sin_th
+            foot = min(max(along, low), min(high, 0.0))
+            across = (y - y0) * cos_th - (x - x0) * sin_th
+            dist2 = (along - foot) ** 2 + across * across
+            if (along < 0.0 or high < 0.0) and dist2 < best_dist2:
+                best_s, best_d, best_dist2 = foot, across, dist2
+        if high > self._length:  # straight extension after the end
+            x0, y0, _, cos_th, sin_th = self._end_pose
+            along = (x - x0) * cos_th + (y - y0) * sin_th
+            foot = min(max(along, low - self._length, 0.0), high - self._length)
+            across = (y - y0) * cos_th - (x - x0) * sin_th
+            dist2 = (along - foot) ** 2 + across * across
+            if (along > 0.0 or low > self._length) and dist2 < best_dist2:
+                best_s, best_d, best_dist2 = self._length + foot, across, dist2
+        return FrenetPoint(best_s, best_d)
+
+    def project_many(
+        self, xy: ArrayLike, s_hint: ArrayLike | None = None, window: float = 5.0
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Vectorised :meth:`project` of many points.
+
+        Parameters
+        ----------
+        xy : array_like, shape (N, 2)
+            World points [m].
+        s_hint : float, array_like of shape (N,), or None
+            Expected abscissa of each point [m] (a scalar applies to all), or ``None`` for a
+            global search.
+        window : float
+            Half-width of the search interval around each hint [m], > 0.
+
+        Returns
+        -------
+        s : ndarray, shape (N,)
+            Abscissae of the matched points [m].
+        d : ndarray, shape (N,)
+            Lateral offsets along the left normal [m], + left.
+        """
+        points = np.asarray(xy, dtype=float)
+        if points.ndim != 2 or points.shape[1] != 2:
+            raise ValueError(f"xy must have shape (N, 2), got {points.shape}")
+        count = points.shape[0]
+        x = points[:, 0].copy()
+        y = points[:, 1].copy()
+        step = self._table_step
+        if s_hint is None:
+            low = np.full(count, -np.inf)
+            high = np.full(count, np.inf)
+            index = self._nearest_table_index(points)
+            has_table = np.ones(count, dtype=bool)
+        else:
+            if not window > 0.0:
+                raise ValueError(f"window must be > 0 [m], got {window!r}")
+            hint = np.broadcast_to(np.asarray(s_hint, dtype=float), (count,))
+            if not np.all(np.isfinite(hint)):
+                raise ValueError("s_hint must be finite [m] (or None)")
+            low = hint - window
+            high = hint + window
+            first = np.clip(np.ceil(low / step), 0, self._table_count).astype(np.int64)
+            stop = np.clip(np.floor(high / step) + 1, 0, self._table_count).astype(np.int64)
+            index, has_table = self._windowed_table_index(x, y, first, stop)
+
+        best_s = np.full(count, np.nan)
+        best_d = np.full(count, np.nan)
+        best_dist2 = np.full(count, np.inf)
+        if has_table.any():
+            rows = np.flatnonzero(has_table)
+            start = index[rows] * step
+            lo = np.maximum(low[rows], (index[rows] - 1) * step)
+            hi = np.minimum(high[rows], (index[rows] + 1) * step)
+            s_new, d_new, dist2 = self._newton_many(x[rows], y[rows], start, lo, hi)
+            best_s[rows], best_d[rows], best_dist2[rows] = s_new, d_new, dist2
+        for before, pose in ((True, self._start_pose), (False, self._end_pose)):
+            rows = np.flatnonzero(low < 0.0) if before else np.flatnonzero(high > self._length)
+            if rows.size == 0:
+                continue
+            x0, y0, _, cos_th, sin_th = pose
+            along = (x[rows] - x0) * cos_th + (y[rows] - y0) * sin_th
+            across = (y[rows] - y0) * cos_th - (x[rows] - x0) * sin_th
+            if before:
+                foot = np.minimum(np.maximum(along, low[rows]), np.minimum(high[rows], 0.0))
+                s_foot = foot
+            else:
+                foot = np.minimum(
+                    np.maximum(np.maximum(along, low[rows] - self._length), 0.0),
+                    high[rows] - self._length,
+                )
+                s_foot = self._length + foot
+            dist2 = (along - foot) ** 2 + across**2
+            if before:
+                relevant = (along < 0.0) | (high[rows] < 0.0)
+            else:
+                relevant = (along > 0.0) | (low[rows] > self._length)
+            better = relevant & (dist2 < best_dist2[rows])
+            chosen = rows[better]
+            best_s[chosen] = s_foot[better]
+            best_d[chosen] = across[better]
+            best_dist2[chosen] = dist2[better]
+        return best_s, best_d
+
+    def _nearest_table_index(self, points: np.ndarray) -> np.ndarray:
+        if self._kdtree is None:
+            from scipy.spatial import cKDTree
+
+            self._kdtree = cKDTree(np.column_stack((self._table_x, self._table_y)))
+        _, index = self._kdtree.query(points)
+        return np.asarray(index, dtype=np.int64)
+
+    def _windowed_table_index(
+        self, x: np.ndarray, y: np.ndarray, first: np.ndarray, stop: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        count = x.size
+        index = np.zeros(count, dtype=np.int64)
+        has_table = stop > first
+        width = int(max(1, (stop - first).max(initial=1)))
+        chunk = max(1, 1_000_000 // width)
+        offsets = np.arange(width)
+        last = self._table_count - 1
+        for begin in range(0, count, chunk):
+            sl = slice(begin, min(count, begin + chunk))
+            candidates = first[sl, None] + offsets[None, :]
+            valid = candidates < stop[sl, None]
+            candidates = np.minimum(candidates, last)
+            dx = self._table_x[candidates] - x[sl, None]
+            dy = self._table_y[candidates] - y[sl, None]
+            dist2 = np.where(valid, dx * dx + dy * dy, np.inf)
+            index[sl] = first[sl] + np.argmin(dist2, axis=1)
+        return index, has_table
+
+    def _newton_many(
+        self, x: np.ndarray, y: np.ndarray, s: np.ndarray, low: np.ndarray, high: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        s = s.copy()
+        d = np.zeros_like(s)
+        dist2 = np.full_like(s, np.inf)
+        active = np.arange(s.size)
+        for _ in range(_NEWTON_MAX_ITER):
+            if active.size == 0:
+                break
+            sa = s[active]
+            px, py, th, c = self._eval_many(sa)
+            cos_th = np.cos(th)
+            sin_th = np.sin(th)
+            dx = x[active] - px
+            dy = y[active] - py
+            f = dx * cos_th + dy * sin_th
+            da = dy * cos_th - dx * sin_th
+            slope = c * da - 1.0
+            slope = np.where(slope > -1e-3, -1.0, slope)
+            target = np.clip(sa - f / slope, low[active], high[active])
+            residual = f + slope * (target - sa)
+            d[active] = da
+            dist2[active] = da * da + residual * residual
+            s[active] = target
+            active = active[np.abs(target - sa) >= _NEWTON_STEP_TOL]
+        return s, d, dist2

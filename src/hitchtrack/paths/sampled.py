@@ -1,0 +1,384 @@
+"""Building a path from sampled points (used by :meth:`hitchtrack.paths.Path.from_points`).
+
+Pipeline:
+
+1. :func:`validate_points` checks the samples (shape, count, finiteness, repeats, length).
+2. x(t) and y(t) are fitted over the chord length t by a cubic smoothing spline with a
+   third-derivative penalty set by the smoothing length ℓ [m] (:func:`smoothing_spline`), or
+   interpolated by a not-a-knot cubic spline when ℓ = 0 or there are fewer than 5 points.
+   The points are shifted to start at the origin first, so large (e.g. UTM) coordinates do
+   not cost precision.
+3. Every interval between samples is split into sub-intervals of at most
+   :data:`PIECE_SPACING` in t. At their ends (the nodes) the true arc length s (Gauss–Legendre
+   quadrature of |r'(t)|), the heading θ and the curvature κ of the spline are computed.
+4. Each sub-interval becomes a clothoid piece whose curvature goes linearly from (about) κ_j to
+   κ_{j+1} and whose heading change is exactly θ_{j+1} − θ_j, so headings never drift from
+   the spline's; positions are the exact integral of the headings (continuous by
+   construction) and stay within micrometres of the spline. The curvature may jump by a
+   negligible O(h²·κ'') between pieces.
+5. :func:`detect_transitions` finds abrupt curvature changes.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike
+from scipy.interpolate import BSpline, CubicSpline
+from scipy.linalg import solveh_banded
+
+from hitchtrack.paths.segments import (
+    MAX_PIECE_PHASE,
+    PathError,
+    PieceTable,
+)
+
+__all__ = ["PIECE_SPACING", "FittedPoints", "detect_transitions", "fit_points", "validate_points"]
+
+#: Largest length of a piece of a sampled path, in chord-length parameter [m].
+PIECE_SPACING = 0.05
+#: Consecutive points closer than this are "repeated" [m].
+MIN_POINT_SPACING = 1e-9
+#: Smallest spline speed |dr/dt| (dimensionless, 1 along the chords) accepted before the fit is
+#: declared degenerate (a cusp).
+_MIN_SPEED = 1e-3
+#: Gauss–Legendre rule for the arc length of one sub-interval.
+_GL_NODES, _GL_WEIGHTS = np.polynomial.legendre.leggauss(6)
+#: Transitions must exceed this many robust standard deviations of J (see detect_transitions).
+NOISE_FACTOR = 6.0
+_MAD_TO_STD = 1.4826
+#: Spacing of the uniform grid on which transitions are searched [m] (upper bound).
+_TRANSITION_GRID = 0.05
+
+
+@dataclass(frozen=True)
+class FittedPoints:
+    """Result of :func:`fit_points`.
+
+    Attributes
+    ----------
+    pieces : PieceTable
+        The chained clothoid pieces.
+    length : float
+        Arc length of the fitted curve [m].
+    transitions : tuple of float
+        Abscissae of abrupt curvature changes [m].
+    """
+
+    pieces: PieceTable
+    length: float
+    transitions: tuple[float, ...]
+
+
+def _row_label(index: int) -> str:
+    return f"row {index}"
+
+
+def _format_point(point: np.ndarray) -> str:
+    return f"({float(point[0])!r}, {float(point[1])!r})"
+
+
+def validate_points(
+    xy: ArrayLike, *, label: Callable[[int], str] = _row_label, what: str = "xy"
+) -> np.ndarray:
+    """Check sampled points and return them as a float array of shape (N, 2).
+
+    Parameters
+    ----------
+    xy : array_like, shape (N, 2)
+        Points [m].
+    label : callable
+        Maps a 0-based row index to the text naming it in messages (``"row 3"`` by default;
+        a file reader passes ``"line 5"``).
+    what : str
+        Name of the data in messages.
+
+    Returns
+    -------
+    ndarray, shape (N, 2)
+        The points [m].
+
+    Raises
+    ------
+    PathError
+        If ``xy`` is not numeric of shape (N, 2), has fewer than 2 points, holds NaN or
+        infinite values, has zero total length, or repeats a point consecutively (closer than
+        :data:`MIN_POINT_SPACING`).
+    """
+    try:
+        points = np.array(xy, dtype=float)
+    except (TypeError, ValueError) as error:
+        raise PathError(f"{what} must be numeric with shape (N, 2): {error}") from None
+    if points.ndim != 2 or points.shape[1] != 2:
+        raise PathError(f"{what} must have shape (N, 2) [m], got shape {points.shape}")
+    count = points.shape[0]
+    if count < 2:
+        raise PathError(f"{what} needs at least 2 points to make a path, got {count}")
+    bad = np.flatnonzero(~np.all(np.isfinite(points), axis=1))
+    if bad.size:
+        shown = ", ".join(f"{label(int(i))} = {_format_point(points[i])}" for i in bad[:5])
+        more = f" and {bad.size - 5} more" if bad.size > 5 else ""
+        raise PathError(f"{what} has NaN or infinite values: {shown}{more}")
+    gaps = np.hypot(*np.diff(points, axis=0).T)
+    if np.all(points == points[0]):
+        raise PathError(
+            f"{what} has zero total length: all {count} points are {_format_point(points[0])}"
+        )
+    repeated = np.flatnonzero(gaps <= MIN_POINT_SPACING)
+    if repeated.size:
+        shown = "; ".join(
+            f"{label(int(i))} and {label(int(i) + 1)} are both {_format_point(points[i + 1])}"
+            for i in repeated[:5]
+        )
+        more = f" (and {repeated.size - 5} more pairs)" if repeated.size > 5 else ""
+        raise PathError(
+            f"{what} repeats consecutive points: {shown}{more}; remove the duplicates"
+        )
+    return points
+
+
+def _trapezoid_weights(t: np.ndarray) -> np.ndarray:
+    gaps = np.diff(t)
+    return 0.5 * (np.concatenate(([0.0], gaps)) + np.concatenate((gaps, [0.0])))
+
+
+def _third_difference_gram(intervals: int) -> np.ndarray:
+    """Upper banded form (4, intervals + 3) of DᵀD, D the third-difference matrix."""
+    stencil = (-1.0, 3.0, -3.0, 1.0)
+    banded = np.zeros((4, intervals + 3))
+    for offset in range(4):
+        for lag in range(4 - offset):
+            # Window j couples coefficients j + lag and j + lag + offset.
+            banded[3 - offset, offset + lag : offset + lag + intervals] += (
+                stencil[lag] * stencil[lag + offset]
+            )
+    return banded
+
+
+def smoothing_spline(t: np.ndarray, values: np.ndarray, smoothing: float) -> BSpline:
+    """Cubic spline r(t) minimising ∑ w_i |r(t_i) − r_i|² + ℓ⁶ ∫ |r⁽³⁾(t)|² dt.
+
+    Parameters
+    ----------
+    t : ndarray, shape (N,)
+        Increasing parameter values (chord length from the first point) [m], ``t[0] == 0``.
+    values : ndarray, shape (N, 2)
+        Points [m].
+    smoothing : float
+        ℓ [m], > 0.
+
+    Returns
+    -------
+    BSpline
+        Vector-valued cubic spline on [0, t[-1]].
+
+    Notes
+    -----
+    w_i are trapezoid weights (the spacing around each point), so the data term approximates
+    ∫ |r − r_data|² dt and the fit acts as the low-pass filter 1/(1 + (ℓ·ω)⁶). Penalising the
+    third derivative (rather than the second, as classical smoothing splines do) leaves
+    quadratics, hence circles of radius R ≫ ℓ, nearly untouched and does not force the
+    curvature to zero at the ends. The knots are uniform, spaced by ℓ/2 (but at least a
+    quarter of the median sample spacing and at most a quarter of t[-1]); for uniform cubic
+    B-splines r⁽³⁾ is constant on each knot interval and equal to the third difference of the
+    coefficients over h³, so the penalty is exact and the normal equations are banded.
+    """
+    total = float(t[-1])
+    spacing = float(np.median(np.diff(t)))
+    step = min(max(0.5 * smoothing, 0.25 * spacing), 0.25 * total)
+    intervals = max(4, math.ceil(total / step))
+    step = total / intervals
+    knots = step * np.arange(-3, intervals + 4, dtype=float)
+    sites = np.clip(t, 0.0, knots[intervals + 3])
+    design = BSpline.design_matrix(sites, knots, 3).tocsr()
+    weights = _trapezoid_weights(t)
+    gram = (design.T @ design.multiply(weights[:, None]).tocsr()).tocsr()
+    banded = (smoothing**6 / step**5) * _third_difference_gram(intervals)
+    for offset in range(4):
+        banded[3 - offset, offset:] += gram.diagonal(offset)
+    rhs = design.T @ (weights[:, None] * values)
+    coefficients = solveh_banded(banded, rhs)
+    return BSpline(knots, coefficients, 3)
+
+
+def _fit_spline(t: np.ndarray, local: np.ndarray, smoothing: float) -> BSpline | CubicSpline:
+    """Spline r(t) through or near ``local`` over ``t`` (see the module notes)."""
+    if smoothing == 0.0 or t.size < 5:
+        return CubicSpline(t, local, axis=0)
+    return smoothing_spline(t, local, smoothing)
+
+
+def fit_points(
+    xy: ArrayLike,
+    *,
+    smoothing: float,
+    transition_threshold: float,
+    transition_length: float,
+) -> FittedPoints:
+    """Fit a smooth, arc-length parametrised chain of clothoid pieces to sampled points.
+
+    Parameters
+    ----------
+    xy : array_like, shape (N, 2)
+        Points in the direction of travel [m].
+    smoothing : float
+        Smoothing length ℓ [m], >= 0 (see :meth:`hitchtrack.paths.Path.from_points`).
+    transition_threshold : float
+        Smallest curvature change reported as a transition [1/m], > 0.
+    transition_length : float
+        Length within which the change must happen [m], > 0.
+
+    Returns
+    -------
+    FittedPoints
+        Pieces, length and transitions.
+
+    Raises
+    ------
+    PathError
+        On bad points (see :func:`validate_points`), bad parameters, or a degenerate fit
+        (a cusp, or curvature too sharp for the piece spacing).
+    """
+    for name, value, unit, allow_zero in (
+        ("smoothing", smoothing, "m", True),
+        ("transition_threshold", transition_threshold, "1/m", False),
+        ("transition_length", transition_length, "m", False),
+    ):
+        if isinstance(value, bool) or not isinstance(value, (int, float, np.floating)):
+            raise PathError(f"{name} must be a number [{unit}], got {value!r}")
+        if not math.isfinite(value) or value < 0.0 or (value == 0.0 and not allow_zero):
+            relation = ">= 0" if allow_zero else "> 0"
+            raise PathError(f"{name} must be finite and {relation} [{unit}], got {value!r}")
+    points = validate_points(xy)
+    origin = points[0].copy()
+    local = points - origin
+    t = np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(local, axis=0).T))))
+    spline = _fit_spline(t, local, float(smoothing))
+    first = spline.derivative(1)
+    second = spline.derivative(2)
+
+    # Nodes: every sample interval split into pieces of at most PIECE_SPACING.
+    gaps = np.diff(t)
+    splits = np.maximum(1, np.ceil(gaps / PIECE_SPACING).astype(np.int64))
+    owner = np.repeat(np.arange(gaps.size), splits)
+    within = np.arange(owner.size) - np.repeat(np.cumsum(splits) - splits, splits)
+    nodes = np.concatenate((t[owner] + gaps[owner] * within / splits[owner], [t[-1]]))
+
+    # Arc length of each sub-interval by Gauss–Legendre quadrature of the speed |r'(t)|.
+    half = 0.5 * np.diff(nodes)
+    centre = 0.5 * (nodes[:-1] + nodes[1:])
+    quad_t = centre[:, None] + half[:, None] * _GL_NODES[None, :]
+    quad_speed = np.linalg.norm(first(quad_t.ravel()), axis=1).reshape(quad_t.shape)
+    piece_length = half * (quad_speed @ _GL_WEIGHTS)
+    s = np.concatenate(([0.0], np.cumsum(piece_length)))
+
+    velocity = first(nodes)
+    acceleration = second(nodes)
+    speed = np.linalg.norm(velocity, axis=1)
+    slowest = min(float(speed.min()), float(quad_speed.min()))
+    if slowest < _MIN_SPEED:
+        where = float(s[int(np.argmin(speed))])
+        raise PathError(
+            f"the fitted curve has a cusp near s = {where:.6g} m (|dr/dt| = {slowest:.3g}); "
+            "increase smoothing or check the points there"
+        )
+    theta = np.unwrap(np.arctan2(velocity[:, 1], velocity[:, 0]))
+    kappa = (velocity[:, 0] * acceleration[:, 1] - velocity[:, 1] * acceleration[:, 0]) / speed**3
+
+    slope = np.diff(kappa) / piece_length
+    c0 = np.diff(theta) / piece_length - 0.5 * slope * piece_length
+    h = piece_length
+    phase = np.maximum(np.abs(c0), np.abs(c0 + slope * h)) * h + np.abs(slope) * h * h
+    if phase.size and phase.max() > MAX_PIECE_PHASE:
+        worst = int(np.argmax(phase))
+        raise PathError(
+            f"the fitted curve turns too sharply near s = {s[worst]:.6g} m (curvature "
+            f"{kappa[worst]:.6g} 1/m); increase smoothing or check the points there"
+        )
+    start = origin + spline(0.0)
+    pieces = PieceTable.chain(
+        (float(start[0]), float(start[1])),
+        float(theta[0]),
+        piece_length,
+        c0,
+        slope,
+        start=s[:-1],
+    )
+    length = float(s[-1])
+    transitions = detect_transitions(
+        s, theta, threshold=float(transition_threshold), length=float(transition_length)
+    )
+    return FittedPoints(pieces=pieces, length=length, transitions=transitions)
+
+
+def detect_transitions(
+    s: np.ndarray, theta: np.ndarray, *, threshold: float, length: float
+) -> tuple[float, ...]:
+    """Abscissae where the curvature of a sampled heading profile changes abruptly.
+
+    Parameters
+    ----------
+    s : ndarray, shape (M,)
+        Increasing abscissae [m].
+    theta : ndarray, shape (M,)
+        Unwrapped heading at ``s`` [rad].
+    threshold : float
+        Smallest curvature change to report [1/m].
+    length : float
+        ℓ, the length within which the change must happen [m].
+
+    Returns
+    -------
+    tuple of float
+        Increasing abscissae [m].
+
+    Notes
+    -----
+    J(s) = (θ(s + ℓ) − 2θ(s) + θ(s − ℓ)) / ℓ is the mean curvature over [s, s + ℓ] minus the
+    mean curvature over [s − ℓ, s]. A curvature step of height Δ at s* makes |J| a tent of
+    height |Δ| and half-width ℓ centred on s*; a gradual ramp makes a plateau. A transition is
+    a local maximum of |J| of height >= ``threshold`` that exceeds |J| one ℓ before and after
+    by at least ``threshold / 2``, with peaks closer than ℓ merged, located to sub-grid
+    accuracy by a parabola through the three grid values around the maximum. Only s in
+    [ℓ, L − ℓ] are examined.
+    """
+    total = float(s[-1])
+    if total < 2.0 * length:
+        return ()
+    step = min(_TRANSITION_GRID, length / 10.0)
+    count = math.floor((total - 2.0 * length) / step) + 1
+    grid = length + step * np.arange(count)
+    jump = (
+        np.interp(grid + length, s, theta)
+        - 2.0 * np.interp(grid, s, theta)
+        + np.interp(grid - length, s, theta)
+    ) / length
+    size = np.abs(jump)
+    noise = _MAD_TO_STD * float(np.median(np.abs(jump - np.median(jump))))
+    threshold = max(threshold, NOISE_FACTOR * noise)
+    lag = max(1, round(length / step))
+    interior = np.arange(1, count - 1)
+    is_peak = (size[interior] >= size[interior - 1]) & (size[interior] > size[interior + 1])
+    candidates = interior[is_peak & (size[interior] >= threshold)]
+    peaks: list[int] = []
+    for peak in candidates[np.argsort(-size[candidates], kind="stable")]:
+        if all(abs(int(peak) - kept) >= lag for kept in peaks):
+            peaks.append(int(peak))
+    peaks.sort()
+    found = []
+    for peak in peaks:
+        before = size[peak - lag] if peak - lag >= 0 else 0.0
+        after = size[peak + lag] if peak + lag < count else 0.0
+        if size[peak] - max(before, after) < 0.5 * threshold:
+            continue
+        offset = 0.0
+        if 0 < peak < count - 1:
+            left, mid, right = size[peak - 1], size[peak], size[peak + 1]
+            curvature = left - 2.0 * mid + right
+            if curvature < 0.0:
+                offset = 0.5 * (left - right) / curvature
+        found.append(float(grid[peak] + offset * step))
+    return tuple(found)

@@ -1,0 +1,258 @@
+"""Figures of a comparison: implement traces with zooms, error along the path, box plots.
+
+Figures are built with matplotlib's object API (no pyplot, no global state, no ``show()``); the
+caller saves them.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
+
+from hitchtrack.experiments.compare import Comparison, RunRecord
+from hitchtrack.experiments.metrics import TRANSITION_WINDOW, transition_labels
+from hitchtrack.io.results import ordinal
+from hitchtrack.paths import Path
+from hitchtrack.simulation import SimResult
+
+__all__ = ["FigureHandle", "plot_comparison", "plot_run"]
+
+#: One colour per controller, stable across figures.
+CONTROLLER_COLOURS = {
+    "backstepping": "#d62728",
+    "predictive": "#1f77b4",
+    "lateral-servoing": "#ff7f0e",
+    "mpc": "#2ca02c",
+    "pure-pursuit": "#9467bd",
+    "stanley": "#8c564b",
+}
+_FALLBACK_COLOURS = ("#17becf", "#bcbd22", "#7f7f7f", "#e377c2")
+
+
+@dataclass(frozen=True)
+class FigureHandle:
+    """A figure and its named axes.
+
+    Attributes
+    ----------
+    figure : matplotlib.figure.Figure
+        The figure; save it with ``figure.savefig(file)``.
+    axes : dict of str to Axes
+        Its panels by role.
+    """
+
+    figure: Figure
+    axes: dict[str, Axes]
+
+    def save(self, file: str, *, dpi: int = 120) -> None:
+        """Write the figure to ``file`` (format from the extension)."""
+        self.figure.savefig(file, dpi=dpi, bbox_inches="tight")
+
+
+def colour_of(controller: str, index: int = 0) -> str:
+    """Colour of ``controller`` in every hitchtrack figure."""
+    return CONTROLLER_COLOURS.get(controller, _FALLBACK_COLOURS[index % len(_FALLBACK_COLOURS)])
+
+
+def _label(record: RunRecord) -> str:
+    return record.controller.replace("-", " ").capitalize()
+
+
+def _draw_path(ax: Axes, path: Path) -> None:
+    samples = path.sample(spacing=0.1)
+    ax.plot(samples.x, samples.y, "k--", linewidth=1.0, label="reference")
+    for where in path.transitions:
+        point = path.position(where)
+        ax.plot(point[0], point[1], "k|", markersize=6)
+
+
+def _worst_transitions(records: Sequence[RunRecord], count: int) -> list[int]:
+    """Indices of the ``count`` transitions with the largest peak error over ``records``."""
+    peaks = np.array([record.summary.transition_max for record in records], dtype=float)
+    if peaks.size == 0 or np.all(np.isnan(peaks)):
+        return []
+    worst = np.nan_to_num(np.nanmax(peaks, axis=0), nan=-np.inf)
+    order = [int(i) for i in np.argsort(-worst) if np.isfinite(worst[i])]
+    return sorted(order[:count])
+
+
+def _zoom(ax: Axes, path: Path, runs: Sequence[tuple[RunRecord, SimResult]], where: float,
+          title: str, half_width: float = 3.0) -> None:
+    """Draw the reference and the implement traces around the peak error near ``where``.
+
+    The window is centred on the midpoint between the transition at abscissa ``where`` [m]
+    (marked) and the largest error any run makes within ±10 m of it.
+    """
+    peak_s = where
+    peak = -1.0
+    for _, result in runs:
+        s = result.trace.implement_s
+        inside = np.abs(s - where) <= TRANSITION_WINDOW
+        if np.any(inside):
+            index = int(np.argmax(np.abs(result.trace.implement_error[inside])))
+            value = float(np.abs(result.trace.implement_error[inside][index]))
+            if value > peak:
+                peak, peak_s = value, float(s[inside][index])
+    centre = path.position(0.5 * (where + peak_s))
+    samples = path.sample(spacing=0.05)
+    ax.plot(samples.x, samples.y, "k--", linewidth=1.0)
+    for index, (record, result) in enumerate(runs):
+        ax.plot(result.trace.implement_x, result.trace.implement_y,
+                color=colour_of(record.controller, index), linewidth=1.3)
+    mark = path.position(where)
+    ax.plot(mark[0], mark[1], "k|", markersize=10)
+    ax.set_xlim(centre[0] - half_width, centre[0] + half_width)
+    ax.set_ylim(centre[1] - half_width, centre[1] + half_width)
+    ax.set_aspect("equal")
+    ax.tick_params(labelsize=7)
+    ax.set_title(title, fontsize=8)
+
+
+def plot_comparison(comparison: Comparison, *, title: str | None = None) -> FigureHandle:
+    """Plot a comparison: one column per mount, plus box plots of |error|.
+
+    Row 1 shows the reference path and each controller's implement trace; row 2 zooms on the
+    two transitions where the errors peak (6 m × 6 m windows); row 3 shows |implement error|
+    along the path with the transitions marked; row 4 holds box plots (median, quartiles,
+    1.5 IQR whiskers) of |error| for every run.
+
+    Parameters
+    ----------
+    comparison : Comparison
+        Result of :func:`hitchtrack.experiments.compare`.
+    title : str, optional
+        Figure title.
+
+    Returns
+    -------
+    FigureHandle
+        The figure and its axes (``"path:<mount>"``, ``"zoom:<mount>:<transition>"``,
+        ``"error:<mount>"``, ``"box"``).
+    """
+    path = comparison.path
+    mounts = list(dict.fromkeys(record.mount for record in comparison.records))
+    columns = max(1, len(mounts))
+    figure = Figure(figsize=(4.4 * columns, 15.0), layout="constrained")
+    grid = figure.add_gridspec(4, columns, height_ratios=(1.35, 0.65, 0.7, 0.8))
+    axes: dict[str, Axes] = {}
+    names = transition_labels(path)
+    for column, mount_name in enumerate(mounts):
+        runs = [(record, result) for record, result in zip(comparison.records, comparison.results)
+                if record.mount == mount_name]
+        ax = figure.add_subplot(grid[0, column])
+        _draw_path(ax, path)
+        for index, (record, result) in enumerate(runs):
+            ax.plot(result.trace.implement_x, result.trace.implement_y,
+                    color=colour_of(record.controller, index), linewidth=1.0,
+                    label=_label(record))
+        ax.set_aspect("equal")
+        ax.set_title(f"{mount_name}  (I_s={runs[0][0].implement_forward:g} m, "
+                     f"I_y={runs[0][0].implement_left:g} m)", fontsize=10)
+        ax.set_xlabel("x [m]")
+        ax.set_ylabel("y [m]")
+        if column == 0:
+            ax.legend(loc="upper left", fontsize=8)
+        axes[f"path:{mount_name}"] = ax
+
+        zooms = grid[1, column].subgridspec(1, 2)
+        for slot, transition in enumerate(_worst_transitions([r for r, _ in runs], 2)):
+            zoom_ax = figure.add_subplot(zooms[0, slot])
+            _zoom(zoom_ax, path, runs, path.transitions[transition],
+                  f"{ordinal(transition + 1)} t.p. {names[transition]}")
+            axes[f"zoom:{mount_name}:{transition + 1}"] = zoom_ax
+
+        err_ax = figure.add_subplot(grid[2, column])
+        for index, (record, result) in enumerate(runs):
+            err_ax.plot(result.trace.implement_s, np.abs(result.trace.implement_error),
+                        color=colour_of(record.controller, index), linewidth=1.0,
+                        label=_label(record))
+        for where in path.transitions:
+            err_ax.axvline(where, color="0.6", linewidth=0.8, linestyle=":")
+        err_ax.set_xlim(0.0, path.length)
+        err_ax.set_xlabel("implement abscissa s [m]")
+        err_ax.set_ylabel("|implement error| [m]")
+        err_ax.grid(True, alpha=0.3)
+        axes[f"error:{mount_name}"] = err_ax
+
+    box_ax = figure.add_subplot(grid[3, :])
+    data = []
+    labels = []
+    colours = []
+    for index, (record, result) in enumerate(zip(comparison.records, comparison.results)):
+        inside = (result.trace.implement_s >= 0.0) & (result.trace.implement_s <= path.length)
+        data.append(np.abs(result.trace.implement_error[inside]))
+        labels.append(f"{record.mount}\n{_label(record)}")
+        colours.append(colour_of(record.controller, index))
+    boxes = box_ax.boxplot(data, showfliers=False, patch_artist=True)
+    box_ax.set_xticks(range(1, len(labels) + 1), labels, fontsize=8)
+    for patch, colour in zip(boxes["boxes"], colours):
+        patch.set_facecolor(colour)
+        patch.set_alpha(0.45)
+    box_ax.set_ylabel("|implement error| [m]")
+    box_ax.grid(True, axis="y", alpha=0.3)
+    axes["box"] = box_ax
+    if title:
+        figure.suptitle(title)
+    return FigureHandle(figure=figure, axes=axes)
+
+
+def plot_run(path: Path, record: RunRecord, result: SimResult) -> FigureHandle:
+    """Plot one run: the implement trace on the path, |error| along it, and the steering.
+
+    Parameters
+    ----------
+    path : Path
+        The reference path.
+    record : RunRecord
+        Summary of the run (for labels).
+    result : SimResult
+        The traces.
+
+    Returns
+    -------
+    FigureHandle
+        Axes ``"path"``, ``"error"``, ``"steering"``.
+    """
+    figure = Figure(figsize=(11, 8), layout="constrained")
+    grid = figure.add_gridspec(2, 2, width_ratios=(1.2, 1.0))
+    path_ax = figure.add_subplot(grid[:, 0])
+    _draw_path(path_ax, path)
+    colour = colour_of(record.controller)
+    path_ax.plot(result.trace.rear_x, result.trace.rear_y, color="0.5", linewidth=0.8,
+                 label="rear-axle centre O")
+    path_ax.plot(result.trace.implement_x, result.trace.implement_y, color=colour,
+                 linewidth=1.2, label="implement point I")
+    path_ax.set_aspect("equal")
+    path_ax.set_xlabel("x [m]")
+    path_ax.set_ylabel("y [m]")
+    path_ax.legend(loc="best", fontsize=8)
+    path_ax.set_title(f"{_label(record)}, mount {record.mount}, {record.speed:g} m/s "
+                      f"({result.status})")
+    err_ax = figure.add_subplot(grid[0, 1])
+    err_ax.plot(result.trace.implement_s, result.trace.implement_error, color=colour,
+                linewidth=1.0, label="true e_I")
+    estimate = result.control.implement_error_estimate
+    if np.any(np.isfinite(estimate)):
+        err_ax.plot(result.control.rear_s + record.implement_forward, estimate, color="0.4",
+                    linewidth=0.8, linestyle="--", label="controller's e_I (eq. RelationEcart)")
+    for where in path.transitions:
+        err_ax.axvline(where, color="0.6", linewidth=0.8, linestyle=":")
+    err_ax.set_xlabel("s [m]")
+    err_ax.set_ylabel("implement error [m]")
+    err_ax.grid(True, alpha=0.3)
+    err_ax.legend(fontsize=8)
+    steer_ax = figure.add_subplot(grid[1, 1])
+    steer_ax.plot(result.control.time, result.control.steering_command, color="0.4",
+                  linewidth=0.8, label="command")
+    steer_ax.plot(result.trace.time, result.trace.steering, color=colour, linewidth=1.0,
+                  label="actual")
+    steer_ax.set_xlabel("t [s]")
+    steer_ax.set_ylabel("steering [rad]")
+    steer_ax.grid(True, alpha=0.3)
+    steer_ax.legend(fontsize=8)
+    return FigureHandle(figure=figure, axes={"path": path_ax, "error": err_ax,
+                                             "steering": steer_ax})

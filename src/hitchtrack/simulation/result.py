@@ -1,0 +1,134 @@
+"""The result of one closed-loop run: fixed-shape arrays with named fields."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+
+import numpy as np
+
+__all__ = ["STATUSES", "ControlTrace", "PlantTrace", "SimResult"]
+
+#: How a run ended: the implement reached the path end, its error exceeded the scenario's
+#: divergence threshold, or the time limit passed first.
+STATUSES = ("completed", "diverged", "timeout")
+
+
+@dataclass(frozen=True)
+class PlantTrace:
+    """Ground truth sampled at every plant step (arrays of equal length N).
+
+    Attributes
+    ----------
+    time : ndarray
+        [s].
+    rear_x, rear_y : ndarray
+        World position of the rear-axle centre O [m].
+    heading : ndarray
+        ψ [rad].
+    implement_x, implement_y : ndarray
+        World position of the implement point I [m].
+    implement_s : ndarray
+        Abscissa of I's closest path point [m].
+    implement_error : ndarray
+        True implement error: signed distance from I to its closest path point, + left [m].
+    steering : ndarray
+        Actual wheel angle δ [rad].
+    sideslip_rear, sideslip_front : ndarray
+        True β_R, β_F of the plant [rad].
+    """
+
+    time: np.ndarray
+    rear_x: np.ndarray
+    rear_y: np.ndarray
+    heading: np.ndarray
+    implement_x: np.ndarray
+    implement_y: np.ndarray
+    implement_s: np.ndarray
+    implement_error: np.ndarray
+    steering: np.ndarray
+    sideslip_rear: np.ndarray
+    sideslip_front: np.ndarray
+
+
+@dataclass(frozen=True)
+class ControlTrace:
+    """What the controller saw and did, at every controller tick (arrays of equal length M).
+
+    Attributes
+    ----------
+    time : ndarray
+        [s].
+    rear_s : ndarray
+        Measured abscissa of O [m].
+    lateral_error, heading_error : ndarray
+        Measured y [m] and ψ̃ [rad].
+    curvature, curvature_ahead : ndarray
+        c(s_R) and c(s_R + preview) given to the controller [1/m].
+    sideslip_rear, sideslip_front : ndarray
+        Sideslip estimates given to the controller [rad].
+    steering_command : ndarray
+        Commanded steering angle [rad].
+    saturated : ndarray of bool
+        Whether the command was clipped.
+    implement_error_estimate : ndarray
+        The controller's own e_I (eq. RelationEcart), NaN when the controller reports none [m].
+    desired_heading_error : ndarray
+        ψ̃_d, NaN when the controller reports none [rad].
+    step_seconds : ndarray
+        Wall-clock time of each ``controller.step`` call [s].
+    """
+
+    time: np.ndarray
+    rear_s: np.ndarray
+    lateral_error: np.ndarray
+    heading_error: np.ndarray
+    curvature: np.ndarray
+    curvature_ahead: np.ndarray
+    sideslip_rear: np.ndarray
+    sideslip_front: np.ndarray
+    steering_command: np.ndarray
+    saturated: np.ndarray
+    implement_error_estimate: np.ndarray
+    desired_heading_error: np.ndarray
+    step_seconds: np.ndarray
+
+
+@dataclass(frozen=True)
+class SimResult:
+    """One closed-loop run.
+
+    Attributes
+    ----------
+    trace : PlantTrace
+        Ground truth at the plant rate.
+    control : ControlTrace
+        Controller inputs and outputs at the controller rate.
+    status : str
+        One of :data:`STATUSES`.
+    controller : str
+        Name of the controller class.
+    sideslip_source : str
+        Name of the sideslip source (``"none"``, ``"oracle"``, ``"observer"``, …).
+    wall_seconds : float
+        Wall-clock duration of the run [s].
+    """
+
+    trace: PlantTrace
+    control: ControlTrace
+    status: str
+    controller: str
+    sideslip_source: str
+    wall_seconds: float
+
+    @property
+    def completed(self) -> bool:
+        """Whether the implement reached the end of the path."""
+        return self.status == "completed"
+
+    def to_arrays(self) -> dict[str, np.ndarray]:
+        """All traces as a flat ``{"trace.<field>" | "control.<field>": array}`` mapping."""
+        arrays: dict[str, np.ndarray] = {}
+        for prefix, part in (("trace", self.trace), ("control", self.control)):
+            for item in fields(part):
+                arrays[f"{prefix}.{item.name}"] = getattr(part, item.name)
+        return arrays

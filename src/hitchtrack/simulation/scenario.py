@@ -1,0 +1,150 @@
+"""A simulation scenario: the path, the implement, the robot, the ground and the clock."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from hitchtrack._validation import require_range
+from hitchtrack.models import DynamicBicycle, KinematicBicycle, Plant
+from hitchtrack.params import (
+    ALPO,
+    FIRST_ORDER_1S,
+    WET_SOIL,
+    ImplementPoint,
+    SteeringActuatorParams,
+    TerrainParams,
+    VehicleParams,
+)
+from hitchtrack.paths import Path
+from hitchtrack.simulation.sensors import PoseSensor
+
+__all__ = ["PLANTS", "Scenario"]
+
+#: Plant models a scenario can use: ``"dynamic"`` (single track, linear tyres, the paper's
+#: simulator) or ``"kinematic"`` (no tyre slip; for closed-form checks).
+PLANTS = ("dynamic", "kinematic")
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """Everything a closed-loop run needs besides the controller and the sideslip source.
+
+    Parameters
+    ----------
+    path : Path
+        Reference path for the implement point.
+    implement : ImplementPoint
+        The controlled point I.
+    speed : float
+        Constant forward speed [m/s], in (0, 10].
+    vehicle : VehicleParams
+        Robot geometry and inertia.
+    terrain : TerrainParams
+        Tyre cornering stiffness (used by the dynamic plant).
+    actuator : SteeringActuatorParams
+        Steering lag, saturation, rate limit.
+    plant : {"dynamic", "kinematic"}
+        Plant model, see :data:`PLANTS`.
+    dt : float
+        Plant integration step [s], in (0, 0.01] (100 Hz or finer). The step is split further
+        when the tyre dynamics are stiff (low speed).
+    control_period : float
+        Controller period [s]; an integer multiple of ``dt`` (otherwise ``ValueError``).
+    sensor : PoseSensor
+        Measurement of the rear-axle pose (perfect by default).
+    seed : int
+        Seed of the sensor noise.
+    start : float
+        Abscissa where the implement point starts, on the path and aligned with it [m].
+    divergence_threshold : float
+        The run stops as ``"diverged"`` once the true implement error exceeds this [m].
+    time_limit : float or None
+        The run stops as ``"timeout"`` after this time [s]; ``None`` means three times the time
+        the path takes at ``speed`` plus 30 s.
+    """
+
+    path: Path
+    implement: ImplementPoint
+    speed: float = 1.0
+    vehicle: VehicleParams = ALPO
+    terrain: TerrainParams = WET_SOIL
+    actuator: SteeringActuatorParams = FIRST_ORDER_1S
+    plant: str = "dynamic"
+    dt: float = 0.01
+    control_period: float = 0.1
+    sensor: PoseSensor = field(default_factory=PoseSensor)
+    seed: int = 0
+    start: float = 0.0
+    divergence_threshold: float = 5.0
+    time_limit: float | None = None
+
+    def __post_init__(self) -> None:
+        owner = type(self).__name__
+        if not isinstance(self.path, Path):
+            raise TypeError(f"{owner}.path must be a hitchtrack.paths.Path, got {self.path!r}")
+        if not isinstance(self.implement, ImplementPoint):
+            raise TypeError(f"{owner}.implement must be an ImplementPoint, got {self.implement!r}")
+        require_range(owner, "speed", self.speed, low=0.0, high=10.0, low_inclusive=False,
+                      unit="m/s")
+        if self.plant not in PLANTS:
+            raise ValueError(f"{owner}.plant must be one of {PLANTS}, got {self.plant!r}")
+        require_range(owner, "dt", self.dt, low=0.0, high=0.01, low_inclusive=False, unit="s")
+        require_range(owner, "control_period", self.control_period, low=self.dt, high=10.0,
+                      unit="s")
+        ratio = self.control_period / self.dt
+        if abs(ratio - round(ratio)) > 1e-9 * max(1.0, ratio):
+            raise ValueError(
+                f"{owner}.control_period ({self.control_period} s) must be an integer multiple "
+                f"of dt ({self.dt} s); the ratio is {ratio:.6g}"
+            )
+        require_range(owner, "start", self.start, low=0.0, high=self.path.length, unit="m")
+        require_range(owner, "divergence_threshold", self.divergence_threshold, low=0.0,
+                      low_inclusive=False, unit="m")
+        if self.time_limit is not None:
+            require_range(owner, "time_limit", self.time_limit, low=0.0, low_inclusive=False,
+                          unit="s")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int):
+            raise TypeError(f"{owner}.seed must be an int, got {self.seed!r}")
+        self._check_feasible()
+
+    def _check_feasible(self) -> None:
+        curvature = self.path.max_abs_curvature
+        limit = self.vehicle.max_curvature
+        if curvature > limit:
+            raise ValueError(
+                f"the path's sharpest curvature {curvature:.4g} 1/m (radius "
+                f"{1.0 / curvature:.3g} m) is sharper than the robot can steer: max "
+                f"{limit:.4g} 1/m (radius {1.0 / limit:.3g} m, steering "
+                f"{self.vehicle.max_steering:.3g} rad, wheelbase {self.vehicle.wheelbase} m)"
+            )
+        if curvature * self.implement.lever_arm >= 1.0:
+            raise ValueError(
+                "hypothesis H5 violated: the implement lever arm "
+                f"{self.implement.lever_arm:.3g} m is not shorter than the path's smallest "
+                f"radius of curvature {1.0 / curvature:.3g} m"
+            )
+
+    @property
+    def control_ratio(self) -> int:
+        """Plant steps per controller tick."""
+        return round(self.control_period / self.dt)
+
+    @property
+    def duration_limit(self) -> float:
+        """Time after which the run is stopped as ``"timeout"`` [s]."""
+        if self.time_limit is not None:
+            return self.time_limit
+        return 3.0 * (self.path.length - self.start) / self.speed + 30.0
+
+    def build_plant(self) -> Plant:
+        """Return the plant model of this scenario."""
+        if self.plant == "kinematic":
+            return KinematicBicycle(speed=self.speed, vehicle=self.vehicle,
+                                    actuator=self.actuator)
+        return DynamicBicycle(speed=self.speed, vehicle=self.vehicle, terrain=self.terrain,
+                              actuator=self.actuator)
+
+    def substeps(self, plant: Plant) -> int:
+        """Number of integration sub-steps per plant step ``dt`` (≥ 1)."""
+        return max(1, math.ceil(self.dt / plant.stable_step() - 1e-12))

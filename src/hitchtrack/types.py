@@ -1,0 +1,96 @@
+"""What a controller is given (:class:`Observation`) and what it returns (:class:`Command`)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields
+
+__all__ = ["Command", "Observation"]
+
+
+@dataclass(frozen=True, slots=True)
+class Observation:
+    """What the robot measures at one controller tick, in the path's Frenet frame.
+
+    Parameters
+    ----------
+    lateral_error : float
+        y, signed lateral deviation of the rear-axle centre O from the path [m], + left.
+    heading_error : float
+        ψ̃, robot heading minus path tangent at O's matched point [rad].
+    curvature : float
+        c(s_R), path curvature at O's matched point [1/m], + left turn.
+    speed : float
+        v, forward speed of O [m/s].
+    steering : float
+        δ, measured front steering angle [rad], + left.
+    curvature_ahead : float or None
+        Path curvature at ``preview_distance`` ahead of O's matched point, where the controller's
+        ``preview_distance`` attribute says [1/m]. ``None`` means "same as ``curvature``".
+    sideslip_rear : float
+        β_R estimate [rad]; 0 when no observer runs.
+    sideslip_front : float
+        β_F estimate [rad]; 0 when no observer runs.
+    yaw_rate : float or None
+        Gyroscope yaw rate ψ̇ [rad/s], if the robot has one.
+    """
+
+    lateral_error: float
+    heading_error: float
+    curvature: float
+    speed: float
+    steering: float
+    curvature_ahead: float | None = None
+    sideslip_rear: float = 0.0
+    sideslip_front: float = 0.0
+    yaw_rate: float | None = None
+
+    def validate(self) -> None:
+        """Raise ``ValueError`` naming the first field that is not a finite number."""
+        try:
+            finite = (
+                math.isfinite(self.lateral_error)
+                and math.isfinite(self.heading_error)
+                and math.isfinite(self.curvature)
+                and math.isfinite(self.speed)
+                and math.isfinite(self.steering)
+                and math.isfinite(self.sideslip_rear)
+                and math.isfinite(self.sideslip_front)
+                and (self.curvature_ahead is None or math.isfinite(self.curvature_ahead))
+                and (self.yaw_rate is None or math.isfinite(self.yaw_rate))
+            )
+        except TypeError:
+            finite = False
+        if finite:
+            return
+        for item in fields(self):
+            value = getattr(self, item.name)
+            if value is None and item.name in ("curvature_ahead", "yaw_rate"):
+                continue
+            if not isinstance(value, (int, float)) or not math.isfinite(value):
+                raise ValueError(f"Observation.{item.name} must be a finite number, got {value!r}")
+
+    @property
+    def ahead(self) -> float:
+        """Curvature at the preview distance, falling back to the current one [1/m]."""
+        return self.curvature if self.curvature_ahead is None else self.curvature_ahead
+
+
+@dataclass(frozen=True, slots=True)
+class Command:
+    """A controller's output for one tick.
+
+    Parameters
+    ----------
+    steering : float
+        Front steering angle to command [rad], already within the actuator's range. Never NaN.
+    saturated : bool
+        Whether the law asked for more than the range and was clipped.
+    info : dict[str, float]
+        Diagnostics of the law (e.g. ``implement_error`` [m], ``desired_heading_error`` [rad]),
+        for logs and plots; never needed to drive the robot.
+    """
+
+    steering: float
+    saturated: bool = False
+    info: dict[str, float] = field(default_factory=dict)

@@ -1,0 +1,17 @@
+"""Shared fixtures and named tolerances for the hitchtrack test suite."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+#: Tolerance for exact identities (closed-form against closed-form) [m or rad].
+EXACT = 1e-9
+#: Tolerance for results that depend on a discretisation (integration step, sampling) [m or rad].
+DISCRETE = 1e-3
+
+
+@pytest.fixture
+def rng() -> np.random.Generator:
+    """A seeded random generator, so that every test run sees the same numbers."""
+    return np.random.default_rng(20261214)
