@@ -364,25 +364,46 @@ def check_path(path: Any, *, n_samples: int = 200, seed: int = 0, atol: float = 
     _path_extensions(path, atol)
 
 
+def _straight_stretch(path: Any, before: float, after: float) -> float | None:
+    """Abscissa [m] on ``path`` with zero curvature from ``before`` behind to ``after`` ahead."""
+    for span in path.segments:
+        if span.kind == "straight" and span.end - span.start >= before + after:
+            return float(span.start + before)
+    return None
+
+
 def _random_observations(controller: Any, count: int, seed: int) -> list[Observation]:
-    """Finite observations over the ranges a robot can meet, H5 respected."""
+    """Finite observations over the ranges a robot can meet, H5 respected.
+
+    For a controller with a ``path`` attribute the curvatures and ``arc_length`` are those of
+    its path, so that the observation is consistent with the geometry it reads.
+    """
     rng = np.random.default_rng(seed)
     lever = float(np.hypot(controller.implement.forward, controller.implement.left))
     max_curvature = min(controller.vehicle.max_curvature, 0.95 / lever if lever > 0 else 1.0)
+    path = getattr(controller, "path", None)
     observations = []
     for _ in range(count):
-        curvature = float(rng.uniform(-max_curvature, max_curvature))
+        if path is not None:
+            arc_length = float(rng.uniform(0.0, path.length))
+            curvature = float(path.curvature_at(arc_length))
+            ahead = float(path.curvature_at(arc_length + controller.preview_distance))
+        else:
+            arc_length = None
+            curvature = float(rng.uniform(-max_curvature, max_curvature))
+            ahead = float(rng.uniform(-max_curvature, max_curvature))
         observations.append(Observation(
             lateral_error=float(rng.choice([rng.normal(0.0, 0.5), rng.uniform(-5.0, 5.0)])),
             heading_error=float(rng.uniform(-1.2, 1.2)),
             curvature=curvature,
-            curvature_ahead=float(rng.uniform(-max_curvature, max_curvature)),
+            curvature_ahead=ahead,
             speed=float(rng.uniform(0.1, 3.0)),
             steering=float(rng.uniform(-controller.vehicle.max_steering,
                                        controller.vehicle.max_steering)),
             sideslip_rear=float(rng.normal(0.0, 0.05)),
             sideslip_front=float(rng.normal(0.0, 0.05)),
             yaw_rate=float(rng.normal(0.0, 0.3)),
+            arc_length=arc_length,
         ))
     return observations
 
@@ -397,7 +418,9 @@ def check_controller(controller: Any, *, samples: int = 200, seed: int = 0,
     * it has ``preview_distance`` (finite, ≥ 0), ``implement``, ``vehicle``, ``reset()`` and
       ``step(observation)`` returning a :class:`~hitchtrack.types.Command`;
     * with the implement exactly on a straight path and the robot aligned (y = −I_y, ψ̃ = 0,
-      c = 0, δ = 0, no slip) it commands straight wheels (|δ| ≤ ``atol``);
+      c = 0, δ = 0, no slip) it commands straight wheels (|δ| ≤ ``atol``). A controller with a
+      ``path`` attribute (it reads the geometry itself) is checked on the first straight
+      segment of its path long enough for its look-ahead;
     * every command for random finite observations is finite and within ±``max_steering``;
     * after ``reset()`` the same observations give the same commands;
     * a non-finite observation raises ``ValueError``.
@@ -426,10 +449,17 @@ def check_controller(controller: Any, *, samples: int = 200, seed: int = 0,
         f"{name}.preview_distance must be a finite length >= 0 m, got {preview!r}")
     limit = controller.vehicle.max_steering
 
+    path = getattr(controller, "path", None)
+    arc_length = None
+    if path is not None:
+        reach = abs(controller.implement.forward) + controller.vehicle.wheelbase
+        arc_length = _straight_stretch(path, reach + 1.0, reach + preview + 10.0)
+        assert arc_length is not None, (
+            f"{name}: its path has no straight segment long enough to check straight driving")
     controller.reset()
     on_path = Observation(lateral_error=-controller.implement.left, heading_error=0.0,
                           curvature=0.0, curvature_ahead=0.0, speed=1.0, steering=0.0,
-                          yaw_rate=0.0)
+                          yaw_rate=0.0, arc_length=arc_length)
     command = controller.step(on_path)
     assert isinstance(command, Command), f"{name}.step must return a Command, got {command!r}"
     assert abs(command.steering) <= atol, (

@@ -33,6 +33,9 @@ class Observation:
         β_F estimate [rad]; 0 when no observer runs.
     yaw_rate : float or None
         Gyroscope yaw rate ψ̇ [rad/s], if the robot has one.
+    arc_length : float or None
+        s_R, abscissa of O's matched path point [m]. Controllers that read the path geometry
+        themselves (pure pursuit, Stanley, MPC) need it; the Frenet laws do not.
     """
 
     lateral_error: float
@@ -44,6 +47,7 @@ class Observation:
     sideslip_rear: float = 0.0
     sideslip_front: float = 0.0
     yaw_rate: float | None = None
+    arc_length: float | None = None
 
     def validate(self) -> None:
         """Raise ``ValueError`` naming the first field that is not a finite number."""
@@ -58,6 +62,7 @@ class Observation:
                 and math.isfinite(self.sideslip_front)
                 and (self.curvature_ahead is None or math.isfinite(self.curvature_ahead))
                 and (self.yaw_rate is None or math.isfinite(self.yaw_rate))
+                and (self.arc_length is None or math.isfinite(self.arc_length))
             )
         except TypeError:
             finite = False
@@ -65,7 +70,7 @@ class Observation:
             return
         for item in fields(self):
             value = getattr(self, item.name)
-            if value is None and item.name in ("curvature_ahead", "yaw_rate"):
+            if value is None and item.name in ("curvature_ahead", "yaw_rate", "arc_length"):
                 continue
             if not isinstance(value, (int, float)) or not math.isfinite(value):
                 raise ValueError(f"Observation.{item.name} must be a finite number, got {value!r}")

@@ -154,7 +154,8 @@ def run_case(
         The summary row and the full traces.
     """
     scenario = Scenario(path=path, implement=implement, speed=speed, **(scenario_options or {}))
-    built = make_controller(controller, implement, vehicle=scenario.vehicle, params=params)
+    built = make_controller(controller, implement, vehicle=scenario.vehicle, params=params,
+                            path=path)
     result = simulate(scenario, built, sideslip=sideslip if sideslip is not None else NoSideslip())
     chosen = getattr(built, "params", None)
     record = RunRecord(

@@ -15,6 +15,7 @@ from hitchtrack.controllers import (
     PredictiveParams,
 )
 from hitchtrack.params import ALPO, ImplementPoint, VehicleParams
+from hitchtrack.paths import Path
 
 __all__ = ["CONTROLLERS", "CONTROLLER_LABELS", "make_controller", "paper_params"]
 
@@ -51,20 +52,24 @@ def paper_params(name: str, implement: ImplementPoint) -> Any:
     raise ValueError(f"unknown controller {name!r}; choose one of {sorted(CONTROLLERS)}")
 
 
-def _backstepping(params: Any, implement: ImplementPoint, vehicle: VehicleParams) -> Controller:
+def _backstepping(params: Any, implement: ImplementPoint, vehicle: VehicleParams,
+                  path: Path | None) -> Controller:
     if not isinstance(params, BacksteppingParams):
         raise TypeError(f"backstepping needs BacksteppingParams, got {type(params).__name__}")
     return Backstepping(params, implement=implement, vehicle=vehicle)
 
 
-def _predictive(params: Any, implement: ImplementPoint, vehicle: VehicleParams) -> Controller:
+def _predictive(params: Any, implement: ImplementPoint, vehicle: VehicleParams,
+                path: Path | None) -> Controller:
     if not isinstance(params, PredictiveParams):
         raise TypeError(f"predictive needs PredictiveParams, got {type(params).__name__}")
     return Predictive(params, implement=implement, vehicle=vehicle)
 
 
-#: name → factory(params, implement, vehicle).
-CONTROLLERS: dict[str, Callable[[Any, ImplementPoint, VehicleParams], Controller]] = {
+#: name → factory(params, implement, vehicle, path). Path-aware controllers (pure pursuit,
+#: Stanley, MPC) need the path; the Frenet laws ignore it.
+Factory = Callable[[Any, ImplementPoint, VehicleParams, "Path | None"], Controller]
+CONTROLLERS: dict[str, Factory] = {
     "backstepping": _backstepping,
     "predictive": _predictive,
 }
@@ -76,6 +81,7 @@ def make_controller(
     *,
     vehicle: VehicleParams = ALPO,
     params: Any = None,
+    path: Path | None = None,
 ) -> Controller:
     """Build controller ``name`` for ``implement``, with the paper's parameters unless given.
 
@@ -89,6 +95,8 @@ def make_controller(
         The robot.
     params : optional
         The controller's parameter dataclass; :func:`paper_params` when omitted.
+    path : Path, optional
+        The reference path, for controllers that read its geometry themselves.
 
     Returns
     -------
@@ -102,4 +110,4 @@ def make_controller(
             f"unknown controller {name!r}; choose one of {sorted(CONTROLLERS)}"
         ) from None
     chosen = params if params is not None else paper_params(name, implement)
-    return factory(chosen, implement, vehicle)
+    return factory(chosen, implement, vehicle, path)

@@ -174,6 +174,7 @@ def simulate(
                 steering=plant.steering(x),
                 curvature_ahead=curvature_ahead,
                 yaw_rate=plant.yaw_rate(x),
+                arc_length=float(rear.s),
             )
             estimate_rear, estimate_front = estimator.update(
                 raw, control_period, (beta_rear, beta_front)
@@ -188,6 +189,7 @@ def simulate(
                 sideslip_rear=estimate_rear,
                 sideslip_front=estimate_front,
                 yaw_rate=raw.yaw_rate,
+                arc_length=raw.arc_length,
             )
             tick = wallclock.perf_counter()
             command = controller.step(observation)
