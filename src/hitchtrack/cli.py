@@ -20,7 +20,10 @@ def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``hitchtrack`` command."""
     from hitchtrack import __version__
     from hitchtrack.experiments.compare import MOUNT_NAMES
-    from hitchtrack.experiments.registry import CONTROLLERS
+    from hitchtrack.experiments.registry import CONTROLLERS, PARAMETER_SETS
+    from hitchtrack.experiments.studies import STUDIES
+    from hitchtrack.observers import SIDESLIP_SOURCES
+    from hitchtrack.params import TERRAINS
 
     parser = argparse.ArgumentParser(
         prog="hitchtrack",
@@ -45,6 +48,20 @@ def build_parser() -> argparse.ArgumentParser:
                          help="mounts to run (default: all four)")
     compare.add_argument("--no-figure", action="store_true", help="skip the figure")
     compare.add_argument("--quiet", action="store_true", help="no progress bar")
+    compare.add_argument(
+        "--study", choices=sorted(STUDIES),
+        help="run one of the paper's studies instead: " + "; ".join(
+            f"{name}: {spec.description}" for name, spec in STUDIES.items()))
+    compare.add_argument("--observer", choices=SIDESLIP_SOURCES,
+                         help="with --study: sideslip source of the cases that use one "
+                         "(default: observer)")
+    compare.add_argument("--terrain", choices=sorted(TERRAINS),
+                         help="with --study: terrain preset (default: the study's)")
+    compare.add_argument("--params", choices=PARAMETER_SETS, default="field",
+                         help="with --study: the paper's experimental Tables (field, default) or "
+                         "hitchtrack's simulation-tuned values")
+    compare.add_argument("--workers", type=int, default=None,
+                         help="worker processes for --study (default: all CPUs)")
 
     simulate = commands.add_parser(
         "simulate",
@@ -89,7 +106,42 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 130
 
 
+def _study(options: argparse.Namespace) -> int:
+    from hitchtrack.experiments.parallel import default_workers
+    from hitchtrack.experiments.studies import run_study
+    from hitchtrack.io.results import format_study_table, write_json_atomic
+
+    started = time.perf_counter()
+    study = run_study(options.study, observer=options.observer, terrain_name=options.terrain,
+                      parameter_set=options.params,
+                      workers=options.workers or default_workers(),
+                      progress=not options.quiet and sys.stderr.isatty())
+    elapsed = time.perf_counter() - started
+    table = format_study_table(study)
+    print(table)
+    os.makedirs(options.out, exist_ok=True)
+    stem = os.path.join(options.out, f"study_{options.study}")
+    with open(stem + "_table.txt", "w", encoding="utf-8") as stream:
+        stream.write(table + "\n")
+    written = [stem + "_table.txt"]
+    if not options.no_figure:
+        from hitchtrack.plots import plot_comparison
+
+        plot_comparison(study, title=table.splitlines()[0]).save(stem + ".png")
+        written.append(stem + ".png")
+    if options.json:
+        write_json_atomic(study.to_json(), options.json)
+        written.append(options.json)
+    print(f"\n{len(study.records)} runs in {elapsed:.1f} s; wrote " + ", ".join(written))
+    return 0
+
+
 def _compare(options: argparse.Namespace) -> int:
+    if options.study:
+        return _study(options)
+    for flag in ("observer", "terrain"):
+        if getattr(options, flag):
+            raise ValueError(f"--{flag} applies to --study runs only")
     from hitchtrack.experiments.compare import compare
     from hitchtrack.io.results import format_comparison_table, write_json_atomic
 

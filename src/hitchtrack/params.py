@@ -20,13 +20,19 @@ __all__ = [
     "ALPO",
     "FIRST_ORDER_1S",
     "MOUNTS",
+    "NO_TOOL",
+    "TERRAINS",
+    "TOOLS",
     "WET_SOIL",
     "ImplementPoint",
     "SteeringActuatorParams",
     "TerrainParams",
+    "ToolParams",
     "VehicleParams",
     "from_mapping",
     "mount",
+    "terrain",
+    "tool",
 ]
 
 
@@ -150,7 +156,7 @@ FIRST_ORDER_1S = SteeringActuatorParams()
 
 @dataclass(frozen=True)
 class TerrainParams:
-    """Ground the robot drives on, as seen by linear tyres.
+    """Ground the robot drives on: tyre grip (linear tyres) and slope.
 
     Parameters
     ----------
@@ -160,35 +166,140 @@ class TerrainParams:
         Cornering stiffness of the rear axle [N/rad], > 0.
     name : str
         A label for tables and plots.
+    slope : float
+        Inclination of the field plane [rad], in [0, 0.35] (0.35 rad ≈ 20°). Gravity then pulls
+        the robot with m g sin(slope) towards ``downhill_direction``; its lateral component is a
+        side force on the robot (a bank angle when the slope is across the row).
+    downhill_direction : float
+        World azimuth of the steepest descent [rad], counter-clockwise from the x axis. The
+        default −π/2 (towards −y) is a bank to the right of a robot driving along +x.
     """
 
     cornering_stiffness_front: float = 7500.0
     cornering_stiffness_rear: float = 7500.0
     name: str = "wet-soil"
+    slope: float = 0.0
+    downhill_direction: float = -math.pi / 2
 
     def __post_init__(self) -> None:
         owner = type(self).__name__
-        require_range(
-            owner,
-            "cornering_stiffness_front",
-            self.cornering_stiffness_front,
-            low=0.0,
-            low_inclusive=False,
-            unit="N/rad",
-        )
-        require_range(
-            owner,
-            "cornering_stiffness_rear",
-            self.cornering_stiffness_rear,
-            low=0.0,
-            low_inclusive=False,
-            unit="N/rad",
-        )
+        for name in ("cornering_stiffness_front", "cornering_stiffness_rear"):
+            require_range(owner, name, getattr(self, name), low=0.0, low_inclusive=False,
+                          unit="N/rad")
+        require_range(owner, "slope", self.slope, low=0.0, high=0.35, unit="rad")
+        require_range(owner, "downhill_direction", self.downhill_direction, low=-2 * math.pi,
+                      high=2 * math.pi, unit="rad")
 
 
 #: The paper's simulation ground: C = 7500 N/rad per axle, "representative of wet agricultural
 #: soil" (the paper's SIMULATIONS section).
 WET_SOIL = TerrainParams()
+
+#: Named grounds (cornering stiffness per axle). Sources and reasoning in ``docs/terrain.md``:
+#: ``"wet-soil"`` is the paper's value; ``"dry-grass"`` the initial cornering stiffness of the
+#: research group's dynamic observer configuration (15 000 N/rad); ``"damp-grass"`` (the
+#: validation experiments: "damp grass after a light rainfall") and ``"tilled-soil"`` (the
+#: agricultural scenario, cultivated soil) are hitchtrack's calibrations so that the sideslip
+#: observer's effect in arcs has the size the paper reports. ``"damp-grass-slope"`` adds a
+#: 5° bank to the right of the first straight.
+TERRAINS: dict[str, TerrainParams] = {
+    "dry-grass": TerrainParams(15000.0, 15000.0, "dry-grass"),
+    "wet-soil": WET_SOIL,
+    "damp-grass": TerrainParams(3000.0, 3000.0, "damp-grass"),
+    "tilled-soil": TerrainParams(4000.0, 4000.0, "tilled-soil"),
+    "damp-grass-slope": TerrainParams(3000.0, 3000.0, "damp-grass-slope",
+                                      slope=math.radians(5.0)),
+}
+
+
+def terrain(name: str) -> TerrainParams:
+    """Return the terrain preset called ``name`` (``ValueError`` listing the choices otherwise)."""
+    try:
+        return TERRAINS[name]
+    except KeyError:
+        raise ValueError(f"unknown terrain {name!r}; choose one of {sorted(TERRAINS)}") from None
+
+
+@dataclass(frozen=True)
+class ToolParams:
+    """Soil–implement interaction of a soil-engaging tool, acting at the implement.
+
+    The tool pulls back with a draft force and resists sideways motion like a tyre:
+    ``F_x = −F_d · m(d)`` and ``F_y = −C_I · m(d) · atan(v_y,I / v_x)`` in the body frame, applied
+    at ``force_point`` (the controlled implement point by default), where v_y,I is the lateral
+    speed of that point and m(d) ≥ 0 a multiplier that varies along the travelled distance d
+    (soil heterogeneity: mean 1, relative standard deviation ``draft_variation``, correlation
+    length ``variation_length``). The draft at a lateral offset turns the robot towards the
+    implement's side; both forces add sideslip.
+
+    Parameters
+    ----------
+    name : str
+        Label (``"weeder"``, ``"cultivator"``, …).
+    draft_force : float
+        Mean draft F_d [N], ≥ 0.
+    lateral_stiffness : float
+        C_I, resistance to sideways motion [N/rad], ≥ 0.
+    draft_variation : float
+        Relative standard deviation of the multiplier, in [0, 1].
+    variation_length : float
+        Correlation length of the multiplier along the path [m], > 0.
+    force_point : tuple of float or None
+        (forward [m], left [m]) of the point where the forces act, in the robot frame; ``None``
+        for the controlled implement point.
+    """
+
+    name: str = "none"
+    draft_force: float = 0.0
+    lateral_stiffness: float = 0.0
+    draft_variation: float = 0.0
+    variation_length: float = 3.0
+    force_point: tuple[float, float] | None = None
+
+    def __post_init__(self) -> None:
+        owner = type(self).__name__
+        require_range(owner, "draft_force", self.draft_force, low=0.0, high=50000.0, unit="N")
+        require_range(owner, "lateral_stiffness", self.lateral_stiffness, low=0.0,
+                      high=500000.0, unit="N/rad")
+        require_range(owner, "draft_variation", self.draft_variation, low=0.0, high=1.0)
+        require_range(owner, "variation_length", self.variation_length, low=0.0,
+                      low_inclusive=False, unit="m")
+        if self.force_point is not None:
+            if len(self.force_point) != 2:
+                raise ValueError(f"{owner}.force_point must be (forward, left), got "
+                                 f"{self.force_point!r}")
+            for value in self.force_point:
+                require_range(owner, "force_point", value, low=-50.0, high=50.0, unit="m")
+
+    @property
+    def engaged(self) -> bool:
+        """Whether the tool exerts any force."""
+        return self.draft_force > 0.0 or self.lateral_stiffness > 0.0
+
+
+#: No tool in the soil (implement raised, as in the paper's validation experiments).
+NO_TOOL = ToolParams()
+
+#: The paper's two implements (agricultural scenario), both soil-engaging at the rear. Orders
+#: of magnitude in ``docs/terrain.md``: the weeder works at the surface (300 N of draft), the
+#: spring-tine cultivator deeper and "subjected to greater forces" (900 N, more variable soil
+#: resistance). Their lateral resistance is small (a tenth of the draft per radian): a stiffer
+#: "keel" at the rear damps the yaw motion and would make the deeper tool track *better*.
+TOOLS: dict[str, ToolParams] = {
+    "none": NO_TOOL,
+    "weeder": ToolParams("weeder", draft_force=300.0, lateral_stiffness=30.0,
+                         draft_variation=0.15, variation_length=3.0),
+    "cultivator": ToolParams("cultivator", draft_force=900.0, lateral_stiffness=90.0,
+                             draft_variation=0.35, variation_length=3.0),
+}
+
+
+def tool(name: str) -> ToolParams:
+    """Return the tool preset called ``name`` (``ValueError`` listing the choices otherwise)."""
+    try:
+        return TOOLS[name]
+    except KeyError:
+        raise ValueError(f"unknown tool {name!r}; choose one of {sorted(TOOLS)}") from None
 
 
 @dataclass(frozen=True)

@@ -7,6 +7,8 @@ subclass one of hitchtrack's interfaces.
 
 * :func:`check_path` — the :class:`hitchtrack.paths.Path` contract.
 * :func:`check_controller` — the controller contract (``reset()`` / ``step() -> Command``).
+* :func:`check_sideslip_estimator` — the sideslip-estimator contract (``reset()`` /
+  ``update() -> (β_R, β_F)``).
 """
 
 from __future__ import annotations
@@ -18,7 +20,7 @@ import numpy as np
 
 from hitchtrack.types import Command, Observation
 
-__all__ = ["check_controller", "check_path"]
+__all__ = ["check_controller", "check_path", "check_sideslip_estimator"]
 
 #: Step of the finite differences used on paths [m].
 PATH_FD_STEP = 1e-3
@@ -415,7 +417,7 @@ def check_controller(controller: Any, *, samples: int = 200, seed: int = 0,
     Like Gymnasium's ``check_env``: run it on any controller, yours included, before using it.
     It checks that
 
-    * it has ``preview_distance`` (finite, ≥ 0), ``implement``, ``vehicle``, ``reset()`` and
+    * it has ``preview_distance`` (finite), ``implement``, ``vehicle``, ``reset()`` and
       ``step(observation)`` returning a :class:`~hitchtrack.types.Command`;
     * with the implement exactly on a straight path and the robot aligned (y = −I_y, ψ̃ = 0,
       c = 0, δ = 0, no slip) it commands straight wheels (|δ| ≤ ``atol``). A controller with a
@@ -445,15 +447,15 @@ def check_controller(controller: Any, *, samples: int = 200, seed: int = 0,
     for attribute in ("preview_distance", "implement", "vehicle", "reset", "step"):
         assert hasattr(controller, attribute), f"{name} has no attribute {attribute!r}"
     preview = controller.preview_distance
-    assert isinstance(preview, (int, float)) and math.isfinite(preview) and preview >= 0.0, (
-        f"{name}.preview_distance must be a finite length >= 0 m, got {preview!r}")
+    assert isinstance(preview, (int, float)) and math.isfinite(preview), (
+        f"{name}.preview_distance must be a finite length [m], got {preview!r}")
     limit = controller.vehicle.max_steering
 
     path = getattr(controller, "path", None)
     arc_length = None
     if path is not None:
         reach = abs(controller.implement.forward) + controller.vehicle.wheelbase
-        arc_length = _straight_stretch(path, reach + 1.0, reach + preview + 10.0)
+        arc_length = _straight_stretch(path, 1.0, reach + abs(preview) + 10.0)
         assert arc_length is not None, (
             f"{name}: its path has no straight segment long enough to check straight driving")
     controller.reset()
@@ -495,3 +497,106 @@ def check_controller(controller: Any, *, samples: int = 200, seed: int = 0,
         raise AssertionError(f"{name}.step accepted a NaN lateral error instead of raising "
                              "ValueError")
     controller.reset()
+
+
+def _sideslip_observations(count: int, seed: int) -> list[Observation]:
+    """A finite observation sequence a sideslip estimator may meet, with hard corners.
+
+    Mostly a smooth random walk (what a robot produces), with jumps, speeds below 0.2 m/s and
+    at zero, heading errors at and near ±π/2, and abscissae from negative to large.
+    """
+    rng = np.random.default_rng(seed)
+    lateral, heading, curvature, speed, steering = 0.0, 0.0, 0.0, 1.0, 0.0
+    observations = []
+    for index in range(count):
+        kind = rng.uniform()
+        if kind < 0.05:  # a jump
+            lateral = float(rng.uniform(-5.0, 5.0))
+            heading = float(rng.uniform(-math.pi, math.pi))
+        elif kind < 0.08:  # the singular heading errors of the linear-tangent inversion
+            heading = float(rng.choice([1.0, -1.0]) * (0.5 * math.pi - rng.choice([0.0, 1e-9])))
+        elif kind < 0.11:  # stopped or crawling
+            speed = float(rng.choice([0.0, 0.05, 0.199, -0.5]))
+        else:
+            lateral = float(np.clip(lateral + rng.normal(0.0, 0.05), -5.0, 5.0))
+            heading = math.remainder(heading + float(rng.normal(0.0, 0.03)), 2.0 * math.pi)
+            speed = float(np.clip(abs(speed) + rng.normal(0.0, 0.1), 0.0, 4.0))
+        curvature = float(np.clip(curvature + rng.normal(0.0, 0.02), -0.45, 0.45))
+        steering = float(np.clip(steering + rng.normal(0.0, 0.05), -0.73, 0.73))
+        observations.append(Observation(
+            lateral_error=lateral,
+            heading_error=heading,
+            curvature=curvature,
+            speed=speed,
+            steering=steering,
+            curvature_ahead=curvature,
+            yaw_rate=float(rng.normal(0.0, 0.3)),
+            arc_length=float(index) - 10.0 if rng.uniform() < 0.9 else None,
+        ))
+    return observations
+
+
+def check_sideslip_estimator(estimator: Any, *, samples: int = 200, seed: int = 0) -> None:
+    """Check that ``estimator`` honours the sideslip-estimator contract.
+
+    The contract is :class:`~hitchtrack.observers.SideslipEstimator`; this checks that
+
+    * ``name`` is a non-empty ``str`` and ``reset()`` / ``update(observation, dt,
+      true_sideslip)`` exist;
+    * on a random finite observation sequence (a smooth random walk with jumps, stops and
+      speeds below 0.2 m/s, heading errors at and near ±π/2), every ``update`` returns a
+      ``tuple`` of two finite ``float`` [rad], at the tick periods dt = 0.1 s and 0.01 s;
+    * no ``update`` raises on that (valid) sequence;
+    * after ``reset()`` the same sequence gives the same outputs, exactly.
+
+    The plant's "true" sideslip passed along is a random small pair, so an oracle passes too.
+
+    Parameters
+    ----------
+    estimator : SideslipEstimator
+        The object to check. It is reset at the end.
+    samples : int
+        Length of the observation sequence, ≥ 1.
+    seed : int
+        Seed of the sequence.
+
+    Raises
+    ------
+    AssertionError
+        With a message naming the broken invariant.
+    """
+    label = type(estimator).__name__
+    for attribute in ("name", "reset", "update"):
+        assert hasattr(estimator, attribute), f"{label} has no attribute {attribute!r}"
+    name = estimator.name
+    assert isinstance(name, str) and name, f"{label}.name must be a non-empty str, got {name!r}"
+    assert samples >= 1, f"check_sideslip_estimator needs samples >= 1, got {samples}"
+    observations = _sideslip_observations(samples, seed)
+    rng = np.random.default_rng(seed + 1)
+    truth = [(float(a), float(b)) for a, b in rng.normal(0.0, 0.03, (samples, 2))]
+    for dt in (0.1, 0.01):
+        runs = []
+        for _ in range(2):
+            estimator.reset()
+            outputs = []
+            for index, (observation, true_sideslip) in enumerate(zip(observations, truth)):
+                try:
+                    result = estimator.update(observation, dt, true_sideslip)
+                except Exception as error:
+                    raise AssertionError(
+                        f"{label}.update raised {error!r} at observation {index} (dt = {dt} s): "
+                        f"{observation}") from error
+                assert isinstance(result, tuple) and len(result) == 2, (
+                    f"{label}.update must return a tuple (β_R, β_F), got {result!r} at "
+                    f"observation {index} (dt = {dt} s)")
+                for which, value in zip(("β_R", "β_F"), result):
+                    assert isinstance(value, float) and math.isfinite(value), (
+                        f"{label}: non-finite or non-float {which} {value!r} at observation "
+                        f"{index} (dt = {dt} s): {observation}")
+                outputs.append(result)
+            runs.append(outputs)
+        for index, (first, second) in enumerate(zip(*runs)):
+            assert first == second, (
+                f"{label}: after reset() observation {index} (dt = {dt} s) gave {second} "
+                f"instead of {first}; reset() must make runs identical")
+    estimator.reset()

@@ -16,6 +16,7 @@ from hitchtrack.controllers import (
 )
 from hitchtrack.experiments import CONTROLLERS, make_controller
 from hitchtrack.params import MOUNTS, ImplementPoint
+from hitchtrack.paths import validation_path
 from hitchtrack.testing import check_controller
 from hitchtrack.types import Command
 
@@ -25,7 +26,9 @@ IMPLEMENTS = [*MOUNTS.values(), ImplementPoint(0.0, 0.0), ImplementPoint(3.0, -2
 @pytest.mark.parametrize("implement", IMPLEMENTS, ids=lambda i: i.label())
 @pytest.mark.parametrize("name", sorted(CONTROLLERS))
 def test_registered_controllers_pass_the_contract(name, implement):
-    check_controller(make_controller(name, implement))
+    if name == "mpc":
+        pytest.importorskip("casadi")
+    check_controller(make_controller(name, implement, path=validation_path()))
 
 
 @pytest.mark.parametrize("preset", sorted(PREDICTIVE_PRESETS))

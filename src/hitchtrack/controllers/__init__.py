@@ -1,6 +1,19 @@
 """Stateful controllers with the contract ``reset()`` / ``step(observation) -> Command``."""
 
-from hitchtrack.controllers.base import YAW_RATE_SOURCES, Controller, clip_steering, observed_gamma
+from hitchtrack.controllers.base import (
+    YAW_RATE_SOURCES,
+    Controller,
+    clip_steering,
+    observed_gamma,
+    rear_axle_pose,
+)
+from hitchtrack.controllers.geometric import PurePursuit, PurePursuitParams, Stanley, StanleyParams
+from hitchtrack.controllers.lateral_servo import (
+    LATERAL_SERVOING_PRESETS,
+    REFERENCE_HEADINGS,
+    LateralServoing,
+    LateralServoingParams,
+)
 from hitchtrack.controllers.offset_point import (
     BACKSTEPPING_PRESETS,
     PREDICTIVE_PRESETS,
@@ -12,13 +25,22 @@ from hitchtrack.controllers.offset_point import (
 
 __all__ = [
     "BACKSTEPPING_PRESETS",
+    "LATERAL_SERVOING_PRESETS",
     "PREDICTIVE_PRESETS",
+    "REFERENCE_HEADINGS",
     "YAW_RATE_SOURCES",
     "Backstepping",
     "BacksteppingParams",
     "Controller",
+    "LateralServoing",
+    "LateralServoingParams",
     "Predictive",
     "PredictiveParams",
+    "PurePursuit",
+    "PurePursuitParams",
+    "Stanley",
+    "StanleyParams",
     "clip_steering",
     "observed_gamma",
+    "rear_axle_pose",
 ]

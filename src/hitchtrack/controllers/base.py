@@ -10,14 +10,17 @@ caller must read the path curvature for :attr:`hitchtrack.types.Observation.curv
 from __future__ import annotations
 
 import math
-from typing import Protocol, runtime_checkable
+from typing import Protocol, TypeVar, runtime_checkable
 
 from hitchtrack.laws import heading_rate_ratio
 from hitchtrack.laws._numeric import DENOMINATOR_FLOOR
 from hitchtrack.params import ImplementPoint, VehicleParams
+from hitchtrack.paths import Path
 from hitchtrack.types import Command, Observation
 
 __all__ = ["YAW_RATE_SOURCES", "Controller", "clip_steering", "observed_gamma"]
+
+ParamsT = TypeVar("ParamsT")
 
 #: Where a controller takes γ = ψ̃̇/v from: ``"steering"`` evaluates eq. defalphagamma with the
 #: measured steering angle and the sideslip estimates; ``"gyro"`` uses the measured yaw rate,
@@ -32,7 +35,8 @@ _GYRO_MIN_SPEED = 0.1
 class Controller(Protocol):
     """Structural type of every hitchtrack controller."""
 
-    #: Distance ahead of O's matched point where ``Observation.curvature_ahead`` is read [m].
+    #: Distance ahead of O's matched point where ``Observation.curvature_ahead`` is read [m]
+    #: (negative: behind).
     preview_distance: float
     #: The implement point the controller steers.
     implement: ImplementPoint
@@ -46,6 +50,15 @@ class Controller(Protocol):
     def step(self, observation: Observation) -> Command:
         """Return the steering command for one tick."""
         ...
+
+
+def checked_params(params: object, expected: type[ParamsT]) -> ParamsT:
+    """``params``, or ``expected()`` when it is ``None``; ``TypeError`` for another type."""
+    if params is None:
+        return expected()
+    if not isinstance(params, expected):
+        raise TypeError(f"expected {expected.__name__}, got {type(params).__name__}")
+    return params
 
 
 def clip_steering(steering: float, limit: float) -> tuple[float, bool]:
@@ -109,3 +122,24 @@ def observed_gamma(
         observation.yaw_rate / observation.speed
         - curvature * math.cos(observation.heading_error) / alpha
     )
+
+
+def rear_axle_pose(path: Path, observation: Observation) -> tuple[float, float, float]:
+    """World pose (x [m], y [m], heading [rad]) of O rebuilt from its Frenet observation.
+
+    O sits at ``path.position(s, y)`` with heading ``path.heading_at(s) + ψ̃``, s being
+    ``observation.arc_length``.
+
+    Raises
+    ------
+    ValueError
+        When the observation has no ``arc_length`` (path-aware controllers need it).
+    """
+    if observation.arc_length is None:
+        raise ValueError(
+            "this controller reads the path itself and needs Observation.arc_length, the "
+            "abscissa of the rear-axle centre's matched point"
+        )
+    s = observation.arc_length
+    point = path.position(s, observation.lateral_error)
+    return float(point[0]), float(point[1]), float(path.heading_at(s)) + observation.heading_error

@@ -11,7 +11,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from hitchtrack._validation import require_range
-from hitchtrack.controllers.base import YAW_RATE_SOURCES, clip_steering, observed_gamma
+from hitchtrack.controllers.base import (
+    YAW_RATE_SOURCES,
+    checked_params,
+    clip_steering,
+    observed_gamma,
+)
 from hitchtrack.laws import (
     backstepping_heading,
     horizon_sums,
@@ -67,9 +72,11 @@ class BacksteppingParams:
 
 
 #: The paper's backstepping gains. ``"expe3"``: Table "parameters_expe3" (k_y = 0.15,
-#: k_θ = 0.6), the only backstepping set the paper prints.
+#: k_θ = 0.6). ``"expe2-rear"``: k_y = 0.2, k_θ = 0.8, the Rear-Right gains of Table
+#: "parameters_expe2", which the agricultural scenario applies to every method.
 BACKSTEPPING_PRESETS: dict[str, BacksteppingParams] = {
     "expe3": BacksteppingParams(position_gain=0.15, heading_gain=0.6),
+    "expe2-rear": BacksteppingParams(position_gain=0.2, heading_gain=0.8),
 }
 
 
@@ -201,7 +208,7 @@ class Backstepping(_OffsetPointController):
         vehicle: VehicleParams = ALPO,
     ) -> None:
         super().__init__(implement, vehicle)
-        self.params = params if params is not None else BacksteppingParams()
+        self.params = checked_params(params, BacksteppingParams)
         self.preview_distance = 0.0
 
     def step(self, observation: Observation) -> Command:
@@ -251,7 +258,7 @@ class Predictive(_OffsetPointController):
         vehicle: VehicleParams = ALPO,
     ) -> None:
         super().__init__(implement, vehicle)
-        self.params = params if params is not None else PredictiveParams()
+        self.params = checked_params(params, PredictiveParams)
         self.preview_distance = self.params.horizon_length
         self._sums = horizon_sums(
             horizon_length=self.params.horizon_length,

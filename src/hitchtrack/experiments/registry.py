@@ -1,78 +1,156 @@
-"""Controller names, their paper presets, and factories (used by the studies and the CLI)."""
+"""Controller names, their parameter presets, and one factory (used by the studies and the CLI)."""
 
 from __future__ import annotations
 
+import importlib
 from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Any
 
 from hitchtrack.controllers import (
     BACKSTEPPING_PRESETS,
+    LATERAL_SERVOING_PRESETS,
     PREDICTIVE_PRESETS,
-    Backstepping,
-    BacksteppingParams,
     Controller,
-    Predictive,
-    PredictiveParams,
+    PurePursuitParams,
+    StanleyParams,
 )
 from hitchtrack.params import ALPO, ImplementPoint, VehicleParams
 from hitchtrack.paths import Path
 
-__all__ = ["CONTROLLERS", "CONTROLLER_LABELS", "make_controller", "paper_params"]
+__all__ = [
+    "CONTROLLERS",
+    "CONTROLLER_LABELS",
+    "PARAMETER_SETS",
+    "ControllerSpec",
+    "field_params",
+    "make_controller",
+    "paper_params",
+]
+
+
+@dataclass(frozen=True)
+class ControllerSpec:
+    """How to build one kind of controller.
+
+    Attributes
+    ----------
+    target : str
+        ``"module:Class"`` of the controller (imported on first use, so optional solvers are
+        only needed when their controller is built).
+    needs_path : bool
+        Whether the controller reads the path geometry itself (built with ``path=``).
+    label : str
+        Display name for tables and figures.
+    simulation : callable
+        ``implement -> params``: the parameters used in simulation studies.
+    field : callable
+        ``implement -> params``: the paper's experimental (field) parameters.
+    """
+
+    target: str
+    needs_path: bool
+    label: str
+    simulation: Callable[[ImplementPoint], Any]
+    field: Callable[[ImplementPoint], Any]
+
+    def controller_class(self) -> type:
+        """The controller class (imports its module)."""
+        module, _, name = self.target.partition(":")
+        return getattr(importlib.import_module(module), name)
+
+
+def _predictive_field(implement: ImplementPoint) -> Any:
+    return PREDICTIVE_PRESETS["expe2-front" if implement.is_front else "expe2-rear"]
+
+
+def _backstepping_field(implement: ImplementPoint) -> Any:
+    # Front: Table "parameters_expe3". Rear: the agricultural scenario uses "the same
+    # parameters as listed in Table parameters_expe2 for the Rear-Right case" (k = λ = 0.2,
+    # k_θ = 0.8).
+    if implement.is_front:
+        return BACKSTEPPING_PRESETS["expe3"]
+    return BACKSTEPPING_PRESETS["expe2-rear"]
+
+
+def _mpc_preset(implement: ImplementPoint) -> Any:
+    from hitchtrack.controllers.mpc import MPC_PRESETS
+
+    return MPC_PRESETS["expe3"]
+
+
+#: name → how to build it. Names are what the CLI and the JSON rows use.
+CONTROLLERS: dict[str, ControllerSpec] = {
+    "lateral-servoing": ControllerSpec(
+        "hitchtrack.controllers.lateral_servo:LateralServoing", False, "Lateral servoing",
+        simulation=lambda implement: LATERAL_SERVOING_PRESETS["expe3"],
+        field=lambda implement: LATERAL_SERVOING_PRESETS["expe3"]),
+    "backstepping": ControllerSpec(
+        "hitchtrack.controllers.offset_point:Backstepping", False, "Backstepping",
+        simulation=lambda implement: BACKSTEPPING_PRESETS["expe3"],
+        field=_backstepping_field),
+    "mpc": ControllerSpec(
+        "hitchtrack.controllers.mpc:MPC", True, "MPC",
+        simulation=_mpc_preset, field=_mpc_preset),
+    "predictive": ControllerSpec(
+        "hitchtrack.controllers.offset_point:Predictive", False, "Predictive",
+        simulation=lambda implement: PREDICTIVE_PRESETS["simulation"],
+        field=_predictive_field),
+    "pure-pursuit": ControllerSpec(
+        "hitchtrack.controllers.geometric:PurePursuit", True, "Pure pursuit",
+        simulation=lambda implement: PurePursuitParams(),
+        field=lambda implement: PurePursuitParams()),
+    "stanley": ControllerSpec(
+        "hitchtrack.controllers.geometric:Stanley", True, "Stanley",
+        simulation=lambda implement: StanleyParams(),
+        field=lambda implement: StanleyParams()),
+}
 
 #: Display names used in tables and figures.
-CONTROLLER_LABELS: dict[str, str] = {
-    "backstepping": "Backstepping",
-    "predictive": "Predictive",
-}
+CONTROLLER_LABELS: dict[str, str] = {name: spec.label for name, spec in CONTROLLERS.items()}
+
+#: Named parameter sets: ``"simulation"`` (tuned for the paper's simulator, the default of
+#: ``hitchtrack compare``) and ``"field"`` (the paper's experimental Tables).
+PARAMETER_SETS = ("simulation", "field")
+
+
+def _spec(name: str) -> ControllerSpec:
+    try:
+        return CONTROLLERS[name]
+    except KeyError:
+        raise ValueError(
+            f"unknown controller {name!r}; choose one of {sorted(CONTROLLERS)}"
+        ) from None
 
 
 def paper_params(name: str, implement: ImplementPoint) -> Any:
-    """The parameters of controller ``name`` for ``implement`` in the paper's simulator.
+    """Parameters of controller ``name`` for ``implement`` in the paper's simulator.
 
     * ``"predictive"``: the SIMULATIONS section's gains λ = 0.15, k_ψ = 0.6 with the horizon
       s_h = 3.0 m found by grid search on the training paths for every mount at 1 m/s
       (``PREDICTIVE_PRESETS["simulation"]``, ``docs/choices.md``).
     * ``"backstepping"``: Table "parameters_expe3", k_y = 0.15, k_θ = 0.6 — the same gains, so
       the two controllers differ only by the prediction.
-
-    The implement is accepted so that mount-dependent presets (``"expe2-front"`` /
-    ``"expe2-rear"``, the paper's field values) can be chosen by the studies that reproduce the
-    experiments.
+    * the baselines: their paper presets (lateral servoing k_d = 0.7, k_p = 0.13; MPC
+      Q = [1, 5, 1], R = [0.15, 1], h = 1 s) or hitchtrack's defaults (pure pursuit, Stanley).
 
     Raises
     ------
     ValueError
         For an unknown controller name.
     """
-    del implement  # the simulation presets are the same for every mount
-    if name == "predictive":
-        return PREDICTIVE_PRESETS["simulation"]
-    if name == "backstepping":
-        return BACKSTEPPING_PRESETS["expe3"]
-    raise ValueError(f"unknown controller {name!r}; choose one of {sorted(CONTROLLERS)}")
+    return _spec(name).simulation(implement)
 
 
-def _backstepping(params: Any, implement: ImplementPoint, vehicle: VehicleParams,
-                  path: Path | None) -> Controller:
-    if not isinstance(params, BacksteppingParams):
-        raise TypeError(f"backstepping needs BacksteppingParams, got {type(params).__name__}")
-    return Backstepping(params, implement=implement, vehicle=vehicle)
+def field_params(name: str, implement: ImplementPoint) -> Any:
+    """The paper's experimental parameters of controller ``name`` for ``implement``.
 
-
-def _predictive(params: Any, implement: ImplementPoint, vehicle: VehicleParams,
-                path: Path | None) -> Controller:
-    if not isinstance(params, PredictiveParams):
-        raise TypeError(f"predictive needs PredictiveParams, got {type(params).__name__}")
-    return Predictive(params, implement=implement, vehicle=vehicle)
-
-
-#: name → factory(params, implement, vehicle, path). Path-aware controllers (pure pursuit,
-#: Stanley, MPC) need the path; the Frenet laws ignore it.
-Factory = Callable[[Any, ImplementPoint, VehicleParams, "Path | None"], Controller]
-CONTROLLERS: dict[str, Factory] = {
-    "backstepping": _backstepping,
-    "predictive": _predictive,
-}
+    Predictive: Table "parameters_expe2" (front λ = 0.15, k_θ = 0.4, s_h = 0.5 m; rear
+    λ = 0.2, k_θ = 0.8, s_h = 2.0 m). Backstepping: Table "parameters_expe3" in front, the
+    Rear-Right gains of Table "parameters_expe2" at the rear (as the agricultural scenario
+    says). Lateral servoing and MPC: Table "parameters_expe3".
+    """
+    return _spec(name).field(implement)
 
 
 def make_controller(
@@ -83,7 +161,7 @@ def make_controller(
     params: Any = None,
     path: Path | None = None,
 ) -> Controller:
-    """Build controller ``name`` for ``implement``, with the paper's parameters unless given.
+    """Build controller ``name`` for ``implement``, with :func:`paper_params` unless given.
 
     Parameters
     ----------
@@ -94,20 +172,25 @@ def make_controller(
     vehicle : VehicleParams
         The robot.
     params : optional
-        The controller's parameter dataclass; :func:`paper_params` when omitted.
+        The controller's parameter dataclass.
     path : Path, optional
-        The reference path, for controllers that read its geometry themselves.
+        The reference path; required by controllers that read its geometry themselves.
 
     Returns
     -------
     Controller
         A fresh controller.
+
+    Raises
+    ------
+    ValueError
+        For an unknown name, or a path-aware controller without ``path``.
     """
-    try:
-        factory = CONTROLLERS[name]
-    except KeyError:
-        raise ValueError(
-            f"unknown controller {name!r}; choose one of {sorted(CONTROLLERS)}"
-        ) from None
-    chosen = params if params is not None else paper_params(name, implement)
-    return factory(chosen, implement, vehicle, path)
+    spec = _spec(name)
+    chosen = params if params is not None else spec.simulation(implement)
+    controller_class = spec.controller_class()
+    if spec.needs_path:
+        if path is None:
+            raise ValueError(f"controller {name!r} reads the path itself: pass path=...")
+        return controller_class(chosen, implement=implement, vehicle=vehicle, path=path)
+    return controller_class(chosen, implement=implement, vehicle=vehicle)

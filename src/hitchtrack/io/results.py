@@ -11,8 +11,9 @@ from typing import Any
 
 from hitchtrack.experiments.compare import Comparison, RunRecord
 from hitchtrack.experiments.metrics import transition_labels
+from hitchtrack.experiments.studies import STUDIES, StudyResult
 
-__all__ = ["format_comparison_table", "ordinal", "write_json_atomic"]
+__all__ = ["format_comparison_table", "format_study_table", "ordinal", "write_json_atomic"]
 
 
 def ordinal(number: int) -> str:
@@ -135,3 +136,68 @@ def _null_nan(value: Any) -> Any:
     if isinstance(value, (list, tuple)):
         return [_null_nan(item) for item in value]
     return value
+
+
+def _study_cell(value: Any) -> str:
+    if isinstance(value, bool):
+        return "yes" if value else "no"
+    if isinstance(value, int):
+        return str(value)
+    if isinstance(value, float):
+        return _cell(value)
+    return str(value)
+
+
+def format_study_table(study: StudyResult) -> str:
+    """A study as a text table: its rows (metrics) by its columns (cases), grouped [m].
+
+    Parameters
+    ----------
+    study : StudyResult
+        Result of :func:`hitchtrack.experiments.studies.run_study`.
+
+    Returns
+    -------
+    str
+        The table. Within each group the lowest error of a row is marked with ``*`` (rows in
+        milliseconds, statuses and counts are not marked).
+    """
+    spec = STUDIES[study.name]
+    records = list(study.records)
+    groups = list(dict.fromkeys(record.extra["group"] for record in records))
+    label_width = max(len(label) for label, _ in spec.rows) + 2
+    widths = [max(9, len(record.extra["column"]) + 2) for record in records]
+    lines = [f"hitchtrack compare --study {study.name}: {study.description}",
+             f"terrain {records[0].extra['terrain']}, {records[0].speed:g} m/s"]
+    header_groups = " " * label_width
+    header_columns = " " * label_width
+    for group in groups:
+        members = [i for i, record in enumerate(records) if record.extra["group"] == group]
+        span = sum(widths[i] for i in members)
+        header_groups += f"{group:^{span}}|"
+        header_columns += "".join(f"{records[i].extra['column']:>{widths[i]}}"
+                                  for i in members) + "|"
+    lines += [header_groups, header_columns, "-" * len(header_columns)]
+    for label, getter in spec.rows:
+        markable = not any(word in label for word in ("[ms]", "status", "failures"))
+        line = label.ljust(label_width)
+        for group in groups:
+            members = [i for i, record in enumerate(records) if record.extra["group"] == group]
+            values = [getter(records[i]) for i in members]
+            numbers = [v for v in values if isinstance(v, float) and not math.isnan(v)]
+            best = min(numbers) if markable and len(numbers) > 1 else None
+            for i, value in zip(members, values):
+                text = _study_cell(value)
+                if best is not None and value == best:
+                    text += "*"
+                line += f"{text:>{widths[i]}}"
+            line += "|"
+        lines.append(line)
+    observers = sorted({record.extra["observer"] for record in records})
+    tools = sorted({record.extra["tool"] for record in records})
+    lines.append(f"sideslip: {', '.join(observers)}; tool: {', '.join(tools)}. "
+                 "* lowest error of the row within its group.")
+    failed = [f"{r.extra['column']}: {r.status}" for r in records if r.status != "completed"]
+    if failed:
+        lines.append("not completed: " + ", ".join(failed))
+    return "\n".join(lines)

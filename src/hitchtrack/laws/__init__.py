@@ -9,6 +9,8 @@ singular denominators are kept away from zero (:data:`DENOMINATOR_FLOOR`), and
 
 from hitchtrack.laws._numeric import DENOMINATOR_FLOOR
 from hitchtrack.laws.backstepping import backstepping_heading, steering_for_heading
+from hitchtrack.laws.geometric import pure_pursuit_steering, stanley_steering
+from hitchtrack.laws.lateral_servo import desired_lateral_offset, lenain_steering
 from hitchtrack.laws.offset import (
     H5Error,
     heading_rate_ratio,
@@ -28,12 +30,16 @@ __all__ = [
     "H5Error",
     "HorizonSums",
     "backstepping_heading",
+    "desired_lateral_offset",
     "heading_rate_ratio",
     "horizon_sums",
     "implement_error",
     "implement_error_rate",
     "implement_error_second_derivative",
+    "lenain_steering",
     "predictive_heading",
     "predictive_heading_from_sums",
+    "pure_pursuit_steering",
+    "stanley_steering",
     "steering_for_heading",
 ]

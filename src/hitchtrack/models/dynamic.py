@@ -9,7 +9,11 @@ at constant forward speed v_x:
 * tyre forces ``F_yf = C_f α_f``, ``F_yr = C_r α_r`` (per axle);
 * ``m (v̇_y + v_x r) = F_yf cos δ + F_yr``, ``I_z ṙ = l_f F_yf cos δ − l_r F_yr``;
 * ``Ẋ = v_x cos ψ − v_y sin ψ``, ``Ẏ = v_x sin ψ + v_y cos ψ`` for the centre of gravity;
-* ``δ̇`` from :func:`hitchtrack.models.actuator.steering_rate`.
+* ``δ̇`` from :func:`hitchtrack.models.actuator.steering_rate`;
+* external forces, when configured: gravity on a slope (``TerrainParams.slope``) as a side
+  force at the centre of gravity, and the soil–tool interaction of a soil-engaging implement
+  (:class:`hitchtrack.params.ToolParams`): draft and lateral resistance applied at the tool,
+  with the yaw moments they create about the centre of gravity.
 
 Its sideslip angles in the controllers' (Lenain) convention are ``β_R = −α_r`` and
 ``β_F = −α_f`` (``docs/conventions.md``).
@@ -26,11 +30,17 @@ from hitchtrack.models.actuator import steering_rate
 from hitchtrack.params import (
     ALPO,
     FIRST_ORDER_1S,
+    NO_TOOL,
     WET_SOIL,
+    ImplementPoint,
     SteeringActuatorParams,
     TerrainParams,
+    ToolParams,
     VehicleParams,
 )
+
+#: Standard gravity [m/s²].
+GRAVITY = 9.80665
 
 __all__ = ["DynamicBicycle", "DynamicState"]
 
@@ -66,19 +76,81 @@ class DynamicBicycle:
         Cornering stiffness per axle.
     actuator : SteeringActuatorParams
         Steering lag, saturation and rate limit.
+    tool : ToolParams
+        Soil–tool interaction (none by default).
+    implement : ImplementPoint or None
+        Where the tool forces act when ``tool.force_point`` is ``None``; required for an
+        engaged tool without a force point.
+    draft_profile : tuple of float
+        Multipliers m(d) of the tool forces every ``draft_spacing`` metres of travel (see
+        :func:`hitchtrack.models.soil.draft_multipliers`); empty means m = 1 everywhere.
+    draft_spacing : float
+        Spacing of ``draft_profile`` [m], > 0.
     """
 
     speed: float
     vehicle: VehicleParams = ALPO
     terrain: TerrainParams = WET_SOIL
     actuator: SteeringActuatorParams = FIRST_ORDER_1S
+    tool: ToolParams = NO_TOOL
+    implement: ImplementPoint | None = None
+    draft_profile: tuple[float, ...] = ()
+    draft_spacing: float = 1.0
     state_labels: tuple[str, ...] = field(
         default=("x", "y", "heading", "lateral_speed", "yaw_rate", "steering"), init=False
     )
 
     def __post_init__(self) -> None:
-        require_range(type(self).__name__, "speed", self.speed, low=0.0, high=30.0,
-                      low_inclusive=False, unit="m/s")
+        owner = type(self).__name__
+        require_range(owner, "speed", self.speed, low=0.0, high=30.0, low_inclusive=False,
+                      unit="m/s")
+        require_range(owner, "draft_spacing", self.draft_spacing, low=0.0, low_inclusive=False,
+                      unit="m")
+        if self.tool.engaged and self.tool.force_point is None and self.implement is None:
+            raise ValueError(f"{owner}: an engaged tool needs tool.force_point or implement")
+        point = self.tool.force_point
+        if point is None and self.implement is not None:
+            point = (self.implement.forward, self.implement.left)
+        # Tool point relative to the centre of gravity, body frame [m].
+        object.__setattr__(self, "_tool_arm", (
+            (point[0] - self.vehicle.cog_to_rear, point[1]) if point is not None else (0.0, 0.0)
+        ))
+        slope_force = self.vehicle.mass * GRAVITY * math.sin(self.terrain.slope)
+        object.__setattr__(self, "_slope_force", slope_force)
+
+    def tool_multiplier(self, t: float) -> float:
+        """Multiplier m(d) of the tool forces after travelling d = v_x t metres (≥ 0)."""
+        profile = self.draft_profile
+        if not profile:
+            return 1.0
+        position = self.speed * t / self.draft_spacing
+        index = int(position)
+        if index >= len(profile) - 1:
+            return profile[-1]
+        fraction = position - index
+        return profile[index] + fraction * (profile[index + 1] - profile[index])
+
+    def external_forces(self, t: float, x: list[float]) -> tuple[float, float]:
+        """Lateral force [N] at the centre of gravity and yaw moment about it [N·m].
+
+        Sum of the slope's side force and the tool's forces (draft moment and lateral
+        resistance) for state ``x`` at time ``t`` [s].
+        """
+        lateral = 0.0
+        moment = 0.0
+        if self._slope_force:
+            lateral += self._slope_force * math.sin(self.terrain.downhill_direction - x[2])
+        tool = self.tool
+        if tool.draft_force or tool.lateral_stiffness:
+            scale = self.tool_multiplier(t)
+            arm_x, arm_y = self._tool_arm
+            tool_lateral_speed = x[3] + x[4] * arm_x
+            side = -tool.lateral_stiffness * scale * math.atan2(tool_lateral_speed, self.speed)
+            draft = tool.draft_force * scale
+            lateral += side
+            # Moment of (−draft, side) applied at (arm_x, arm_y): arm_x·side + arm_y·draft.
+            moment += arm_x * side + arm_y * draft
+        return lateral, moment
 
     def derivative(self, t: float, x: list[float], u: float) -> list[float]:
         """State derivative at time ``t`` [s] for state ``x`` and steering command ``u`` [rad].
@@ -112,12 +184,13 @@ class DynamicBicycle:
         cos_delta = math.cos(delta)
         cos_h = math.cos(heading)
         sin_h = math.sin(heading)
+        lateral, moment = self.external_forces(t, x)
         return [
             v_x * cos_h - v_y * sin_h,
             v_x * sin_h + v_y * cos_h,
             r,
-            (force_front * cos_delta + force_rear) / vehicle.mass - v_x * r,
-            (l_f * force_front * cos_delta - l_r * force_rear) / vehicle.yaw_inertia,
+            (force_front * cos_delta + force_rear + lateral) / vehicle.mass - v_x * r,
+            (l_f * force_front * cos_delta - l_r * force_rear + moment) / vehicle.yaw_inertia,
             steering_rate(delta, u, self.actuator),
         ]
 
@@ -189,5 +262,8 @@ class DynamicBicycle:
             terrain.cornering_stiffness_front * vehicle.cog_to_front**2
             + terrain.cornering_stiffness_rear * vehicle.cog_to_rear**2
         ) / (vehicle.yaw_inertia * v_x)
+        arm_x = self._tool_arm[0]
+        lateral += self.tool.lateral_stiffness / (vehicle.mass * v_x)
+        yaw += self.tool.lateral_stiffness * arm_x**2 / (vehicle.yaw_inertia * v_x)
         fastest = max(lateral + yaw, 1.0 / self.actuator.time_constant)
         return 1.0 / fastest

@@ -6,7 +6,7 @@ project world points onto it (``project``, ``project_many``) to get Frenet coord
 (s [m], d [m], + left). See ``docs/conventions.md`` for frames and signs.
 """
 
-from hitchtrack.paths.library import training_paths, validation_path
+from hitchtrack.paths.library import field_path, training_paths, validation_path
 from hitchtrack.paths.path import FrenetPoint, Path, PathSamples, SegmentSpan
 from hitchtrack.paths.segments import Arc, Clothoid, PathError, Segment, Straight
 
@@ -20,6 +20,7 @@ __all__ = [
     "Segment",
     "SegmentSpan",
     "Straight",
+    "field_path",
     "training_paths",
     "validation_path",
 ]

@@ -12,7 +12,15 @@ import math
 from hitchtrack.paths.path import Path
 from hitchtrack.paths.segments import Arc, Straight
 
-__all__ = ["TRAINING_SEGMENTS", "VALIDATION_SEGMENTS", "training_paths", "validation_path"]
+__all__ = [
+    "FIELD_SECTIONS",
+    "FIELD_SEGMENTS",
+    "TRAINING_SEGMENTS",
+    "VALIDATION_SEGMENTS",
+    "field_path",
+    "training_paths",
+    "validation_path",
+]
 
 #: The validation path L1–C1–L2–C2–C3–L3 (paper Fig. "trajries"): three straights and three
 #: arcs of different curvature. Transitions, in order: L1→C1 (line to arc), C1→L2 (arc to line),
@@ -82,3 +90,40 @@ def training_paths() -> dict[str, Path]:
         name: Path.from_segments(segments, start=(0.0, 0.0), start_heading=0.0)
         for name, segments in TRAINING_SEGMENTS.items()
     }
+
+
+#: Radius of the arcs of an obstacle deviation [m] and the sideways shift of the row [m]; the
+#: heading change of each arc follows from shift = 2 R (1 − cos θ).
+_DEVIATION_RADIUS = 6.0
+_DEVIATION_SHIFT = 3.0
+_DEVIATION_ANGLE = math.acos(1.0 - _DEVIATION_SHIFT / (2.0 * _DEVIATION_RADIUS))
+
+#: The agricultural scenario (paper Fig. "traj_agri_scenario"): a straight row L1, a U-turn C1
+#: into the next row (R = 6 m, rows 12 m apart), that row bent around an obstacle — straight
+#: L2-1, deviation D1 (an S of two R = 6 m arcs shifting the row 3 m sideways, 41.4° each),
+#: straight L2-2 along the obstacle, deviation D2 back onto the row line, straight L2-3 — and a
+#: U-turn C2 back to the starting direction, followed by a short straight L3 into the third row.
+FIELD_SEGMENTS = (
+    Straight(30.0, name="L1"),
+    Arc(radius=6.0, angle=math.pi, name="C1"),
+    Straight(20.0, name="L2-1"),
+    Arc(radius=-_DEVIATION_RADIUS, angle=_DEVIATION_ANGLE, name="D1-in"),
+    Arc(radius=_DEVIATION_RADIUS, angle=_DEVIATION_ANGLE, name="D1-out"),
+    Straight(10.0, name="L2-2"),
+    Arc(radius=_DEVIATION_RADIUS, angle=_DEVIATION_ANGLE, name="D2-in"),
+    Arc(radius=-_DEVIATION_RADIUS, angle=_DEVIATION_ANGLE, name="D2-out"),
+    Straight(20.0, name="L2-3"),
+    Arc(radius=-6.0, angle=math.pi, name="C2"),
+    Straight(10.0, name="L3"),
+)
+
+#: Named sections of the agricultural path made of several segments (for "max during D1/D2").
+FIELD_SECTIONS: dict[str, tuple[str, ...]] = {
+    "D1": ("D1-in", "D1-out"),
+    "D2": ("D2-in", "D2-out"),
+}
+
+
+def field_path() -> Path:
+    """The agricultural scenario path of :data:`FIELD_SEGMENTS` (147.6 m), starting heading east."""
+    return Path.from_segments(FIELD_SEGMENTS, start=(0.0, 0.0), start_heading=0.0)

@@ -15,6 +15,7 @@ from matplotlib.figure import Figure
 
 from hitchtrack.experiments.compare import Comparison, RunRecord
 from hitchtrack.experiments.metrics import TRANSITION_WINDOW, transition_labels
+from hitchtrack.experiments.registry import CONTROLLER_LABELS
 from hitchtrack.io.results import ordinal
 from hitchtrack.paths import Path
 from hitchtrack.simulation import SimResult
@@ -58,8 +59,30 @@ def colour_of(controller: str, index: int = 0) -> str:
     return CONTROLLER_COLOURS.get(controller, _FALLBACK_COLOURS[index % len(_FALLBACK_COLOURS)])
 
 
+_PALETTE = ("#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b", "#17becf")
+
+
 def _label(record: RunRecord) -> str:
-    return record.controller.replace("-", " ").capitalize()
+    """Series name of a run: the study's column, else the controller's display name."""
+    return record.extra.get("column") or CONTROLLER_LABELS.get(
+        record.controller, record.controller)
+
+
+def _group(record: RunRecord) -> str:
+    """Panel of a run: the study's group, else the mount."""
+    return record.extra.get("group") or record.mount
+
+
+def _colours(records: Sequence[RunRecord]) -> list[str]:
+    """One colour per run: by controller when that tells the runs of a panel apart."""
+    by_group: dict[str, list[str]] = {}
+    for record in records:
+        by_group.setdefault(_group(record), []).append(record.controller)
+    distinct = all(len(set(names)) == len(names) for names in by_group.values())
+    if distinct:
+        return [colour_of(record.controller, index) for index, record in enumerate(records)]
+    series = list(dict.fromkeys(_label(record) for record in records))
+    return [_PALETTE[series.index(_label(record)) % len(_PALETTE)] for record in records]
 
 
 def _draw_path(ax: Axes, path: Path) -> None:
@@ -80,8 +103,8 @@ def _worst_transitions(records: Sequence[RunRecord], count: int) -> list[int]:
     return sorted(order[:count])
 
 
-def _zoom(ax: Axes, path: Path, runs: Sequence[tuple[RunRecord, SimResult]], where: float,
-          title: str, half_width: float = 3.0) -> None:
+def _zoom(ax: Axes, path: Path, runs: Sequence[tuple[RunRecord, SimResult, str]],
+          where: float, title: str, half_width: float = 3.0) -> None:
     """Draw the reference and the implement traces around the peak error near ``where``.
 
     The window is centred on the midpoint between the transition at abscissa ``where`` [m]
@@ -89,7 +112,7 @@ def _zoom(ax: Axes, path: Path, runs: Sequence[tuple[RunRecord, SimResult]], whe
     """
     peak_s = where
     peak = -1.0
-    for _, result in runs:
+    for _, result, _ in runs:
         s = result.trace.implement_s
         inside = np.abs(s - where) <= TRANSITION_WINDOW
         if np.any(inside):
@@ -100,9 +123,9 @@ def _zoom(ax: Axes, path: Path, runs: Sequence[tuple[RunRecord, SimResult]], whe
     centre = path.position(0.5 * (where + peak_s))
     samples = path.sample(spacing=0.05)
     ax.plot(samples.x, samples.y, "k--", linewidth=1.0)
-    for index, (record, result) in enumerate(runs):
-        ax.plot(result.trace.implement_x, result.trace.implement_y,
-                color=colour_of(record.controller, index), linewidth=1.3)
+    for _, result, colour in runs:
+        ax.plot(result.trace.implement_x, result.trace.implement_y, color=colour,
+                linewidth=1.3)
     mark = path.position(where)
     ax.plot(mark[0], mark[1], "k|", markersize=10)
     ax.set_xlim(centre[0] - half_width, centre[0] + half_width)
@@ -113,7 +136,7 @@ def _zoom(ax: Axes, path: Path, runs: Sequence[tuple[RunRecord, SimResult]], whe
 
 
 def plot_comparison(comparison: Comparison, *, title: str | None = None) -> FigureHandle:
-    """Plot a comparison: one column per mount, plus box plots of |error|.
+    """Plot a comparison: one column per mount (or study group), plus box plots of |error|.
 
     Row 1 shows the reference path and each controller's implement trace; row 2 zooms on the
     two transitions where the errors peak (6 m × 6 m windows); row 3 shows |implement error|
@@ -130,63 +153,62 @@ def plot_comparison(comparison: Comparison, *, title: str | None = None) -> Figu
     Returns
     -------
     FigureHandle
-        The figure and its axes (``"path:<mount>"``, ``"zoom:<mount>:<transition>"``,
-        ``"error:<mount>"``, ``"box"``).
+        The figure and its axes (``"path:<group>"``, ``"zoom:<group>:<transition>"``,
+        ``"error:<group>"``, ``"box"``). Groups are the mounts, or a study's groups.
     """
     path = comparison.path
-    mounts = list(dict.fromkeys(record.mount for record in comparison.records))
-    columns = max(1, len(mounts))
-    figure = Figure(figsize=(4.4 * columns, 15.0), layout="constrained")
+    records = list(comparison.records)
+    colours = _colours(records)
+    groups = list(dict.fromkeys(_group(record) for record in records))
+    columns = max(1, len(groups))
+    figure = Figure(figsize=(max(4.4 * columns, 9.0), 15.0), layout="constrained")
     grid = figure.add_gridspec(4, columns, height_ratios=(1.35, 0.65, 0.7, 0.8))
     axes: dict[str, Axes] = {}
     names = transition_labels(path)
-    for column, mount_name in enumerate(mounts):
-        runs = [(record, result) for record, result in zip(comparison.records, comparison.results)
-                if record.mount == mount_name]
+    for column, group in enumerate(groups):
+        runs = [(record, result, colour) for record, result, colour
+                in zip(records, comparison.results, colours) if _group(record) == group]
+        first = runs[0][0]
         ax = figure.add_subplot(grid[0, column])
         _draw_path(ax, path)
-        for index, (record, result) in enumerate(runs):
-            ax.plot(result.trace.implement_x, result.trace.implement_y,
-                    color=colour_of(record.controller, index), linewidth=1.0,
-                    label=_label(record))
+        for record, result, colour in runs:
+            ax.plot(result.trace.implement_x, result.trace.implement_y, color=colour,
+                    linewidth=1.0, label=_label(record))
         ax.set_aspect("equal")
-        ax.set_title(f"{mount_name}  (I_s={runs[0][0].implement_forward:g} m, "
-                     f"I_y={runs[0][0].implement_left:g} m)", fontsize=10)
+        ax.set_title(f"{group}  (I_s={first.implement_forward:g} m, "
+                     f"I_y={first.implement_left:g} m)", fontsize=10)
         ax.set_xlabel("x [m]")
         ax.set_ylabel("y [m]")
-        if column == 0:
-            ax.legend(loc="upper left", fontsize=8)
-        axes[f"path:{mount_name}"] = ax
+        if column == 0 or len(runs) > 2:
+            ax.legend(loc="best", fontsize=7)
+        axes[f"path:{group}"] = ax
 
         zooms = grid[1, column].subgridspec(1, 2)
-        for slot, transition in enumerate(_worst_transitions([r for r, _ in runs], 2)):
+        for slot, transition in enumerate(_worst_transitions([r for r, _, _ in runs], 2)):
             zoom_ax = figure.add_subplot(zooms[0, slot])
             _zoom(zoom_ax, path, runs, path.transitions[transition],
                   f"{ordinal(transition + 1)} t.p. {names[transition]}")
-            axes[f"zoom:{mount_name}:{transition + 1}"] = zoom_ax
+            axes[f"zoom:{group}:{transition + 1}"] = zoom_ax
 
         err_ax = figure.add_subplot(grid[2, column])
-        for index, (record, result) in enumerate(runs):
+        for record, result, colour in runs:
             err_ax.plot(result.trace.implement_s, np.abs(result.trace.implement_error),
-                        color=colour_of(record.controller, index), linewidth=1.0,
-                        label=_label(record))
+                        color=colour, linewidth=1.0, label=_label(record))
         for where in path.transitions:
             err_ax.axvline(where, color="0.6", linewidth=0.8, linestyle=":")
         err_ax.set_xlim(0.0, path.length)
         err_ax.set_xlabel("implement abscissa s [m]")
         err_ax.set_ylabel("|implement error| [m]")
         err_ax.grid(True, alpha=0.3)
-        axes[f"error:{mount_name}"] = err_ax
+        axes[f"error:{group}"] = err_ax
 
     box_ax = figure.add_subplot(grid[3, :])
     data = []
     labels = []
-    colours = []
-    for index, (record, result) in enumerate(zip(comparison.records, comparison.results)):
+    for record, result in zip(records, comparison.results):
         inside = (result.trace.implement_s >= 0.0) & (result.trace.implement_s <= path.length)
         data.append(np.abs(result.trace.implement_error[inside]))
-        labels.append(f"{record.mount}\n{_label(record)}")
-        colours.append(colour_of(record.controller, index))
+        labels.append(f"{_group(record)}\n{_label(record)}")
     boxes = box_ax.boxplot(data, showfliers=False, patch_artist=True)
     box_ax.set_xticks(range(1, len(labels) + 1), labels, fontsize=8)
     for patch, colour in zip(boxes["boxes"], colours):

@@ -5,15 +5,20 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+import numpy as np
+
 from hitchtrack._validation import require_range
 from hitchtrack.models import DynamicBicycle, KinematicBicycle, Plant
+from hitchtrack.models.soil import draft_multipliers
 from hitchtrack.params import (
     ALPO,
     FIRST_ORDER_1S,
+    NO_TOOL,
     WET_SOIL,
     ImplementPoint,
     SteeringActuatorParams,
     TerrainParams,
+    ToolParams,
     VehicleParams,
 )
 from hitchtrack.paths import Path
@@ -41,7 +46,7 @@ class Scenario:
     vehicle : VehicleParams
         Robot geometry and inertia.
     terrain : TerrainParams
-        Tyre cornering stiffness (used by the dynamic plant).
+        Tyre cornering stiffness and slope (used by the dynamic plant).
     actuator : SteeringActuatorParams
         Steering lag, saturation, rate limit.
     plant : {"dynamic", "kinematic"}
@@ -62,6 +67,9 @@ class Scenario:
     time_limit : float or None
         The run stops as ``"timeout"`` after this time [s]; ``None`` means three times the time
         the path takes at ``speed`` plus 30 s.
+    tool : ToolParams
+        Soil–tool interaction of the implement (dynamic plant only); none by default. Its
+        soil variability is drawn from ``seed``.
     """
 
     path: Path
@@ -78,6 +86,7 @@ class Scenario:
     start: float = 0.0
     divergence_threshold: float = 5.0
     time_limit: float | None = None
+    tool: ToolParams = NO_TOOL
 
     def __post_init__(self) -> None:
         owner = type(self).__name__
@@ -140,10 +149,17 @@ class Scenario:
     def build_plant(self) -> Plant:
         """Return the plant model of this scenario."""
         if self.plant == "kinematic":
+            if self.tool.engaged or self.terrain.slope:
+                raise ValueError("tool forces and slopes need the dynamic plant")
             return KinematicBicycle(speed=self.speed, vehicle=self.vehicle,
                                     actuator=self.actuator)
+        # The soil draws from its own stream so that sensor noise and soil stay independent.
+        profile, spacing = draft_multipliers(
+            self.tool, self.speed * self.duration_limit + 10.0,
+            np.random.default_rng([self.seed, 1]))
         return DynamicBicycle(speed=self.speed, vehicle=self.vehicle, terrain=self.terrain,
-                              actuator=self.actuator)
+                              actuator=self.actuator, tool=self.tool, implement=self.implement,
+                              draft_profile=profile, draft_spacing=spacing)
 
     def substeps(self, plant: Plant) -> int:
         """Number of integration sub-steps per plant step ``dt`` (≥ 1)."""

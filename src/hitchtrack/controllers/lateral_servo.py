@@ -1,0 +1,140 @@
+"""Lateral offset servoing: the rear-axle law of Lenain servoing O to a desired offset y_d."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from hitchtrack._validation import require_range
+from hitchtrack.controllers.base import checked_params, clip_steering
+from hitchtrack.laws import desired_lateral_offset, lenain_steering
+from hitchtrack.params import ALPO, ImplementPoint, VehicleParams
+from hitchtrack.types import Command, Observation
+
+__all__ = [
+    "LATERAL_SERVOING_PRESETS",
+    "REFERENCE_HEADINGS",
+    "LateralServoing",
+    "LateralServoingParams",
+]
+
+#: How ψ̃* (the heading error at which y_d's geometry is evaluated) is chosen:
+#: ``"steady"`` ψ̃* = −β_R (the steady state of ẏ = 0 with sliding; 0 without an observer),
+#: ``"zero"`` ψ̃* = 0 (pure geometry), ``"measured"`` ψ̃* = the measured ψ̃ (makes the law an
+#: implicit regulation of e_I).
+REFERENCE_HEADINGS = ("steady", "zero", "measured")
+#: Where the curvature of y_d's geometry is read: ``"rear"`` at O's matched point,
+#: ``"implement"`` I_s ahead of it (behind it for a rear implement).
+CURVATURE_POINTS = ("rear", "implement")
+
+
+@dataclass(frozen=True)
+class LateralServoingParams:
+    """Gains and geometric choices of lateral offset servoing.
+
+    Parameters
+    ----------
+    derivative_gain : float
+        k_d (Lenain's K_d) on α tan(ψ̃ + β_R) [1/m], > 0.
+    proportional_gain : float
+        k_p (K_p) on y − y_d [1/m²], > 0. Critical damping is K_d²/4 (0.1225 for 0.7).
+    reference_heading : {"steady", "zero", "measured"}
+        ψ̃* of y_d, see :data:`REFERENCE_HEADINGS`.
+    curvature_point : {"rear", "implement"}
+        Where y_d's curvature is read, see :data:`CURVATURE_POINTS`.
+    """
+
+    derivative_gain: float = 0.7
+    proportional_gain: float = 0.13
+    reference_heading: str = "steady"
+    curvature_point: str = "rear"
+
+    def __post_init__(self) -> None:
+        owner = type(self).__name__
+        require_range(owner, "derivative_gain", self.derivative_gain, low=0.0, high=10.0,
+                      low_inclusive=False, unit="1/m")
+        require_range(owner, "proportional_gain", self.proportional_gain, low=0.0, high=10.0,
+                      low_inclusive=False, unit="1/m^2")
+        if self.reference_heading not in REFERENCE_HEADINGS:
+            raise ValueError(f"{owner}.reference_heading must be one of {REFERENCE_HEADINGS}, "
+                             f"got {self.reference_heading!r}")
+        if self.curvature_point not in CURVATURE_POINTS:
+            raise ValueError(f"{owner}.curvature_point must be one of {CURVATURE_POINTS}, "
+                             f"got {self.curvature_point!r}")
+
+
+#: ``"expe3"``: Table "parameters_expe3" (k_d = 0.7, k_p = 0.13).
+LATERAL_SERVOING_PRESETS: dict[str, LateralServoingParams] = {
+    "expe3": LateralServoingParams(derivative_gain=0.7, proportional_gain=0.13),
+}
+
+
+class LateralServoing:
+    """Keep the implement on the path by servoing O to the lateral offset y_d (paper §B.1).
+
+    Parameters
+    ----------
+    params : LateralServoingParams
+        Gains and the ψ̃*, curvature-point choices.
+    implement : ImplementPoint
+        The implement point whose path-following y_d arranges.
+    vehicle : VehicleParams
+        The robot (wheelbase, steering range).
+
+    Notes
+    -----
+    ``preview_distance`` is I_s when ``curvature_point == "implement"``, else 0.
+    """
+
+    def __init__(
+        self,
+        params: LateralServoingParams | None = None,
+        *,
+        implement: ImplementPoint,
+        vehicle: VehicleParams = ALPO,
+    ) -> None:
+        self.params = checked_params(params, LateralServoingParams)
+        self.implement = implement
+        self.vehicle = vehicle
+        self.preview_distance = (
+            implement.forward if self.params.curvature_point == "implement" else 0.0
+        )
+
+    def reset(self) -> None:
+        """Nothing to forget: the law is memoryless."""
+
+    def desired_offset(self, observation: Observation) -> float:
+        """y_d [m] for ``observation``."""
+        choice = self.params.reference_heading
+        if choice == "steady":
+            reference = -observation.sideslip_rear
+        elif choice == "zero":
+            reference = 0.0
+        else:
+            reference = observation.heading_error
+        curvature = (observation.ahead if self.params.curvature_point == "implement"
+                     else observation.curvature)
+        return desired_lateral_offset(
+            curvature=curvature,
+            implement_forward=self.implement.forward,
+            implement_left=self.implement.left,
+            reference_heading=reference,
+        )
+
+    def step(self, observation: Observation) -> Command:
+        """Return the steering command for ``observation`` (raises ``ValueError`` on NaN input)."""
+        observation.validate()
+        target = self.desired_offset(observation)
+        steering = lenain_steering(
+            lateral_error=observation.lateral_error,
+            desired_lateral_error=target,
+            heading_error=observation.heading_error,
+            curvature=observation.curvature,
+            sideslip_rear=observation.sideslip_rear,
+            sideslip_front=observation.sideslip_front,
+            wheelbase=self.vehicle.wheelbase,
+            derivative_gain=self.params.derivative_gain,
+            proportional_gain=self.params.proportional_gain,
+        )
+        clipped, saturated = clip_steering(steering, self.vehicle.max_steering)
+        return Command(steering=clipped, saturated=saturated,
+                       info={"desired_lateral_error": target})

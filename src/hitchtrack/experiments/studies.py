@@ -1,0 +1,360 @@
+"""The paper's studies, replayed in simulation: ``hitchtrack compare --study NAME``.
+
+Each study is a list of :class:`Case` (controller, implement, parameters, sideslip source,
+terrain, tool, path) run in parallel processes and summarised into rows that extend the
+``compare`` JSON schema with ``study``, ``observer``, ``terrain``, ``tool``,
+``segment_median``, ``section_max`` and, for the MPC, ``solve_ms_median``, ``solve_ms_max``,
+``solver_failures``.
+
+Like the paper's experiments ("damp grass after a light rainfall"), ``methods``, ``mounts``,
+``rear-mpc`` and ``ablation`` run on the slippery ``"damp-grass"`` terrain with the sideslip
+observer unless stated; ``field`` runs on ``"tilled-soil"`` with the weeder and the
+spring-tine cultivator in the soil. Parameters are the paper's experimental Tables
+(:func:`hitchtrack.experiments.registry.field_params`) unless ``parameter_set="simulation"``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from hitchtrack.experiments.compare import Comparison, RunRecord
+from hitchtrack.experiments.metrics import summarize
+from hitchtrack.experiments.parallel import run_tasks
+from hitchtrack.experiments.registry import (
+    CONTROLLER_LABELS,
+    PARAMETER_SETS,
+    field_params,
+    make_controller,
+    paper_params,
+)
+from hitchtrack.observers import make_sideslip
+from hitchtrack.params import ImplementPoint, mount, terrain, tool
+from hitchtrack.paths import Path, field_path, validation_path
+from hitchtrack.paths.library import FIELD_SECTIONS
+from hitchtrack.simulation import Scenario, SimResult, simulate
+
+__all__ = [
+    "STUDIES",
+    "Case",
+    "StudyResult",
+    "StudySpec",
+    "run_study",
+    "section_maxima",
+]
+
+#: Reference paths of the studies, by name.
+PATHS: dict[str, Callable[[], Path]] = {"validation": validation_path, "field": field_path}
+#: Named sections made of several segments, per path.
+SECTIONS: dict[str, dict[str, tuple[str, ...]]] = {"validation": {}, "field": FIELD_SECTIONS}
+
+
+@dataclass(frozen=True)
+class Case:
+    """One run of a study.
+
+    Attributes
+    ----------
+    controller : str
+        Registry name.
+    implement : ImplementPoint
+        The controlled point.
+    observer : str
+        Sideslip source: ``"none"``, ``"observer"`` or ``"oracle"``.
+    terrain : str
+        Terrain preset name (:data:`hitchtrack.params.TERRAINS`).
+    tool : str
+        Tool preset name (:data:`hitchtrack.params.TOOLS`).
+    path : str
+        ``"validation"`` or ``"field"``.
+    params : Any
+        Controller parameters (``None``: the study's parameter set).
+    speed : float
+        [m/s].
+    column : str
+        Column label in the study's table.
+    group : str
+        Group label (a block of the table, a column of the figure).
+    """
+
+    controller: str
+    implement: ImplementPoint
+    observer: str
+    terrain: str
+    tool: str
+    path: str
+    params: Any = None
+    speed: float = 1.0
+    column: str = ""
+    group: str = ""
+
+
+@dataclass(frozen=True)
+class StudyResult(Comparison):
+    """A :class:`~hitchtrack.experiments.compare.Comparison` with the study's name and cases."""
+
+    name: str = ""
+    description: str = ""
+    cases: tuple[Case, ...] = ()
+
+    def to_json(self) -> dict[str, Any]:
+        """``{"study": name, "runs": [row, ...]}``."""
+        return {"study": self.name, "runs": [record.to_json_row() for record in self.records]}
+
+
+def section_maxima(result: SimResult, path: Path, sections: dict[str, tuple[str, ...]]
+                   ) -> dict[str, float]:
+    """Max |true implement error| [m] while the implement is inside each named section.
+
+    A section spans from the start of its first segment to the end of its last one; NaN when
+    the run never got there.
+    """
+    spans = {span.name: span for span in path.segments}
+    s = result.trace.implement_s
+    magnitude = np.abs(result.trace.implement_error)
+    maxima = {}
+    for name, members in sections.items():
+        start = min(spans[member].start for member in members)
+        end = max(spans[member].end for member in members)
+        inside = (s >= start) & (s <= end)
+        maxima[name] = float(np.max(magnitude[inside])) if np.any(inside) else float("nan")
+    return maxima
+
+
+def _milliseconds(values: Sequence[float]) -> tuple[float, float]:
+    if len(values) == 0:
+        return float("nan"), float("nan")
+    array = np.asarray(values, dtype=float) * 1e3
+    return float(np.median(array)), float(np.max(array))
+
+
+def _run(task: tuple[str, Case, str]) -> tuple[RunRecord, SimResult]:
+    study, case, parameter_set = task
+    path = PATHS[case.path]()
+    chosen_terrain = terrain(case.terrain)
+    chosen_tool = tool(case.tool)
+    scenario = Scenario(path=path, implement=case.implement, speed=case.speed,
+                        terrain=chosen_terrain, tool=chosen_tool)
+    params = case.params
+    if params is None:
+        chooser = field_params if parameter_set == "field" else paper_params
+        params = chooser(case.controller, case.implement)
+    controller = make_controller(case.controller, case.implement, vehicle=scenario.vehicle,
+                                 params=params, path=path)
+    result = simulate(scenario, controller, sideslip=make_sideslip(case.observer,
+                                                                   vehicle=scenario.vehicle))
+    summary = summarize(result, path)
+    step_median, step_max = _milliseconds(result.control.step_seconds)
+    extra: dict[str, Any] = {
+        "study": study,
+        "observer": case.observer,
+        "terrain": chosen_terrain.name,
+        "tool": chosen_tool.name,
+        "segment_median": summary.segment_median,
+        "step_ms_median": step_median,
+        "step_ms_max": step_max,
+    }
+    sections = SECTIONS[case.path]
+    if sections:
+        extra["section_max"] = section_maxima(result, path, sections)
+    if hasattr(controller, "solver_failures"):
+        solve_median, solve_max = _milliseconds(getattr(controller, "solve_seconds", []))
+        extra.update(solve_ms_median=solve_median, solve_ms_max=solve_max,
+                     solver_failures=int(controller.solver_failures))
+    record = RunRecord(
+        controller=case.controller,
+        mount=case.implement.label(),
+        implement_forward=case.implement.forward,
+        implement_left=case.implement.left,
+        speed=case.speed,
+        summary=summary,
+        status=result.status,
+        params=dataclasses.asdict(params) if dataclasses.is_dataclass(params) else {},
+        extra=extra,
+    )
+    return record, result
+
+
+@dataclass(frozen=True)
+class StudySpec:
+    """A named study: its cases and how its table is laid out.
+
+    Attributes
+    ----------
+    name : str
+        CLI name.
+    description : str
+        One line for the table title.
+    cases : callable
+        ``(observer, terrain) -> list[Case]``; ``None`` arguments mean the study's defaults.
+    rows : tuple of (str, callable)
+        Table rows: label and ``record -> value`` (float or str).
+    """
+
+    name: str
+    description: str
+    cases: Callable[[str | None, str | None], list[Case]]
+    rows: tuple[tuple[str, Callable[[RunRecord], Any]], ...] = field(default=())
+
+
+def _summary(attribute: str) -> Callable[[RunRecord], Any]:
+    return lambda record: getattr(record.summary, attribute)
+
+
+def _transition(index: int) -> Callable[[RunRecord], Any]:
+    return lambda record: record.summary.transition_max[index]
+
+
+def _segment(name: str) -> Callable[[RunRecord], Any]:
+    return lambda record: record.summary.segment_median.get(name, float("nan"))
+
+
+def _section(name: str) -> Callable[[RunRecord], Any]:
+    return lambda record: record.extra.get("section_max", {}).get(name, float("nan"))
+
+
+def _extra(name: str) -> Callable[[RunRecord], Any]:
+    return lambda record: record.extra.get(name, float("nan"))
+
+
+_TRANSITIONS = tuple((f"{ordinal} t.p. max", _transition(i)) for i, ordinal in
+                     enumerate(("1st", "2nd", "3rd", "4th", "5th")))
+_OVERALL = (("Median", _summary("median")), ("IQR", _summary("iqr")), ("Max", _summary("max")))
+
+#: Methods of the paper's Table "quantitative_comparison_expe3" plus the classic baselines.
+METHODS = ("lateral-servoing", "backstepping", "mpc", "predictive", "pure-pursuit", "stanley")
+
+
+def _methods(observer: str | None, ground: str | None) -> list[Case]:
+    from hitchtrack.controllers.mpc import MPC_PRESETS
+
+    cases = [Case(name, mount("FL"), observer or "observer", ground or "damp-grass", "none",
+                  "validation", column=CONTROLLER_LABELS[name], group="FL")
+             for name in METHODS]
+    # The reconstruction that also models the 1 s steering lag (stronger than the paper's).
+    cases.insert(METHODS.index("mpc") + 1, dataclasses.replace(
+        cases[METHODS.index("mpc")], params=MPC_PRESETS["expe3-actuator"],
+        column="MPC+actuator"))
+    return cases
+
+
+def _mounts(observer: str | None, ground: str | None) -> list[Case]:
+    return [Case("predictive", mount(name), observer or "observer", ground or "damp-grass",
+                 "none", "validation", column=name, group="predictive")
+            for name in ("FL", "FR", "RL", "RR")]
+
+
+def _rear_mpc(observer: str | None, ground: str | None) -> list[Case]:
+    cases = [Case("mpc", mount(name), observer or "observer", ground or "damp-grass", "none",
+                  "validation", column=f"MPC {name}", group="MPC")
+             for name in ("FL", "RL", "RR")]
+    cases += [Case("predictive", mount(name), observer or "observer", ground or "damp-grass",
+                   "none", "validation", column=f"Predictive {name}", group="Predictive")
+              for name in ("RL", "RR")]
+    return cases
+
+
+def _ablation(observer: str | None, ground: str | None) -> list[Case]:
+    with_observer = observer or "observer"
+    return [
+        Case("predictive", mount("FL"), with_observer, ground or "damp-grass", "none",
+             "validation", column=f"with S.O. ({with_observer})", group="FL"),
+        Case("predictive", mount("FL"), "none", ground or "damp-grass", "none", "validation",
+             column="without S.O.", group="FL"),
+    ]
+
+
+def _field(observer: str | None, ground: str | None) -> list[Case]:
+    return [Case(name, mount("RR"), observer or "observer", ground or "tilled-soil", implement,
+                 "field", column=CONTROLLER_LABELS[name], group=implement)
+            for implement in ("weeder", "cultivator")
+            for name in ("lateral-servoing", "backstepping", "predictive")]
+
+
+#: The studies by CLI name.
+STUDIES: dict[str, StudySpec] = {
+    "methods": StudySpec(
+        "methods", "FL mount, validation path: the paper's methods and classic baselines",
+        _methods,
+        (*_OVERALL, *_TRANSITIONS, ("MPC solve median [ms]", _extra("solve_ms_median")),
+         ("MPC solve max [ms]", _extra("solve_ms_max")),
+         ("step median [ms]", _extra("step_ms_median")))),
+    "mounts": StudySpec(
+        "mounts", "predictive law for the four mounts (Table parameters_expe2)", _mounts,
+        (*_OVERALL, *_TRANSITIONS)),
+    "rear-mpc": StudySpec(
+        "rear-mpc", "the MPC with rear mounts (and the predictive law for reference)",
+        _rear_mpc,
+        (("status", lambda record: record.status), *_OVERALL,
+         ("solver failures", _extra("solver_failures")),
+         ("MPC solve median [ms]", _extra("solve_ms_median")),
+         ("MPC solve max [ms]", _extra("solve_ms_max")))),
+    "ablation": StudySpec(
+        "ablation", "predictive law (FL) with and without the sideslip observer", _ablation,
+        (("Median during C1", _segment("C1")), ("Median during C2", _segment("C2")),
+         ("Median during C3", _segment("C3")), ("Median (whole path)", _summary("median")))),
+    "field": StudySpec(
+        "field", "agricultural scenario, RR mount, weeder and spring-tine cultivator", _field,
+        (("Median", _summary("median")), ("IQR", _summary("iqr")),
+         ("Max during D1", _section("D1")), ("Max during D2", _section("D2")))),
+}
+
+
+def run_study(
+    name: str,
+    *,
+    observer: str | None = None,
+    terrain_name: str | None = None,
+    parameter_set: str = "field",
+    workers: int = 1,
+    progress: bool = False,
+) -> StudyResult:
+    """Run the study called ``name``.
+
+    Parameters
+    ----------
+    name : str
+        A key of :data:`STUDIES`.
+    observer : str, optional
+        Override the sideslip source of the cases that use one (``"observer"`` by default;
+        ``"oracle"``, ``"none"``).
+    terrain_name : str, optional
+        Override the study's terrain preset.
+    parameter_set : {"field", "simulation"}
+        The paper's experimental Tables (default) or hitchtrack's simulation-tuned values.
+    workers : int
+        Worker processes.
+    progress : bool
+        Show a progress bar.
+
+    Returns
+    -------
+    StudyResult
+        Records, traces and the cases, in the study's order.
+    """
+    try:
+        spec = STUDIES[name]
+    except KeyError:
+        raise ValueError(f"unknown study {name!r}; choose one of {sorted(STUDIES)}") from None
+    if parameter_set not in PARAMETER_SETS:
+        raise ValueError(f"parameter_set must be one of {PARAMETER_SETS}, got {parameter_set!r}")
+    cases = spec.cases(observer, terrain_name)
+    outcomes = run_tasks(_run, [(name, case, parameter_set) for case in cases],
+                         key=lambda task: f"{task[1]}", workers=workers, progress=progress,
+                         desc=f"study {name}")
+    records = []
+    for (record, _), case in zip(outcomes, cases):
+        records.append(dataclasses.replace(record, extra={**record.extra, "column": case.column,
+                                                          "group": case.group}))
+    return StudyResult(
+        path=PATHS[cases[0].path](),
+        records=tuple(records),
+        results=tuple(result for _, result in outcomes),
+        name=name,
+        description=spec.description,
+        cases=tuple(cases),
+    )

@@ -1,0 +1,374 @@
+"""Kinematic "linear-tangent" sideslip observer (paper: "sliding observer"; ``docs/observer.md``).
+
+The observer runs a copy (ŷ, ψ̂) of the Frenet errors of the rear-axle centre O through the
+extended kinematic model (theory notes §0)::
+
+    ẏ  = v sin(ψ̃ + β_R)
+    ψ̃̇ = v cos β_R (tan(δ + β_F) − tan β_R) / L − c v cos(ψ̃ + β_R) / (1 − c y)
+
+Each tick it chooses the sideslip angles (β_R, β_F) that make the model, linearised in β around
+β = 0 at the observer state, drive the copy toward the measurement with the continuous-time
+gains G = diag(g_y, g_ψ) [1/s]::
+
+    A + B β = G (x̂ − x_m),   x = (y, ψ̃)
+
+then evolves the copy with the raw β (explicit Euler over the tick) and low-pass filters β for
+the control laws. The filters are the group's first-order "Butterworth" recursions, ported from
+per-sample weights at 10 Hz to time constants so the observer behaves the same at any rate.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from hitchtrack._angles import wrap_angle
+from hitchtrack._validation import require_range
+from hitchtrack.params import ALPO, VehicleParams
+from hitchtrack.types import Observation
+
+__all__ = ["FirstOrderFilter", "SideslipObserver", "SideslipObserverParams"]
+
+#: |det B| · L / v² = |cos ψ̂| (1 + tan² δ) below which B is treated as singular and the
+#: previous raw estimates are held (ψ̂ within ≈ 1e-3 rad of ±π/2). Dimensionless.
+SINGULAR_FLOOR = 1e-3
+
+#: Smallest |ρ| = |1 − c ŷ| used as a denominator (O near the centre of curvature). Dimensionless.
+RHO_FLOOR = 1e-6
+
+#: Margin kept between |δ + β_F| and π/2 in the model's tan(δ + β_F) [rad].
+TAN_MARGIN = 1e-3
+
+#: Slack on the warm-up comparisons, so that accumulated tick periods (0.1 + 0.1 + …) do not
+#: move a warm-up boundary by one tick [s].
+TIME_SLACK = 1e-9
+
+
+@dataclass(frozen=True)
+class SideslipObserverParams:
+    """Gains, filters and guards of :class:`SideslipObserver`.
+
+    Parameters
+    ----------
+    lateral_gain : float
+        g_y, convergence rate imposed on ŷ − y_m [1/s], < 0. Default −4 (research group's code).
+    heading_gain : float
+        g_ψ, convergence rate imposed on ψ̂ − ψ̃_m [1/s], < 0. Default −2 (research group's code).
+    rear_filter_time_constant : float
+        τ of the first-order filter on β_R [s], > 0. Default 2.45 s = −0.1 s / ln 0.96, the
+        group's per-sample weight 0.96 at 10 Hz.
+    front_filter_time_constant : float
+        τ of the first-order filter on β_F [s], > 0. Default 4.95 s = −0.1 s / ln 0.98.
+    min_speed : float
+        Below this |v| [m/s] the observer is reinitialised every tick (B is singular at v = 0),
+        ≥ 0. Default 0.2 m/s.
+    warmup_estimate : float
+        After a (re)initialisation the raw estimates are held at 0 for this long [s], ≥ 0.
+        Default 0.5 s.
+    warmup_state : float
+        After a (re)initialisation the observer state is copied from the measurement for this
+        long [s], ≥ 0. Default 1.0 s.
+    max_angle : float
+        Clamp of the raw estimates |β_R|, |β_F| [rad], in (0, π/4]. Default 0.698 rad (40°).
+    reset_below_abscissa : float or None
+        If given, the observer is also reinitialised while the abscissa s of O
+        (``Observation.arc_length``) is below this value [m], ≥ 0; ``None`` (default) disables
+        it. The group's code used 5 m.
+    reset_above_heading_error : float or None
+        If given, the observer is also reinitialised while the measured |ψ̃| exceeds this value
+        [rad], in (0, π/2). ``None`` disables it. Default 1.0 rad (hitchtrack's guard, not in
+        the group's code): near |ψ̃| = π/2 the lateral row of B vanishes, the estimates
+        saturate at ``max_angle`` and the observer never finds the measurement again.
+
+    Notes
+    -----
+    The wheelbase L comes from the observer's ``vehicle``.
+    """
+
+    lateral_gain: float = -4.0
+    heading_gain: float = -2.0
+    rear_filter_time_constant: float = 2.45
+    front_filter_time_constant: float = 4.95
+    min_speed: float = 0.2
+    warmup_estimate: float = 0.5
+    warmup_state: float = 1.0
+    max_angle: float = 0.698
+    reset_below_abscissa: float | None = None
+    reset_above_heading_error: float | None = 1.0
+
+    def __post_init__(self) -> None:
+        owner = type(self).__name__
+        require_range(owner, "lateral_gain", self.lateral_gain, low=-1000.0, high=0.0,
+                      high_inclusive=False, unit="1/s")
+        require_range(owner, "heading_gain", self.heading_gain, low=-1000.0, high=0.0,
+                      high_inclusive=False, unit="1/s")
+        require_range(owner, "rear_filter_time_constant", self.rear_filter_time_constant,
+                      low=0.0, high=1e4, low_inclusive=False, unit="s")
+        require_range(owner, "front_filter_time_constant", self.front_filter_time_constant,
+                      low=0.0, high=1e4, low_inclusive=False, unit="s")
+        require_range(owner, "min_speed", self.min_speed, low=0.0, high=30.0, unit="m/s")
+        require_range(owner, "warmup_estimate", self.warmup_estimate, low=0.0, high=1e4,
+                      unit="s")
+        require_range(owner, "warmup_state", self.warmup_state, low=0.0, high=1e4, unit="s")
+        require_range(owner, "max_angle", self.max_angle, low=0.0, high=math.pi / 4,
+                      low_inclusive=False, unit="rad")
+        if self.reset_below_abscissa is not None:
+            require_range(owner, "reset_below_abscissa", self.reset_below_abscissa, low=0.0,
+                          high=1e6, unit="m")
+        if self.reset_above_heading_error is not None:
+            require_range(owner, "reset_above_heading_error", self.reset_above_heading_error,
+                          low=0.0, high=0.5 * math.pi, low_inclusive=False,
+                          high_inclusive=False, unit="rad")
+
+    @staticmethod
+    def weight(time_constant: float, dt: float) -> float:
+        """Per-sample weight w = exp(−dt/τ) of a filter of time constant τ at period dt [s]."""
+        return math.exp(-dt / time_constant)
+
+
+class FirstOrderFilter:
+    """The group's first-order "Butterworth": ``y_k = w y_{k−1} + (1 − w)/2 (x_k + x_{k−1})``.
+
+    It is the bilinear (Tustin-like) discretisation of a first-order low pass with unit DC
+    gain. The weight is ``w = exp(−dt/τ)`` at each call's period, so the time constant, not the
+    per-sample weight, is the parameter.
+
+    Parameters
+    ----------
+    time_constant : float
+        τ [s], > 0.
+    """
+
+    def __init__(self, time_constant: float) -> None:
+        require_range(type(self).__name__, "time_constant", time_constant, low=0.0,
+                      low_inclusive=False, unit="s")
+        self.time_constant = float(time_constant)
+        self._input: float | None = None
+        self._output = 0.0
+
+    def reset(self) -> None:
+        """Forget the past: the next sample initialises the filter."""
+        self._input = None
+        self._output = 0.0
+
+    @property
+    def output(self) -> float:
+        """Last output (0 before the first sample)."""
+        return self._output
+
+    def update(self, sample: float, dt: float) -> float:
+        """Feed ``sample`` taken ``dt`` [s] after the previous one; return the filtered value."""
+        if self._input is None:
+            self._output = float(sample)
+        else:
+            w = math.exp(-dt / self.time_constant)
+            self._output = w * self._output + 0.5 * (1.0 - w) * (sample + self._input)
+        self._input = float(sample)
+        return self._output
+
+
+class SideslipObserver:
+    """Estimate β_R and β_F from the measured Frenet errors (kinematic linear-tangent observer).
+
+    It implements the :class:`~hitchtrack.observers.SideslipEstimator` contract; the plant's
+    true sideslip passed to :meth:`update` is ignored. The equations, guards and defaults are in
+    ``docs/observer.md``.
+
+    Parameters
+    ----------
+    params : SideslipObserverParams, optional
+        Gains, filter time constants and guards; defaults of the research group's code.
+    vehicle : VehicleParams
+        The robot; its wheelbase L is used.
+
+    Attributes
+    ----------
+    raw_rear, raw_front : float
+        Last raw (unfiltered, clamped) β_R, β_F [rad].
+    filtered_rear, filtered_front : float
+        Last filtered β̄_R, β̄_F [rad], the values returned to the controllers.
+    lateral_estimate, heading_estimate : float
+        Observer state ŷ [m] and ψ̂ [rad] after the last update.
+    elapsed : float
+        Time since the last (re)initialisation at the last update [s].
+    initialised : bool
+        False until the first update and after :meth:`reset`.
+    singular : bool
+        Whether the last update found B singular and held the previous raw estimates.
+
+    Examples
+    --------
+    >>> from hitchtrack.observers import SideslipObserver
+    >>> from hitchtrack.types import Observation
+    >>> observer = SideslipObserver()
+    >>> obs = Observation(lateral_error=0.0, heading_error=0.0, curvature=0.0, speed=1.0,
+    ...                   steering=0.0)
+    >>> observer.update(obs, 0.1, (0.0, 0.0))
+    (0.0, 0.0)
+    """
+
+    name = "observer"
+
+    def __init__(
+        self, params: SideslipObserverParams | None = None, *, vehicle: VehicleParams = ALPO
+    ) -> None:
+        if params is not None and not isinstance(params, SideslipObserverParams):
+            raise TypeError(f"params must be a SideslipObserverParams, got {params!r}")
+        if not isinstance(vehicle, VehicleParams):
+            raise TypeError(f"vehicle must be a VehicleParams, got {vehicle!r}")
+        self.params = params if params is not None else SideslipObserverParams()
+        self.vehicle = vehicle
+        self._rear_filter = FirstOrderFilter(self.params.rear_filter_time_constant)
+        self._front_filter = FirstOrderFilter(self.params.front_filter_time_constant)
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget everything: the next update reinitialises the observer from its measurement."""
+        self.initialised = False
+        self.lateral_estimate = 0.0
+        self.heading_estimate = 0.0
+        self.raw_rear = 0.0
+        self.raw_front = 0.0
+        self.filtered_rear = 0.0
+        self.filtered_front = 0.0
+        self.elapsed = 0.0
+        self.singular = False
+        self._rear_filter.reset()
+        self._front_filter.reset()
+
+    def _reinitialise(self, lateral: float, heading: float) -> None:
+        self.initialised = True
+        self.lateral_estimate = lateral
+        self.heading_estimate = heading
+        self.raw_rear = 0.0
+        self.raw_front = 0.0
+        self.filtered_rear = 0.0
+        self.filtered_front = 0.0
+        self.elapsed = 0.0
+        self._rear_filter.reset()
+        self._front_filter.reset()
+
+    def _must_reinitialise(self, observation: Observation, speed: float, heading: float) -> bool:
+        params = self.params
+        if not self.initialised or abs(speed) < params.min_speed:
+            return True
+        abscissa = params.reset_below_abscissa
+        if (abscissa is not None and observation.arc_length is not None
+                and observation.arc_length < abscissa):
+            return True
+        limit = params.reset_above_heading_error
+        return limit is not None and abs(heading) > limit
+
+    def _invert(self, lateral: float, heading: float, curvature: float, speed: float,
+                steering: float) -> tuple[float, float] | None:
+        """Raw (β_R, β_F) of the linear-tangent inversion, or None when B is singular."""
+        params = self.params
+        wheelbase = self.vehicle.wheelbase
+        y_hat = self.lateral_estimate
+        psi_hat = self.heading_estimate
+        rho = 1.0 - curvature * y_hat
+        if abs(rho) < RHO_FLOOR:
+            rho = -RHO_FLOOR if rho < 0.0 else RHO_FLOOR
+        cos_psi = math.cos(psi_hat)
+        sin_psi = math.sin(psi_hat)
+        tan_delta = math.tan(steering)
+        a_lateral = speed * sin_psi
+        a_heading = speed * tan_delta / wheelbase - speed * curvature * cos_psi / rho
+        # B = [[b11, 0], [b21, b22]] (δ_R = 0): lower triangular, det B = b11 b22.
+        b11 = speed * cos_psi
+        b21 = speed * curvature * sin_psi / rho - speed / wheelbase
+        b22 = speed * (1.0 + tan_delta * tan_delta) / wheelbase
+        if abs(cos_psi) * (1.0 + tan_delta * tan_delta) < SINGULAR_FLOOR:
+            return None
+        target_lateral = params.lateral_gain * (y_hat - lateral)
+        target_heading = params.heading_gain * wrap_angle(psi_hat - heading)
+        beta_rear = (target_lateral - a_lateral) / b11
+        beta_front = (target_heading - a_heading - b21 * beta_rear) / b22
+        if not (math.isfinite(beta_rear) and math.isfinite(beta_front)):
+            return None
+        return beta_rear, beta_front
+
+    def _evolve(self, curvature: float, speed: float, steering: float, dt: float) -> None:
+        """One explicit Euler step of the extended kinematic model with the raw β."""
+        wheelbase = self.vehicle.wheelbase
+        beta_rear = self.raw_rear
+        y_hat = self.lateral_estimate
+        psi_hat = self.heading_estimate
+        rho = 1.0 - curvature * y_hat
+        if abs(rho) < RHO_FLOOR:
+            rho = -RHO_FLOOR if rho < 0.0 else RHO_FLOOR
+        limit = 0.5 * math.pi - TAN_MARGIN
+        front_angle = min(max(steering + self.raw_front, -limit), limit)
+        heading_rate = (
+            math.cos(beta_rear) * (math.tan(front_angle) - math.tan(beta_rear)) / wheelbase
+            - curvature * math.cos(psi_hat + beta_rear) / rho
+        )
+        psi_new = wrap_angle(psi_hat + speed * dt * heading_rate)
+        y_new = y_hat + speed * dt * math.sin(psi_new + beta_rear)
+        if math.isfinite(psi_new) and math.isfinite(y_new):
+            self.heading_estimate = psi_new
+            self.lateral_estimate = y_new
+
+    def update(
+        self, observation: Observation, dt: float, true_sideslip: tuple[float, float]
+    ) -> tuple[float, float]:
+        """Advance the observer by one tick and return the filtered (β̄_R, β̄_F) [rad].
+
+        Parameters
+        ----------
+        observation : Observation
+            Measured y [m], ψ̃ [rad], c [1/m], v [m/s], δ [rad] and, if the abscissa reset is
+            enabled, s (``arc_length``) [m]. Its sideslip fields are ignored.
+        dt : float
+            Tick period [s], > 0 (the time since the previous update).
+        true_sideslip : tuple of float
+            The plant's (β_R, β_F) in simulations; ignored.
+
+        Returns
+        -------
+        tuple of float
+            (β̄_R, β̄_F) [rad], always finite.
+
+        Raises
+        ------
+        ValueError
+            If the observation holds a non-finite value or ``dt`` is not a finite number > 0.
+        """
+        observation.validate()
+        require_range(type(self).__name__, "dt", dt, low=0.0, low_inclusive=False, unit="s")
+        params = self.params
+        lateral = float(observation.lateral_error)
+        heading = wrap_angle(float(observation.heading_error))
+        curvature = float(observation.curvature)
+        speed = float(observation.speed)
+        steering = float(observation.steering)
+
+        # 0. (Re)initialisation.
+        if self._must_reinitialise(observation, speed, heading):
+            self._reinitialise(lateral, heading)
+        else:
+            self.elapsed += dt
+
+        # 1. Linear-tangent inversion, warm-up, clamp, filters.
+        self.singular = False
+        if self.elapsed < params.warmup_estimate - TIME_SLACK:
+            beta_rear, beta_front = 0.0, 0.0
+        else:
+            solved = self._invert(lateral, heading, curvature, speed, steering)
+            if solved is None:
+                self.singular = True
+                beta_rear, beta_front = self.raw_rear, self.raw_front
+            else:
+                beta_rear, beta_front = solved
+        limit = params.max_angle
+        self.raw_rear = min(max(beta_rear, -limit), limit)
+        self.raw_front = min(max(beta_front, -limit), limit)
+        self.filtered_rear = self._rear_filter.update(self.raw_rear, dt)
+        self.filtered_front = self._front_filter.update(self.raw_front, dt)
+
+        # 2. Evolve the observer with the raw estimates; copy the measurement during warm-up.
+        self._evolve(curvature, speed, steering, dt)
+        if self.elapsed < params.warmup_state - TIME_SLACK:
+            self.lateral_estimate = lateral
+            self.heading_estimate = heading
+        return self.filtered_rear, self.filtered_front
