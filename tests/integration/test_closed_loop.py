@@ -66,3 +66,30 @@ def test_compare_command_writes_the_json_schema(tmp_path, capsys):
         assert all(isinstance(value, float) for value in run["transition_max"])
         assert run["max"] >= max(run["transition_max"]) - 1e-12
         assert 0.0 <= run["median"] <= run["max"]
+
+
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["compare", "--observer", "oracle"], "--observer applies to --study"),
+        (["simulate", "--controller", "backstepping", "--mount", "FL", "--horizon", "2"],
+         "--horizon applies to the predictive law"),
+        (["simulate", "--controller", "predictive", "--implement", "9", "0"], "H5"),
+        (["simulate", "--controller", "predictive", "--mount", "FL", "--path", "missing.csv"],
+         "missing.csv"),
+    ],
+)
+def test_command_line_errors_are_clear(argv, message, capsys):
+    assert main(argv) == 2
+    assert message in capsys.readouterr().err
+
+
+def test_simulate_command_writes_one_row_and_a_plot(tmp_path, capsys):
+    target = tmp_path / "one.json"
+    figure = tmp_path / "one.png"
+    assert main(["simulate", "--controller", "predictive", "--mount", "rr", "--speed", "1.5",
+                 "--json", str(target), "--plot", str(figure)]) == 0
+    runs = json.loads(target.read_text())["runs"]
+    assert len(runs) == 1 and runs[0]["mount"] == "RR" and runs[0]["speed"] == 1.5
+    assert figure.stat().st_size > 10_000
+    assert "completed" in capsys.readouterr().out

@@ -13,11 +13,19 @@ import pytest
 from hitchtrack._angles import wrap_angle
 from hitchtrack.controllers import PREDICTIVE_PRESETS, Backstepping, Predictive
 from hitchtrack.models import KinematicBicycle
-from hitchtrack.observers import NoSideslip, OracleSideslip, SideslipObserver
+from hitchtrack.observers import (
+    OBSERVER_PRESETS,
+    NoSideslip,
+    OracleSideslip,
+    SideslipObserver,
+)
 from hitchtrack.params import ImplementPoint, TerrainParams, mount
 from hitchtrack.paths import Arc, Path, Straight
 from hitchtrack.simulation import MATCH_WINDOW, Scenario, rk4_step, simulate
 from hitchtrack.types import Observation
+
+#: The research group's filters (the kinematic-loop checks reproduce their algorithm).
+GROUP = OBSERVER_PRESETS["group-10hz"]
 
 #: |β̄ − β| after 30 s on the kinematic circle [rad]. Measured: 1.0e-4 (β_R) and 7e-5 (β_F) at
 #: 10 Hz and 100 Hz (within 2e-3 from 15 s, within 5e-4 from 21 s); the residual, 6e-5 at the
@@ -74,7 +82,7 @@ def kinematic_loop(
     plant = KinematicBicycle(speed=speed, sideslip_rear=sideslip_rear,
                              sideslip_front=sideslip_front)
     controller = Backstepping(implement=ImplementPoint(0.0, 0.0))
-    estimator = estimator if estimator is not None else SideslipObserver()
+    estimator = estimator if estimator is not None else SideslipObserver(GROUP)
     estimator.reset()
     heading = float(path.heading_at(0.0))
     start = path.position(0.0, lateral_start)

@@ -4,11 +4,21 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 
 from conftest import DISCRETE, EXACT
 from hitchtrack.models import DynamicBicycle, KinematicBicycle, steering_rate
-from hitchtrack.params import ALPO, SteeringActuatorParams, TerrainParams, VehicleParams
+from hitchtrack.models.dynamic import GRAVITY
+from hitchtrack.models.soil import draft_multipliers
+from hitchtrack.params import (
+    ALPO,
+    ImplementPoint,
+    SteeringActuatorParams,
+    TerrainParams,
+    ToolParams,
+    VehicleParams,
+)
 from hitchtrack.simulation import rk4_step
 
 
@@ -151,3 +161,69 @@ def test_low_speed_is_stiff_and_asks_for_substeps():
 def test_parameters_are_range_checked(factory, message):
     with pytest.raises(ValueError, match=message):
         factory()
+
+
+def test_slope_pulls_the_robot_downhill():
+    # A 5° bank towards −y on a robot heading +x: side force −m g sin(5°) at the CoG.
+    slope = math.radians(5.0)
+    plant = DynamicBicycle(speed=1.0, terrain=TerrainParams(7500.0, 7500.0, slope=slope))
+    x = plant.initial_state(0.0, 0.0, 0.0)
+    lateral, moment = plant.external_forces(0.0, x)
+    assert lateral == pytest.approx(-ALPO.mass * GRAVITY * math.sin(slope), rel=1e-12)
+    assert moment == 0.0
+    # Heading down the slope (−y), the component along the body's lateral axis vanishes.
+    x_down = plant.initial_state(0.0, 0.0, -math.pi / 2)
+    assert plant.external_forces(0.0, x_down)[0] == pytest.approx(0.0, abs=1e-9)
+    # With straight wheels the robot then drifts to the right of its track.
+    x = _run(plant, x, 0.0, 5.0)
+    assert plant.rear_axle_pose(x)[1] < -0.01
+
+
+def test_tool_draft_at_a_right_offset_turns_the_robot_right():
+    tool = ToolParams("t", draft_force=1000.0, lateral_stiffness=500.0)
+    implement = ImplementPoint(-2.0, -0.5)
+    plant = DynamicBicycle(speed=1.0, tool=tool, implement=implement)
+    x = plant.initial_state(0.0, 0.0, 0.0)
+    lateral, moment = plant.external_forces(0.0, x)
+    # (−F_d, 0) applied at (I_s − l_r, I_y) from the CoG: M = I_y F_d.
+    assert lateral == 0.0
+    assert moment == pytest.approx(-0.5 * 1000.0)
+    # Moving sideways to the left, the tool resists: a force to the right.
+    moving = list(x)
+    moving[3] = 0.1
+    side, _ = plant.external_forces(0.0, moving)
+    assert side == pytest.approx(-500.0 * math.atan2(0.1, 1.0))
+    x = _run(plant, x, 0.0, 5.0)
+    assert plant.rear_axle_pose(x)[2] < -1e-3  # heading turned clockwise
+
+
+def test_engaged_tool_needs_a_force_point_and_the_dynamic_plant():
+    tool = ToolParams("t", draft_force=1000.0)
+    with pytest.raises(ValueError, match="force_point"):
+        DynamicBicycle(speed=1.0, tool=tool)
+    assert DynamicBicycle(speed=1.0, tool=ToolParams("t", 1.0, force_point=(-1.0, 0.0)))
+
+
+def test_draft_multipliers_are_reproducible_and_have_the_requested_spread():
+    tool = ToolParams("t", draft_force=900.0, draft_variation=0.3, variation_length=3.0)
+    first, spacing = draft_multipliers(tool, 20000.0, np.random.default_rng(5))
+    second, _ = draft_multipliers(tool, 20000.0, np.random.default_rng(5))
+    assert first == second
+    assert spacing == pytest.approx(0.75)
+    values = np.asarray(first)
+    assert np.mean(values) == pytest.approx(1.0, abs=0.03)
+    assert np.std(values) == pytest.approx(0.3, rel=0.1)
+    assert np.min(values) >= 0.0
+    # Correlated over ~3 m: neighbours (0.75 m apart) correlate at exp(−0.25) ≈ 0.78.
+    lagged = np.corrcoef(values[:-1], values[1:])[0, 1]
+    assert lagged == pytest.approx(math.exp(-0.25), abs=0.05)
+    assert draft_multipliers(ToolParams(), 100.0, np.random.default_rng(0)) == ((), 1.0)
+
+
+def test_tool_multiplier_interpolates_along_the_travelled_distance():
+    tool = ToolParams("t", draft_force=100.0, force_point=(-1.0, 0.0))
+    plant = DynamicBicycle(speed=2.0, tool=tool, draft_profile=(1.0, 2.0, 0.5),
+                           draft_spacing=1.0)
+    assert plant.tool_multiplier(0.0) == 1.0
+    assert plant.tool_multiplier(0.25) == pytest.approx(1.5)  # 0.5 m travelled
+    assert plant.tool_multiplier(10.0) == 0.5  # past the profile: its last value

@@ -8,6 +8,7 @@ import pytest
 
 from conftest import EXACT
 from hitchtrack.observers import (
+    OBSERVER_PRESETS,
     SIDESLIP_SOURCES,
     FirstOrderFilter,
     NoSideslip,
@@ -20,6 +21,9 @@ from hitchtrack.observers import (
 from hitchtrack.params import ALPO, VehicleParams
 from hitchtrack.testing import check_sideslip_estimator
 from hitchtrack.types import Observation
+
+#: The research group's filters (tests that reproduce their algorithm's numbers use them).
+GROUP = OBSERVER_PRESETS["group-10hz"]
 
 #: |β̄ − β| for a stationary circle after 60 s [rad]: the observer's linearisation bias
 #: (measured 6e-5 at β = (0.04, −0.03), 3.3e-4 at (0.1, 0.08)).
@@ -65,10 +69,18 @@ def test_filter_time_constants_reproduce_the_per_sample_weights_at_10_hz(time_co
                                                                          group_weight):
     assert SideslipObserverParams.weight(time_constant, 0.1) == pytest.approx(
         group_weight, abs=WEIGHT_TOL)
-    # and the defaults are those time constants
-    params = SideslipObserverParams()
+    # and the group's preset holds those time constants
+    params = OBSERVER_PRESETS["group-10hz"]
     assert time_constant in (params.rear_filter_time_constant,
                              params.front_filter_time_constant)
+
+
+def test_default_filters_settle_faster_than_the_heading_loop():
+    # The heading loop settles over 3/k_ψ = 5–7.5 m, i.e. 5–7.5 s at 1 m/s; the estimate's
+    # filters (95 % in 3τ) must be done well within that.
+    params = SideslipObserverParams()
+    assert 3.0 * max(params.rear_filter_time_constant, params.front_filter_time_constant) <= 3.0
+    assert OBSERVER_PRESETS["default"] == params
 
 
 @pytest.mark.parametrize(
@@ -127,9 +139,9 @@ def test_stationary_circle_converges_to_the_imposed_sideslip(beta, dt):
 
 def test_10_hz_and_100_hz_ticks_agree_on_a_stationary_circle():
     observation = circle_observation(0.04, -0.03)
-    slow = run(SideslipObserver(), [observation] * 600, 0.1)
+    slow = run(SideslipObserver(GROUP), [observation] * 600, 0.1)
     # Tick k at 10 Hz and tick 10 k at 100 Hz are both 0.1 k s after the first tick.
-    fast = run(SideslipObserver(), [observation] * 6000, 0.01)[::10]
+    fast = run(SideslipObserver(GROUP), [observation] * 6000, 0.01)[::10]
     gaps = [max(abs(a[0] - b[0]), abs(a[1] - b[1])) for a, b in zip(slow, fast)]
     assert max(gaps) < TRANSIENT_RATE_TOL
     assert gaps[-1] < EQUILIBRIUM_RATE_TOL

@@ -187,3 +187,24 @@ def test_predictive_controller_reads_the_curvature_at_its_horizon(straight):
     result = simulate(Scenario(path=path, implement=mount("FL")), controller)
     expected = np.asarray(path.curvature_at(result.control.rear_s + 2.5))
     np.testing.assert_allclose(result.control.curvature_ahead, expected, atol=1e-12)
+
+
+def test_parameter_mappings_reject_unknown_keys():
+    from hitchtrack.params import TerrainParams, VehicleParams, from_mapping
+
+    assert from_mapping(VehicleParams, {"wheelbase": 2.5}).wheelbase == 2.5
+    with pytest.raises(ValueError, match="unknown VehicleParams key"):
+        from_mapping(VehicleParams, {"wheel_base": 2.5})
+    with pytest.raises(ValueError, match="cornering_stiffness_front"):
+        from_mapping(TerrainParams, {"cornering_stiffness_front": -1.0})
+
+
+def test_start_offset_and_heading_error_place_the_implement(straight):
+    implement = mount("RL")
+    scenario = Scenario(path=straight, implement=implement, start_offset=0.7,
+                        start_heading_error=0.1)
+    result = simulate(scenario, HoldSteering())
+    assert result.trace.implement_error[0] == pytest.approx(0.7, abs=1e-12)
+    assert result.control.heading_error[0] == pytest.approx(0.1, abs=1e-12)
+    with pytest.raises(ValueError, match="start_heading_error"):
+        Scenario(path=straight, implement=implement, start_heading_error=2.0)

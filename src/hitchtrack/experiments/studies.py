@@ -157,6 +157,8 @@ def _run(task: tuple[str, Case, str]) -> tuple[RunRecord, SimResult]:
         "segment_median": summary.segment_median,
         "step_ms_median": step_median,
         "step_ms_max": step_max,
+        "end_time": float(result.trace.time[-1]),
+        "end_abscissa": float(result.trace.implement_s[-1]),
     }
     sections = SECTIONS[case.path]
     if sections:
@@ -249,8 +251,12 @@ def _mounts(observer: str | None, ground: str | None) -> list[Case]:
 
 
 def _rear_mpc(observer: str | None, ground: str | None) -> list[Case]:
+    from hitchtrack.controllers.mpc import MPC_PRESETS
+
     cases = [Case("mpc", mount(name), observer or "observer", ground or "damp-grass", "none",
-                  "validation", column=f"MPC {name}", group="MPC")
+                  "validation", params=MPC_PRESETS[preset], column=f"{label} {name}",
+                  group=label)
+             for preset, label in (("expe3", "MPC"), ("expe3-actuator", "MPC+actuator"))
              for name in ("FL", "RL", "RR")]
     cases += [Case("predictive", mount(name), observer or "observer", ground or "damp-grass",
                    "none", "validation", column=f"Predictive {name}", group="Predictive")
@@ -289,7 +295,9 @@ STUDIES: dict[str, StudySpec] = {
     "rear-mpc": StudySpec(
         "rear-mpc", "the MPC with rear mounts (and the predictive law for reference)",
         _rear_mpc,
-        (("status", lambda record: record.status), *_OVERALL,
+        (("status", lambda record: record.status),
+         ("stopped at t [s]", _extra("end_time")),
+         ("implement reached s [m]", _extra("end_abscissa")), *_OVERALL,
          ("solver failures", _extra("solver_failures")),
          ("MPC solve median [ms]", _extra("solve_ms_median")),
          ("MPC solve max [ms]", _extra("solve_ms_max")))),

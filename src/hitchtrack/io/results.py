@@ -159,8 +159,8 @@ def format_study_table(study: StudyResult) -> str:
     Returns
     -------
     str
-        The table. Within each group the lowest error of a row is marked with ``*`` (rows in
-        milliseconds, statuses and counts are not marked).
+        The table. Within each group the lowest error of a row among the completed runs is
+        marked with ``*`` (only error rows: medians, IQR, RMSE, maxima).
     """
     spec = STUDIES[study.name]
     records = list(study.records)
@@ -179,16 +179,18 @@ def format_study_table(study: StudyResult) -> str:
                                   for i in members) + "|"
     lines += [header_groups, header_columns, "-" * len(header_columns)]
     for label, getter in spec.rows:
-        markable = not any(word in label for word in ("[ms]", "status", "failures"))
+        markable = label.startswith(("Median", "IQR", "RMSE", "Max")) or "t.p. max" in label
         line = label.ljust(label_width)
         for group in groups:
             members = [i for i, record in enumerate(records) if record.extra["group"] == group]
             values = [getter(records[i]) for i in members]
-            numbers = [v for v in values if isinstance(v, float) and not math.isnan(v)]
+            # Only runs that reached the end of the path compete for the best value.
+            numbers = [v for i, v in zip(members, values) if isinstance(v, float)
+                       and not math.isnan(v) and records[i].status == "completed"]
             best = min(numbers) if markable and len(numbers) > 1 else None
             for i, value in zip(members, values):
                 text = _study_cell(value)
-                if best is not None and value == best:
+                if best is not None and value == best and records[i].status == "completed":
                     text += "*"
                 line += f"{text:>{widths[i]}}"
             line += "|"

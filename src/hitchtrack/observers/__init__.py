@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from hitchtrack.observers.base import NoSideslip, OracleSideslip, SideslipEstimator
 from hitchtrack.observers.linear_tangent import (
+    OBSERVER_PRESETS,
     FirstOrderFilter,
     SideslipObserver,
     SideslipObserverParams,
@@ -11,6 +12,7 @@ from hitchtrack.observers.linear_tangent import (
 from hitchtrack.params import ALPO, VehicleParams
 
 __all__ = [
+    "OBSERVER_PRESETS",
     "SIDESLIP_SOURCES",
     "FirstOrderFilter",
     "NoSideslip",

@@ -27,7 +27,12 @@ from hitchtrack._validation import require_range
 from hitchtrack.params import ALPO, VehicleParams
 from hitchtrack.types import Observation
 
-__all__ = ["FirstOrderFilter", "SideslipObserver", "SideslipObserverParams"]
+__all__ = [
+    "OBSERVER_PRESETS",
+    "FirstOrderFilter",
+    "SideslipObserver",
+    "SideslipObserverParams",
+]
 
 #: |det B| · L / v² = |cos ψ̂| (1 + tan² δ) below which B is treated as singular and the
 #: previous raw estimates are held (ψ̂ within ≈ 1e-3 rad of ±π/2). Dimensionless.
@@ -55,10 +60,13 @@ class SideslipObserverParams:
     heading_gain : float
         g_ψ, convergence rate imposed on ψ̂ − ψ̃_m [1/s], < 0. Default −2 (research group's code).
     rear_filter_time_constant : float
-        τ of the first-order filter on β_R [s], > 0. Default 2.45 s = −0.1 s / ln 0.96, the
-        group's per-sample weight 0.96 at 10 Hz.
+        τ of the first-order filter on β_R [s], > 0. Default 1.0 s, so that the estimate
+        settles well within the heading loop's 5–7.5 m (the paper: the observer "is designed to
+        converge significantly faster than the control loop"). The group's per-sample weight
+        0.96 at 10 Hz is τ = −0.1 s / ln 0.96 = 2.45 s (preset ``"group-10hz"``).
     front_filter_time_constant : float
-        τ of the first-order filter on β_F [s], > 0. Default 4.95 s = −0.1 s / ln 0.98.
+        τ of the first-order filter on β_F [s], > 0. Default 1.0 s (see above); the group's
+        weight 0.98 at 10 Hz is 4.95 s = −0.1 s / ln 0.98.
     min_speed : float
         Below this |v| [m/s] the observer is reinitialised every tick (B is singular at v = 0),
         ≥ 0. Default 0.2 m/s.
@@ -79,6 +87,15 @@ class SideslipObserverParams:
         [rad], in (0, π/2). ``None`` disables it. Default 1.0 rad (hitchtrack's guard, not in
         the group's code): near |ψ̃| = π/2 the lateral row of B vanishes, the estimates
         saturate at ``max_angle`` and the observer never finds the measurement again.
+    rate_filter_time_constant : float or None
+        If given, the measured rates (ẏ_m, ψ̃̇_m), finite differences of the measurements
+        low-pass filtered with this time constant [s] (> 0), are added to the inversion's
+        target: A + B β = (ẏ_m, ψ̃̇_m) + G (x̂ − x_m). Then the copy follows a *moving*
+        measurement without lag and the estimate is free of the transient bias
+        ≈ ψ̃̇ / |g_ψ| of the plain law. Default 0.3 s (hitchtrack's choice: in a steady 10 m
+        arc at 1.5 m/s the estimate is then within 2e-5 rad of the plant's slip instead of
+        3e-3 rad, ``docs/observer.md``). ``None`` is the group's code, which computes these
+        filtered rates (weight 0.9 at 10 Hz, i.e. 0.95 s) but multiplies them by 0.
 
     Notes
     -----
@@ -87,14 +104,15 @@ class SideslipObserverParams:
 
     lateral_gain: float = -4.0
     heading_gain: float = -2.0
-    rear_filter_time_constant: float = 2.45
-    front_filter_time_constant: float = 4.95
+    rear_filter_time_constant: float = 1.0
+    front_filter_time_constant: float = 1.0
     min_speed: float = 0.2
     warmup_estimate: float = 0.5
     warmup_state: float = 1.0
     max_angle: float = 0.698
     reset_below_abscissa: float | None = None
     reset_above_heading_error: float | None = 1.0
+    rate_filter_time_constant: float | None = 0.3
 
     def __post_init__(self) -> None:
         owner = type(self).__name__
@@ -119,11 +137,25 @@ class SideslipObserverParams:
             require_range(owner, "reset_above_heading_error", self.reset_above_heading_error,
                           low=0.0, high=0.5 * math.pi, low_inclusive=False,
                           high_inclusive=False, unit="rad")
+        if self.rate_filter_time_constant is not None:
+            require_range(owner, "rate_filter_time_constant", self.rate_filter_time_constant,
+                          low=0.0, high=1e4, low_inclusive=False, unit="s")
 
     @staticmethod
     def weight(time_constant: float, dt: float) -> float:
         """Per-sample weight w = exp(−dt/τ) of a filter of time constant τ at period dt [s]."""
         return math.exp(-dt / time_constant)
+
+
+#: Named observer settings. ``"default"``: hitchtrack's (1 s filters, measured rates fed
+#: forward). ``"group-10hz"``: the research group's code — its filter weights at 10 Hz as time
+#: constants (2.45 s on β_R, 4.95 s on β_F) and no rate feed-forward (``docs/observer.md``).
+OBSERVER_PRESETS: dict[str, SideslipObserverParams] = {
+    "default": SideslipObserverParams(),
+    "group-10hz": SideslipObserverParams(rear_filter_time_constant=2.45,
+                                         front_filter_time_constant=4.95,
+                                         rate_filter_time_constant=None),
+}
 
 
 class FirstOrderFilter:
@@ -220,6 +252,11 @@ class SideslipObserver:
         self.vehicle = vehicle
         self._rear_filter = FirstOrderFilter(self.params.rear_filter_time_constant)
         self._front_filter = FirstOrderFilter(self.params.front_filter_time_constant)
+        rate_constant = self.params.rate_filter_time_constant
+        self._rate_filters = (
+            (FirstOrderFilter(rate_constant), FirstOrderFilter(rate_constant))
+            if rate_constant is not None else None
+        )
         self.reset()
 
     def reset(self) -> None:
@@ -235,6 +272,26 @@ class SideslipObserver:
         self.singular = False
         self._rear_filter.reset()
         self._front_filter.reset()
+        self._reset_rates()
+
+    def _reset_rates(self) -> None:
+        self._previous_measurement: tuple[float, float] | None = None
+        self.measured_rates = (0.0, 0.0)
+        if self._rate_filters is not None:
+            for item in self._rate_filters:
+                item.reset()
+
+    def _update_rates(self, lateral: float, heading: float, dt: float) -> None:
+        """Filtered finite-difference rates (ẏ_m [m/s], ψ̃̇_m [rad/s]) of the measurement."""
+        if self._rate_filters is None:
+            return
+        previous = self._previous_measurement
+        self._previous_measurement = (lateral, heading)
+        if previous is None:
+            return
+        raw = ((lateral - previous[0]) / dt, wrap_angle(heading - previous[1]) / dt)
+        self.measured_rates = (self._rate_filters[0].update(raw[0], dt),
+                               self._rate_filters[1].update(raw[1], dt))
 
     def _reinitialise(self, lateral: float, heading: float) -> None:
         self.initialised = True
@@ -247,6 +304,7 @@ class SideslipObserver:
         self.elapsed = 0.0
         self._rear_filter.reset()
         self._front_filter.reset()
+        self._reset_rates()
 
     def _must_reinitialise(self, observation: Observation, speed: float, heading: float) -> bool:
         params = self.params
@@ -280,8 +338,9 @@ class SideslipObserver:
         b22 = speed * (1.0 + tan_delta * tan_delta) / wheelbase
         if abs(cos_psi) * (1.0 + tan_delta * tan_delta) < SINGULAR_FLOOR:
             return None
-        target_lateral = params.lateral_gain * (y_hat - lateral)
-        target_heading = params.heading_gain * wrap_angle(psi_hat - heading)
+        rate_lateral, rate_heading = self.measured_rates
+        target_lateral = rate_lateral + params.lateral_gain * (y_hat - lateral)
+        target_heading = rate_heading + params.heading_gain * wrap_angle(psi_hat - heading)
         beta_rear = (target_lateral - a_lateral) / b11
         beta_front = (target_heading - a_heading - b21 * beta_rear) / b22
         if not (math.isfinite(beta_rear) and math.isfinite(beta_front)):
@@ -348,6 +407,7 @@ class SideslipObserver:
             self._reinitialise(lateral, heading)
         else:
             self.elapsed += dt
+        self._update_rates(lateral, heading, dt)
 
         # 1. Linear-tangent inversion, warm-up, clamp, filters.
         self.singular = False

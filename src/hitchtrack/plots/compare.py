@@ -161,8 +161,15 @@ def plot_comparison(comparison: Comparison, *, title: str | None = None) -> Figu
     colours = _colours(records)
     groups = list(dict.fromkeys(_group(record) for record in records))
     columns = max(1, len(groups))
-    figure = Figure(figsize=(max(4.4 * columns, 9.0), 15.0), layout="constrained")
-    grid = figure.add_gridspec(4, columns, height_ratios=(1.35, 0.65, 0.7, 0.8))
+    width = max(4.4 * columns, 9.0)
+    samples = path.sample(spacing=0.5)
+    extent_x = float(np.ptp(samples.x)) + 4.0
+    extent_y = float(np.ptp(samples.y)) + 4.0
+    # The path panels keep the path's aspect ratio; the other rows have fixed heights [in].
+    path_height = min(7.0, max(2.2, (width / columns) * extent_y / extent_x))
+    heights = (path_height, 2.6, 2.6, 3.0)
+    figure = Figure(figsize=(width, sum(heights) + 0.8), layout="constrained")
+    grid = figure.add_gridspec(4, columns, height_ratios=heights)
     axes: dict[str, Axes] = {}
     names = transition_labels(path)
     for column, group in enumerate(groups):
@@ -180,7 +187,7 @@ def plot_comparison(comparison: Comparison, *, title: str | None = None) -> Figu
         ax.set_xlabel("x [m]")
         ax.set_ylabel("y [m]")
         if column == 0 or len(runs) > 2:
-            ax.legend(loc="best", fontsize=7)
+            ax.legend(loc="best", fontsize=7, framealpha=0.6)
         axes[f"path:{group}"] = ax
 
         zooms = grid[1, column].subgridspec(1, 2)

@@ -61,7 +61,12 @@ class Scenario:
     seed : int
         Seed of the sensor noise.
     start : float
-        Abscissa where the implement point starts, on the path and aligned with it [m].
+        Abscissa where the implement point starts [m]; with the defaults below it starts on
+        the path and aligned with it.
+    start_offset : float
+        Lateral offset of the implement point from the path at the start [m], + left.
+    start_heading_error : float
+        Heading error ψ̃ of the robot at the start [rad], in (−π/2, π/2).
     divergence_threshold : float
         The run stops as ``"diverged"`` once the true implement error exceeds this [m].
     time_limit : float or None
@@ -84,6 +89,8 @@ class Scenario:
     sensor: PoseSensor = field(default_factory=PoseSensor)
     seed: int = 0
     start: float = 0.0
+    start_offset: float = 0.0
+    start_heading_error: float = 0.0
     divergence_threshold: float = 5.0
     time_limit: float | None = None
     tool: ToolParams = NO_TOOL
@@ -108,6 +115,10 @@ class Scenario:
                 f"of dt ({self.dt} s); the ratio is {ratio:.6g}"
             )
         require_range(owner, "start", self.start, low=0.0, high=self.path.length, unit="m")
+        require_range(owner, "start_offset", self.start_offset, low=-20.0, high=20.0, unit="m")
+        require_range(owner, "start_heading_error", self.start_heading_error,
+                      low=-math.pi / 2, high=math.pi / 2, low_inclusive=False,
+                      high_inclusive=False, unit="rad")
         require_range(owner, "divergence_threshold", self.divergence_threshold, low=0.0,
                       low_inclusive=False, unit="m")
         if self.time_limit is not None:

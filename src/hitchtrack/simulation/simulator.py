@@ -104,9 +104,10 @@ def simulate(
     i_s = implement.forward
     i_y = implement.left
 
-    # Start: the implement on the path at `start`, the robot aligned with the tangent there.
-    heading0 = float(path.heading_at(scenario.start))
-    anchor = path.position(scenario.start)
+    # Start: the implement at `start` (offset sideways by `start_offset`), the robot heading
+    # along the tangent there plus `start_heading_error`.
+    heading0 = float(path.heading_at(scenario.start)) + scenario.start_heading_error
+    anchor = path.position(scenario.start, scenario.start_offset)
     cos0 = math.cos(heading0)
     sin0 = math.sin(heading0)
     rear_x0 = float(anchor[0]) - (i_s * cos0 - i_y * sin0)
