@@ -13,8 +13,11 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TypeVar
 
 from hitchtrack._validation import from_mapping, require_range
+
+T = TypeVar("T")
 
 __all__ = [
     "ALPO",
@@ -34,6 +37,14 @@ __all__ = [
     "terrain",
     "tool",
 ]
+
+
+def _preset(table: dict[str, T], name: str, kind: str) -> T:
+    """``table[name]``, or a ``ValueError`` naming ``kind`` and listing the valid names."""
+    try:
+        return table[name]
+    except KeyError:
+        raise ValueError(f"unknown {kind} {name!r}; choose one of {sorted(table)}") from None
 
 
 @dataclass(frozen=True)
@@ -214,10 +225,7 @@ TERRAINS: dict[str, TerrainParams] = {
 
 def terrain(name: str) -> TerrainParams:
     """Return the terrain preset called ``name`` (``ValueError`` listing the choices otherwise)."""
-    try:
-        return TERRAINS[name]
-    except KeyError:
-        raise ValueError(f"unknown terrain {name!r}; choose one of {sorted(TERRAINS)}") from None
+    return _preset(TERRAINS, name, "terrain")
 
 
 @dataclass(frozen=True)
@@ -296,10 +304,7 @@ TOOLS: dict[str, ToolParams] = {
 
 def tool(name: str) -> ToolParams:
     """Return the tool preset called ``name`` (``ValueError`` listing the choices otherwise)."""
-    try:
-        return TOOLS[name]
-    except KeyError:
-        raise ValueError(f"unknown tool {name!r}; choose one of {sorted(TOOLS)}") from None
+    return _preset(TOOLS, name, "tool")
 
 
 @dataclass(frozen=True)
@@ -358,8 +363,5 @@ def mount(name: str) -> ImplementPoint:
     ValueError
         For any other name.
     """
-    try:
-        return MOUNTS[name.upper()]
-    except KeyError:
-        raise ValueError(f"unknown mount {name!r}; choose one of {sorted(MOUNTS)}") from None
+    return _preset(MOUNTS, name.upper(), "mount")
 

@@ -158,6 +158,14 @@ OBSERVER_PRESETS: dict[str, SideslipObserverParams] = {
 }
 
 
+def _guarded_rho(curvature: float, lateral: float) -> float:
+    """ρ = 1 − c ŷ, kept at least :data:`RHO_FLOOR` away from 0 (sign kept)."""
+    rho = 1.0 - curvature * lateral
+    if abs(rho) < RHO_FLOOR:
+        return -RHO_FLOOR if rho < 0.0 else RHO_FLOOR
+    return rho
+
+
 class FirstOrderFilter:
     """The group's first-order "Butterworth": ``y_k = w y_{k−1} + (1 − w)/2 (x_k + x_{k−1})``.
 
@@ -324,9 +332,7 @@ class SideslipObserver:
         wheelbase = self.vehicle.wheelbase
         y_hat = self.lateral_estimate
         psi_hat = self.heading_estimate
-        rho = 1.0 - curvature * y_hat
-        if abs(rho) < RHO_FLOOR:
-            rho = -RHO_FLOOR if rho < 0.0 else RHO_FLOOR
+        rho = _guarded_rho(curvature, y_hat)
         cos_psi = math.cos(psi_hat)
         sin_psi = math.sin(psi_hat)
         tan_delta = math.tan(steering)
@@ -353,9 +359,7 @@ class SideslipObserver:
         beta_rear = self.raw_rear
         y_hat = self.lateral_estimate
         psi_hat = self.heading_estimate
-        rho = 1.0 - curvature * y_hat
-        if abs(rho) < RHO_FLOOR:
-            rho = -RHO_FLOOR if rho < 0.0 else RHO_FLOOR
+        rho = _guarded_rho(curvature, y_hat)
         limit = 0.5 * math.pi - TAN_MARGIN
         front_angle = min(max(steering + self.raw_front, -limit), limit)
         heading_rate = (
