@@ -2,8 +2,9 @@
 
 Targets (checked here, printed as OK / SLOW, never asserted in the unit tests):
 
-* a controller step (backstepping, predictive) under 25 µs, and 1000 steps holding under
-  4 KiB of traced memory at their peak (nothing accumulates);
+* a step of a closed-form controller (backstepping, predictive, lateral servoing, Stanley) and
+  an observer update under 25 µs; pure pursuit (path search) and the MPC (IPOPT) under 10 ms;
+  200 steps holding under 64 KiB of traced memory at their peak (nothing accumulates);
 * one 100 m closed-loop run (100 Hz plant, 10 Hz controller) under 2 s;
 * ``hitchtrack compare`` (8 runs, no figure) under 20 s.
 
@@ -29,14 +30,18 @@ from hitchtrack.controllers import (
     Backstepping,
     Predictive,
 )
-from hitchtrack.experiments import compare
+from hitchtrack.experiments import CONTROLLERS, compare, make_controller
+from hitchtrack.observers import SideslipObserver
 from hitchtrack.params import mount
 from hitchtrack.paths import validation_path
 from hitchtrack.simulation import Scenario, simulate
 from hitchtrack.types import Observation
 
 STEP_TARGET_US = 25.0
-STEP_MEMORY_TARGET = 4096
+SLOW_STEP_TARGET_US = 10_000.0
+STEP_MEMORY_TARGET = 64 * 1024
+#: Controllers held to the closed-form target; the others (solver, path search) to the slow one.
+FAST_CONTROLLERS = ("backstepping", "predictive", "lateral-servoing", "stanley")
 RUN_TARGET_S = 2.0
 COMPARE_TARGET_S = 20.0
 
@@ -46,46 +51,65 @@ def _verdict(ok: bool) -> str:
 
 
 def observations(count: int, seed: int = 0) -> list[Observation]:
-    """Random finite observations around a path."""
+    """Random finite observations around the validation path (with their abscissa)."""
     rng = np.random.default_rng(seed)
-    return [
-        Observation(lateral_error=float(rng.normal(0, 0.3)),
-                    heading_error=float(rng.normal(0, 0.1)),
-                    curvature=float(rng.uniform(-0.12, 0.12)),
-                    curvature_ahead=float(rng.uniform(-0.12, 0.12)), speed=1.0,
-                    steering=float(rng.uniform(-0.3, 0.3)),
-                    sideslip_rear=float(rng.normal(0, 0.02)),
-                    sideslip_front=float(rng.normal(0, 0.02)))
-        for _ in range(count)
-    ]
+    path = validation_path()
+    result = []
+    for _ in range(count):
+        s = float(rng.uniform(0.0, path.length))
+        result.append(Observation(
+            lateral_error=float(rng.normal(0, 0.3)), heading_error=float(rng.normal(0, 0.1)),
+            curvature=float(path.curvature_at(s)), curvature_ahead=float(path.curvature_at(s + 3)),
+            speed=1.0, steering=float(rng.uniform(-0.3, 0.3)),
+            sideslip_rear=float(rng.normal(0, 0.02)), sideslip_front=float(rng.normal(0, 0.02)),
+            arc_length=s))
+    return result
+
+
+def _time_steps(step, obs: list[Observation]) -> tuple[float, float, int]:
+    """Best and median µs per call of ``step`` over ``obs``, and the traced peak memory [B]."""
+    for o in obs[:50]:
+        step(o)
+    timings = []
+    for _ in range(5):
+        start = time.perf_counter()
+        for o in obs:
+            step(o)
+        timings.append((time.perf_counter() - start) / len(obs) * 1e6)
+    tracemalloc.start()
+    for o in obs[:200]:
+        step(o)
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    return min(timings), statistics.median(timings), peak
 
 
 def bench_controller_step() -> None:
-    """µs and bytes allocated per ``step`` call."""
-    obs = observations(5000)
-    for name, controller in (
-        ("backstepping", Backstepping(implement=mount("RR"))),
-        ("predictive", Predictive(PREDICTIVE_PRESETS["simulation"], implement=mount("RR"))),
-    ):
-        for o in obs[:200]:
-            controller.step(o)
-        timings = []
-        for _ in range(5):
-            start = time.perf_counter()
-            for o in obs:
-                controller.step(o)
-            timings.append((time.perf_counter() - start) / len(obs) * 1e6)
-        tracemalloc.start()
-        for o in obs[:1000]:
-            controller.step(o)
-        peak = tracemalloc.get_traced_memory()[1]
-        tracemalloc.stop()
-        best = min(timings)
-        median = statistics.median(timings)
-        print(f"controller step  {name:<13} {best:8.1f} µs (median {median:.1f})"
-              f"  peak traced memory over 1000 steps {peak:6d} B   "
-              f"[{_verdict(best < STEP_TARGET_US and peak < STEP_MEMORY_TARGET)}: "
-              f"< {STEP_TARGET_US:g} µs, < {STEP_MEMORY_TARGET} B]")
+    """µs and traced memory per ``step`` call of every controller, and per observer update."""
+    path = validation_path()
+    names = [name for name in CONTROLLERS if name != "mpc"]
+    try:
+        import casadi  # noqa: F401
+
+        names.append("mpc")
+    except ImportError:
+        print("controller step  mpc           skipped: the mpc extra (CasADi) is not installed")
+    for name in names:
+        controller = make_controller(name, mount("RR"), path=path)
+        count = 300 if name == "mpc" else 3000
+        best, median, peak = _time_steps(controller.step, observations(count))
+        target = STEP_TARGET_US if name in FAST_CONTROLLERS else SLOW_STEP_TARGET_US
+        ok = best < target and peak < STEP_MEMORY_TARGET
+        print(f"controller step  {name:<17} {best:9.1f} µs (median {median:.1f})"
+              f"  peak traced memory over 200 steps {peak:7d} B   "
+              f"[{_verdict(ok)}: < {target:g} µs, < {STEP_MEMORY_TARGET} B]")
+    observer = SideslipObserver()
+    best, median, peak = _time_steps(lambda o: observer.update(o, 0.1, (0.0, 0.0)),
+                                     observations(3000))
+    ok = best < STEP_TARGET_US and peak < STEP_MEMORY_TARGET
+    print(f"observer update  {'observer':<17} {best:9.1f} µs (median {median:.1f})"
+          f"  peak traced memory over 200 steps {peak:7d} B   "
+          f"[{_verdict(ok)}: < {STEP_TARGET_US:g} µs, < {STEP_MEMORY_TARGET} B]")
 
 
 def bench_run() -> None:

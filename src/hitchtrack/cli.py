@@ -98,7 +98,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         if options.command == "simulate":
             return _simulate(options)
         return _compare(options)
-    except (ValueError, TypeError, OSError) as error:
+    except (ValueError, TypeError, OSError, ImportError) as error:
         print(f"hitchtrack: error: {error}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

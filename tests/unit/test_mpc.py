@@ -136,7 +136,7 @@ def test_command_info_and_solve_times(path):
         # Implement left of the path: steer right.
         assert command.steering < 0.0
     controller.reset()
-    assert controller.solve_seconds == []
+    assert len(controller.solve_seconds) == 0
     assert controller.solver_failures == 0
 
 

@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections import deque
 from dataclasses import dataclass
 from typing import Any
 
@@ -46,6 +47,10 @@ __all__ = [
     "STEERING_REFERENCES",
     "MPCParams",
 ]
+
+#: How many solve times ``MPC.solve_seconds`` keeps (the latest ones): 2.8 h at 10 Hz, so that
+#: a controller running for a whole field day does not grow without bound.
+SOLVE_TIMES_KEPT = 100_000
 
 #: What the first input weight R[0] penalises: ``"zero"`` the steering angle δₖ itself (the
 #: default reading of R = [0.15, 1]); ``"curvature"`` its deviation from the no-slip steady
@@ -226,8 +231,9 @@ class MPC:
 
     Attributes
     ----------
-    solve_seconds : list of float
-        Wall-clock time of the NLP solve of every step since the last :meth:`reset` [s].
+    solve_seconds : collections.deque of float
+        Wall-clock time of the NLP solve of every step since the last :meth:`reset` [s]; the
+        latest :data:`SOLVE_TIMES_KEPT` are kept.
     solver_failures : int
         Steps since the last reset whose solve failed (IPOPT status not successful, an
         exception, or a non-finite result); those steps repeat the previous command.
@@ -371,7 +377,7 @@ class MPC:
 
     def reset(self) -> None:
         """Forget the warm start, the previous command and the counters."""
-        self.solve_seconds: list[float] = []
+        self.solve_seconds: deque[float] = deque(maxlen=SOLVE_TIMES_KEPT)
         self.solver_failures = 0
         self._guess: np.ndarray | None = None
         self._previous: float | None = None
