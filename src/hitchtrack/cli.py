@@ -23,7 +23,7 @@ def build_parser() -> argparse.ArgumentParser:
     from hitchtrack.experiments.registry import CONTROLLERS, PARAMETER_SETS
     from hitchtrack.experiments.studies import STUDIES
     from hitchtrack.observers import SIDESLIP_SOURCES
-    from hitchtrack.params import TERRAINS
+    from hitchtrack.params import TERRAINS, TOOLS
 
     parser = argparse.ArgumentParser(
         prog="hitchtrack",
@@ -80,6 +80,18 @@ def build_parser() -> argparse.ArgumentParser:
                           help="reference path as CSV with header 'x,y' [m]")
     simulate.add_argument("--horizon", type=float, metavar="S_H",
                           help="prediction horizon s_h of the predictive law [m]")
+    simulate.add_argument("--params", choices=PARAMETER_SETS, default="simulation",
+                          help="controller parameters: hitchtrack's simulation-tuned values "
+                          "(default) or the paper's experimental Tables (field)")
+    simulate.add_argument("--terrain", choices=sorted(TERRAINS), default="wet-soil",
+                          help="ground preset (default: wet-soil, the paper's simulations)")
+    simulate.add_argument("--tool", choices=sorted(TOOLS), default="none",
+                          help="soil-engaging tool in the ground (default: none)")
+    simulate.add_argument("--observer", choices=SIDESLIP_SOURCES, default="none",
+                          help="sideslip source given to the controller (default: none)")
+    simulate.add_argument("--gnss-noise", nargs=2, type=float, metavar=("POS_STD", "HEAD_STD"),
+                          help="GNSS noise: position std [m] and heading std [rad]")
+    simulate.add_argument("--seed", type=int, default=0, help="seed of the noise and the soil")
     simulate.add_argument("--json", metavar="FILE", help="write the result row as JSON")
     simulate.add_argument("--plot", metavar="FILE", help="write a figure of the run")
     return parser
@@ -175,21 +187,29 @@ def _simulate(options: argparse.Namespace) -> int:
     from dataclasses import replace
 
     from hitchtrack.experiments.compare import run_case
-    from hitchtrack.experiments.registry import paper_params
+    from hitchtrack.experiments.registry import field_params, paper_params
     from hitchtrack.io.paths import read_path_csv
     from hitchtrack.io.results import write_json_atomic
-    from hitchtrack.params import ImplementPoint, mount
+    from hitchtrack.observers import make_sideslip
+    from hitchtrack.params import ImplementPoint, mount, terrain, tool
     from hitchtrack.paths import validation_path
+    from hitchtrack.simulation import PoseSensor
 
     implement = mount(options.mount) if options.mount else ImplementPoint(*options.implement)
     path = read_path_csv(options.path) if options.path else validation_path()
-    params = paper_params(options.controller, implement)
+    chooser = field_params if options.params == "field" else paper_params
+    params = chooser(options.controller, implement)
     if options.horizon is not None:
         if not hasattr(params, "horizon_length"):
             raise ValueError(f"--horizon applies to the predictive law, not {options.controller}")
         params = replace(params, horizon_length=options.horizon)
+    scenario_options = {"terrain": terrain(options.terrain), "tool": tool(options.tool),
+                        "seed": options.seed}
+    if options.gnss_noise:
+        scenario_options["sensor"] = PoseSensor(*options.gnss_noise)
     record, result = run_case(path, options.controller, implement, speed=options.speed,
-                              params=params)
+                              params=params, sideslip=make_sideslip(options.observer),
+                              scenario_options=scenario_options)
     summary = record.summary
     print(f"{options.controller} with implement {implement.label()} at {options.speed:g} m/s: "
           f"{result.status} in {result.wall_seconds:.2f} s")
