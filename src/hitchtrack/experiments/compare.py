@@ -23,7 +23,7 @@ from hitchtrack.paths import Path
 from hitchtrack.paths.library import validation_path
 from hitchtrack.simulation import Scenario, SimResult, simulate
 
-__all__ = ["MOUNT_NAMES", "Comparison", "RunRecord", "compare", "run_case"]
+__all__ = ["MOUNT_NAMES", "Comparison", "RunRecord", "compare", "run_case", "simulate_case"]
 
 #: The paper's four mounts, in its order.
 MOUNT_NAMES = ("FL", "FR", "RL", "RR")
@@ -153,6 +153,28 @@ def run_case(
     tuple of (RunRecord, SimResult)
         The summary row and the full traces.
     """
+    record, result, _ = simulate_case(path, controller, implement, speed=speed, params=params,
+                                      sideslip=sideslip, scenario_options=scenario_options)
+    return record, result
+
+
+def simulate_case(
+    path: Path,
+    controller: str,
+    implement: ImplementPoint,
+    *,
+    speed: float = 1.0,
+    params: Any = None,
+    sideslip: SideslipEstimator | None = None,
+    scenario_options: dict[str, Any] | None = None,
+) -> tuple[RunRecord, SimResult, Any]:
+    """:func:`run_case`, also returning the controller after the run (for its diagnostics).
+
+    Returns
+    -------
+    tuple of (RunRecord, SimResult, Controller)
+        The summary row, the traces and the controller that drove the run.
+    """
     scenario = Scenario(path=path, implement=implement, speed=speed, **(scenario_options or {}))
     built = make_controller(controller, implement, vehicle=scenario.vehicle, params=params,
                             path=path)
@@ -168,7 +190,7 @@ def run_case(
         status=result.status,
         params=dataclasses.asdict(chosen) if dataclasses.is_dataclass(chosen) else {},
     )
-    return record, result
+    return record, result, built
 
 
 def compare(

@@ -22,21 +22,19 @@ from typing import Any
 
 import numpy as np
 
-from hitchtrack.experiments.compare import Comparison, RunRecord
-from hitchtrack.experiments.metrics import summarize
+from hitchtrack.experiments.compare import Comparison, RunRecord, simulate_case
 from hitchtrack.experiments.parallel import run_tasks
 from hitchtrack.experiments.registry import (
     CONTROLLER_LABELS,
     PARAMETER_SETS,
     field_params,
-    make_controller,
     paper_params,
 )
 from hitchtrack.observers import make_sideslip
 from hitchtrack.params import ImplementPoint, mount, terrain, tool
 from hitchtrack.paths import Path, field_path, validation_path
 from hitchtrack.paths.library import FIELD_SECTIONS
-from hitchtrack.simulation import Scenario, SimResult, simulate
+from hitchtrack.simulation import SimResult
 
 __all__ = [
     "STUDIES",
@@ -137,24 +135,21 @@ def _run(task: tuple[str, Case, str]) -> tuple[RunRecord, SimResult]:
     path = PATHS[case.path]()
     chosen_terrain = terrain(case.terrain)
     chosen_tool = tool(case.tool)
-    scenario = Scenario(path=path, implement=case.implement, speed=case.speed,
-                        terrain=chosen_terrain, tool=chosen_tool)
     params = case.params
     if params is None:
         chooser = field_params if parameter_set == "field" else paper_params
         params = chooser(case.controller, case.implement)
-    controller = make_controller(case.controller, case.implement, vehicle=scenario.vehicle,
-                                 params=params, path=path)
-    result = simulate(scenario, controller, sideslip=make_sideslip(case.observer,
-                                                                   vehicle=scenario.vehicle))
-    summary = summarize(result, path)
+    record, result, controller = simulate_case(
+        path, case.controller, case.implement, speed=case.speed, params=params,
+        sideslip=make_sideslip(case.observer),
+        scenario_options={"terrain": chosen_terrain, "tool": chosen_tool})
     step_median, step_max = _milliseconds(result.control.step_seconds)
     extra: dict[str, Any] = {
         "study": study,
         "observer": case.observer,
         "terrain": chosen_terrain.name,
         "tool": chosen_tool.name,
-        "segment_median": summary.segment_median,
+        "segment_median": record.summary.segment_median,
         "step_ms_median": step_median,
         "step_ms_max": step_max,
         "end_time": float(result.trace.time[-1]),
@@ -167,18 +162,7 @@ def _run(task: tuple[str, Case, str]) -> tuple[RunRecord, SimResult]:
         solve_median, solve_max = _milliseconds(getattr(controller, "solve_seconds", []))
         extra.update(solve_ms_median=solve_median, solve_ms_max=solve_max,
                      solver_failures=int(controller.solver_failures))
-    record = RunRecord(
-        controller=case.controller,
-        mount=case.implement.label(),
-        implement_forward=case.implement.forward,
-        implement_left=case.implement.left,
-        speed=case.speed,
-        summary=summary,
-        status=result.status,
-        params=dataclasses.asdict(params) if dataclasses.is_dataclass(params) else {},
-        extra=extra,
-    )
-    return record, result
+    return dataclasses.replace(record, extra=extra), result
 
 
 @dataclass(frozen=True)

@@ -12,11 +12,10 @@ from __future__ import annotations
 from typing import Any
 
 from hitchtrack.laws._numeric import backend
+from hitchtrack.laws.offset import lever_correction
 
 __all__ = ["desired_lateral_offset", "lenain_steering"]
 
-#: Below this |c| [1/m] the offset uses its small-curvature series (no 0/0).
-_SERIES_CURVATURE = 1e-9
 
 
 def desired_lateral_offset(
@@ -57,12 +56,7 @@ def desired_lateral_offset(
     i_s = xp.asarray(implement_forward)
     i_y = xp.asarray(implement_left)
     reach = i_s * xp.cos(psi) + i_y * xp.sin(psi)
-    sin_eps = c * reach
-    clipped = xp.where(xp.abs(sin_eps) < 1.0, sin_eps, 0.999999)
-    one_minus_cos = clipped * clipped / (1.0 + xp.sqrt(1.0 - clipped * clipped))
-    small = xp.abs(c) < _SERIES_CURVATURE
-    safe_c = xp.where(small, 1.0, c)
-    lever = xp.where(small, -0.5 * c * reach * reach, -one_minus_cos / safe_c)
+    lever = lever_correction(xp, c, reach)
     return xp.output(-(i_s * xp.sin(psi) + i_y * xp.cos(psi) + lever))
 
 

@@ -26,6 +26,22 @@ __all__ = [
 _SERIES_CURVATURE = 1e-9
 
 
+def lever_correction(xp: Any, curvature: Any, reach: Any) -> Any:
+    """The lever-arm term e = −(1 − cos ε)/c, ε = arcsin(c r_I), of eq. RelationEcart [m].
+
+    ``xp`` is the backend of :mod:`hitchtrack.laws._numeric`; ``reach`` is
+    r_I = I_s cos ψ̃ + I_y sin ψ̃ [m]. 1 − cos ε is written sin²ε / (1 + cos ε) (no cancellation
+    for small ε), and below ``_SERIES_CURVATURE`` the series e ≈ −c r_I²/2 avoids 0/0. Where
+    |c r_I| ≥ 1 (H5 violated, callers that do not raise) sin ε is clipped below 1.
+    """
+    sin_eps = curvature * reach
+    sin_eps = xp.where(xp.abs(sin_eps) < 1.0, sin_eps, 0.999999)
+    one_minus_cos = sin_eps * sin_eps / (1.0 + xp.sqrt(1.0 - sin_eps * sin_eps))
+    small = xp.abs(curvature) < _SERIES_CURVATURE
+    safe_c = xp.where(small, 1.0, curvature)
+    return xp.where(small, -0.5 * curvature * reach * reach, -one_minus_cos / safe_c)
+
+
 class H5Error(ValueError):
     """Hypothesis H5 is violated: the implement is farther from O than the radius of curvature.
 
@@ -88,13 +104,7 @@ def implement_error(
     cos_psi = xp.cos(psi)
     sin_psi = xp.sin(psi)
     reach = i_s * cos_psi + i_y * sin_psi  # r_I
-    sin_eps = c * reach
-    # 1 − cos ε written as sin²ε / (1 + cos ε): no cancellation for small ε.
-    one_minus_cos = sin_eps * sin_eps / (1.0 + xp.sqrt(1.0 - sin_eps * sin_eps))
-    small = xp.abs(c) < _SERIES_CURVATURE
-    safe_c = xp.where(small, 1.0, c)
-    lever_correction = xp.where(small, -0.5 * c * reach * reach, -one_minus_cos / safe_c)
-    return xp.output(y + i_s * sin_psi + i_y * cos_psi + lever_correction)
+    return xp.output(y + i_s * sin_psi + i_y * cos_psi + lever_correction(xp, c, reach))
 
 
 def heading_rate_ratio(
