@@ -1,4 +1,4 @@
-"""The ``hitchtrack [compare|simulate] …`` command: it parses arguments and calls the library.
+"""The ``hitchtrack [compare|simulate|tune] …`` command: it parses arguments and calls the library.
 
 ``hitchtrack`` alone runs ``hitchtrack compare`` on the embedded validation path.
 """
@@ -22,6 +22,11 @@ def build_parser() -> argparse.ArgumentParser:
     from hitchtrack.experiments.compare import MOUNT_NAMES
     from hitchtrack.experiments.registry import CONTROLLERS, PARAMETER_SETS
     from hitchtrack.experiments.studies import STUDIES
+    from hitchtrack.experiments.tuned import (
+        MAX_EXTENSIONS,
+        TUNED_CONTROLLERS,
+        TUNING_CONDITIONS,
+    )
     from hitchtrack.observers import SIDESLIP_SOURCES
     from hitchtrack.params import TERRAINS, TOOLS
 
@@ -58,8 +63,14 @@ def build_parser() -> argparse.ArgumentParser:
     compare.add_argument("--terrain", choices=sorted(TERRAINS),
                          help="with --study: terrain preset (default: the study's)")
     compare.add_argument("--params", choices=PARAMETER_SETS, default="field",
-                         help="with --study: the paper's experimental Tables (field, default) or "
-                         "hitchtrack's simulation-tuned values")
+                         help="with --study: the paper's experimental Tables (field, default), "
+                         "the paper's simulation gains with the grid-searched s_h (simulation), "
+                         "or every method tuned by 'hitchtrack tune' (tuned)")
+    compare.add_argument("--gnss-noise", nargs=2, type=float, metavar=("POS_STD", "HEAD_STD"),
+                         help="with --study: GNSS noise, position std [m] and heading std "
+                         "[rad] (RTK: 0.02 0.0035); perfect sensing by default")
+    compare.add_argument("--seed", type=int, default=0,
+                         help="with --study: seed of the noise and the soil forces")
     compare.add_argument("--workers", type=int, default=None,
                          help="worker processes for --study (default: all CPUs)")
 
@@ -81,8 +92,9 @@ def build_parser() -> argparse.ArgumentParser:
     simulate.add_argument("--horizon", type=float, metavar="S_H",
                           help="prediction horizon s_h of the predictive law [m]")
     simulate.add_argument("--params", choices=PARAMETER_SETS, default="simulation",
-                          help="controller parameters: hitchtrack's simulation-tuned values "
-                          "(default) or the paper's experimental Tables (field)")
+                          help="controller parameters: the paper's simulation gains (default), "
+                          "its experimental Tables (field), or the shipped tuned presets "
+                          "(tuned; named mounts only)")
     simulate.add_argument("--terrain", choices=sorted(TERRAINS), default="wet-soil",
                           help="ground preset (default: wet-soil, the paper's simulations)")
     simulate.add_argument("--tool", choices=sorted(TOOLS), default="none",
@@ -94,6 +106,41 @@ def build_parser() -> argparse.ArgumentParser:
     simulate.add_argument("--seed", type=int, default=0, help="seed of the noise and the soil")
     simulate.add_argument("--json", metavar="FILE", help="write the result row as JSON")
     simulate.add_argument("--plot", metavar="FILE", help="write a figure of the run")
+
+    tune = commands.add_parser(
+        "tune",
+        help="grid-search every controller's gains on the training paths",
+        description="Tune each controller for each mount by grid search on the five training "
+        "paths (not the validation path), minimising the pooled RMSE of the implement error; "
+        "print the winners, write a table, a figure and the presets JSON to --out. Finished "
+        "runs go to a checkpoint, so an interrupted tuning resumes where it stopped.",
+    )
+    tune.add_argument("--controllers", nargs="+", choices=TUNED_CONTROLLERS,
+                      default=list(TUNED_CONTROLLERS), help="controllers to tune (default: all)")
+    tune.add_argument("--mounts", nargs="+", type=str.upper, choices=MOUNT_NAMES,
+                      default=list(MOUNT_NAMES), help="mounts to tune for (default: all four)")
+    tune.add_argument("--terrain", choices=sorted(TERRAINS),
+                      default=TUNING_CONDITIONS["terrain"],
+                      help=f"ground preset (default: {TUNING_CONDITIONS['terrain']})")
+    tune.add_argument("--observer", choices=SIDESLIP_SOURCES,
+                      default=TUNING_CONDITIONS["sideslip"],
+                      help=f"sideslip source (default: {TUNING_CONDITIONS['sideslip']})")
+    tune.add_argument("--speed", type=float, default=TUNING_CONDITIONS["speed"],
+                      help="forward speed [m/s]")
+    tune.add_argument("--max-extensions", type=int, default=MAX_EXTENSIONS,
+                      help="widen a grid whose winner is on an edge at most this many times "
+                      f"(default: {MAX_EXTENSIONS}; 0: never)")
+    tune.add_argument("--out", default=DEFAULT_OUT,
+                      help=f"output folder (default: {DEFAULT_OUT})")
+    tune.add_argument("--checkpoint", metavar="FILE",
+                      help="JSON-lines checkpoint (default: OUT/tune_checkpoint.jsonl)")
+    tune.add_argument("--write-presets", metavar="FILE",
+                      help="also write the presets JSON to FILE (the shipped file is "
+                      "src/hitchtrack/data/tuned_presets.json)")
+    tune.add_argument("--workers", type=int, default=None,
+                      help="worker processes (default: all CPUs)")
+    tune.add_argument("--no-figure", action="store_true", help="skip the figure")
+    tune.add_argument("--quiet", action="store_true", help="no progress bar")
     return parser
 
 
@@ -109,6 +156,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         if options.command == "simulate":
             return _simulate(options)
+        if options.command == "tune":
+            return _tune(options)
         return _compare(options)
     except (ValueError, TypeError, OSError, ImportError) as error:
         print(f"hitchtrack: error: {error}", file=sys.stderr)
@@ -125,7 +174,8 @@ def _study(options: argparse.Namespace) -> int:
 
     started = time.perf_counter()
     study = run_study(options.study, observer=options.observer, terrain_name=options.terrain,
-                      parameter_set=options.params,
+                      parameter_set=options.params, gnss_noise=options.gnss_noise,
+                      seed=options.seed,
                       workers=options.workers or default_workers(),
                       progress=not options.quiet and sys.stderr.isatty())
     elapsed = time.perf_counter() - started
@@ -151,9 +201,9 @@ def _study(options: argparse.Namespace) -> int:
 def _compare(options: argparse.Namespace) -> int:
     if options.study:
         return _study(options)
-    for flag in ("observer", "terrain"):
+    for flag in ("observer", "terrain", "gnss_noise"):
         if getattr(options, flag):
-            raise ValueError(f"--{flag} applies to --study runs only")
+            raise ValueError(f"--{flag.replace('_', '-')} applies to --study runs only")
     from hitchtrack.experiments.compare import compare
     from hitchtrack.io.results import format_comparison_table, write_json_atomic
 
@@ -187,7 +237,7 @@ def _simulate(options: argparse.Namespace) -> int:
     from dataclasses import replace
 
     from hitchtrack.experiments.compare import run_case
-    from hitchtrack.experiments.registry import field_params, paper_params
+    from hitchtrack.experiments.registry import parameter_set_params
     from hitchtrack.io.paths import read_path_csv
     from hitchtrack.io.results import write_json_atomic
     from hitchtrack.observers import make_sideslip
@@ -197,8 +247,7 @@ def _simulate(options: argparse.Namespace) -> int:
 
     implement = mount(options.mount) if options.mount else ImplementPoint(*options.implement)
     path = read_path_csv(options.path) if options.path else validation_path()
-    chooser = field_params if options.params == "field" else paper_params
-    params = chooser(options.controller, implement)
+    params = parameter_set_params(options.controller, implement, options.params)
     if options.horizon is not None:
         if not hasattr(params, "horizon_length"):
             raise ValueError(f"--horizon applies to the predictive law, not {options.controller}")
@@ -226,6 +275,46 @@ def _simulate(options: argparse.Namespace) -> int:
 
         plot_run(path, record, result).save(options.plot)
         print(f"  wrote {options.plot}")
+    return 0
+
+
+def _tune(options: argparse.Namespace) -> int:
+    from hitchtrack.experiments.parallel import default_workers
+    from hitchtrack.experiments.tuned import tune_controllers
+    from hitchtrack.io.results import format_tuning_table, write_json_atomic
+
+    if options.workers is not None and options.workers < 1:
+        raise ValueError(f"--workers must be >= 1, got {options.workers}")
+    os.makedirs(options.out, exist_ok=True)
+    checkpoint = options.checkpoint or os.path.join(options.out, "tune_checkpoint.jsonl")
+    started = time.perf_counter()
+    run = tune_controllers(mounts=options.mounts, controllers=options.controllers,
+                           terrain_name=options.terrain, sideslip=options.observer,
+                           speed=options.speed, max_extensions=options.max_extensions,
+                           workers=options.workers or default_workers(),
+                           progress=not options.quiet and sys.stderr.isatty(),
+                           checkpoint=checkpoint)
+    elapsed = time.perf_counter() - started
+    table = format_tuning_table(run)
+    print(table)
+    table_file = os.path.join(options.out, "tune_table.txt")
+    with open(table_file, "w", encoding="utf-8") as stream:
+        stream.write(table + "\n")
+    presets_file = os.path.join(options.out, "tuned_presets.json")
+    write_json_atomic(run.to_json(), presets_file)
+    written = [table_file, presets_file]
+    if options.write_presets:
+        write_json_atomic(run.to_json(), options.write_presets)
+        written.append(options.write_presets)
+    if not options.no_figure:
+        from hitchtrack.plots import plot_tuning
+
+        figure_file = os.path.join(options.out, "tune.png")
+        plot_tuning(run).save(figure_file)
+        written.append(figure_file)
+    runs = sum(len(search.candidates) * len(search.per_path_rmse) for search in run.searches)
+    print(f"\n{runs} runs in {elapsed:.1f} s (checkpoint {checkpoint}); wrote "
+          + ", ".join(written))
     return 0
 
 

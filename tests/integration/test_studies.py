@@ -60,8 +60,7 @@ def test_ablation_observer_lowers_the_median_error_in_every_arc(studies):
         assert with_observer["segment_median"][arc] < without["segment_median"][arc], arc
 
 
-def test_field_predictive_beats_both_reactive_baselines_in_the_deviations(studies):
-    rows = _rows(studies["field"])
+def _assert_predictive_beats_reactive_in_deviations(rows):
     for tool in ("weeder", "cultivator"):
         by_controller = {row["controller"]: row for row in rows if row["tool"] == tool}
         predictive = by_controller["predictive"]["section_max"]
@@ -69,6 +68,10 @@ def test_field_predictive_beats_both_reactive_baselines_in_the_deviations(studie
             reactive = by_controller[baseline]["section_max"]
             for section in ("D1", "D2"):
                 assert predictive[section] < reactive[section], (tool, baseline, section)
+
+
+def test_field_predictive_beats_both_reactive_baselines_in_the_deviations(studies):
+    _assert_predictive_beats_reactive_in_deviations(_rows(studies["field"]))
 
 
 def test_rear_mpc_reports_what_happens(studies):
@@ -98,3 +101,48 @@ def test_study_command_writes_table_figure_and_json(tmp_path, capsys):
     assert (tmp_path / "study_ablation.png").stat().st_size > 10_000
     data = json.loads(target.read_text())
     assert data["study"] == "ablation" and len(data["runs"]) == 2
+
+
+@pytest.fixture(scope="module")
+def tuned():
+    pytest.importorskip("casadi")
+    return {name: run_study(name, parameter_set="tuned", workers=2)
+            for name in ("methods", "field")}
+
+
+def test_tuned_studies_use_the_shipped_presets(tuned):
+    import dataclasses
+
+    from hitchtrack.experiments.tuned import tuned_params
+    from hitchtrack.params import mount
+
+    assert tuned["methods"].to_json()["parameter_set"] == "tuned"
+    for row in _rows(tuned["methods"]):
+        assert row["parameter_set"] == "tuned"
+        expected = dataclasses.asdict(tuned_params(row["controller"], mount("FL")))
+        assert row["params"] == expected
+
+
+def test_tuned_predictive_has_smaller_peaks_and_spread_than_the_reactive_offset_laws(tuned):
+    rows = {row["controller"]: row for row in _rows(tuned["methods"])}
+    predictive = rows["predictive"]
+    for baseline in ("lateral-servoing", "backstepping"):
+        assert predictive["max"] < rows[baseline]["max"], baseline
+        assert predictive["iqr"] < rows[baseline]["iqr"], baseline
+
+
+def test_tuned_field_predictive_beats_both_reactive_baselines_in_the_deviations(tuned):
+    _assert_predictive_beats_reactive_in_deviations(_rows(tuned["field"]))
+
+
+def test_gnss_noise_is_seeded_and_recorded():
+    first = run_study("ablation", gnss_noise=(0.02, 0.0035), seed=4)
+    again = run_study("ablation", gnss_noise=(0.02, 0.0035), seed=4)
+    other = run_study("ablation", gnss_noise=(0.02, 0.0035), seed=5)
+    rows = _rows(first)
+    assert all(row["gnss_noise"] == [0.02, 0.0035] and row["seed"] == 4 for row in rows)
+    assert [row["median"] for row in rows] == [row["median"] for row in _rows(again)]
+    assert [row["median"] for row in rows] != [row["median"] for row in _rows(other)]
+    assert all(math.isfinite(row["median"]) for row in rows)
+    with pytest.raises(ValueError, match="position_noise"):
+        run_study("ablation", gnss_noise=(-0.1, 0.0))

@@ -13,14 +13,17 @@ from hitchtrack.experiments.metrics import (
 from hitchtrack.experiments.registry import (
     CONTROLLER_LABELS,
     CONTROLLERS,
+    PARAMETER_SETS,
     make_controller,
     paper_params,
+    parameter_set_params,
 )
 
 __all__ = [
     "CONTROLLERS",
     "CONTROLLER_LABELS",
     "MOUNT_NAMES",
+    "PARAMETER_SETS",
     "TRANSITION_WINDOW",
     "Comparison",
     "ErrorSummary",
@@ -29,6 +32,7 @@ __all__ = [
     "error_statistics",
     "make_controller",
     "paper_params",
+    "parameter_set_params",
     "run_case",
     "segment_medians",
     "summarize",

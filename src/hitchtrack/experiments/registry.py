@@ -26,6 +26,7 @@ __all__ = [
     "field_params",
     "make_controller",
     "paper_params",
+    "parameter_set_params",
 ]
 
 
@@ -109,9 +110,11 @@ CONTROLLERS: dict[str, ControllerSpec] = {
 #: Display names used in tables and figures.
 CONTROLLER_LABELS: dict[str, str] = {name: spec.label for name, spec in CONTROLLERS.items()}
 
-#: Named parameter sets: ``"simulation"`` (tuned for the paper's simulator, the default of
-#: ``hitchtrack compare``) and ``"field"`` (the paper's experimental Tables).
-PARAMETER_SETS = ("simulation", "field")
+#: Named parameter sets: ``"simulation"`` (the paper's simulation gains with the s_h found by
+#: grid search, the default of ``hitchtrack compare``), ``"field"`` (the paper's experimental
+#: Tables) and ``"tuned"`` (every method tuned by the same grid search on the training paths,
+#: :mod:`hitchtrack.experiments.tuned`).
+PARAMETER_SETS = ("simulation", "field", "tuned")
 
 
 def _spec(name: str) -> ControllerSpec:
@@ -151,6 +154,29 @@ def field_params(name: str, implement: ImplementPoint) -> Any:
     says). Lateral servoing and MPC: Table "parameters_expe3".
     """
     return _spec(name).field(implement)
+
+
+def parameter_set_params(name: str, implement: ImplementPoint, parameter_set: str) -> Any:
+    """Parameters of controller ``name`` for ``implement`` from one of :data:`PARAMETER_SETS`.
+
+    ``"simulation"``: :func:`paper_params`; ``"field"``: :func:`field_params`; ``"tuned"``:
+    :func:`hitchtrack.experiments.tuned.tuned_params` (named mounts only).
+
+    Raises
+    ------
+    ValueError
+        For an unknown name or parameter set, or a controller and mount without a tuned preset.
+    """
+    if parameter_set == "simulation":
+        return paper_params(name, implement)
+    if parameter_set == "field":
+        return field_params(name, implement)
+    if parameter_set == "tuned":
+        from hitchtrack.experiments.tuned import tuned_params
+
+        _spec(name)
+        return tuned_params(name, implement)
+    raise ValueError(f"parameter_set must be one of {PARAMETER_SETS}, got {parameter_set!r}")
 
 
 def make_controller(

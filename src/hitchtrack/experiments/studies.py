@@ -10,7 +10,9 @@ Like the paper's experiments ("damp grass after a light rainfall"), ``methods``,
 ``rear-mpc`` and ``ablation`` run on the slippery ``"damp-grass"`` terrain with the sideslip
 observer unless stated; ``field`` runs on ``"tilled-soil"`` with the weeder and the
 spring-tine cultivator in the soil. Parameters are the paper's experimental Tables
-(:func:`hitchtrack.experiments.registry.field_params`) unless ``parameter_set="simulation"``.
+(:func:`hitchtrack.experiments.registry.field_params`) unless ``parameter_set`` is
+``"simulation"`` (the paper's simulation gains) or ``"tuned"`` (every method tuned by the same
+grid search, :mod:`hitchtrack.experiments.tuned`).
 """
 
 from __future__ import annotations
@@ -27,14 +29,13 @@ from hitchtrack.experiments.parallel import run_tasks
 from hitchtrack.experiments.registry import (
     CONTROLLER_LABELS,
     PARAMETER_SETS,
-    field_params,
-    paper_params,
+    parameter_set_params,
 )
 from hitchtrack.observers import make_sideslip
 from hitchtrack.params import ImplementPoint, mount, terrain, tool
 from hitchtrack.paths import Path, field_path, validation_path
 from hitchtrack.paths.library import FIELD_SECTIONS
-from hitchtrack.simulation import SimResult
+from hitchtrack.simulation import PoseSensor, SimResult
 
 __all__ = [
     "STUDIES",
@@ -93,15 +94,21 @@ class Case:
 
 @dataclass(frozen=True)
 class StudyResult(Comparison):
-    """A :class:`~hitchtrack.experiments.compare.Comparison` with the study's name and cases."""
+    """A :class:`~hitchtrack.experiments.compare.Comparison` with the study's name and cases.
+
+    ``parameter_set`` is the set the controllers' parameters came from (cases with explicit
+    parameters keep theirs).
+    """
 
     name: str = ""
     description: str = ""
     cases: tuple[Case, ...] = ()
+    parameter_set: str = "field"
 
     def to_json(self) -> dict[str, Any]:
-        """``{"study": name, "runs": [row, ...]}``."""
-        return {"study": self.name, "runs": [record.to_json_row() for record in self.records]}
+        """``{"study": name, "parameter_set": ..., "runs": [row, ...]}``."""
+        return {"study": self.name, "parameter_set": self.parameter_set,
+                "runs": [record.to_json_row() for record in self.records]}
 
 
 def section_maxima(result: SimResult, path: Path, sections: dict[str, tuple[str, ...]]
@@ -130,19 +137,29 @@ def _milliseconds(values: Sequence[float]) -> tuple[float, float]:
     return float(np.median(array)), float(np.max(array))
 
 
-def _run(task: tuple[str, Case, str]) -> tuple[RunRecord, SimResult]:
-    study, case, parameter_set = task
+@dataclass(frozen=True)
+class _Sensing:
+    """GNSS noise (position std [m], heading std [rad]) and the seed of every run."""
+
+    gnss_noise: tuple[float, float] | None = None
+    seed: int = 0
+
+
+def _run(task: tuple[str, Case, str, _Sensing]) -> tuple[RunRecord, SimResult]:
+    study, case, parameter_set, sensing = task
     path = PATHS[case.path]()
     chosen_terrain = terrain(case.terrain)
     chosen_tool = tool(case.tool)
     params = case.params
     if params is None:
-        chooser = field_params if parameter_set == "field" else paper_params
-        params = chooser(case.controller, case.implement)
+        params = parameter_set_params(case.controller, case.implement, parameter_set)
+    options: dict[str, Any] = {"terrain": chosen_terrain, "tool": chosen_tool,
+                               "seed": sensing.seed}
+    if sensing.gnss_noise is not None:
+        options["sensor"] = PoseSensor(*sensing.gnss_noise)
     record, result, controller = simulate_case(
         path, case.controller, case.implement, speed=case.speed, params=params,
-        sideslip=make_sideslip(case.observer),
-        scenario_options={"terrain": chosen_terrain, "tool": chosen_tool})
+        sideslip=make_sideslip(case.observer), scenario_options=options)
     step_median, step_max = _milliseconds(result.control.step_seconds)
     extra: dict[str, Any] = {
         "study": study,
@@ -150,6 +167,9 @@ def _run(task: tuple[str, Case, str]) -> tuple[RunRecord, SimResult]:
         "terrain": chosen_terrain.name,
         "tool": chosen_tool.name,
         "segment_median": record.summary.segment_median,
+        "parameter_set": parameter_set if case.params is None else "explicit",
+        "gnss_noise": list(sensing.gnss_noise) if sensing.gnss_noise is not None else None,
+        "seed": sensing.seed,
         "step_ms_median": step_median,
         "step_ms_max": step_max,
         "end_time": float(result.trace.time[-1]),
@@ -216,16 +236,11 @@ METHODS = ("lateral-servoing", "backstepping", "mpc", "predictive", "pure-pursui
 
 
 def _methods(observer: str | None, ground: str | None) -> list[Case]:
-    from hitchtrack.controllers.mpc import MPC_PRESETS
-
-    cases = [Case(name, mount("FL"), observer or "observer", ground or "damp-grass", "none",
-                  "validation", column=CONTROLLER_LABELS[name], group="FL")
-             for name in METHODS]
-    # The reconstruction that also models the 1 s steering lag (stronger than the paper's).
-    cases.insert(METHODS.index("mpc") + 1, dataclasses.replace(
-        cases[METHODS.index("mpc")], params=MPC_PRESETS["expe3-actuator"],
-        column="MPC+actuator"))
-    return cases
+    # The lag-aware MPC variant ("expe3-actuator") is not one of the paper's methods: it knows
+    # the simulated actuator exactly. Study rear-mpc runs it with FL next to the rear mounts.
+    return [Case(name, mount("FL"), observer or "observer", ground or "damp-grass", "none",
+                 "validation", column=CONTROLLER_LABELS[name], group="FL")
+            for name in METHODS]
 
 
 def _mounts(observer: str | None, ground: str | None) -> list[Case]:
@@ -302,6 +317,8 @@ def run_study(
     observer: str | None = None,
     terrain_name: str | None = None,
     parameter_set: str = "field",
+    gnss_noise: tuple[float, float] | None = None,
+    seed: int = 0,
     workers: int = 1,
     progress: bool = False,
 ) -> StudyResult:
@@ -316,8 +333,15 @@ def run_study(
         ``"oracle"``, ``"none"``).
     terrain_name : str, optional
         Override the study's terrain preset.
-    parameter_set : {"field", "simulation"}
-        The paper's experimental Tables (default) or hitchtrack's simulation-tuned values.
+    parameter_set : {"field", "simulation", "tuned"}
+        The paper's experimental Tables (default), the paper's simulation gains with the
+        grid-searched s_h, or every method tuned by one protocol
+        (:mod:`hitchtrack.experiments.tuned`).
+    gnss_noise : tuple of (float, float), optional
+        Position std [m] and heading std [rad] of the GNSS pose given to the controllers
+        (:class:`~hitchtrack.simulation.PoseSensor`); perfect sensing by default.
+    seed : int
+        Seed of the noise (and of the soil forces of the tools).
     workers : int
         Worker processes.
     progress : bool
@@ -334,8 +358,12 @@ def run_study(
         raise ValueError(f"unknown study {name!r}; choose one of {sorted(STUDIES)}") from None
     if parameter_set not in PARAMETER_SETS:
         raise ValueError(f"parameter_set must be one of {PARAMETER_SETS}, got {parameter_set!r}")
+    sensing = _Sensing(gnss_noise=None if gnss_noise is None else
+                       (float(gnss_noise[0]), float(gnss_noise[1])), seed=int(seed))
+    if sensing.gnss_noise is not None:
+        PoseSensor(*sensing.gnss_noise)  # range check before starting the workers
     cases = spec.cases(observer, terrain_name)
-    outcomes = run_tasks(_run, [(name, case, parameter_set) for case in cases],
+    outcomes = run_tasks(_run, [(name, case, parameter_set, sensing) for case in cases],
                          key=lambda task: f"{task[1]}", workers=workers, progress=progress,
                          desc=f"study {name}")
     records = []
@@ -349,4 +377,5 @@ def run_study(
         name=name,
         description=spec.description,
         cases=tuple(cases),
+        parameter_set=parameter_set,
     )

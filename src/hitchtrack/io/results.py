@@ -12,8 +12,16 @@ from typing import Any
 from hitchtrack.experiments.compare import Comparison, RunRecord
 from hitchtrack.experiments.metrics import transition_labels
 from hitchtrack.experiments.studies import STUDIES, StudyResult
+from hitchtrack.experiments.tuned import TuningRun
+from hitchtrack.experiments.tuning import axis_value
 
-__all__ = ["format_comparison_table", "format_study_table", "ordinal", "write_json_atomic"]
+__all__ = [
+    "format_comparison_table",
+    "format_study_table",
+    "format_tuning_table",
+    "ordinal",
+    "write_json_atomic",
+]
 
 
 def ordinal(number: int) -> str:
@@ -168,7 +176,8 @@ def format_study_table(study: StudyResult) -> str:
     label_width = max(len(label) for label, _ in spec.rows) + 2
     widths = [max(9, len(record.extra["column"]) + 2) for record in records]
     lines = [f"hitchtrack compare --study {study.name}: {study.description}",
-             f"terrain {records[0].extra['terrain']}, {records[0].speed:g} m/s"]
+             f"terrain {records[0].extra['terrain']}, {records[0].speed:g} m/s, "
+             f"parameters: {study.parameter_set}"]
     header_groups = " " * label_width
     header_columns = " " * label_width
     for group in groups:
@@ -197,9 +206,65 @@ def format_study_table(study: StudyResult) -> str:
         lines.append(line)
     observers = sorted({record.extra["observer"] for record in records})
     tools = sorted({record.extra["tool"] for record in records})
-    lines.append(f"sideslip: {', '.join(observers)}; tool: {', '.join(tools)}. "
+    noise = records[0].extra.get("gnss_noise")
+    sensing = ("perfect pose" if not noise else
+               f"GNSS noise {noise[0]:g} m / {noise[1]:g} rad, seed {records[0].extra['seed']}")
+    lines.append(f"sideslip: {', '.join(observers)}; tool: {', '.join(tools)}; {sensing}. "
                  "* lowest error of the row within its group.")
     failed = [f"{r.extra['column']}: {r.status}" for r in records if r.status != "completed"]
     if failed:
         lines.append("not completed: " + ", ".join(failed))
+    return "\n".join(lines)
+
+
+def _parameter_text(value: Any) -> str:
+    if isinstance(value, bool):
+        return "on" if value else "off"
+    if isinstance(value, float):
+        return f"{value:g}"
+    if isinstance(value, (tuple, list)):
+        return "(" + ", ".join(_parameter_text(item) for item in value) + ")"
+    return str(value)
+
+
+def format_tuning_table(run: TuningRun) -> str:
+    """The winners of a tuning run as a text table, one line per mount and controller.
+
+    Parameters
+    ----------
+    run : TuningRun
+        Result of :func:`hitchtrack.experiments.tuned.tune_controllers`.
+
+    Returns
+    -------
+    str
+        Columns: mount, controller, the winning value of each tuned parameter, its pooled
+        RMSE [m], the number of candidates and of failed candidates; ``edge`` names the
+        parameters whose winner is the first or last value of its grid.
+    """
+    conditions = run.conditions
+    lines = [
+        "hitchtrack tune: grid search of every controller on the training paths",
+        f"terrain {conditions['terrain']}, sideslip {conditions['sideslip']}, "
+        f"{conditions['speed']:g} m/s, paths {', '.join(conditions['paths'])}; "
+        "objective: pooled RMSE of the implement error",
+    ]
+    rows = []
+    for search in run.searches:
+        best = search.best
+        winner = ", ".join(f"{axis} {_parameter_text(axis_value(best, axis))}"
+                           for axis in search.axes)
+        edge = ", ".join(search.at_edge()) or "-"
+        rows.append((search.implement.label(), search.controller, winner,
+                     f"{search.best_rmse:.4f}", str(len(search.candidates)),
+                     str(search.failures), edge))
+    header = ("mount", "controller", "best parameters", "RMSE [m]", "tried", "failed", "edge")
+    widths = [max(len(header[i]), *(len(row[i]) for row in rows)) if rows else len(header[i])
+              for i in range(len(header))]
+    lines.append("  ".join(f"{header[i]:<{widths[i]}}" for i in range(len(header))))
+    lines.append("  ".join("-" * width for width in widths))
+    for row in rows:
+        lines.append("  ".join(f"{row[i]:<{widths[i]}}" for i in range(len(row))))
+    for key, why in run.skipped.items():
+        lines.append(f"not tuned: {key} ({why})")
     return "\n".join(lines)

@@ -1,0 +1,336 @@
+"""Every method tuned the same way: the ``"tuned"`` parameter set of the studies.
+
+The paper's comparison says of its Table "parameters_expe3": "All parameters have been
+hand-tuned to reach the best possible results on the given trajectory" — on the authors' robot.
+Those values do not carry over to this simulator (``docs/studies.md``), so a fair replay of the
+comparison tunes every method again, here, by one protocol:
+
+* each controller has a grid of its main gains (:data:`TUNING_GRIDS`), fixed before any result
+  was seen and covering the range where the law is stable at 1 m/s;
+* every candidate drives each mount along the five training paths
+  (:func:`hitchtrack.paths.library.training_paths`, none of which is the validation path) in the
+  studies' conditions (:data:`TUNING_CONDITIONS`: damp grass, the sideslip observer, 1 m/s);
+* the candidate with the lowest RMSE of the implement error pooled over all training samples
+  wins (the paper's objective for s_h), per controller and mount;
+* when the winner sits on the first or last value of a numeric axis, that axis gets one more
+  value beyond it (:func:`hitchtrack.experiments.tuning.extend_grid`) and the search runs
+  again, at most :data:`MAX_EXTENSIONS` times, so that no method is held back by its grid.
+
+``hitchtrack tune`` runs the protocol and writes the winners to a JSON file; the file shipped as
+``hitchtrack/data/tuned_presets.json`` is the output of ``hitchtrack tune --write-presets``, and
+:func:`tuned_params` reads it. The MPC is tuned for the front mounts only: with a rear mount it
+diverges (the paper's finding, study ``rear-mpc``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import os
+import tempfile
+import types
+import typing
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from functools import lru_cache
+from importlib import resources
+from typing import Any
+
+from hitchtrack._validation import from_mapping
+from hitchtrack.experiments.registry import CONTROLLERS, paper_params
+from hitchtrack.experiments.tuning import GridSearch, extend_grid, grid_search
+from hitchtrack.params import ImplementPoint, mount, terrain
+
+__all__ = [
+    "MAX_EXTENSIONS",
+    "PRESETS_RESOURCE",
+    "TUNED_CONTROLLERS",
+    "TUNING_CONDITIONS",
+    "TUNING_GRIDS",
+    "TuningRun",
+    "load_tuned_presets",
+    "params_from_json",
+    "params_to_json",
+    "tune_controllers",
+    "tuned_params",
+]
+
+#: Candidate values per controller and parameter (fixed before tuning; ``docs/tuning.md``).
+TUNING_GRIDS: dict[str, dict[str, tuple[Any, ...]]] = {
+    "lateral-servoing": {
+        "derivative_gain": (0.5, 0.7, 1.0, 1.5, 2.0, 3.0),
+        "proportional_gain": (0.06, 0.13, 0.25, 0.5, 1.0, 2.0),
+    },
+    "backstepping": {
+        "position_gain": (0.15, 0.3, 0.5, 0.8, 1.2),
+        "heading_gain": (0.4, 0.6, 1.0, 1.5, 2.5),
+    },
+    "mpc": {
+        "input_weights[0]": (0.015, 0.15, 1.5),
+        "input_weights[1]": (0.1, 1.0, 10.0),
+        "horizon_time": (1.0, 2.0),
+    },
+    "predictive": {
+        "convergence_rate": (0.15, 0.3, 0.5, 0.8, 1.2),
+        "heading_gain": (0.4, 0.6, 1.0, 1.5, 2.5),
+        "horizon_length": (0.5, 1.0, 1.5, 2.0, 3.0, 4.0),
+    },
+    "pure-pursuit": {
+        "lookahead_distance": (1.0, 1.5, 2.0, 2.5, 3.0, 4.0, 5.0, 6.0),
+        "lookahead_time": (0.0, 0.5, 1.0),
+    },
+    "stanley": {
+        "gain": (0.5, 1.0, 2.0, 4.0, 8.0),
+        "softening": (0.5, 1.0, 2.0),
+        "curvature_feedforward": (False, True),
+    },
+}
+
+#: How many times a grid is widened when its winner is on an edge.
+MAX_EXTENSIONS = 2
+
+#: Controllers tuned by default, in the studies' order.
+TUNED_CONTROLLERS = tuple(TUNING_GRIDS)
+
+#: The conditions of the tuning runs: those of the studies ``methods``, ``mounts``, ``ablation``.
+TUNING_CONDITIONS: dict[str, Any] = {"terrain": "damp-grass", "sideslip": "observer",
+                                     "speed": 1.0}
+
+#: The shipped presets, inside the package.
+PRESETS_RESOURCE = "data/tuned_presets.json"
+
+#: Controllers that are not tuned for rear mounts, and why.
+_FRONT_ONLY = {"mpc": "the MPC diverges with a rear mount (study rear-mpc)"}
+
+
+def params_to_json(params: Any) -> dict[str, Any]:
+    """A parameter dataclass as a JSON-ready dict (tuples become lists)."""
+    return {key: list(value) if isinstance(value, tuple) else value
+            for key, value in dataclasses.asdict(params).items()}
+
+
+def _is_tuple_type(annotation: Any) -> bool:
+    origins = {typing.get_origin(annotation)}
+    if typing.get_origin(annotation) in (typing.Union, types.UnionType):
+        origins = {typing.get_origin(member) for member in typing.get_args(annotation)}
+    return tuple in origins or annotation is tuple
+
+
+def params_from_json(controller: str, data: Mapping[str, Any]) -> Any:
+    """Rebuild the parameter dataclass of ``controller`` from :func:`params_to_json` output.
+
+    Raises
+    ------
+    ValueError
+        For an unknown controller or unknown keys (``from_mapping``), or values out of range.
+    """
+    if controller not in CONTROLLERS:
+        raise ValueError(f"unknown controller {controller!r}; choose one of {sorted(CONTROLLERS)}")
+    cls = type(paper_params(controller, mount("FL")))
+    hints = typing.get_type_hints(cls)
+    values = {key: tuple(value) if isinstance(value, list) and _is_tuple_type(hints.get(key))
+              else value for key, value in data.items()}
+    return from_mapping(cls, values)
+
+
+@dataclass(frozen=True)
+class TuningRun:
+    """The searches of one :func:`tune_controllers` call.
+
+    Attributes
+    ----------
+    searches : tuple of GridSearch
+        One per (mount, controller) pair that was tuned.
+    conditions : dict
+        Terrain, sideslip source, speed and training path names.
+    skipped : dict
+        ``"mount/controller"`` → why it was not tuned.
+    max_extensions : int
+        The limit on grid widenings the run used.
+    """
+
+    searches: tuple[GridSearch, ...]
+    conditions: dict[str, Any]
+    skipped: dict[str, str]
+    max_extensions: int = MAX_EXTENSIONS
+
+    def to_json(self) -> dict[str, Any]:
+        """The presets document: conditions, objective, grids, winners and their scores."""
+        presets: dict[str, dict[str, Any]] = {}
+        for search in self.searches:
+            label = search.implement.label()
+            entry = {
+                "params": params_to_json(search.best),
+                "rmse": search.best_rmse,
+                "candidates": len(search.candidates),
+                "failed_candidates": search.failures,
+                "grid": {axis: list(values) for axis, values in search.grid().items()},
+                "at_grid_edge": list(search.at_edge()),
+            }
+            presets.setdefault(label, {})[search.controller] = entry
+        grids = sorted({search.controller for search in self.searches})
+        return {
+            "objective": "pooled RMSE of the true implement error over the training paths [m]",
+            "conditions": self.conditions,
+            "grids": {name: {axis: list(values) for axis, values in TUNING_GRIDS[name].items()}
+                      for name in grids if name in TUNING_GRIDS},
+            "max_extensions": self.max_extensions,
+            "skipped": self.skipped,
+            "presets": presets,
+        }
+
+
+def tune_controllers(
+    *,
+    mounts: Sequence[str] = ("FL", "FR", "RL", "RR"),
+    controllers: Sequence[str] = TUNED_CONTROLLERS,
+    grids: Mapping[str, Mapping[str, Sequence[Any]]] | None = None,
+    terrain_name: str = TUNING_CONDITIONS["terrain"],
+    sideslip: str = TUNING_CONDITIONS["sideslip"],
+    speed: float = TUNING_CONDITIONS["speed"],
+    paths: Mapping[str, Any] | None = None,
+    max_extensions: int = MAX_EXTENSIONS,
+    workers: int = 1,
+    progress: bool = False,
+    checkpoint: str | os.PathLike[str] | None = None,
+) -> TuningRun:
+    """Tune every controller for every mount by :func:`hitchtrack.experiments.tuning.grid_search`.
+
+    Parameters
+    ----------
+    mounts : sequence of str
+        Mount names (:data:`hitchtrack.params.MOUNTS`).
+    controllers : sequence of str
+        Registry names; each needs a grid in ``grids``.
+    grids : mapping, optional
+        Controller → parameter grid; :data:`TUNING_GRIDS` by default.
+    terrain_name : str
+        Terrain preset of the runs.
+    sideslip : str
+        Sideslip source of the runs.
+    speed : float
+        [m/s].
+    paths : mapping of str to Path, optional
+        Training paths (:func:`hitchtrack.paths.library.training_paths` by default).
+    max_extensions : int
+        Widen a grid whose winner is on an edge at most this many times (0: never).
+    workers : int
+        Worker processes.
+    progress : bool
+        Show progress bars.
+    checkpoint : path-like, optional
+        JSON-lines file shared by all searches: an interrupted tuning resumes where it stopped.
+
+    Returns
+    -------
+    TuningRun
+        The searches, the conditions and what was skipped.
+
+    Raises
+    ------
+    ValueError
+        For an unknown mount, controller, terrain or sideslip source, or a controller without
+        a grid.
+    """
+    chosen_grids = dict(TUNING_GRIDS if grids is None else grids)
+    implements = [mount(name) for name in mounts]
+    for name in controllers:
+        if name not in CONTROLLERS:
+            raise ValueError(f"unknown controller {name!r}; choose one of {sorted(CONTROLLERS)}")
+        if name not in chosen_grids:
+            raise ValueError(f"no tuning grid for controller {name!r}")
+    if isinstance(max_extensions, bool) or not isinstance(max_extensions, int) \
+            or max_extensions < 0:
+        raise ValueError(f"max_extensions must be an integer >= 0, got {max_extensions!r}")
+    ground = terrain(terrain_name)
+    searches = []
+    skipped = {}
+    with tempfile.TemporaryDirectory(prefix="hitchtrack-tune-") as scratch:
+        # Widened grids rerun only their new candidates: finished runs live in the checkpoint.
+        store = checkpoint if checkpoint is not None else os.path.join(scratch, "runs.jsonl")
+        for implement in implements:
+            for name in controllers:
+                if name in _FRONT_ONLY and not implement.is_front:
+                    skipped[f"{implement.label()}/{name}"] = _FRONT_ONLY[name]
+                    continue
+                grid = dict(chosen_grids[name])
+                for extension in range(max_extensions + 1):
+                    search = grid_search(
+                        name, implement, grid, paths=paths, speed=speed, sideslip=sideslip,
+                        scenario_options={"terrain": ground}, workers=workers,
+                        progress=progress, checkpoint=store)
+                    wider = (extend_grid(grid, search.best, search.at_edge())
+                             if extension < max_extensions else None)
+                    if wider is None:
+                        break
+                    grid = wider
+                searches.append(search)
+    if paths is None:
+        from hitchtrack.paths.library import training_paths
+
+        path_names = list(training_paths())
+    else:
+        path_names = list(paths)
+    conditions = {"terrain": ground.name, "sideslip": sideslip, "speed": speed,
+                  "paths": path_names}
+    return TuningRun(searches=tuple(searches), conditions=conditions, skipped=skipped,
+                     max_extensions=max_extensions)
+
+
+@lru_cache(maxsize=8)
+def _read_presets(file: str | None) -> dict[str, Any]:
+    if file is None:
+        text = resources.files("hitchtrack").joinpath(PRESETS_RESOURCE).read_text("utf-8")
+    else:
+        with open(file, encoding="utf-8") as stream:
+            text = stream.read()
+    document = json.loads(text)
+    if not isinstance(document, dict) or not isinstance(document.get("presets"), dict):
+        raise ValueError(f"{file or PRESETS_RESOURCE}: not a hitchtrack tuned-presets file")
+    return document
+
+
+def load_tuned_presets(file: str | os.PathLike[str] | None = None) -> dict[str, Any]:
+    """The presets document written by ``hitchtrack tune`` (the shipped one by default).
+
+    Raises
+    ------
+    ValueError
+        When the file is not a presets document.
+    OSError
+        When it cannot be read.
+    """
+    return _read_presets(None if file is None else os.fspath(file))
+
+
+def tuned_params(name: str, implement: ImplementPoint,
+                 file: str | os.PathLike[str] | None = None) -> Any:
+    """The tuned parameters of controller ``name`` for the mount ``implement``.
+
+    Parameters
+    ----------
+    name : str
+        Registry name.
+    implement : ImplementPoint
+        A named mount (``FL``, ``FR``, ``RL``, ``RR``): presets are per mount.
+    file : path-like, optional
+        A presets file from ``hitchtrack tune --write-presets``; the shipped one by default.
+
+    Raises
+    ------
+    ValueError
+        When there is no tuned preset for this controller and mount.
+    """
+    presets = load_tuned_presets(file)["presets"]
+    label = implement.label()
+    entry = presets.get(label, {}).get(name)
+    if entry is None:
+        why = load_tuned_presets(file).get("skipped", {}).get(f"{label}/{name}")
+        reason = f" ({why})" if why else ""
+        raise ValueError(f"no tuned parameters for controller {name!r} with mount {label}"
+                         f"{reason}; tuned mounts: {sorted(presets)}")
+    params = params_from_json(name, entry["params"])
+    if not math.isfinite(float(entry.get("rmse", math.nan))):
+        raise ValueError(f"the tuned preset of {name!r} for {label} has no finite score")
+    return params

@@ -1,0 +1,358 @@
+"""Grid searches (hitchtrack.experiments.tuning) and the tuned presets (…tuned)."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from hitchtrack.controllers import (
+    BACKSTEPPING_PRESETS,
+    BacksteppingParams,
+    PredictiveParams,
+    PurePursuitParams,
+    StanleyParams,
+)
+from hitchtrack.controllers.mpc import MPCParams
+from hitchtrack.experiments.registry import (
+    CONTROLLERS,
+    make_controller,
+    paper_params,
+    parameter_set_params,
+)
+from hitchtrack.experiments.tuned import (
+    TUNED_CONTROLLERS,
+    TUNING_GRIDS,
+    load_tuned_presets,
+    params_from_json,
+    params_to_json,
+    tuned_params,
+)
+from hitchtrack.experiments.tuning import (
+    axis_value,
+    expand_grid,
+    extend_grid,
+    grid_search,
+    horizon_grid_search,
+)
+from hitchtrack.params import ImplementPoint, mount
+from hitchtrack.paths import Arc, Path, Straight
+from hitchtrack.simulation import Scenario, simulate
+
+#: A short training path: straight, left arc, straight (about 26 m, 3 s to simulate per grid).
+SHORT = {"short": Path.from_segments([Straight(8.0, name="L1"),
+                                      Arc(radius=8.0, angle=math.pi / 4, name="C1"),
+                                      Straight(12.0, name="L2")])}
+
+
+def test_expand_grid_is_the_cartesian_product_in_order():
+    base = BACKSTEPPING_PRESETS["expe3"]
+    candidates = expand_grid(base, {"position_gain": (0.1, 0.2), "heading_gain": (0.5, 1.0, 2.0)})
+    assert len(candidates) == 6
+    assert [(c.position_gain, c.heading_gain) for c in candidates[:3]] == [
+        (0.1, 0.5), (0.1, 1.0), (0.1, 2.0)]
+    assert all(c.yaw_rate_source == base.yaw_rate_source for c in candidates)
+
+
+@pytest.mark.parametrize("grid, message", [
+    ({}, "at least one parameter axis"),
+    ({"position_gain": ()}, "non-empty sequence"),
+    ({"position_gain": "0.3"}, "non-empty sequence"),
+    ({"convergence_rate": (0.1,)}, "has no parameter 'convergence_rate'"),
+    ({"position_gain": (-1.0,)}, "position_gain must be > 0"),
+])
+def test_expand_grid_rejects_bad_grids(grid, message):
+    with pytest.raises(ValueError, match=message):
+        expand_grid(BACKSTEPPING_PRESETS["expe3"], grid)
+
+
+def test_expand_grid_sets_tuple_components():
+    base = MPCParams()
+    candidates = expand_grid(base, {"input_weights[0]": (0.5, 2.0), "input_weights[1]": (3.0,)})
+    assert [c.input_weights for c in candidates] == [(0.5, 3.0), (2.0, 3.0)]
+    assert [axis_value(c, "input_weights[0]") for c in candidates] == [0.5, 2.0]
+    with pytest.raises(ValueError, match="no component 2"):
+        expand_grid(base, {"input_weights[2]": (1.0,)})
+    with pytest.raises(ValueError, match="no component"):
+        expand_grid(base, {"horizon_time[0]": (1.0,)})
+
+
+def test_extend_grid_continues_the_spacing_beyond_an_edge_winner():
+    grid = {"position_gain": (0.2, 0.4, 0.8), "heading_gain": (0.5, 1.0)}
+    best = BacksteppingParams(position_gain=0.8, heading_gain=0.5)
+    wider = extend_grid(grid, best, ("position_gain", "heading_gain"))
+    assert wider["position_gain"] == (0.2, 0.4, 0.8, 1.6)  # geometric, upwards
+    assert wider["heading_gain"] == (0.5, 1.0, 0.25)  # geometric, downwards
+    # An axis with 0 grows arithmetically; the dataclass range stops a step (gain <= 10).
+    time_grid = {"lookahead_time": (0.0, 0.5, 1.0)}
+    assert extend_grid(time_grid, PurePursuitParams(lookahead_time=1.0),
+                       ("lookahead_time",)) == {"lookahead_time": (0.0, 0.5, 1.0, 1.5)}
+    capped = {"position_gain": (5.0, 10.0)}
+    assert extend_grid(capped, BacksteppingParams(position_gain=10.0), ("position_gain",)) is None
+    # A geometric step the dataclass rejects falls back to an arithmetic one (2.667 s is not a
+    # multiple of the 0.1 s MPC step; 2.5 s is).
+    horizon = {"horizon_time": (1.5, 2.0)}
+    assert extend_grid(horizon, MPCParams(horizon_time=2.0), ("horizon_time",)) == {
+        "horizon_time": (1.5, 2.0, 2.5)}
+    # Winners inside the grid, and boolean axes, are left alone.
+    assert extend_grid(grid, BacksteppingParams(position_gain=0.4, heading_gain=0.7),
+                       ("position_gain",)) is None
+    assert extend_grid({"curvature_feedforward": (False, True)}, StanleyParams(),
+                       ("curvature_feedforward",)) is None
+
+
+def test_expand_grid_needs_a_dataclass_instance():
+    with pytest.raises(TypeError):
+        expand_grid(BacksteppingParams, {"position_gain": (0.1,)})
+
+
+def _pooled_rmse(controller, implement, params, paths):
+    total, count = 0.0, 0
+    for path in paths.values():
+        scenario = Scenario(path=path, implement=implement)
+        result = simulate(scenario, make_controller(controller, implement, params=params,
+                                                    path=path))
+        s = result.trace.implement_s
+        errors = result.trace.implement_error[(s >= 0.0) & (s <= path.length)]
+        total += float(np.sum(errors**2))
+        count += errors.size
+    return math.sqrt(total / count)
+
+
+def test_grid_search_scores_every_candidate_and_picks_the_lowest(tmp_path):
+    implement = mount("FL")
+    grid = {"heading_gain": (0.3, 1.0, 2.0)}
+    checkpoint = tmp_path / "tune.jsonl"
+    search = grid_search("backstepping", implement, grid, paths=SHORT, checkpoint=checkpoint)
+    assert search.axes == ("heading_gain",)
+    assert list(search.values("heading_gain")) == [0.3, 1.0, 2.0]
+    # Each score is the RMSE of an independent simulation of that candidate.
+    for candidate, score in zip(search.candidates, search.rmse):
+        assert score == pytest.approx(_pooled_rmse("backstepping", implement, candidate, SHORT),
+                                      rel=1e-12)
+    assert search.best_rmse == min(search.rmse)
+    assert search.best == search.candidates[int(np.argmin(search.rmse))]
+    assert search.failures == 0
+    # Resuming from the checkpoint reruns nothing and gives the same scores.
+    lines = checkpoint.read_text().splitlines()
+    again = grid_search("backstepping", implement, grid, paths=SHORT, checkpoint=checkpoint)
+    assert checkpoint.read_text().splitlines() == lines
+    np.testing.assert_array_equal(again.rmse, search.rmse)
+
+
+def test_grid_search_marks_a_winner_on_the_edge_of_its_grid():
+    # A heading gain far too small cannot win, so the winner of (tiny, small, large) sits at
+    # one end of the grid or in the middle; at_edge says which.
+    search = grid_search("backstepping", mount("FL"), {"heading_gain": (0.05, 0.6, 1.2)},
+                         paths=SHORT)
+    best = search.best.heading_gain
+    assert best != 0.05
+    assert search.at_edge() == (("heading_gain",) if best == 1.2 else ())
+
+
+def test_grid_search_counts_failed_candidates_as_infinite(monkeypatch):
+    import hitchtrack.experiments.tuning as tuning
+
+    real = tuning._run
+
+    def fail_small_gains(task):
+        outcome = real(task)
+        if task.params.heading_gain < 0.5:
+            outcome["completed"] = False
+        return outcome
+
+    monkeypatch.setattr(tuning, "_run", fail_small_gains)
+    search = grid_search("backstepping", mount("FL"), {"heading_gain": (0.3, 1.0)}, paths=SHORT)
+    assert math.isinf(search.rmse[0]) and math.isfinite(search.rmse[1])
+    assert search.failures == 1
+    assert search.best.heading_gain == 1.0
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    ({"controller": "nope"}, "unknown controller"),
+    ({"sideslip": "magic"}, "unknown sideslip source"),
+    ({"speed": 0.0}, "speed must be"),
+    ({"paths": {}}, "at least one training path"),
+])
+def test_grid_search_rejects_bad_arguments(kwargs, message):
+    arguments = {"controller": "backstepping", "paths": SHORT, **kwargs}
+    controller = arguments.pop("controller")
+    with pytest.raises(ValueError, match=message):
+        grid_search(controller, mount("FL"), {"heading_gain": (1.0,)}, **arguments)
+
+
+def test_horizon_grid_search_is_the_predictive_grid_along_s_h():
+    result = horizon_grid_search(mount("FL"), horizons=[0.5, 3.0], paths=SHORT)
+    search = grid_search("predictive", mount("FL"), {"horizon_length": (0.5, 3.0)},
+                         paths=SHORT)
+    np.testing.assert_array_equal(result.rmse, search.rmse)
+    assert result.best == search.best.horizon_length
+    assert result.params == search.best
+
+
+@pytest.mark.parametrize("controller", sorted(CONTROLLERS))
+def test_params_json_round_trip(controller):
+    params = paper_params(controller, mount("FL"))
+    data = json.loads(json.dumps(params_to_json(params)))
+    assert params_from_json(controller, data) == params
+
+
+def test_params_from_json_rejects_unknown_keys_and_bad_values():
+    with pytest.raises(ValueError, match="unknown StanleyParams key"):
+        params_from_json("stanley", {"gain": 1.0, "gian": 2.0})
+    with pytest.raises(ValueError, match="gain must be > 0"):
+        params_from_json("stanley", {"gain": -1.0})
+    restored = params_from_json("mpc", {"input_weights": [0.015, 10.0]})
+    assert isinstance(restored, MPCParams) and restored.input_weights == (0.015, 10.0)
+
+
+def test_tuning_grids_are_valid_for_their_controllers():
+    for controller, grid in TUNING_GRIDS.items():
+        candidates = expand_grid(paper_params(controller, mount("FL")), grid)
+        assert len(candidates) == math.prod(len(values) for values in grid.values())
+
+
+def test_shipped_presets_cover_every_mount_and_controller():
+    document = load_tuned_presets()
+    assert document["conditions"]["terrain"] == "damp-grass"
+    assert document["conditions"]["sideslip"] == "observer"
+    for name in ("FL", "FR", "RL", "RR"):
+        implement = mount(name)
+        for controller in TUNED_CONTROLLERS:
+            if controller == "mpc" and not implement.is_front:
+                with pytest.raises(ValueError, match="diverges with a rear mount"):
+                    tuned_params(controller, implement)
+                continue
+            params = tuned_params(controller, implement)
+            assert params == parameter_set_params(controller, implement, "tuned")
+            entry = document["presets"][name][controller]
+            assert math.isfinite(entry["rmse"]) and entry["rmse"] > 0.0
+            # The winner is a candidate of its (possibly widened) grid, which contains the
+            # published starting grid.
+            for axis, values in entry["grid"].items():
+                assert axis_value(params, axis) in [tuple(v) if isinstance(v, list) else v
+                                                    for v in values], (name, controller, axis)
+                assert set(document["grids"][controller][axis]) <= set(values)
+
+
+def test_tuned_params_needs_a_named_mount():
+    with pytest.raises(ValueError, match="no tuned parameters"):
+        tuned_params("predictive", ImplementPoint(1.0, 0.2))
+
+
+def test_tuned_preset_types():
+    assert isinstance(tuned_params("predictive", mount("FL")), PredictiveParams)
+    assert isinstance(tuned_params("stanley", mount("RR")), StanleyParams)
+
+
+def _neighbours(values, winner):
+    ordered = list(values)
+    if all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in ordered):
+        ordered = sorted(ordered)
+    at = ordered.index(winner)
+    return tuple(ordered[max(0, at - 1):at + 2])
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("mount_name, controller", [
+    ("FL", "predictive"), ("FL", "backstepping"), ("FL", "stanley"), ("RR", "predictive"),
+])
+def test_shipped_presets_are_what_the_tuning_finds(mount_name, controller):
+    """The shipped winner scores what the file says and beats its grid neighbours.
+
+    Fails when the simulator or a law changed without ``hitchtrack tune --write-presets``.
+    """
+    from hitchtrack.experiments.tuned import TUNING_CONDITIONS
+    from hitchtrack.params import terrain
+
+    entry = load_tuned_presets()["presets"][mount_name][controller]
+    winner = tuned_params(controller, mount(mount_name))
+    options = {"terrain": terrain(TUNING_CONDITIONS["terrain"])}
+    for axis, values in entry["grid"].items():
+        value = axis_value(winner, axis)
+        search = grid_search(controller, mount(mount_name), {axis: _neighbours(values, value)},
+                             base_params=winner, sideslip=TUNING_CONDITIONS["sideslip"],
+                             speed=TUNING_CONDITIONS["speed"], scenario_options=options,
+                             workers=2)
+        scores = dict(zip(search.values(axis).tolist(), search.rmse.tolist()))
+        assert scores[value] == pytest.approx(entry["rmse"], rel=1e-6), axis
+        assert scores[value] == min(scores.values()), (axis, scores)
+
+
+def test_tune_controllers_widens_edge_grids_and_skips_the_rear_mpc(tmp_path):
+    from hitchtrack.experiments.tuned import tune_controllers
+    from hitchtrack.io.results import format_tuning_table
+
+    grids = {"backstepping": {"heading_gain": (0.05, 0.1)}, "mpc": {"horizon_time": (1.0,)}}
+    run = tune_controllers(mounts=("FL", "RR"), controllers=("backstepping", "mpc"),
+                           grids=grids, paths=SHORT, max_extensions=2, terrain_name="wet-soil",
+                           sideslip="none", checkpoint=tmp_path / "c.jsonl")
+    labels = [(s.implement.label(), s.controller) for s in run.searches]
+    assert labels == [("FL", "backstepping"), ("FL", "mpc"), ("RR", "backstepping")]
+    assert "RR/mpc" in run.skipped
+    for search in run.searches[::2]:
+        # 0.1 wins against 0.05, so the grid grew twice (0.2, 0.4), and no further.
+        assert search.grid()["heading_gain"] == (0.05, 0.1, 0.2, 0.4)
+    document = json.loads(json.dumps(run.to_json()))
+    assert document["conditions"] == {"terrain": "wet-soil", "sideslip": "none", "speed": 1.0,
+                                      "paths": ["short"]}
+    entry = document["presets"]["FL"]["backstepping"]
+    assert entry["grid"]["heading_gain"] == [0.05, 0.1, 0.2, 0.4]
+    assert entry["candidates"] == 4
+    table = format_tuning_table(run)
+    assert "not tuned: RR/mpc" in table and "heading_gain" in table
+    # The presets file it writes is read back by tuned_params.
+    file = tmp_path / "presets.json"
+    file.write_text(json.dumps(document))
+    restored = tuned_params("backstepping", mount("FL"), file=file)
+    assert restored == run.searches[0].best
+    with pytest.raises(ValueError, match="no tuned parameters"):
+        tuned_params("predictive", mount("FL"), file=file)
+
+
+def test_tune_controllers_rejects_bad_arguments():
+    from hitchtrack.experiments.tuned import tune_controllers
+
+    with pytest.raises(ValueError, match="no tuning grid"):
+        tune_controllers(controllers=("backstepping",), grids={}, paths=SHORT)
+    with pytest.raises(ValueError, match="unknown controller"):
+        tune_controllers(controllers=("nope",), paths=SHORT)
+    with pytest.raises(ValueError, match="unknown mount"):
+        tune_controllers(mounts=("XX",), paths=SHORT)
+    with pytest.raises(ValueError, match="max_extensions"):
+        tune_controllers(max_extensions=-1, paths=SHORT)
+
+
+def test_plot_tuning_draws_one_panel_per_controller(tmp_path):
+    from hitchtrack.experiments.tuned import tune_controllers
+    from hitchtrack.plots import plot_tuning
+
+    run = tune_controllers(mounts=("FL",), controllers=("backstepping", "stanley"),
+                           grids={"backstepping": {"heading_gain": (0.6, 1.0)},
+                                  "stanley": {"gain": (1.0, 2.0)}},
+                           paths=SHORT, max_extensions=0, sideslip="none")
+    handle = plot_tuning(run)
+    assert set(handle.axes) == {"backstepping", "stanley"}
+    assert len(handle.axes["stanley"].lines) == 1
+    handle.save(str(tmp_path / "tune.png"))
+    assert (tmp_path / "tune.png").stat().st_size > 5_000
+
+
+@pytest.mark.slow
+def test_tune_command_writes_table_presets_and_figure(tmp_path, capsys):
+    from hitchtrack.cli import main
+
+    target = tmp_path / "mine.json"
+    assert main(["tune", "--controllers", "backstepping", "--mounts", "FL", "--max-extensions",
+                 "0", "--out", str(tmp_path), "--write-presets", str(target), "--quiet",
+                 "--workers", "2"]) == 0
+    printed = capsys.readouterr().out
+    assert "backstepping" in printed and "125 runs" in printed
+    document = json.loads(target.read_text())
+    assert document == json.loads((tmp_path / "tuned_presets.json").read_text())
+    assert document["presets"]["FL"]["backstepping"]["candidates"] == 25
+    assert (tmp_path / "tune.png").stat().st_size > 5_000
+    assert (tmp_path / "tune_checkpoint.jsonl").read_text().count("\n") == 125
+    assert tuned_params("backstepping", mount("FL"), file=target) is not None
