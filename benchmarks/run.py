@@ -6,7 +6,9 @@ Targets (checked here, printed as OK / SLOW, never asserted in the unit tests):
   an observer update under 25 µs; pure pursuit (path search) and the MPC (IPOPT) under 10 ms;
   200 steps holding under 64 KiB of traced memory at their peak (nothing accumulates);
 * one 100 m closed-loop run (100 Hz plant, 10 Hz controller) under 2 s;
-* ``hitchtrack compare`` (8 runs, no figure) under 20 s.
+* ``hitchtrack compare`` (8 runs, no figure) under 20 s;
+* the tuning grid search (``hitchtrack tune``'s engine) at least 5 training-path runs per second
+  per worker for a closed-form controller (the full ``hitchtrack tune`` is 8 250 runs).
 
 Path projection timings come from ``benchmarks/bench_paths.py``.
 """
@@ -44,6 +46,7 @@ STEP_MEMORY_TARGET = 64 * 1024
 FAST_CONTROLLERS = ("backstepping", "predictive", "lateral-servoing", "stanley")
 RUN_TARGET_S = 2.0
 COMPARE_TARGET_S = 20.0
+TUNING_TARGET_RUNS_PER_S = 5.0
 
 
 def _verdict(ok: bool) -> str:
@@ -140,12 +143,30 @@ def bench_compare() -> None:
           f"[{_verdict(elapsed < COMPARE_TARGET_S)}: < {COMPARE_TARGET_S:g} s]")
 
 
+def bench_tuning() -> None:
+    """Throughput of the grid search on the five training paths, one worker."""
+    from hitchtrack.experiments.tuning import grid_search
+    from hitchtrack.params import terrain
+
+    grid = {"heading_gain": (0.6, 1.0, 1.5, 2.5)}
+    start = time.perf_counter()
+    search = grid_search("predictive", mount("FL"), grid, sideslip="observer",
+                         scenario_options={"terrain": terrain("damp-grass")}, workers=1)
+    elapsed = time.perf_counter() - start
+    runs = len(search.candidates) * len(search.per_path_rmse)
+    rate = runs / elapsed
+    print(f"tuning grid search (predictive)  {rate:7.1f} runs/s ({runs} runs in {elapsed:.1f} s, "
+          f"1 worker)   [{_verdict(rate >= TUNING_TARGET_RUNS_PER_S)}: >= "
+          f"{TUNING_TARGET_RUNS_PER_S:g} runs/s]")
+
+
 def main() -> None:
     """Run every benchmark and print the results."""
     print(f"hitchtrack benchmarks on {os.cpu_count()} CPU(s), Python {sys.version.split()[0]}")
     bench_controller_step()
     bench_run()
     bench_compare()
+    bench_tuning()
     print()
     bench_paths.main()
 
