@@ -41,6 +41,7 @@ from hitchtrack._validation import from_mapping
 from hitchtrack.experiments.registry import CONTROLLERS, paper_params
 from hitchtrack.experiments.tuning import GridSearch, extend_grid, grid_search
 from hitchtrack.params import ImplementPoint, mount, terrain
+from hitchtrack.paths.library import training_paths
 
 __all__ = [
     "MAX_EXTENSIONS",
@@ -244,6 +245,7 @@ def tune_controllers(
             or max_extensions < 0:
         raise ValueError(f"max_extensions must be an integer >= 0, got {max_extensions!r}")
     ground = terrain(terrain_name)
+    training = dict(paths) if paths is not None else training_paths()
     searches = []
     skipped = {}
     with tempfile.TemporaryDirectory(prefix="hitchtrack-tune-") as scratch:
@@ -257,7 +259,7 @@ def tune_controllers(
                 grid = dict(chosen_grids[name])
                 for extension in range(max_extensions + 1):
                     search = grid_search(
-                        name, implement, grid, paths=paths, speed=speed, sideslip=sideslip,
+                        name, implement, grid, paths=training, speed=speed, sideslip=sideslip,
                         scenario_options={"terrain": ground}, workers=workers,
                         progress=progress, checkpoint=store)
                     wider = (extend_grid(grid, search.best, search.at_edge())
@@ -266,14 +268,8 @@ def tune_controllers(
                         break
                     grid = wider
                 searches.append(search)
-    if paths is None:
-        from hitchtrack.paths.library import training_paths
-
-        path_names = list(training_paths())
-    else:
-        path_names = list(paths)
     conditions = {"terrain": ground.name, "sideslip": sideslip, "speed": speed,
-                  "paths": path_names}
+                  "paths": list(training)}
     return TuningRun(searches=tuple(searches), conditions=conditions, skipped=skipped,
                      max_extensions=max_extensions)
 
@@ -322,11 +318,12 @@ def tuned_params(name: str, implement: ImplementPoint,
     ValueError
         When there is no tuned preset for this controller and mount.
     """
-    presets = load_tuned_presets(file)["presets"]
+    document = load_tuned_presets(file)
+    presets = document["presets"]
     label = implement.label()
     entry = presets.get(label, {}).get(name)
     if entry is None:
-        why = load_tuned_presets(file).get("skipped", {}).get(f"{label}/{name}")
+        why = document.get("skipped", {}).get(f"{label}/{name}")
         reason = f" ({why})" if why else ""
         raise ValueError(f"no tuned parameters for controller {name!r} with mount {label}"
                          f"{reason}; tuned mounts: {sorted(presets)}")
