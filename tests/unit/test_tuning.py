@@ -300,6 +300,8 @@ def test_tune_controllers_widens_edge_grids_and_skips_the_rear_mpc(tmp_path):
                                       "paths": ["short"]}
     entry = document["presets"]["FL"]["backstepping"]
     assert entry["grid"]["heading_gain"] == [0.05, 0.1, 0.2, 0.4]
+    # The starting grids recorded are the ones searched, not the defaults.
+    assert document["grids"]["backstepping"] == {"heading_gain": [0.05, 0.1]}
     assert entry["candidates"] == 4
     table = format_tuning_table(run)
     assert "not tuned: RR/mpc" in table and "heading_gain" in table

@@ -149,12 +149,15 @@ class TuningRun:
         ``"mount/controller"`` → why it was not tuned.
     max_extensions : int
         The limit on grid widenings the run used.
+    grids : dict
+        Controller → the starting grid it was searched on (before any widening).
     """
 
     searches: tuple[GridSearch, ...]
     conditions: dict[str, Any]
     skipped: dict[str, str]
     max_extensions: int = MAX_EXTENSIONS
+    grids: dict[str, dict[str, tuple[Any, ...]]] = dataclasses.field(default_factory=dict)
 
     def to_json(self) -> dict[str, Any]:
         """The presets document: conditions, objective, grids, winners and their scores."""
@@ -170,12 +173,12 @@ class TuningRun:
                 "at_grid_edge": list(search.at_edge()),
             }
             presets.setdefault(label, {})[search.controller] = entry
-        grids = sorted({search.controller for search in self.searches})
+        tuned = sorted({search.controller for search in self.searches})
         return {
             "objective": "pooled RMSE of the true implement error over the training paths [m]",
             "conditions": self.conditions,
-            "grids": {name: {axis: list(values) for axis, values in TUNING_GRIDS[name].items()}
-                      for name in grids if name in TUNING_GRIDS},
+            "grids": {name: {axis: list(values) for axis, values in self.grids[name].items()}
+                      for name in tuned if name in self.grids},
             "max_extensions": self.max_extensions,
             "skipped": self.skipped,
             "presets": presets,
@@ -271,7 +274,8 @@ def tune_controllers(
     conditions = {"terrain": ground.name, "sideslip": sideslip, "speed": speed,
                   "paths": list(training)}
     return TuningRun(searches=tuple(searches), conditions=conditions, skipped=skipped,
-                     max_extensions=max_extensions)
+                     max_extensions=max_extensions,
+                     grids={name: dict(chosen_grids[name]) for name in controllers})
 
 
 @lru_cache(maxsize=8)
