@@ -9,11 +9,9 @@ caller must read the path curvature for :attr:`hitchtrack.types.Observation.curv
 
 from __future__ import annotations
 
-import math
 from typing import Protocol, TypeVar, runtime_checkable
 
-from hitchtrack.laws import heading_rate_ratio
-from hitchtrack.laws._numeric import DENOMINATOR_FLOOR
+from hitchtrack.laws.commands import clip_steering, heading_rate_for
 from hitchtrack.params import ImplementPoint, VehicleParams
 from hitchtrack.paths import Path
 from hitchtrack.types import Command, Observation
@@ -27,8 +25,6 @@ ParamsT = TypeVar("ParamsT")
 #: γ = (ψ̇ − c v cos ψ̃ / α) / v (the paper's ω̄ / v).
 YAW_RATE_SOURCES = ("steering", "gyro")
 
-#: Below this speed [m/s] a gyro-based γ is meaningless and the steering model is used instead.
-_GYRO_MIN_SPEED = 0.1
 
 
 @runtime_checkable
@@ -61,21 +57,6 @@ def checked_params(params: object, expected: type[ParamsT]) -> ParamsT:
     return params
 
 
-def clip_steering(steering: float, limit: float) -> tuple[float, bool]:
-    """Clip a steering angle to ``±limit`` [rad] and say whether it was clipped.
-
-    A non-finite input (which the laws never produce for finite observations) becomes 0 with
-    ``saturated = True``, so the output is always a usable angle.
-    """
-    if not math.isfinite(steering):
-        return 0.0, True
-    if steering > limit:
-        return limit, True
-    if steering < -limit:
-        return -limit, True
-    return steering, False
-
-
 def observed_gamma(
     observation: Observation, curvature: float, *, wheelbase: float, source: str = "steering"
 ) -> float:
@@ -97,31 +78,14 @@ def observed_gamma(
     Returns
     -------
     float
-        γ [1/m].
+        γ [1/m] (:func:`hitchtrack.laws.commands.heading_rate_for`).
     """
-    use_gyro = (
-        source == "gyro"
-        and observation.yaw_rate is not None
-        and abs(observation.speed) >= _GYRO_MIN_SPEED
-    )
-    if not use_gyro:
-        return heading_rate_ratio(
-            steering=observation.steering,
-            sideslip_rear=observation.sideslip_rear,
-            sideslip_front=observation.sideslip_front,
-            wheelbase=wheelbase,
-            curvature=curvature,
-            heading_error=observation.heading_error,
-            lateral_error=observation.lateral_error,
-        )
-    alpha = 1.0 - curvature * observation.lateral_error
-    if abs(alpha) < DENOMINATOR_FLOOR:
-        alpha = math.copysign(DENOMINATOR_FLOOR, alpha)
-    assert observation.yaw_rate is not None  # narrowed by use_gyro
-    return (
-        observation.yaw_rate / observation.speed
-        - curvature * math.cos(observation.heading_error) / alpha
-    )
+    yaw_rate = observation.yaw_rate
+    return heading_rate_for(
+        source == "gyro" and yaw_rate is not None, 0.0 if yaw_rate is None else yaw_rate,
+        observation.speed, observation.steering, observation.sideslip_rear,
+        observation.sideslip_front, wheelbase, curvature, observation.heading_error,
+        observation.lateral_error)
 
 
 def rear_axle_pose(path: Path, observation: Observation) -> tuple[float, float, float]:

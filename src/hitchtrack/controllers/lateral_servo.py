@@ -5,8 +5,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from hitchtrack._validation import require_range
-from hitchtrack.controllers.base import checked_params, clip_steering
-from hitchtrack.laws import desired_lateral_offset, lenain_steering
+from hitchtrack.controllers.base import checked_params
+from hitchtrack.laws.commands import REFERENCE_HEADING_CODES, lateral_servoing_command
 from hitchtrack.params import ALPO, ImplementPoint, VehicleParams
 from hitchtrack.types import Command, Observation
 
@@ -104,37 +104,21 @@ class LateralServoing:
 
     def desired_offset(self, observation: Observation) -> float:
         """y_d [m] for ``observation``."""
-        choice = self.params.reference_heading
-        if choice == "steady":
-            reference = -observation.sideslip_rear
-        elif choice == "zero":
-            reference = 0.0
-        else:
-            reference = observation.heading_error
+        return self._outcome(observation)[2]
+
+    def _outcome(self, observation: Observation) -> tuple[float, bool, float]:
         curvature = (observation.ahead if self.params.curvature_point == "implement"
                      else observation.curvature)
-        return desired_lateral_offset(
-            curvature=curvature,
-            implement_forward=self.implement.forward,
-            implement_left=self.implement.left,
-            reference_heading=reference,
-        )
+        return lateral_servoing_command(
+            observation.lateral_error, observation.heading_error, observation.curvature,
+            curvature, observation.sideslip_rear, observation.sideslip_front,
+            self.implement.forward, self.implement.left, self.vehicle.wheelbase,
+            self.vehicle.max_steering, REFERENCE_HEADING_CODES[self.params.reference_heading],
+            self.params.derivative_gain, self.params.proportional_gain)
 
     def step(self, observation: Observation) -> Command:
         """Return the steering command for ``observation`` (raises ``ValueError`` on NaN input)."""
         observation.validate()
-        target = self.desired_offset(observation)
-        steering = lenain_steering(
-            lateral_error=observation.lateral_error,
-            desired_lateral_error=target,
-            heading_error=observation.heading_error,
-            curvature=observation.curvature,
-            sideslip_rear=observation.sideslip_rear,
-            sideslip_front=observation.sideslip_front,
-            wheelbase=self.vehicle.wheelbase,
-            derivative_gain=self.params.derivative_gain,
-            proportional_gain=self.params.proportional_gain,
-        )
-        clipped, saturated = clip_steering(steering, self.vehicle.max_steering)
-        return Command(steering=clipped, saturated=saturated,
+        steering, saturated, target = self._outcome(observation)
+        return Command(steering=steering, saturated=saturated,
                        info={"desired_lateral_error": target})

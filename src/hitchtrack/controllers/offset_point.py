@@ -11,19 +11,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from hitchtrack._validation import require_range
-from hitchtrack.controllers.base import (
-    YAW_RATE_SOURCES,
-    checked_params,
-    clip_steering,
-    observed_gamma,
-)
-from hitchtrack.laws import (
-    backstepping_heading,
-    horizon_sums,
-    implement_error,
-    predictive_heading_from_sums,
-    steering_for_heading,
-)
+from hitchtrack.controllers.base import YAW_RATE_SOURCES, checked_params
+from hitchtrack.laws import H5Error, horizon_sums, implement_error
+from hitchtrack.laws.commands import backstepping_command, predictive_command
 from hitchtrack.params import ALPO, ImplementPoint, VehicleParams
 from hitchtrack.types import Command, Observation
 
@@ -147,33 +137,19 @@ class _OffsetPointController:
     def reset(self) -> None:
         """Nothing to forget: both laws are memoryless."""
 
-    def _finish(self, observation: Observation, error: float, desired: float,
-                heading_gain: float) -> Command:
-        steering = steering_for_heading(
-            heading_error=observation.heading_error,
-            desired_heading_error=desired,
-            lateral_error=observation.lateral_error,
-            curvature=observation.curvature,
-            sideslip_rear=observation.sideslip_rear,
-            sideslip_front=observation.sideslip_front,
-            wheelbase=self.vehicle.wheelbase,
-            gain=heading_gain,
-        )
-        clipped, saturated = clip_steering(steering, self.vehicle.max_steering)
-        return Command(
-            steering=clipped,
-            saturated=saturated,
-            info={"implement_error": error, "desired_heading_error": desired},
-        )
-
-    def _implement_error(self, observation: Observation) -> float:
-        return implement_error(
-            lateral_error=observation.lateral_error,
-            heading_error=observation.heading_error,
-            curvature=observation.curvature,
-            implement_forward=self.implement.forward,
-            implement_left=self.implement.left,
-        )
+    def _command(self, outcome: tuple[float, bool, float, float, bool],
+                 observation: Observation) -> Command:
+        steering, saturated, error, desired, h5 = outcome
+        if not h5:
+            # Raises H5Error with the measured numbers (the law is undefined there).
+            implement_error(lateral_error=observation.lateral_error,
+                            heading_error=observation.heading_error,
+                            curvature=observation.curvature,
+                            implement_forward=self.implement.forward,
+                            implement_left=self.implement.left)
+            raise H5Error("hypothesis H5 violated")  # pragma: no cover - raised just above
+        return Command(steering=steering, saturated=saturated,
+                       info={"implement_error": error, "desired_heading_error": desired})
 
 
 class Backstepping(_OffsetPointController):
@@ -210,24 +186,19 @@ class Backstepping(_OffsetPointController):
         super().__init__(implement, vehicle)
         self.params = checked_params(params, BacksteppingParams)
         self.preview_distance = 0.0
+        self._use_gyro = self.params.yaw_rate_source == "gyro"
 
     def step(self, observation: Observation) -> Command:
         """Return the steering command for ``observation`` (raises ``ValueError`` on NaN input)."""
         observation.validate()
-        error = self._implement_error(observation)
-        gamma = observed_gamma(observation, observation.curvature,
-                               wheelbase=self.vehicle.wheelbase,
-                               source=self.params.yaw_rate_source)
-        desired = backstepping_heading(
-            implement_error=error,
-            lateral_error=observation.lateral_error,
-            curvature=observation.curvature,
-            gamma=gamma,
-            sideslip_rear=observation.sideslip_rear,
-            implement_left=self.implement.left,
-            gain=self.params.position_gain,
-        )
-        return self._finish(observation, error, desired, self.params.heading_gain)
+        yaw_rate = observation.yaw_rate
+        return self._command(backstepping_command(
+            observation.lateral_error, observation.heading_error, observation.curvature,
+            observation.speed, observation.steering, observation.sideslip_rear,
+            observation.sideslip_front, 0.0 if yaw_rate is None else yaw_rate,
+            self._use_gyro and yaw_rate is not None, self.implement.forward,
+            self.implement.left, self.vehicle.wheelbase, self.vehicle.max_steering,
+            self.params.position_gain, self.params.heading_gain), observation)
 
 
 class Predictive(_OffsetPointController):
@@ -260,6 +231,7 @@ class Predictive(_OffsetPointController):
         super().__init__(implement, vehicle)
         self.params = checked_params(params, PredictiveParams)
         self.preview_distance = self.params.horizon_length
+        self._use_gyro = self.params.yaw_rate_source == "gyro"
         self._sums = horizon_sums(
             horizon_length=self.params.horizon_length,
             horizon_points=self.params.horizon_points,
@@ -269,23 +241,13 @@ class Predictive(_OffsetPointController):
     def step(self, observation: Observation) -> Command:
         """Return the steering command for ``observation`` (raises ``ValueError`` on NaN input)."""
         observation.validate()
-        error = self._implement_error(observation)
-        wheelbase = self.vehicle.wheelbase
-        source = self.params.yaw_rate_source
-        gamma = observed_gamma(observation, observation.curvature, wheelbase=wheelbase,
-                               source=source)
-        gamma_ahead = observed_gamma(observation, observation.ahead, wheelbase=wheelbase,
-                                     source=source)
-        desired = predictive_heading_from_sums(
-            implement_error=error,
-            lateral_error=observation.lateral_error,
-            heading_error=observation.heading_error,
-            curvature=observation.curvature,
-            curvature_ahead=observation.ahead,
-            gamma=gamma,
-            gamma_ahead=gamma_ahead,
-            sideslip_rear=observation.sideslip_rear,
-            implement_left=self.implement.left,
-            sums=self._sums,
-        )
-        return self._finish(observation, error, desired, self.params.heading_gain)
+        yaw_rate = observation.yaw_rate
+        sums = self._sums
+        return self._command(predictive_command(
+            observation.lateral_error, observation.heading_error, observation.curvature,
+            observation.ahead, observation.speed, observation.steering,
+            observation.sideslip_rear, observation.sideslip_front,
+            0.0 if yaw_rate is None else yaw_rate, self._use_gyro and yaw_rate is not None,
+            self.implement.forward, self.implement.left, self.vehicle.wheelbase,
+            self.vehicle.max_steering, sums.sigma1, sums.sigma2, sums.sigma3, sums.sigma_e,
+            self.params.heading_gain), observation)

@@ -13,6 +13,8 @@ from hitchtrack.laws.geometric import pure_pursuit_steering, stanley_steering
 from hitchtrack.laws.lateral_servo import desired_lateral_offset, lenain_steering
 from hitchtrack.laws.offset import (
     H5Error,
+    gyro_heading_rate_ratio,
+    h5_holds,
     heading_rate_ratio,
     implement_error,
     implement_error_rate,
@@ -31,6 +33,8 @@ __all__ = [
     "HorizonSums",
     "backstepping_heading",
     "desired_lateral_offset",
+    "gyro_heading_rate_ratio",
+    "h5_holds",
     "heading_rate_ratio",
     "horizon_sums",
     "implement_error",

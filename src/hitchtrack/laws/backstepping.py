@@ -7,9 +7,10 @@ makes ψ̃ converge to ψ̃_d. The predictive law reuses stage S2 unchanged.
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
-from hitchtrack.laws._numeric import backend
+from hitchtrack.laws._numeric import evaluate, guard, kernel
 
 __all__ = ["backstepping_heading", "steering_for_heading"]
 
@@ -53,14 +54,19 @@ def backstepping_heading(
         ψ̃_d [rad], in (−π/2, π/2). The singularities α = 0 and 1 − γ I_y = 0 are guarded
         (denominators kept away from 0), so the result is finite for finite input.
     """
-    xp = backend(implement_error, lateral_error, curvature, gamma, sideslip_rear,
-                 implement_left, gain)
-    alpha = 1.0 - xp.asarray(curvature) * xp.asarray(lateral_error)
-    numerator = -xp.asarray(gain) * xp.asarray(implement_error) - alpha * xp.tan(
-        xp.asarray(sideslip_rear)
-    )
-    denominator = xp.guard(xp.guard(alpha) * (1.0 - xp.asarray(gamma) * implement_left))
-    return xp.output(xp.arctan(numerator / denominator))
+    return evaluate(backstepping_heading_kernel, implement_error, lateral_error, curvature,
+                    gamma, sideslip_rear, implement_left, gain)
+
+
+@kernel
+def backstepping_heading_kernel(implement_error: float, lateral_error: float, curvature: float,
+                                gamma: float, sideslip_rear: float, implement_left: float,
+                                gain: float) -> float:
+    """Scalar kernel of :func:`backstepping_heading`."""
+    alpha = 1.0 - curvature * lateral_error
+    numerator = -gain * implement_error - alpha * math.tan(sideslip_rear)
+    denominator = guard(guard(alpha) * (1.0 - gamma * implement_left))
+    return math.atan(numerator / denominator)
 
 
 def steering_for_heading(
@@ -104,13 +110,18 @@ def steering_for_heading(
         δ [rad], not saturated (the controllers clip it to the actuator's range). On a circle of
         curvature c with zero errors and no slip it is ``arctan(L c)``.
     """
-    xp = backend(heading_error, desired_heading_error, lateral_error, curvature,
-                 sideslip_rear, sideslip_front, wheelbase, gain)
-    psi = xp.asarray(heading_error)
-    c = xp.asarray(curvature)
-    beta_r = xp.asarray(sideslip_rear)
-    alpha = xp.guard(1.0 - c * xp.asarray(lateral_error))
-    heading_gap = psi - xp.asarray(desired_heading_error)  # e_ψ
-    path_rate = -xp.asarray(gain) * heading_gap + c
-    argument = path_rate * wheelbase * xp.cos(psi) / (alpha * xp.cos(beta_r)) + xp.tan(beta_r)
-    return xp.output(xp.arctan(argument) - sideslip_front)
+    return evaluate(steering_for_heading_kernel, heading_error, desired_heading_error,
+                    lateral_error, curvature, sideslip_rear, sideslip_front, wheelbase, gain)
+
+
+@kernel
+def steering_for_heading_kernel(heading_error: float, desired_heading_error: float,
+                                lateral_error: float, curvature: float, sideslip_rear: float,
+                                sideslip_front: float, wheelbase: float, gain: float) -> float:
+    """Scalar kernel of :func:`steering_for_heading`."""
+    alpha = guard(1.0 - curvature * lateral_error)
+    heading_gap = heading_error - desired_heading_error  # e_ψ
+    path_rate = -gain * heading_gap + curvature
+    argument = (path_rate * wheelbase * math.cos(heading_error)
+                / (alpha * math.cos(sideslip_rear)) + math.tan(sideslip_rear))
+    return math.atan(argument) - sideslip_front

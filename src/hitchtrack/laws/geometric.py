@@ -7,9 +7,10 @@ parts; the controllers in :mod:`hitchtrack.controllers.geometric` build the geom
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
-from hitchtrack.laws._numeric import backend
+from hitchtrack.laws._numeric import evaluate, guard, kernel
 
 __all__ = ["pure_pursuit_steering", "stanley_steering"]
 
@@ -35,11 +36,15 @@ def pure_pursuit_steering(*, target_forward: Any, target_left: Any, wheelbase: A
     float or ndarray
         δ [rad], not saturated; 0 for a target at O itself.
     """
-    xp = backend(target_forward, target_left, wheelbase)
-    x_t = xp.asarray(target_forward)
-    y_t = xp.asarray(target_left)
-    squared = xp.guard(x_t * x_t + y_t * y_t)
-    return xp.output(xp.arctan(wheelbase * 2.0 * y_t / squared))
+    return evaluate(pure_pursuit_steering_kernel, target_forward, target_left, wheelbase)
+
+
+@kernel
+def pure_pursuit_steering_kernel(target_forward: float, target_left: float,
+                                 wheelbase: float) -> float:
+    """Scalar kernel of :func:`pure_pursuit_steering`."""
+    squared = guard(target_forward * target_forward + target_left * target_left)
+    return math.atan(wheelbase * 2.0 * target_left / squared)
 
 
 def stanley_steering(
@@ -68,9 +73,13 @@ def stanley_steering(
     float or ndarray
         δ [rad], not saturated.
     """
-    xp = backend(heading_error, lateral_error, speed, gain, softening)
-    denominator = xp.guard(xp.abs(xp.asarray(speed)) + softening)
-    return xp.output(
-        -xp.asarray(heading_error)
-        - xp.arctan(xp.asarray(gain) * xp.asarray(lateral_error) / denominator)
-    )
+    return evaluate(stanley_steering_kernel, heading_error, lateral_error, speed, gain,
+                    softening)
+
+
+@kernel
+def stanley_steering_kernel(heading_error: float, lateral_error: float, speed: float,
+                            gain: float, softening: float) -> float:
+    """Scalar kernel of :func:`stanley_steering`."""
+    denominator = guard(math.fabs(speed) + softening)
+    return -heading_error - math.atan(gain * lateral_error / denominator)

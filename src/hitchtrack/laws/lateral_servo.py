@@ -9,9 +9,10 @@ angles β_R, β_F fed in).
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
-from hitchtrack.laws._numeric import backend
+from hitchtrack.laws._numeric import evaluate, guard, kernel
 from hitchtrack.laws.offset import lever_correction
 
 __all__ = ["desired_lateral_offset", "lenain_steering"]
@@ -50,14 +51,19 @@ def desired_lateral_offset(
     float or ndarray
         y_d [m].
     """
-    xp = backend(curvature, implement_forward, implement_left, reference_heading)
-    c = xp.asarray(curvature)
-    psi = xp.asarray(reference_heading)
-    i_s = xp.asarray(implement_forward)
-    i_y = xp.asarray(implement_left)
-    reach = i_s * xp.cos(psi) + i_y * xp.sin(psi)
-    lever = lever_correction(xp, c, reach)
-    return xp.output(-(i_s * xp.sin(psi) + i_y * xp.cos(psi) + lever))
+    return evaluate(desired_lateral_offset_kernel, curvature, implement_forward, implement_left,
+                    reference_heading)
+
+
+@kernel
+def desired_lateral_offset_kernel(curvature: float, implement_forward: float,
+                                  implement_left: float, reference_heading: float) -> float:
+    """Scalar kernel of :func:`desired_lateral_offset`."""
+    cos_psi = math.cos(reference_heading)
+    sin_psi = math.sin(reference_heading)
+    reach = implement_forward * cos_psi + implement_left * sin_psi
+    lever = lever_correction(curvature, reach)
+    return -(implement_forward * sin_psi + implement_left * cos_psi + lever)
 
 
 def lenain_steering(
@@ -109,20 +115,25 @@ def lenain_steering(
     float or ndarray
         δ [rad], not saturated. Finite for finite input (α and cos β_R kept away from 0).
     """
-    xp = backend(lateral_error, desired_lateral_error, heading_error, curvature, sideslip_rear,
-                 sideslip_front, wheelbase, derivative_gain, proportional_gain)
-    y = xp.asarray(lateral_error)
-    c = xp.asarray(curvature)
-    beta_r = xp.asarray(sideslip_rear)
-    course = xp.asarray(heading_error) + beta_r  # θ̃₂
-    alpha = xp.guard(1.0 - c * y)
-    tan_course = xp.tan(course)
-    cos_course = xp.cos(course)
-    drive = (
-        -xp.asarray(derivative_gain) * alpha * tan_course
-        - xp.asarray(proportional_gain) * (y - xp.asarray(desired_lateral_error))
-        + c * alpha * tan_course * tan_course
-    )
-    bracket = c * cos_course / alpha + drive * cos_course**3 / (alpha * alpha)
-    argument = wheelbase / xp.guard(xp.cos(beta_r)) * bracket + xp.tan(beta_r)
-    return xp.output(xp.arctan(argument) - sideslip_front)
+    return evaluate(lenain_steering_kernel, lateral_error, desired_lateral_error, heading_error,
+                    curvature, sideslip_rear, sideslip_front, wheelbase, derivative_gain,
+                    proportional_gain)
+
+
+@kernel
+def lenain_steering_kernel(lateral_error: float, desired_lateral_error: float,
+                           heading_error: float, curvature: float, sideslip_rear: float,
+                           sideslip_front: float, wheelbase: float, derivative_gain: float,
+                           proportional_gain: float) -> float:
+    """Scalar kernel of :func:`lenain_steering`."""
+    course = heading_error + sideslip_rear  # θ̃₂
+    alpha = guard(1.0 - curvature * lateral_error)
+    tan_course = math.tan(course)
+    cos_course = math.cos(course)
+    drive = (-derivative_gain * alpha * tan_course
+             - proportional_gain * (lateral_error - desired_lateral_error)
+             + curvature * alpha * tan_course * tan_course)
+    bracket = (curvature * cos_course / alpha
+               + drive * cos_course * cos_course * cos_course / (alpha * alpha))
+    argument = wheelbase / guard(math.cos(sideslip_rear)) * bracket + math.tan(sideslip_rear)
+    return math.atan(argument) - sideslip_front

@@ -9,12 +9,17 @@ sideslip angles β_R, β_F. Arguments are keyword-only and may be floats or nump
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
-from hitchtrack.laws._numeric import backend
+import numpy as np
+
+from hitchtrack.laws._numeric import evaluate, guard, is_scalar, kernel, vectorised, where
 
 __all__ = [
     "H5Error",
+    "gyro_heading_rate_ratio",
+    "h5_holds",
     "heading_rate_ratio",
     "implement_error",
     "implement_error_rate",
@@ -26,20 +31,21 @@ __all__ = [
 _SERIES_CURVATURE = 1e-9
 
 
-def lever_correction(xp: Any, curvature: Any, reach: Any) -> Any:
+@kernel
+def lever_correction(curvature: float, reach: float) -> float:
     """The lever-arm term e = −(1 − cos ε)/c, ε = arcsin(c r_I), of eq. RelationEcart [m].
 
-    ``xp`` is the backend of :mod:`hitchtrack.laws._numeric`; ``reach`` is
-    r_I = I_s cos ψ̃ + I_y sin ψ̃ [m]. 1 − cos ε is written sin²ε / (1 + cos ε) (no cancellation
-    for small ε), and below ``_SERIES_CURVATURE`` the series e ≈ −c r_I²/2 avoids 0/0. Where
-    |c r_I| ≥ 1 (H5 violated, callers that do not raise) sin ε is clipped below 1.
+    ``reach`` is r_I = I_s cos ψ̃ + I_y sin ψ̃ [m]. 1 − cos ε is written sin²ε / (1 + cos ε)
+    (no cancellation for small ε), and below ``_SERIES_CURVATURE`` the series e ≈ −c r_I²/2
+    avoids 0/0. Where |c r_I| ≥ 1 (H5 violated, callers that do not raise) sin ε is clipped
+    below 1.
     """
     sin_eps = curvature * reach
-    sin_eps = xp.where(xp.abs(sin_eps) < 1.0, sin_eps, 0.999999)
-    one_minus_cos = sin_eps * sin_eps / (1.0 + xp.sqrt(1.0 - sin_eps * sin_eps))
-    small = xp.abs(curvature) < _SERIES_CURVATURE
-    safe_c = xp.where(small, 1.0, curvature)
-    return xp.where(small, -0.5 * curvature * reach * reach, -one_minus_cos / safe_c)
+    sin_eps = where(math.fabs(sin_eps) < 1.0, sin_eps, 0.999999)
+    one_minus_cos = sin_eps * sin_eps / (1.0 + math.sqrt(1.0 - sin_eps * sin_eps))
+    small = math.fabs(curvature) < _SERIES_CURVATURE
+    safe_c = where(small, 1.0, curvature)
+    return where(small, -0.5 * curvature * reach * reach, -one_minus_cos / safe_c)
 
 
 class H5Error(ValueError):
@@ -50,6 +56,44 @@ class H5Error(ValueError):
     """
 
 
+@kernel
+def h5_ratio(curvature: float, implement_forward: float, implement_left: float) -> float:
+    """|c| √(I_s² + I_y²): hypothesis H5 (eq. cond_TsTy) holds while this is below 1."""
+    return math.fabs(curvature) * math.hypot(implement_forward, implement_left)
+
+
+def h5_holds(*, curvature: Any, implement_forward: Any, implement_left: Any) -> Any:
+    """Whether hypothesis H5 holds, ``|c| √(I_s² + I_y²) < 1`` (paper eq. cond_TsTy).
+
+    The per-run mask of a batch: where it is False, :func:`implement_error` is undefined.
+
+    Parameters
+    ----------
+    curvature : float or ndarray
+        c(s) [1/m].
+    implement_forward, implement_left : float or ndarray
+        I_s, I_y [m].
+
+    Returns
+    -------
+    bool or ndarray of bool
+        Broadcast shape of the inputs.
+    """
+    ratio = evaluate(h5_ratio, curvature, implement_forward, implement_left)
+    return bool(ratio < 1.0) if isinstance(ratio, float) else ratio < 1.0
+
+
+@kernel
+def implement_error_kernel(lateral_error: float, heading_error: float, curvature: float,
+                           implement_forward: float, implement_left: float) -> float:
+    """Scalar kernel of :func:`implement_error` (no H5 check)."""
+    cos_psi = math.cos(heading_error)
+    sin_psi = math.sin(heading_error)
+    reach = implement_forward * cos_psi + implement_left * sin_psi  # r_I
+    return (lateral_error + implement_forward * sin_psi + implement_left * cos_psi
+            + lever_correction(curvature, reach))
+
+
 def implement_error(
     *,
     lateral_error: Any,
@@ -57,6 +101,7 @@ def implement_error(
     curvature: Any,
     implement_forward: Any,
     implement_left: Any,
+    check_h5: bool = True,
 ) -> Any:
     """Tracking error e_I of the implement point, paper eq. RelationEcart.
 
@@ -77,6 +122,10 @@ def implement_error(
         I_s [m], + forward.
     implement_left : float or ndarray
         I_y [m], + left.
+    check_h5 : bool
+        Raise :class:`H5Error` where H5 fails (default). With ``False`` the value is computed
+        everywhere (finite, with ε clipped where H5 fails) and the caller masks it with
+        :func:`h5_holds` — the batch engine's per-run mask.
 
     Returns
     -------
@@ -86,25 +135,32 @@ def implement_error(
     Raises
     ------
     H5Error
-        When ``|c| √(I_s² + I_y²) ≥ 1`` for any entry (hypothesis H5, eq. cond_TsTy).
+        When ``check_h5`` and ``|c| √(I_s² + I_y²) ≥ 1`` for any entry (hypothesis H5, eq.
+        cond_TsTy).
     """
-    xp = backend(lateral_error, heading_error, curvature, implement_forward, implement_left)
-    y = xp.asarray(lateral_error)
-    psi = xp.asarray(heading_error)
-    c = xp.asarray(curvature)
-    i_s = xp.asarray(implement_forward)
-    i_y = xp.asarray(implement_left)
-    reach_limit = xp.abs(c) * xp.hypot(i_s, i_y)
-    if xp.any(reach_limit >= 1.0):
-        worst = float(xp.max(reach_limit))
-        raise H5Error(
-            "hypothesis H5 violated: the implement lever arm sqrt(I_s^2 + I_y^2) must be shorter "
-            f"than the radius of curvature 1/|c| (|c| * lever arm = {worst:.4g} >= 1)"
-        )
-    cos_psi = xp.cos(psi)
-    sin_psi = xp.sin(psi)
-    reach = i_s * cos_psi + i_y * sin_psi  # r_I
-    return xp.output(y + i_s * sin_psi + i_y * cos_psi + lever_correction(xp, c, reach))
+    inputs = (lateral_error, heading_error, curvature, implement_forward, implement_left)
+    if check_h5:
+        ratio = (h5_ratio(curvature, implement_forward, implement_left) if is_scalar(*inputs)
+                 else vectorised(h5_ratio)(*(np.asarray(item, dtype=float)
+                                             for item in inputs[2:])))
+        if np.any(ratio >= 1.0):
+            worst = float(np.max(ratio))
+            raise H5Error(
+                "hypothesis H5 violated: the implement lever arm sqrt(I_s^2 + I_y^2) must be "
+                f"shorter than the radius of curvature 1/|c| (|c| * lever arm = {worst:.4g} >= 1)"
+            )
+    return evaluate(implement_error_kernel, *inputs)
+
+
+@kernel
+def heading_rate_ratio_kernel(steering: float, sideslip_rear: float, sideslip_front: float,
+                              wheelbase: float, curvature: float, heading_error: float,
+                              lateral_error: float) -> float:
+    """Scalar kernel of :func:`heading_rate_ratio`."""
+    alpha = guard(1.0 - curvature * lateral_error)
+    yaw_per_metre = ((math.tan(steering + sideslip_front) - math.tan(sideslip_rear))
+                     * math.cos(sideslip_rear) / wheelbase)
+    return yaw_per_metre - curvature * math.cos(heading_error) / alpha
 
 
 def heading_rate_ratio(
@@ -144,16 +200,54 @@ def heading_rate_ratio(
         γ [1/m]. Finite for finite input: α is kept away from 0 (see
         :data:`hitchtrack.laws.DENOMINATOR_FLOOR`).
     """
-    xp = backend(steering, sideslip_rear, sideslip_front, wheelbase, curvature, heading_error,
-                 lateral_error)
-    beta_r = xp.asarray(sideslip_rear)
-    c = xp.asarray(curvature)
-    alpha = xp.guard(1.0 - c * xp.asarray(lateral_error))
-    yaw_per_metre = (
-        (xp.tan(xp.asarray(steering) + sideslip_front) - xp.tan(beta_r)) * xp.cos(beta_r)
-        / wheelbase
-    )
-    return xp.output(yaw_per_metre - c * xp.cos(xp.asarray(heading_error)) / alpha)
+    return evaluate(heading_rate_ratio_kernel, steering, sideslip_rear, sideslip_front,
+                    wheelbase, curvature, heading_error, lateral_error)
+
+
+@kernel
+def gyro_heading_rate_ratio_kernel(yaw_rate: float, speed: float, curvature: float,
+                                   heading_error: float, lateral_error: float) -> float:
+    """Scalar kernel of :func:`gyro_heading_rate_ratio`."""
+    alpha = guard(1.0 - curvature * lateral_error)
+    return yaw_rate / speed - curvature * math.cos(heading_error) / alpha
+
+
+def gyro_heading_rate_ratio(
+    *, yaw_rate: Any, speed: Any, curvature: Any, heading_error: Any, lateral_error: Any
+) -> Any:
+    """γ = ψ̃̇ / v from a measured yaw rate: ``γ = (ψ̇ − c v cos ψ̃ / α) / v`` (the paper's ω̄ / v).
+
+    Parameters
+    ----------
+    yaw_rate : float or ndarray
+        ψ̇, gyroscope yaw rate [rad/s].
+    speed : float or ndarray
+        v [m/s], away from 0 (callers fall back to :func:`heading_rate_ratio` below 0.1 m/s).
+    curvature : float or ndarray
+        c(s) [1/m].
+    heading_error : float or ndarray
+        ψ̃ [rad].
+    lateral_error : float or ndarray
+        y [m].
+
+    Returns
+    -------
+    float or ndarray
+        γ [1/m]; α = 1 − c y is kept away from 0.
+    """
+    return evaluate(gyro_heading_rate_ratio_kernel, yaw_rate, speed, curvature, heading_error,
+                    lateral_error)
+
+
+@kernel
+def implement_error_rate_kernel(lateral_error: float, heading_error: float, curvature: float,
+                                gamma: float, sideslip_rear: float, implement_forward: float,
+                                implement_left: float) -> float:
+    """Scalar kernel of :func:`implement_error_rate`."""
+    alpha = 1.0 - curvature * lateral_error
+    tan_psi = math.tan(heading_error)
+    lever = implement_forward - implement_left * tan_psi
+    return alpha * (tan_psi + math.tan(sideslip_rear) + gamma * lever)
 
 
 def implement_error_rate(
@@ -192,14 +286,18 @@ def implement_error_rate(
     float or ndarray
         e'_I [dimensionless, m/m].
     """
-    xp = backend(lateral_error, heading_error, curvature, gamma, sideslip_rear,
-                 implement_forward, implement_left)
-    alpha = 1.0 - xp.asarray(curvature) * xp.asarray(lateral_error)
-    tan_psi = xp.tan(xp.asarray(heading_error))
-    lever = xp.asarray(implement_forward) - xp.asarray(implement_left) * tan_psi
-    return xp.output(
-        alpha * (tan_psi + xp.tan(xp.asarray(sideslip_rear)) + xp.asarray(gamma) * lever)
-    )
+    return evaluate(implement_error_rate_kernel, lateral_error, heading_error, curvature, gamma,
+                    sideslip_rear, implement_forward, implement_left)
+
+
+@kernel
+def implement_error_second_derivative_kernel(lateral_error: float, heading_error: float,
+                                             curvature: float, gamma: float,
+                                             sideslip_rear: float) -> float:
+    """Scalar kernel of :func:`implement_error_second_derivative`."""
+    alpha = 1.0 - curvature * lateral_error
+    tilt = 1.0 - math.tan(heading_error) * math.tan(sideslip_rear)
+    return alpha * alpha * gamma * tilt / guard(math.cos(heading_error))
 
 
 def implement_error_second_derivative(
@@ -234,8 +332,5 @@ def implement_error_second_derivative(
     float or ndarray
         e''_I [1/m]. ``cos ψ̃`` is kept away from zero.
     """
-    xp = backend(lateral_error, heading_error, curvature, gamma, sideslip_rear)
-    alpha = 1.0 - xp.asarray(curvature) * xp.asarray(lateral_error)
-    psi = xp.asarray(heading_error)
-    tilt = 1.0 - xp.tan(psi) * xp.tan(xp.asarray(sideslip_rear))
-    return xp.output(alpha * alpha * xp.asarray(gamma) * tilt / xp.guard(xp.cos(psi)))
+    return evaluate(implement_error_second_derivative_kernel, lateral_error, heading_error,
+                    curvature, gamma, sideslip_rear)
