@@ -64,8 +64,11 @@ def clip_steering(steering: float, limit: float) -> tuple[float, bool]:
 def heading_rate_for(use_gyro: bool, yaw_rate: float, speed: float, steering: float,
                      sideslip_rear: float, sideslip_front: float, wheelbase: float,
                      curvature: float, heading_error: float, lateral_error: float) -> float:
-    """γ = ψ̃̇/v [1/m]: from the gyro when ``use_gyro`` and |v| ≥ :data:`GYRO_MIN_SPEED`, else
-    from the measured steering angle and the sideslip estimates (eq. defalphagamma)."""
+    """γ = ψ̃̇/v [1/m], from the gyro or from the steering model (eq. defalphagamma).
+
+    The gyro is used when ``use_gyro`` and |v| ≥ :data:`GYRO_MIN_SPEED`; otherwise the
+    measured steering angle and the sideslip estimates are.
+    """
     if use_gyro and math.fabs(speed) >= GYRO_MIN_SPEED:
         return gyro_heading_rate_ratio_kernel(yaw_rate, speed, curvature, heading_error,
                                               lateral_error)
@@ -81,8 +84,9 @@ def predictive_command(lateral_error: float, heading_error: float, curvature: fl
                        wheelbase: float, max_steering: float, sigma1: float, sigma2: float,
                        sigma3: float, sigma_e: float, heading_gain: float
                        ) -> tuple[float, bool, float, float, bool]:
-    """One tick of the predictive law: eqs. RelationEcart, PredictiveControlLaw3, optimal_psi,
-    ControlLawB.
+    """One tick of the predictive law.
+
+    Eqs. RelationEcart, PredictiveControlLaw3, optimal_psi and ControlLawB.
 
     Returns
     -------
