@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+import math
+
+from hitchtrack.laws._numeric import kernel
 from hitchtrack.params import SteeringActuatorParams
 
-__all__ = ["steering_rate"]
+__all__ = ["steering_rate", "steering_rate_kernel"]
 
 
 def steering_rate(steering: float, command: float, params: SteeringActuatorParams) -> float:
@@ -26,13 +29,19 @@ def steering_rate(steering: float, command: float, params: SteeringActuatorParam
     float
         dδ/dt [rad/s].
     """
-    limit = params.max_angle
-    target = limit if command > limit else -limit if command < -limit else command
-    rate = (target - steering) / params.time_constant
     max_rate = params.max_rate
-    if max_rate is not None:
-        if rate > max_rate:
-            return max_rate
-        if rate < -max_rate:
-            return -max_rate
+    return steering_rate_kernel(steering, command, params.max_angle, params.time_constant,
+                                math.inf if max_rate is None else max_rate)
+
+
+@kernel
+def steering_rate_kernel(steering: float, command: float, max_angle: float,
+                         time_constant: float, max_rate: float) -> float:
+    """Scalar kernel of :func:`steering_rate` (``max_rate = inf`` for no rate limit)."""
+    target = max_angle if command > max_angle else -max_angle if command < -max_angle else command
+    rate = (target - steering) / time_constant
+    if rate > max_rate:
+        return max_rate
+    if rate < -max_rate:
+        return -max_rate
     return rate

@@ -24,9 +24,11 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from enum import IntEnum
+from typing import Any
 
 from hitchtrack._validation import require_range
-from hitchtrack.models.actuator import steering_rate
+from hitchtrack.laws._numeric import kernel
+from hitchtrack.models.actuator import steering_rate_kernel
 from hitchtrack.params import (
     ALPO,
     FIRST_ORDER_1S,
@@ -42,7 +44,13 @@ from hitchtrack.params import (
 #: Standard gravity [m/s²].
 GRAVITY = 9.80665
 
-__all__ = ["DynamicBicycle", "DynamicState"]
+__all__ = [
+    "DynamicBicycle",
+    "DynamicState",
+    "dynamic_bicycle_derivative",
+    "external_forces_kernel",
+    "tool_multiplier_kernel",
+]
 
 
 class DynamicState(IntEnum):
@@ -120,15 +128,7 @@ class DynamicBicycle:
 
     def tool_multiplier(self, t: float) -> float:
         """Multiplier m(d) of the tool forces after travelling d = v_x t metres (≥ 0)."""
-        profile = self.draft_profile
-        if not profile:
-            return 1.0
-        position = self.speed * t / self.draft_spacing
-        index = int(position)
-        if index >= len(profile) - 1:
-            return profile[-1]
-        fraction = position - index
-        return profile[index] + fraction * (profile[index + 1] - profile[index])
+        return tool_multiplier_kernel(t, self.speed, self.draft_profile, self.draft_spacing)
 
     def external_forces(self, t: float, x: list[float]) -> tuple[float, float]:
         """Lateral force [N] at the centre of gravity and yaw moment about it [N·m].
@@ -136,21 +136,11 @@ class DynamicBicycle:
         Sum of the slope's side force and the tool's forces (draft moment and lateral
         resistance) for state ``x`` at time ``t`` [s].
         """
-        lateral = 0.0
-        moment = 0.0
-        if self._slope_force:
-            lateral += self._slope_force * math.sin(self.terrain.downhill_direction - x[2])
-        tool = self.tool
-        if tool.draft_force or tool.lateral_stiffness:
-            scale = self.tool_multiplier(t)
-            arm_x, arm_y = self._tool_arm
-            tool_lateral_speed = x[3] + x[4] * arm_x
-            side = -tool.lateral_stiffness * scale * math.atan2(tool_lateral_speed, self.speed)
-            draft = tool.draft_force * scale
-            lateral += side
-            # Moment of (−draft, side) applied at (arm_x, arm_y): arm_x·side + arm_y·draft.
-            moment += arm_x * side + arm_y * draft
-        return lateral, moment
+        arm_x, arm_y = self._tool_arm
+        return external_forces_kernel(
+            t, x[2], x[3], x[4], self.speed, self._slope_force, self.terrain.downhill_direction,
+            self.tool.draft_force, self.tool.lateral_stiffness, arm_x, arm_y,
+            self.draft_profile, self.draft_spacing)
 
     def derivative(self, t: float, x: list[float], u: float) -> list[float]:
         """State derivative at time ``t`` [s] for state ``x`` and steering command ``u`` [rad].
@@ -167,32 +157,18 @@ class DynamicBicycle:
         Returns
         -------
         list of float
-            dx/dt in the same order.
+            dx/dt in the same order (:func:`dynamic_bicycle_derivative`).
         """
         vehicle = self.vehicle
-        l_f = vehicle.cog_to_front
-        l_r = vehicle.cog_to_rear
-        v_x = self.speed
-        heading = x[2]
-        v_y = x[3]
-        r = x[4]
-        delta = x[5]
-        slip_front = delta - math.atan2(v_y + l_f * r, v_x)
-        slip_rear = -math.atan2(v_y - l_r * r, v_x)
-        force_front = self.terrain.cornering_stiffness_front * slip_front
-        force_rear = self.terrain.cornering_stiffness_rear * slip_rear
-        cos_delta = math.cos(delta)
-        cos_h = math.cos(heading)
-        sin_h = math.sin(heading)
+        terrain = self.terrain
+        actuator = self.actuator
         lateral, moment = self.external_forces(t, x)
-        return [
-            v_x * cos_h - v_y * sin_h,
-            v_x * sin_h + v_y * cos_h,
-            r,
-            (force_front * cos_delta + force_rear + lateral) / vehicle.mass - v_x * r,
-            (l_f * force_front * cos_delta - l_r * force_rear + moment) / vehicle.yaw_inertia,
-            steering_rate(delta, u, self.actuator),
-        ]
+        max_rate = actuator.max_rate
+        return list(dynamic_bicycle_derivative(
+            x[2], x[3], x[4], x[5], u, self.speed, vehicle.cog_to_front, vehicle.cog_to_rear,
+            vehicle.mass, vehicle.yaw_inertia, terrain.cornering_stiffness_front,
+            terrain.cornering_stiffness_rear, lateral, moment, actuator.max_angle,
+            actuator.time_constant, math.inf if max_rate is None else max_rate))
 
     def initial_state(self, rear_axle_x: float, rear_axle_y: float, heading: float,
                       steering: float = 0.0) -> list[float]:
@@ -267,3 +243,83 @@ class DynamicBicycle:
         yaw += self.tool.lateral_stiffness * arm_x**2 / (vehicle.yaw_inertia * v_x)
         fastest = max(lateral + yaw, 1.0 / self.actuator.time_constant)
         return 1.0 / fastest
+
+
+@kernel
+def tool_multiplier_kernel(time: float, speed: float, profile: Any, spacing: float) -> float:
+    """Tool-force multiplier m(d) at d = v_x t [m].
+
+    Linear interpolation of ``profile`` (samples every ``spacing`` metres); 1 for an empty
+    profile, the last value past its end.
+    """
+    if len(profile) == 0:
+        return 1.0
+    position = speed * time / spacing
+    index = int(position)
+    if index >= len(profile) - 1:
+        return profile[len(profile) - 1]
+    fraction = position - index
+    return profile[index] + fraction * (profile[index + 1] - profile[index])
+
+
+@kernel
+def external_forces_kernel(time: float, heading: float, lateral_speed: float,
+                           yaw_rate: float, speed: float, slope_force: float,
+                           downhill_direction: float, draft_force: float,
+                           lateral_stiffness: float, arm_x: float, arm_y: float,
+                           profile: Any, spacing: float) -> tuple[float, float]:
+    """Lateral force [N] at the centre of gravity and yaw moment about it [N·m].
+
+    Gravity on the slope, ``m g sin(slope) sin(downhill − ψ)`` sideways, plus the tool at
+    (arm_x, arm_y) from the centre of gravity (body frame [m]): lateral resistance
+    ``−C_I m(d) atan2(v_y + r arm_x, v_x)`` and draft ``F_d m(d)``, with the moments they
+    create, ``arm_x · side + arm_y · draft``.
+    """
+    lateral = 0.0
+    moment = 0.0
+    if slope_force != 0.0:
+        lateral += slope_force * math.sin(downhill_direction - heading)
+    if draft_force != 0.0 or lateral_stiffness != 0.0:
+        scale = tool_multiplier_kernel(time, speed, profile, spacing)
+        tool_lateral_speed = lateral_speed + yaw_rate * arm_x
+        side = -lateral_stiffness * scale * math.atan2(tool_lateral_speed, speed)
+        draft = draft_force * scale
+        lateral += side
+        # Moment of (−draft, side) applied at (arm_x, arm_y): arm_x·side + arm_y·draft.
+        moment += arm_x * side + arm_y * draft
+    return lateral, moment
+
+
+@kernel
+def dynamic_bicycle_derivative(heading: float, lateral_speed: float, yaw_rate: float,
+                               steering: float, command: float, speed: float,
+                               cog_to_front: float, cog_to_rear: float, mass: float,
+                               yaw_inertia: float, stiffness_front: float,
+                               stiffness_rear: float, lateral_force: float, moment: float,
+                               max_angle: float, time_constant: float, max_rate: float
+                               ) -> tuple[float, float, float, float, float, float]:
+    """dx/dt of the single-track model with linear tyres and a lagged actuator (module doc).
+
+    Returns the derivatives of (X, Y, ψ, v_y, r, δ) [m/s, m/s, rad/s, m/s², rad/s², rad/s]
+    for the state's heading ψ [rad], lateral speed v_y [m/s], yaw rate r [rad/s] and wheel
+    angle δ [rad], the steering command [rad], the constant forward speed v_x [m/s], the
+    geometry [m], mass [kg], yaw inertia [kg·m²], cornering stiffnesses [N/rad], external
+    lateral force [N] and moment [N·m], and the actuator's saturation [rad], time constant
+    [s] and rate limit [rad/s] (inf for none).
+    """
+    slip_front = steering - math.atan2(lateral_speed + cog_to_front * yaw_rate, speed)
+    slip_rear = -math.atan2(lateral_speed - cog_to_rear * yaw_rate, speed)
+    force_front = stiffness_front * slip_front
+    force_rear = stiffness_rear * slip_rear
+    cos_delta = math.cos(steering)
+    cos_h = math.cos(heading)
+    sin_h = math.sin(heading)
+    return (
+        speed * cos_h - lateral_speed * sin_h,
+        speed * sin_h + lateral_speed * cos_h,
+        yaw_rate,
+        (force_front * cos_delta + force_rear + lateral_force) / mass - speed * yaw_rate,
+        (cog_to_front * force_front * cos_delta - cog_to_rear * force_rear + moment)
+        / yaw_inertia,
+        steering_rate_kernel(steering, command, max_angle, time_constant, max_rate),
+    )

@@ -21,17 +21,22 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 from hitchtrack._angles import wrap_angle
 from hitchtrack._validation import require_range
+from hitchtrack.laws._numeric import kernel
 from hitchtrack.params import ALPO, VehicleParams
 from hitchtrack.types import Observation
 
 __all__ = [
     "OBSERVER_PRESETS",
+    "STATE_SIZE",
     "FirstOrderFilter",
     "SideslipObserver",
     "SideslipObserverParams",
+    "observer_constants",
+    "observer_update",
 ]
 
 #: |det B| · L / v² = |cos ψ̂| (1 + tan² δ) below which B is treated as singular and the
@@ -158,12 +163,23 @@ OBSERVER_PRESETS: dict[str, SideslipObserverParams] = {
 }
 
 
+@kernel
 def _guarded_rho(curvature: float, lateral: float) -> float:
     """ρ = 1 − c ŷ, kept at least :data:`RHO_FLOOR` away from 0 (sign kept)."""
     rho = 1.0 - curvature * lateral
     if abs(rho) < RHO_FLOOR:
         return -RHO_FLOOR if rho < 0.0 else RHO_FLOOR
     return rho
+
+
+@kernel
+def first_order_filter_step(output: float, previous: float, has_previous: bool, sample: float,
+                            dt: float, time_constant: float) -> float:
+    """One sample of :class:`FirstOrderFilter`: the new output (the first sample passes through)."""
+    if not has_previous:
+        return sample
+    w = math.exp(-dt / time_constant)
+    return w * output + 0.5 * (1.0 - w) * (sample + previous)
 
 
 class FirstOrderFilter:
@@ -198,13 +214,197 @@ class FirstOrderFilter:
 
     def update(self, sample: float, dt: float) -> float:
         """Feed ``sample`` taken ``dt`` [s] after the previous one; return the filtered value."""
-        if self._input is None:
-            self._output = float(sample)
-        else:
-            w = math.exp(-dt / self.time_constant)
-            self._output = w * self._output + 0.5 * (1.0 - w) * (sample + self._input)
+        self._output = first_order_filter_step(
+            self._output, 0.0 if self._input is None else self._input, self._input is not None,
+            float(sample), dt, self.time_constant)
         self._input = float(sample)
         return self._output
+
+
+# Layout of the observer's state vector (see observer_update).
+_INITIALISED = 0
+_LATERAL = 1
+_HEADING = 2
+_RAW_REAR = 3
+_RAW_FRONT = 4
+_FILTERED_REAR = 5
+_FILTERED_FRONT = 6
+_ELAPSED = 7
+_SINGULAR = 8
+_REAR_HAS_INPUT = 9
+_REAR_INPUT = 10
+_FRONT_HAS_INPUT = 11
+_FRONT_INPUT = 12
+_RATE_LATERAL_HAS_INPUT = 13
+_RATE_LATERAL_INPUT = 14
+_RATE_LATERAL = 15
+_RATE_HEADING_HAS_INPUT = 16
+_RATE_HEADING_INPUT = 17
+_RATE_HEADING = 18
+_HAS_PREVIOUS = 19
+_PREVIOUS_LATERAL = 20
+_PREVIOUS_HEADING = 21
+#: Length of the state vector of :func:`observer_update` (floats; flags are 0/1).
+STATE_SIZE = 22
+
+
+def observer_constants(params: SideslipObserverParams, wheelbase: float) -> tuple[float, ...]:
+    """The numbers :func:`observer_update` needs, as a flat tuple (``None`` options encoded).
+
+    Order: g_y [1/s], g_ψ [1/s], τ_R [s], τ_F [s], min speed [m/s], estimate warm-up [s],
+    state warm-up [s], max angle [rad], reset-below abscissa [m] (−inf for none),
+    reset-above heading error [rad] (+inf for none), rate-filter τ [s] (0 for none),
+    wheelbase L [m].
+    """
+    abscissa = params.reset_below_abscissa
+    heading = params.reset_above_heading_error
+    rate = params.rate_filter_time_constant
+    return (float(params.lateral_gain), float(params.heading_gain),
+            float(params.rear_filter_time_constant), float(params.front_filter_time_constant),
+            float(params.min_speed), float(params.warmup_estimate), float(params.warmup_state),
+            float(params.max_angle), -math.inf if abscissa is None else float(abscissa),
+            math.inf if heading is None else float(heading), 0.0 if rate is None else float(rate),
+            float(wheelbase))
+
+
+@kernel
+def _reinitialise(state: Any, lateral: float, heading: float) -> None:
+    for index in range(STATE_SIZE):
+        state[index] = 0.0
+    state[_INITIALISED] = 1.0
+    state[_LATERAL] = lateral
+    state[_HEADING] = heading
+
+
+@kernel
+def _update_rates(state: Any, lateral: float, heading: float, dt: float,
+                  rate_constant: float) -> None:
+    """Filtered finite-difference rates (ẏ_m [m/s], ψ̃̇_m [rad/s]) of the measurement."""
+    if rate_constant <= 0.0:
+        return
+    had_previous = state[_HAS_PREVIOUS] != 0.0
+    previous_lateral = state[_PREVIOUS_LATERAL]
+    previous_heading = state[_PREVIOUS_HEADING]
+    state[_HAS_PREVIOUS] = 1.0
+    state[_PREVIOUS_LATERAL] = lateral
+    state[_PREVIOUS_HEADING] = heading
+    if not had_previous:
+        return
+    raw_lateral = (lateral - previous_lateral) / dt
+    raw_heading = wrap_angle(heading - previous_heading) / dt
+    state[_RATE_LATERAL] = first_order_filter_step(
+        state[_RATE_LATERAL], state[_RATE_LATERAL_INPUT], state[_RATE_LATERAL_HAS_INPUT] != 0.0,
+        raw_lateral, dt, rate_constant)
+    state[_RATE_LATERAL_INPUT] = raw_lateral
+    state[_RATE_LATERAL_HAS_INPUT] = 1.0
+    state[_RATE_HEADING] = first_order_filter_step(
+        state[_RATE_HEADING], state[_RATE_HEADING_INPUT], state[_RATE_HEADING_HAS_INPUT] != 0.0,
+        raw_heading, dt, rate_constant)
+    state[_RATE_HEADING_INPUT] = raw_heading
+    state[_RATE_HEADING_HAS_INPUT] = 1.0
+
+
+@kernel
+def _invert(state: Any, constants: Any, lateral: float, heading: float, curvature: float,
+            speed: float, steering: float) -> tuple[bool, float, float]:
+    """Raw (β_R, β_F) of the linear-tangent inversion; first item False when B is singular."""
+    wheelbase = constants[11]
+    y_hat = state[_LATERAL]
+    psi_hat = state[_HEADING]
+    rho = _guarded_rho(curvature, y_hat)
+    cos_psi = math.cos(psi_hat)
+    sin_psi = math.sin(psi_hat)
+    tan_delta = math.tan(steering)
+    a_lateral = speed * sin_psi
+    a_heading = speed * tan_delta / wheelbase - speed * curvature * cos_psi / rho
+    # B = [[b11, 0], [b21, b22]] (δ_R = 0): lower triangular, det B = b11 b22.
+    b11 = speed * cos_psi
+    b21 = speed * curvature * sin_psi / rho - speed / wheelbase
+    b22 = speed * (1.0 + tan_delta * tan_delta) / wheelbase
+    if abs(cos_psi) * (1.0 + tan_delta * tan_delta) < SINGULAR_FLOOR:
+        return False, 0.0, 0.0
+    target_lateral = state[_RATE_LATERAL] + constants[0] * (y_hat - lateral)
+    target_heading = state[_RATE_HEADING] + constants[1] * wrap_angle(psi_hat - heading)
+    beta_rear = (target_lateral - a_lateral) / b11
+    beta_front = (target_heading - a_heading - b21 * beta_rear) / b22
+    if not (math.isfinite(beta_rear) and math.isfinite(beta_front)):
+        return False, 0.0, 0.0
+    return True, beta_rear, beta_front
+
+
+@kernel
+def _evolve(state: Any, wheelbase: float, curvature: float, speed: float, steering: float,
+            dt: float) -> None:
+    """One explicit Euler step of the extended kinematic model with the raw β."""
+    beta_rear = state[_RAW_REAR]
+    y_hat = state[_LATERAL]
+    psi_hat = state[_HEADING]
+    rho = _guarded_rho(curvature, y_hat)
+    limit = 0.5 * math.pi - TAN_MARGIN
+    front_angle = min(max(steering + state[_RAW_FRONT], -limit), limit)
+    heading_rate = (
+        math.cos(beta_rear) * (math.tan(front_angle) - math.tan(beta_rear)) / wheelbase
+        - curvature * math.cos(psi_hat + beta_rear) / rho
+    )
+    psi_new = wrap_angle(psi_hat + speed * dt * heading_rate)
+    y_new = y_hat + speed * dt * math.sin(psi_new + beta_rear)
+    if math.isfinite(psi_new) and math.isfinite(y_new):
+        state[_HEADING] = psi_new
+        state[_LATERAL] = y_new
+
+
+@kernel
+def observer_update(state: Any, constants: Any, lateral: float, heading: float,
+                    curvature: float, speed: float, steering: float, arc_length: float,
+                    dt: float) -> tuple[float, float]:
+    """Advance the sideslip observer by one tick; return the filtered (β̄_R, β̄_F) [rad].
+
+    The whole algorithm of :class:`SideslipObserver` (``docs/observer.md``) on a state vector
+    of :data:`STATE_SIZE` floats (all zero = not initialised), updated in place, with
+    ``constants`` from :func:`observer_constants`. ``heading`` must be wrapped to (−π, π];
+    ``arc_length`` is s of O [m] (NaN when unknown). The scalar observer and the batch engine
+    both run this function.
+    """
+    # 0. (Re)initialisation.
+    if (state[_INITIALISED] == 0.0 or abs(speed) < constants[4]
+            or arc_length < constants[8] or abs(heading) > constants[9]):
+        _reinitialise(state, lateral, heading)
+    else:
+        state[_ELAPSED] += dt
+    _update_rates(state, lateral, heading, dt, constants[10])
+    # 1. Linear-tangent inversion, warm-up, clamp, filters.
+    state[_SINGULAR] = 0.0
+    if state[_ELAPSED] < constants[5] - TIME_SLACK:
+        beta_rear = 0.0
+        beta_front = 0.0
+    else:
+        solved, beta_rear, beta_front = _invert(state, constants, lateral, heading, curvature,
+                                                speed, steering)
+        if not solved:
+            state[_SINGULAR] = 1.0
+            beta_rear = state[_RAW_REAR]
+            beta_front = state[_RAW_FRONT]
+    limit = constants[7]
+    raw_rear = min(max(beta_rear, -limit), limit)
+    raw_front = min(max(beta_front, -limit), limit)
+    state[_RAW_REAR] = raw_rear
+    state[_RAW_FRONT] = raw_front
+    state[_FILTERED_REAR] = first_order_filter_step(
+        state[_FILTERED_REAR], state[_REAR_INPUT], state[_REAR_HAS_INPUT] != 0.0, raw_rear, dt,
+        constants[2])
+    state[_REAR_INPUT] = raw_rear
+    state[_REAR_HAS_INPUT] = 1.0
+    state[_FILTERED_FRONT] = first_order_filter_step(
+        state[_FILTERED_FRONT], state[_FRONT_INPUT], state[_FRONT_HAS_INPUT] != 0.0, raw_front,
+        dt, constants[3])
+    state[_FRONT_INPUT] = raw_front
+    state[_FRONT_HAS_INPUT] = 1.0
+    # 2. Evolve the observer with the raw estimates; copy the measurement during warm-up.
+    _evolve(state, constants[11], curvature, speed, steering, dt)
+    if state[_ELAPSED] < constants[6] - TIME_SLACK:
+        state[_LATERAL] = lateral
+        state[_HEADING] = heading
+    return state[_FILTERED_REAR], state[_FILTERED_FRONT]
 
 
 class SideslipObserver:
@@ -212,7 +412,7 @@ class SideslipObserver:
 
     It implements the :class:`~hitchtrack.observers.SideslipEstimator` contract; the plant's
     true sideslip passed to :meth:`update` is ignored. The equations, guards and defaults are in
-    ``docs/observer.md``.
+    ``docs/observer.md``; the algorithm is :func:`observer_update`.
 
     Parameters
     ----------
@@ -235,6 +435,8 @@ class SideslipObserver:
         False until the first update and after :meth:`reset`.
     singular : bool
         Whether the last update found B singular and held the previous raw estimates.
+    measured_rates : tuple of float
+        Filtered measured rates (ẏ_m [m/s], ψ̃̇_m [rad/s]) fed forward (0 without).
 
     Examples
     --------
@@ -258,119 +460,33 @@ class SideslipObserver:
             raise TypeError(f"vehicle must be a VehicleParams, got {vehicle!r}")
         self.params = params if params is not None else SideslipObserverParams()
         self.vehicle = vehicle
-        self._rear_filter = FirstOrderFilter(self.params.rear_filter_time_constant)
-        self._front_filter = FirstOrderFilter(self.params.front_filter_time_constant)
-        rate_constant = self.params.rate_filter_time_constant
-        self._rate_filters = (
-            (FirstOrderFilter(rate_constant), FirstOrderFilter(rate_constant))
-            if rate_constant is not None else None
-        )
+        self.constants = observer_constants(self.params, vehicle.wheelbase)
         self.reset()
 
     def reset(self) -> None:
         """Forget everything: the next update reinitialises the observer from its measurement."""
-        self.initialised = False
-        self.lateral_estimate = 0.0
-        self.heading_estimate = 0.0
-        self.raw_rear = 0.0
-        self.raw_front = 0.0
-        self.filtered_rear = 0.0
-        self.filtered_front = 0.0
-        self.elapsed = 0.0
-        self.singular = False
-        self._rear_filter.reset()
-        self._front_filter.reset()
-        self._reset_rates()
+        self._state = [0.0] * STATE_SIZE
 
-    def _reset_rates(self) -> None:
-        self._previous_measurement: tuple[float, float] | None = None
-        self.measured_rates = (0.0, 0.0)
-        if self._rate_filters is not None:
-            for item in self._rate_filters:
-                item.reset()
+    initialised = property(lambda self: self._state[_INITIALISED] != 0.0,
+                           doc="Whether the observer has been (re)initialised.")
+    lateral_estimate = property(lambda self: self._state[_LATERAL],
+                                lambda self, value: self._set(_LATERAL, value), doc="ŷ [m].")
+    heading_estimate = property(lambda self: self._state[_HEADING],
+                                lambda self, value: self._set(_HEADING, value), doc="ψ̂ [rad].")
+    raw_rear = property(lambda self: self._state[_RAW_REAR], doc="Raw β_R [rad].")
+    raw_front = property(lambda self: self._state[_RAW_FRONT], doc="Raw β_F [rad].")
+    filtered_rear = property(lambda self: self._state[_FILTERED_REAR], doc="β̄_R [rad].")
+    filtered_front = property(lambda self: self._state[_FILTERED_FRONT], doc="β̄_F [rad].")
+    elapsed = property(lambda self: self._state[_ELAPSED],
+                       doc="Time since the last (re)initialisation [s].")
+    singular = property(lambda self: self._state[_SINGULAR] != 0.0,
+                        doc="Whether the last update found B singular.")
+    measured_rates = property(lambda self: (self._state[_RATE_LATERAL],
+                                            self._state[_RATE_HEADING]),
+                              doc="Filtered measured rates (ẏ_m [m/s], ψ̃̇_m [rad/s]).")
 
-    def _update_rates(self, lateral: float, heading: float, dt: float) -> None:
-        """Filtered finite-difference rates (ẏ_m [m/s], ψ̃̇_m [rad/s]) of the measurement."""
-        if self._rate_filters is None:
-            return
-        previous = self._previous_measurement
-        self._previous_measurement = (lateral, heading)
-        if previous is None:
-            return
-        raw = ((lateral - previous[0]) / dt, wrap_angle(heading - previous[1]) / dt)
-        self.measured_rates = (self._rate_filters[0].update(raw[0], dt),
-                               self._rate_filters[1].update(raw[1], dt))
-
-    def _reinitialise(self, lateral: float, heading: float) -> None:
-        self.initialised = True
-        self.lateral_estimate = lateral
-        self.heading_estimate = heading
-        self.raw_rear = 0.0
-        self.raw_front = 0.0
-        self.filtered_rear = 0.0
-        self.filtered_front = 0.0
-        self.elapsed = 0.0
-        self._rear_filter.reset()
-        self._front_filter.reset()
-        self._reset_rates()
-
-    def _must_reinitialise(self, observation: Observation, speed: float, heading: float) -> bool:
-        params = self.params
-        if not self.initialised or abs(speed) < params.min_speed:
-            return True
-        abscissa = params.reset_below_abscissa
-        if (abscissa is not None and observation.arc_length is not None
-                and observation.arc_length < abscissa):
-            return True
-        limit = params.reset_above_heading_error
-        return limit is not None and abs(heading) > limit
-
-    def _invert(self, lateral: float, heading: float, curvature: float, speed: float,
-                steering: float) -> tuple[float, float] | None:
-        """Raw (β_R, β_F) of the linear-tangent inversion, or None when B is singular."""
-        params = self.params
-        wheelbase = self.vehicle.wheelbase
-        y_hat = self.lateral_estimate
-        psi_hat = self.heading_estimate
-        rho = _guarded_rho(curvature, y_hat)
-        cos_psi = math.cos(psi_hat)
-        sin_psi = math.sin(psi_hat)
-        tan_delta = math.tan(steering)
-        a_lateral = speed * sin_psi
-        a_heading = speed * tan_delta / wheelbase - speed * curvature * cos_psi / rho
-        # B = [[b11, 0], [b21, b22]] (δ_R = 0): lower triangular, det B = b11 b22.
-        b11 = speed * cos_psi
-        b21 = speed * curvature * sin_psi / rho - speed / wheelbase
-        b22 = speed * (1.0 + tan_delta * tan_delta) / wheelbase
-        if abs(cos_psi) * (1.0 + tan_delta * tan_delta) < SINGULAR_FLOOR:
-            return None
-        rate_lateral, rate_heading = self.measured_rates
-        target_lateral = rate_lateral + params.lateral_gain * (y_hat - lateral)
-        target_heading = rate_heading + params.heading_gain * wrap_angle(psi_hat - heading)
-        beta_rear = (target_lateral - a_lateral) / b11
-        beta_front = (target_heading - a_heading - b21 * beta_rear) / b22
-        if not (math.isfinite(beta_rear) and math.isfinite(beta_front)):
-            return None
-        return beta_rear, beta_front
-
-    def _evolve(self, curvature: float, speed: float, steering: float, dt: float) -> None:
-        """One explicit Euler step of the extended kinematic model with the raw β."""
-        wheelbase = self.vehicle.wheelbase
-        beta_rear = self.raw_rear
-        y_hat = self.lateral_estimate
-        psi_hat = self.heading_estimate
-        rho = _guarded_rho(curvature, y_hat)
-        limit = 0.5 * math.pi - TAN_MARGIN
-        front_angle = min(max(steering + self.raw_front, -limit), limit)
-        heading_rate = (
-            math.cos(beta_rear) * (math.tan(front_angle) - math.tan(beta_rear)) / wheelbase
-            - curvature * math.cos(psi_hat + beta_rear) / rho
-        )
-        psi_new = wrap_angle(psi_hat + speed * dt * heading_rate)
-        y_new = y_hat + speed * dt * math.sin(psi_new + beta_rear)
-        if math.isfinite(psi_new) and math.isfinite(y_new):
-            self.heading_estimate = psi_new
-            self.lateral_estimate = y_new
+    def _set(self, index: int, value: float) -> None:
+        self._state[index] = float(value)
 
     def update(
         self, observation: Observation, dt: float, true_sideslip: tuple[float, float]
@@ -399,40 +515,9 @@ class SideslipObserver:
         """
         observation.validate()
         require_range(type(self).__name__, "dt", dt, low=0.0, low_inclusive=False, unit="s")
-        params = self.params
-        lateral = float(observation.lateral_error)
-        heading = wrap_angle(float(observation.heading_error))
-        curvature = float(observation.curvature)
-        speed = float(observation.speed)
-        steering = float(observation.steering)
-
-        # 0. (Re)initialisation.
-        if self._must_reinitialise(observation, speed, heading):
-            self._reinitialise(lateral, heading)
-        else:
-            self.elapsed += dt
-        self._update_rates(lateral, heading, dt)
-
-        # 1. Linear-tangent inversion, warm-up, clamp, filters.
-        self.singular = False
-        if self.elapsed < params.warmup_estimate - TIME_SLACK:
-            beta_rear, beta_front = 0.0, 0.0
-        else:
-            solved = self._invert(lateral, heading, curvature, speed, steering)
-            if solved is None:
-                self.singular = True
-                beta_rear, beta_front = self.raw_rear, self.raw_front
-            else:
-                beta_rear, beta_front = solved
-        limit = params.max_angle
-        self.raw_rear = min(max(beta_rear, -limit), limit)
-        self.raw_front = min(max(beta_front, -limit), limit)
-        self.filtered_rear = self._rear_filter.update(self.raw_rear, dt)
-        self.filtered_front = self._front_filter.update(self.raw_front, dt)
-
-        # 2. Evolve the observer with the raw estimates; copy the measurement during warm-up.
-        self._evolve(curvature, speed, steering, dt)
-        if self.elapsed < params.warmup_state - TIME_SLACK:
-            self.lateral_estimate = lateral
-            self.heading_estimate = heading
-        return self.filtered_rear, self.filtered_front
+        arc_length = observation.arc_length
+        return observer_update(
+            self._state, self.constants, float(observation.lateral_error),
+            wrap_angle(float(observation.heading_error)), float(observation.curvature),
+            float(observation.speed), float(observation.steering),
+            math.nan if arc_length is None else float(arc_length), dt)
