@@ -21,7 +21,10 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike
 
+from hitchtrack.paths.projection import PathGeometry, project_one, project_points
 from hitchtrack.paths.segments import (
+    GAUSS_NODES,
+    GAUSS_WEIGHTS,
     MAX_PIECE_PHASE,
     Arc,
     Clothoid,
@@ -42,9 +45,6 @@ _TABLE_MAX = 2_000_000
 #: Curvature [1/m] and curvature-slope [1/m²] differences below which two adjoining segments
 #: are considered to join smoothly (no transition between them).
 TRANSITION_TOLERANCE = 1e-9
-#: Newton iterations of the projection stop once the step is below this [m].
-_NEWTON_STEP_TOL = 1e-8
-_NEWTON_MAX_ITER = 16
 _TWO_PI = 2.0 * math.pi
 
 
@@ -571,43 +571,24 @@ class Path:
         count = int(min(_TABLE_MAX, max(2, math.ceil(self._length / spacing) + 1)))
         s = np.linspace(0.0, self._length, count)
         x, y, _, _ = self._eval_many(s)
-        self._table_x = np.ascontiguousarray(x)
-        self._table_y = np.ascontiguousarray(y)
         self._table_count = count
         self._table_step = self._length / (count - 1)
-        self._kdtree = None
+        p = self._pieces
+        self._geometry = PathGeometry(
+            pieces=np.ascontiguousarray(np.vstack((p.start, p.x0, p.y0, p.th0, p.c0, p.a,
+                                                   p.order.astype(float)))),
+            poses=np.array((self._start_pose, self._end_pose), dtype=float),
+            table=np.ascontiguousarray(np.vstack((x, y))),
+            length=self._length,
+            table_step=self._table_step,
+            nodes=GAUSS_NODES,
+            weights=GAUSS_WEIGHTS,
+        )
 
-    def _newton(
-        self, x: float, y: float, s: float, low: float, high: float
-    ) -> tuple[float, float, float]:
-        """Root of f(s) = (xy − p(s))·τ(s) in [low, high] from ``s``: returns (s, d, dist²)."""
-        d = 0.0
-        dist2 = math.inf
-        for _ in range(_NEWTON_MAX_ITER):
-            px, py, th, c = self._eval(s)
-            cos_th = math.cos(th)
-            sin_th = math.sin(th)
-            dx = x - px
-            dy = y - py
-            f = dx * cos_th + dy * sin_th
-            d = dy * cos_th - dx * sin_th
-            slope = c * d - 1.0
-            if slope > -1e-3:  # beyond the centre of curvature: fall back to a gradient step
-                slope = -1.0
-            target = s - f / slope
-            if target < low:
-                target = low
-            elif target > high:
-                target = high
-            step = target - s
-            s = target
-            # Squared distance at the new s: d² plus the along-track residual (0 unless the
-            # step was clamped), from the linear model f(s + step) ≈ f + f'·step.
-            residual = f + slope * step
-            dist2 = d * d + residual * residual
-            if -_NEWTON_STEP_TOL < step < _NEWTON_STEP_TOL:
-                break
-        return s, d, dist2
+    @property
+    def geometry(self) -> PathGeometry:
+        """The path as plain arrays, for compiled code (:mod:`hitchtrack.paths.projection`)."""
+        return self._geometry
 
     def project(
         self, xy: ArrayLike, s_hint: float | None = None, window: float = 5.0
@@ -651,45 +632,15 @@ class Path:
         """
         x = float(xy[0])  # type: ignore[index]
         y = float(xy[1])  # type: ignore[index]
-        if s_hint is None:
-            low, high = -math.inf, math.inf
-            first, stop = 0, self._table_count
-        else:
+        hint = None
+        if s_hint is not None:
             if not window > 0.0:
                 raise ValueError(f"window must be > 0 [m], got {window!r}")
             hint = float(s_hint)
             if not math.isfinite(hint):
                 raise ValueError(f"s_hint must be finite [m] or None, got {s_hint!r}")
-            low, high = hint - window, hint + window
-            step = self._table_step
-            first = max(0, math.ceil(low / step)) if low > 0.0 else 0
-            stop = min(self._table_count, math.floor(high / step) + 1) if high >= 0.0 else 0
-        best_s, best_d, best_dist2 = math.nan, math.nan, math.inf
-        if first < stop:
-            dx = self._table_x[first:stop] - x
-            dy = self._table_y[first:stop] - y
-            index = first + int((dx * dx + dy * dy).argmin())
-            step = self._table_step
-            best_s, best_d, best_dist2 = self._newton(
-                x, y, index * step, max(low, (index - 1) * step), min(high, (index + 1) * step)
-            )
-        if low < 0.0:  # straight extension before the start
-            x0, y0, _, cos_th, sin_th = self._start_pose
-            along = (x - x0) * cos_th + (y - y0) * sin_th
-            foot = min(max(along, low), min(high, 0.0))
-            across = (y - y0) * cos_th - (x - x0) * sin_th
-            dist2 = (along - foot) ** 2 + across * across
-            if (along < 0.0 or high < 0.0) and dist2 < best_dist2:
-                best_s, best_d, best_dist2 = foot, across, dist2
-        if high > self._length:  # straight extension after the end
-            x0, y0, _, cos_th, sin_th = self._end_pose
-            along = (x - x0) * cos_th + (y - y0) * sin_th
-            foot = min(max(along, low - self._length, 0.0), high - self._length)
-            across = (y - y0) * cos_th - (x - x0) * sin_th
-            dist2 = (along - foot) ** 2 + across * across
-            if (along > 0.0 or low > self._length) and dist2 < best_dist2:
-                best_s, best_d, best_dist2 = self._length + foot, across, dist2
-        return FrenetPoint(best_s, best_d)
+        s, d = project_one(self._geometry, x, y, hint, float(window))
+        return FrenetPoint(s, d)
 
     def project_many(
         self, xy: ArrayLike, s_hint: ArrayLike | None = None, window: float = 5.0
@@ -716,118 +667,12 @@ class Path:
         points = np.asarray(xy, dtype=float)
         if points.ndim != 2 or points.shape[1] != 2:
             raise ValueError(f"xy must have shape (N, 2), got {points.shape}")
-        count = points.shape[0]
-        x = points[:, 0].copy()
-        y = points[:, 1].copy()
-        step = self._table_step
-        if s_hint is None:
-            low = np.full(count, -np.inf)
-            high = np.full(count, np.inf)
-            index = self._nearest_table_index(points)
-            has_table = np.ones(count, dtype=bool)
-        else:
+        hints = None
+        if s_hint is not None:
             if not window > 0.0:
                 raise ValueError(f"window must be > 0 [m], got {window!r}")
-            hint = np.broadcast_to(np.asarray(s_hint, dtype=float), (count,))
-            if not np.all(np.isfinite(hint)):
+            hints = np.broadcast_to(np.asarray(s_hint, dtype=float), (points.shape[0],))
+            if not np.all(np.isfinite(hints)):
                 raise ValueError("s_hint must be finite [m] (or None)")
-            low = hint - window
-            high = hint + window
-            first = np.clip(np.ceil(low / step), 0, self._table_count).astype(np.int64)
-            stop = np.clip(np.floor(high / step) + 1, 0, self._table_count).astype(np.int64)
-            index, has_table = self._windowed_table_index(x, y, first, stop)
-
-        best_s = np.full(count, np.nan)
-        best_d = np.full(count, np.nan)
-        best_dist2 = np.full(count, np.inf)
-        if has_table.any():
-            rows = np.flatnonzero(has_table)
-            start = index[rows] * step
-            lo = np.maximum(low[rows], (index[rows] - 1) * step)
-            hi = np.minimum(high[rows], (index[rows] + 1) * step)
-            s_new, d_new, dist2 = self._newton_many(x[rows], y[rows], start, lo, hi)
-            best_s[rows], best_d[rows], best_dist2[rows] = s_new, d_new, dist2
-        for before, pose in ((True, self._start_pose), (False, self._end_pose)):
-            rows = np.flatnonzero(low < 0.0) if before else np.flatnonzero(high > self._length)
-            if rows.size == 0:
-                continue
-            x0, y0, _, cos_th, sin_th = pose
-            along = (x[rows] - x0) * cos_th + (y[rows] - y0) * sin_th
-            across = (y[rows] - y0) * cos_th - (x[rows] - x0) * sin_th
-            if before:
-                foot = np.minimum(np.maximum(along, low[rows]), np.minimum(high[rows], 0.0))
-                s_foot = foot
-            else:
-                foot = np.minimum(
-                    np.maximum(np.maximum(along, low[rows] - self._length), 0.0),
-                    high[rows] - self._length,
-                )
-                s_foot = self._length + foot
-            dist2 = (along - foot) ** 2 + across**2
-            if before:
-                relevant = (along < 0.0) | (high[rows] < 0.0)
-            else:
-                relevant = (along > 0.0) | (low[rows] > self._length)
-            better = relevant & (dist2 < best_dist2[rows])
-            chosen = rows[better]
-            best_s[chosen] = s_foot[better]
-            best_d[chosen] = across[better]
-            best_dist2[chosen] = dist2[better]
-        return best_s, best_d
-
-    def _nearest_table_index(self, points: np.ndarray) -> np.ndarray:
-        if self._kdtree is None:
-            from scipy.spatial import cKDTree
-
-            self._kdtree = cKDTree(np.column_stack((self._table_x, self._table_y)))
-        _, index = self._kdtree.query(points)
-        return np.asarray(index, dtype=np.int64)
-
-    def _windowed_table_index(
-        self, x: np.ndarray, y: np.ndarray, first: np.ndarray, stop: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray]:
-        count = x.size
-        index = np.zeros(count, dtype=np.int64)
-        has_table = stop > first
-        width = int(max(1, (stop - first).max(initial=1)))
-        chunk = max(1, 1_000_000 // width)
-        offsets = np.arange(width)
-        last = self._table_count - 1
-        for begin in range(0, count, chunk):
-            sl = slice(begin, min(count, begin + chunk))
-            candidates = first[sl, None] + offsets[None, :]
-            valid = candidates < stop[sl, None]
-            candidates = np.minimum(candidates, last)
-            dx = self._table_x[candidates] - x[sl, None]
-            dy = self._table_y[candidates] - y[sl, None]
-            dist2 = np.where(valid, dx * dx + dy * dy, np.inf)
-            index[sl] = first[sl] + np.argmin(dist2, axis=1)
-        return index, has_table
-
-    def _newton_many(
-        self, x: np.ndarray, y: np.ndarray, s: np.ndarray, low: np.ndarray, high: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        s = s.copy()
-        d = np.zeros_like(s)
-        dist2 = np.full_like(s, np.inf)
-        active = np.arange(s.size)
-        for _ in range(_NEWTON_MAX_ITER):
-            if active.size == 0:
-                break
-            sa = s[active]
-            px, py, th, c = self._eval_many(sa)
-            cos_th = np.cos(th)
-            sin_th = np.sin(th)
-            dx = x[active] - px
-            dy = y[active] - py
-            f = dx * cos_th + dy * sin_th
-            da = dy * cos_th - dx * sin_th
-            slope = c * da - 1.0
-            slope = np.where(slope > -1e-3, -1.0, slope)
-            target = np.clip(sa - f / slope, low[active], high[active])
-            residual = f + slope * (target - sa)
-            d[active] = da
-            dist2[active] = da * da + residual * residual
-            s[active] = target
-            active = active[np.abs(target - sa) >= _NEWTON_STEP_TOL]
-        return s, d, dist2
+        out = project_points(self._geometry, points, hints, float(window))
+        return out[:, 0].copy(), out[:, 1].copy()

@@ -19,8 +19,11 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
+
+from hitchtrack.laws._numeric import kernel
 
 __all__ = ["Arc", "Clothoid", "PathError", "Segment", "Straight"]
 
@@ -210,6 +213,13 @@ def _gauss_legendre_01(order: int) -> tuple[tuple[float, ...], tuple[float, ...]
 
 #: Gauss–Legendre nodes and weights on [0, 1], by order.
 GAUSS_01 = {order: _gauss_legendre_01(order) for _, order in _GL_ORDERS}
+#: The same as arrays for compiled code: row ``order`` holds that order's nodes (weights),
+#: padded with zeros.
+GAUSS_NODES = np.zeros((max(GAUSS_01) + 1, max(GAUSS_01)))
+GAUSS_WEIGHTS = np.zeros_like(GAUSS_NODES)
+for _order, (_nodes, _weights) in GAUSS_01.items():
+    GAUSS_NODES[_order, :_order] = _nodes
+    GAUSS_WEIGHTS[_order, :_order] = _weights
 
 
 def quadrature_order(phase: float) -> int:
@@ -255,6 +265,20 @@ def advance(
         Curvature [1/m].
     """
     if a == 0.0:
+        return advance_kernel(x0, y0, th0, c0, a, u, (), (), 0)
+    nodes, weights = GAUSS_01[order]
+    return advance_kernel(x0, y0, th0, c0, a, u, nodes, weights, order)
+
+
+@kernel
+def advance_kernel(x0: float, y0: float, th0: float, c0: float, a: float, u: float,
+                   nodes: Any, weights: Any, count: int) -> tuple[float, float, float, float]:
+    """Scalar kernel of :func:`advance`.
+
+    The first ``count`` Gauss–Legendre ``nodes`` and ``weights`` on [0, 1] integrate a
+    clothoid piece (unused when ``a == 0``).
+    """
+    if a == 0.0:
         half = 0.5 * c0 * u
         if -1e-4 < half < 1e-4:
             chord = u * (1.0 - half * half / 6.0)
@@ -262,15 +286,14 @@ def advance(
             chord = u * math.sin(half) / half
         mid = th0 + half
         return x0 + chord * math.cos(mid), y0 + chord * math.sin(mid), th0 + 2.0 * half, c0
-    nodes, weights = GAUSS_01[order]
     sx = 0.0
     sy = 0.0
     half_a = 0.5 * a
-    for xi, w in zip(nodes, weights, strict=True):
-        v = u * xi
+    for index in range(count):
+        v = u * nodes[index]
         phase = th0 + v * (c0 + half_a * v)
-        sx += w * math.cos(phase)
-        sy += w * math.sin(phase)
+        sx += weights[index] * math.cos(phase)
+        sy += weights[index] * math.sin(phase)
     return x0 + u * sx, y0 + u * sy, th0 + u * (c0 + half_a * u), c0 + a * u
 
 

@@ -1,0 +1,216 @@
+"""Projection of world points on a path: the one engine behind :meth:`Path.project`.
+
+The path's pieces, its coarse lookup table and its end poses are packed into plain arrays
+(:class:`PathGeometry`), and the projection is a scalar kernel over them: the closest table
+entry within the search window, refined by Newton iterations on
+f(s) = (xy − p(s))·τ(s), f'(s) = c(s)·d − 1, plus the straight extensions beyond the ends in
+closed form. :meth:`Path.project`, :meth:`Path.project_many`, the scalar simulator and the
+batch engine (:mod:`hitchtrack.simulation.batch`) all run this kernel, compiled by numba when
+it is installed.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from hitchtrack.laws._numeric import kernel
+from hitchtrack.paths.segments import advance_kernel
+
+__all__ = ["PathGeometry", "evaluate_path", "project_point", "project_points"]
+
+#: Newton iterations of the projection stop once the step is below this [m].
+NEWTON_STEP_TOL = 1e-8
+NEWTON_MAX_ITER = 16
+
+# Rows of PathGeometry.pieces.
+_START, _X0, _Y0, _TH0, _C0, _A, _ORDER = range(7)
+
+
+class PathGeometry(NamedTuple):
+    """A path as plain arrays, for the projection kernel and compiled code.
+
+    Attributes
+    ----------
+    pieces : ndarray, shape (7, P)
+        Rows: start abscissa [m], start x [m], start y [m], start heading [rad], start
+        curvature [1/m], curvature rate [1/m²], Gauss–Legendre order of each piece.
+    poses : ndarray, shape (2, 5)
+        Start and end poses (x [m], y [m], heading [rad], cos, sin), for the straight
+        extensions.
+    table : ndarray, shape (2, N)
+        x and y [m] of the coarse lookup table, at abscissae ``k · table_step``.
+    length : float
+        Path length [m].
+    table_step : float
+        Spacing of the table [m].
+    nodes, weights : ndarray
+        Gauss–Legendre nodes and weights on [0, 1], row = order.
+    """
+
+    pieces: np.ndarray
+    poses: np.ndarray
+    table: np.ndarray
+    length: float
+    table_step: float
+    nodes: np.ndarray
+    weights: np.ndarray
+
+
+@kernel
+def evaluate_path(pieces: Any, poses: Any, length: float, nodes: Any, weights: Any,
+                  s: float) -> tuple[float, float, float, float]:
+    """Position [m], unwrapped heading [rad] and curvature [1/m] at abscissa ``s`` [m]."""
+    if s < 0.0:
+        return poses[0, 0] + s * poses[0, 3], poses[0, 1] + s * poses[0, 4], poses[0, 2], 0.0
+    if s > length:
+        u = s - length
+        return poses[1, 0] + u * poses[1, 3], poses[1, 1] + u * poses[1, 4], poses[1, 2], 0.0
+    # bisect_right(starts, s) − 1
+    low = 0
+    high = pieces.shape[1]
+    while low < high:
+        middle = (low + high) // 2
+        if s < pieces[_START, middle]:
+            high = middle
+        else:
+            low = middle + 1
+    index = max(low - 1, 0)
+    order = int(pieces[_ORDER, index])
+    return advance_kernel(pieces[_X0, index], pieces[_Y0, index], pieces[_TH0, index],
+                          pieces[_C0, index], pieces[_A, index], s - pieces[_START, index],
+                          nodes[order], weights[order], order)
+
+
+@kernel
+def _newton(pieces: Any, poses: Any, length: float, nodes: Any, weights: Any, x: float,
+            y: float, s: float, low: float, high: float) -> tuple[float, float, float]:
+    """Root of f(s) = (xy − p(s))·τ(s) in [low, high] from ``s``: returns (s, d, dist²)."""
+    d = 0.0
+    dist2 = math.inf
+    for _ in range(NEWTON_MAX_ITER):
+        px, py, th, c = evaluate_path(pieces, poses, length, nodes, weights, s)
+        cos_th = math.cos(th)
+        sin_th = math.sin(th)
+        dx = x - px
+        dy = y - py
+        f = dx * cos_th + dy * sin_th
+        d = dy * cos_th - dx * sin_th
+        slope = c * d - 1.0
+        if slope > -1e-3:  # beyond the centre of curvature: fall back to a gradient step
+            slope = -1.0
+        target = s - f / slope
+        if target < low:
+            target = low
+        elif target > high:
+            target = high
+        step = target - s
+        s = target
+        # Squared distance at the new s: d² plus the along-track residual (0 unless the
+        # step was clamped), from the linear model f(s + step) ≈ f + f'·step.
+        residual = f + slope * step
+        dist2 = d * d + residual * residual
+        if -NEWTON_STEP_TOL < step < NEWTON_STEP_TOL:
+            break
+    return s, d, dist2
+
+
+@kernel
+def project_point(pieces: Any, poses: Any, table: Any, length: float, table_step: float,
+                  nodes: Any, weights: Any, x: float, y: float, hint: float, has_hint: bool,
+                  window: float) -> tuple[float, float]:
+    """Frenet coordinates (s [m], d [m]) of (x, y) [m]; see :meth:`Path.project`.
+
+    With ``has_hint`` only abscissae in [hint − window, hint + window] are searched.
+    """
+    count = table.shape[1]
+    if not has_hint:
+        low = -math.inf
+        high = math.inf
+        first = 0
+        stop = count
+    else:
+        low = hint - window
+        high = hint + window
+        first = max(0, math.ceil(low / table_step)) if low > 0.0 else 0
+        stop = min(count, math.floor(high / table_step) + 1) if high >= 0.0 else 0
+    best_s = math.nan
+    best_d = math.nan
+    best_dist2 = math.inf
+    if first < stop:
+        index = first
+        nearest = math.inf
+        for k in range(first, stop):
+            dx = table[0, k] - x
+            dy = table[1, k] - y
+            dist2 = dx * dx + dy * dy
+            if dist2 < nearest:
+                nearest = dist2
+                index = k
+        best_s, best_d, best_dist2 = _newton(
+            pieces, poses, length, nodes, weights, x, y, index * table_step,
+            max(low, (index - 1) * table_step), min(high, (index + 1) * table_step))
+    if low < 0.0:  # straight extension before the start
+        along = (x - poses[0, 0]) * poses[0, 3] + (y - poses[0, 1]) * poses[0, 4]
+        foot = min(max(along, low), min(high, 0.0))
+        across = (y - poses[0, 1]) * poses[0, 3] - (x - poses[0, 0]) * poses[0, 4]
+        dist2 = (along - foot) ** 2 + across * across
+        if (along < 0.0 or high < 0.0) and dist2 < best_dist2:
+            best_s = foot
+            best_d = across
+            best_dist2 = dist2
+    if high > length:  # straight extension after the end
+        along = (x - poses[1, 0]) * poses[1, 3] + (y - poses[1, 1]) * poses[1, 4]
+        foot = min(max(along, low - length, 0.0), high - length)
+        across = (y - poses[1, 1]) * poses[1, 3] - (x - poses[1, 0]) * poses[1, 4]
+        dist2 = (along - foot) ** 2 + across * across
+        if (along > 0.0 or low > length) and dist2 < best_dist2:
+            best_s = length + foot
+            best_d = across
+            best_dist2 = dist2
+    return best_s, best_d
+
+
+def _project_points(pieces: Any, poses: Any, table: Any, length: float, table_step: float,
+                    nodes: Any, weights: Any, xy: Any, hints: Any, has_hint: bool,
+                    window: float) -> Any:
+    """:func:`project_point` for every row of ``xy`` (shape (N, 2)); returns (N, 2) (s, d)."""
+    out = np.empty((xy.shape[0], 2))
+    for row in range(xy.shape[0]):
+        s, d = project_point(pieces, poses, table, length, table_step, nodes, weights,
+                             xy[row, 0], xy[row, 1], hints[row], has_hint, window)
+        out[row, 0] = s
+        out[row, 1] = d
+    return out
+
+
+try:
+    import numba as _numba
+except ImportError:  # pragma: no cover - exercised only without numba
+    _compiled_point = project_point
+    _compiled_points = _project_points
+else:
+    _compiled_point = _numba.njit(cache=True)(project_point)
+    _compiled_points = _numba.njit(cache=True)(_project_points)
+
+
+def project_points(geometry: PathGeometry, xy: np.ndarray, hints: np.ndarray | None,
+                   window: float) -> np.ndarray:
+    """Project many points (compiled loop); returns an (N, 2) array of (s, d)."""
+    points = np.ascontiguousarray(xy, dtype=float)
+    has_hint = hints is not None
+    hint_array = (np.zeros(points.shape[0]) if hints is None
+                  else np.ascontiguousarray(hints, dtype=float))
+    return _compiled_points(geometry.pieces, geometry.poses, geometry.table, geometry.length,
+                            geometry.table_step, geometry.nodes, geometry.weights, points,
+                            hint_array, has_hint, float(window))
+
+
+def project_one(geometry: PathGeometry, x: float, y: float, hint: float | None,
+                window: float) -> tuple[float, float]:
+    """Project one point (compiled); returns (s, d)."""
+    return _compiled_point(geometry.pieces, geometry.poses, geometry.table, geometry.length,
+                           geometry.table_step, geometry.nodes, geometry.weights, x, y,
+                           0.0 if hint is None else hint, hint is not None, window)
