@@ -141,6 +141,7 @@ def build_parser() -> argparse.ArgumentParser:
                       help="worker processes (default: all CPUs)")
     tune.add_argument("--no-figure", action="store_true", help="skip the figure")
     tune.add_argument("--quiet", action="store_true", help="no progress bar")
+    _add_paths_parser(commands)
     return parser
 
 
@@ -158,6 +159,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _simulate(options)
         if options.command == "tune":
             return _tune(options)
+        if options.command == "paths":
+            return _paths(options)
         return _compare(options)
     except (ValueError, TypeError, OSError, ImportError) as error:
         print(f"hitchtrack: error: {error}", file=sys.stderr)
@@ -315,6 +318,52 @@ def _tune(options: argparse.Namespace) -> int:
     runs = sum(len(search.candidates) * len(search.per_path_rmse) for search in run.searches)
     print(f"\n{runs} runs in {elapsed:.1f} s (checkpoint {checkpoint}); wrote "
           + ", ".join(written))
+    return 0
+
+
+# ---- hitchtrack paths: describe a path set (parser and handler kept together) ----------------
+
+
+def _add_paths_parser(commands: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    from hitchtrack.paths import PATH_SETS
+
+    paths = commands.add_parser(
+        "paths",
+        help="list a set of reference paths (lengths, radii, transitions), plot them",
+        description="Print a table of a path set (name, length, smallest radius, number of "
+        "curvature transitions); optionally write a figure of the paths and a JSON "
+        "description. Sets: " + ", ".join(PATH_SETS) + "; CSV files (header 'x,y', metres) "
+        "may be given as well.",
+    )
+    paths.add_argument("--set", dest="items", nargs="+", default=["evaluation"],
+                       metavar="SET_OR_CSV",
+                       help=f"path sets ({', '.join(PATH_SETS)}) and/or CSV files "
+                       "(default: evaluation)")
+    paths.add_argument("--plot", metavar="FILE", help="write a figure of the paths")
+    paths.add_argument("--json", metavar="FILE",
+                       help='write {"paths": [{"name", "length", "min_radius", '
+                       '"transitions"}, ...]}')
+
+
+def _paths(options: argparse.Namespace) -> int:
+    from hitchtrack.io.paths import format_path_table, path_set_json, resolve_paths
+    from hitchtrack.io.results import write_json_atomic
+
+    paths = resolve_paths(options.items)
+    total = sum(path.length for path in paths.values())
+    title = f"{' + '.join(options.items)}: {len(paths)} paths, {total:.1f} m"
+    print(format_path_table(paths, title=title))
+    written = []
+    if options.plot:
+        from hitchtrack.plots import plot_path_set
+
+        plot_path_set(paths, title=title).save(options.plot)
+        written.append(options.plot)
+    if options.json:
+        write_json_atomic(path_set_json(paths), options.json)
+        written.append(options.json)
+    if written:
+        print("\nwrote " + ", ".join(written))
     return 0
 
 

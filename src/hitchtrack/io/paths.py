@@ -1,4 +1,7 @@
-"""Reading and writing reference paths as CSV files of x, y samples [m].
+"""Reading and writing reference paths as CSV files of x, y samples [m]; path sets by name.
+
+:func:`resolve_paths` turns command-line items (set names or CSV files) into named paths;
+:func:`summarize_paths`, :func:`format_path_table` and :func:`path_set_json` describe them.
 
 Format
 ------
@@ -16,16 +19,27 @@ Errors name the file and the 1-based line number.
 
 from __future__ import annotations
 
+import math
 import os
-from collections.abc import Iterable
-from typing import IO
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass
+from typing import IO, Any
 
 import numpy as np
 
-from hitchtrack.paths import Path, PathError
+from hitchtrack.paths import PATH_SETS, Path, PathError, path_set
 from hitchtrack.paths.sampled import validate_points
 
-__all__ = ["read_path_csv", "write_path_csv"]
+__all__ = [
+    "PathSummary",
+    "TransitionInfo",
+    "format_path_table",
+    "path_set_json",
+    "read_path_csv",
+    "resolve_paths",
+    "summarize_paths",
+    "write_path_csv",
+]
 
 #: Column names required in the header.
 REQUIRED_COLUMNS = ("x", "y")
@@ -161,3 +175,187 @@ def write_path_csv(
             stream.write(text)
     else:
         file.write(text)
+
+
+# ----------------------------------------------------------------------------------------------
+# Path sets by name, and their description
+# ----------------------------------------------------------------------------------------------
+
+
+def resolve_paths(items: Sequence[str], *, smoothing: float = 0.5) -> dict[str, Path]:
+    """Named paths from a list of path-set names and CSV files.
+
+    Parameters
+    ----------
+    items : sequence of str
+        Each item is either the name of a set of :data:`hitchtrack.paths.PATH_SETS`
+        (``"evaluation"``, ``"training"``, ``"validation"``, ``"field"``) or the name of a CSV
+        file of x, y samples (format in the module docstring). Set names win over files of
+        the same name.
+    smoothing : float
+        Smoothing length ℓ [m] used for the CSV files (:func:`read_path_csv`).
+
+    Returns
+    -------
+    dict of str to Path
+        The paths in the order given: a set's paths under their names, a CSV file's path
+        under the file name without folder and extension (``rows/east.csv`` → ``"east"``).
+
+    Raises
+    ------
+    ValueError
+        If ``items`` is empty or a plain string, an item is neither a set name nor an
+        existing file (the message lists the sets), or two items give paths of the same name
+        (the message names both items).
+    PathError
+        If a CSV file cannot be read (a ``ValueError`` too; the message names the file and
+        line).
+    """
+    if isinstance(items, str):
+        raise ValueError(f"items must be a sequence of set names or CSV files, not the "
+                         f"string {items!r}; use [{items!r}]")
+    if not items:
+        choices = ", ".join(PATH_SETS)
+        raise ValueError(f"no paths asked for: give set names ({choices}) or CSV files")
+    paths: dict[str, Path] = {}
+    origin: dict[str, str] = {}
+    for item in items:
+        if item in PATH_SETS:
+            found = path_set(item)
+        elif os.path.isfile(item):
+            stem = os.path.splitext(os.path.basename(item))[0]
+            found = {stem: read_path_csv(item, smoothing=smoothing)}
+        else:
+            what = "no such file" if not os.path.exists(item) else "not a file"
+            choices = ", ".join(repr(choice) for choice in PATH_SETS)
+            raise ValueError(f"{item!r} is neither a path set ({choices}) nor a CSV file "
+                             f"({what})")
+        for name, path in found.items():
+            if name in paths:
+                raise ValueError(f"two paths are called {name!r}: one from {origin[name]!r}, "
+                                 f"one from {item!r}; rename the CSV file or drop an item")
+            paths[name] = path
+            origin[name] = item
+    return paths
+
+
+@dataclass(frozen=True)
+class TransitionInfo:
+    """One curvature transition of a path.
+
+    Attributes
+    ----------
+    s : float
+        Its abscissa [m].
+    label : str
+        The segments it joins, e.g. ``"L1→C1"`` (as the studies label transitions).
+    """
+
+    s: float
+    label: str
+
+
+@dataclass(frozen=True)
+class PathSummary:
+    """Key figures of one named path.
+
+    Attributes
+    ----------
+    name : str
+        Path name.
+    length : float
+        Arc length [m].
+    min_radius : float
+        Smallest radius of curvature 1 / max|c| [m]; ``inf`` for a straight path.
+    transitions : tuple of TransitionInfo
+        The curvature transitions, in order.
+    """
+
+    name: str
+    length: float
+    min_radius: float
+    transitions: tuple[TransitionInfo, ...]
+
+    def to_json(self) -> dict[str, Any]:
+        """JSON object ``{"name", "length", "min_radius", "transitions": [{"s", "label"}]}``.
+
+        ``min_radius`` is ``None`` (JSON null) for a straight path.
+        """
+        return {
+            "name": self.name,
+            "length": self.length,
+            "min_radius": self.min_radius if math.isfinite(self.min_radius) else None,
+            "transitions": [{"s": item.s, "label": item.label} for item in self.transitions],
+        }
+
+
+def summarize_paths(paths: Mapping[str, Path]) -> list[PathSummary]:
+    """Length, smallest radius and transitions of each path, in the mapping's order.
+
+    Parameters
+    ----------
+    paths : mapping of str to Path
+        Named paths (e.g. from :func:`resolve_paths`).
+
+    Returns
+    -------
+    list of PathSummary
+        One per path.
+    """
+    from hitchtrack.experiments.metrics import transition_labels
+
+    summaries = []
+    for name, path in paths.items():
+        curvature = path.max_abs_curvature
+        labels = transition_labels(path)
+        summaries.append(PathSummary(
+            name=name,
+            length=path.length,
+            min_radius=1.0 / curvature if curvature > 0.0 else math.inf,
+            transitions=tuple(TransitionInfo(s, label)
+                              for s, label in zip(path.transitions, labels, strict=True)),
+        ))
+    return summaries
+
+
+def format_path_table(paths: Mapping[str, Path], *, title: str | None = None) -> str:
+    """A text table of named paths: name, length [m], min radius [m], number of transitions.
+
+    Parameters
+    ----------
+    paths : mapping of str to Path
+        Named paths.
+    title : str, optional
+        First line of the table; ``"<n> paths, <total> m"`` by default.
+
+    Returns
+    -------
+    str
+        The table, without a trailing newline; a straight path's min radius is shown as "–".
+    """
+    summaries = summarize_paths(paths)
+    total = sum(item.length for item in summaries)
+    width = max([len("name"), *(len(item.name) for item in summaries)])
+    header = f"{'name':<{width}}  {'length [m]':>10}  {'min radius [m]':>14}  {'transitions':>11}"
+    lines = [title or f"{len(summaries)} paths, {total:.1f} m", header, "-" * len(header)]
+    for item in summaries:
+        radius = f"{item.min_radius:.2f}" if math.isfinite(item.min_radius) else "–"
+        lines.append(f"{item.name:<{width}}  {item.length:>10.2f}  {radius:>14}  "
+                     f"{len(item.transitions):>11d}")
+    return "\n".join(lines)
+
+
+def path_set_json(paths: Mapping[str, Path]) -> dict[str, Any]:
+    """The description of named paths as JSON data: ``{"paths": [PathSummary.to_json(), …]}``.
+
+    Parameters
+    ----------
+    paths : mapping of str to Path
+        Named paths.
+
+    Returns
+    -------
+    dict
+        Ready for :func:`json.dump` (no NaN or infinity).
+    """
+    return {"paths": [item.to_json() for item in summarize_paths(paths)]}

@@ -114,7 +114,9 @@ def _wrap(angle: float) -> float:
 
 
 def _wrap_many(angle: np.ndarray) -> np.ndarray:
-    return math.pi - np.mod(math.pi - angle, _TWO_PI)
+    wrapped = math.pi - np.mod(math.pi - angle, _TWO_PI)
+    # np.mod rounds a tiny negative argument (angle just above π) up to 2π, giving −π.
+    return np.where(wrapped <= -math.pi, math.pi, wrapped)
 
 
 def _finite(name: str, value: object, unit: str) -> float:

@@ -1,6 +1,14 @@
 """Figures (the only hitchtrack package that imports matplotlib)."""
 
 from hitchtrack.plots.compare import FigureHandle, colour_of, plot_comparison, plot_run
+from hitchtrack.plots.paths import plot_path_set
 from hitchtrack.plots.tuning import plot_tuning
 
-__all__ = ["FigureHandle", "colour_of", "plot_comparison", "plot_run", "plot_tuning"]
+__all__ = [
+    "FigureHandle",
+    "colour_of",
+    "plot_comparison",
+    "plot_path_set",
+    "plot_run",
+    "plot_tuning",
+]
