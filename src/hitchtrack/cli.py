@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import re
 import sys
 import time
 from collections.abc import Sequence
@@ -21,6 +22,7 @@ def build_parser() -> argparse.ArgumentParser:
     from hitchtrack import __version__
     from hitchtrack.experiments.compare import MOUNT_NAMES
     from hitchtrack.experiments.registry import CONTROLLERS, PARAMETER_SETS
+    from hitchtrack.experiments.simulation_studies import SIMULATION_STUDIES
     from hitchtrack.experiments.studies import STUDIES
     from hitchtrack.experiments.tuned import (
         MAX_EXTENSIONS,
@@ -54,9 +56,10 @@ def build_parser() -> argparse.ArgumentParser:
     compare.add_argument("--no-figure", action="store_true", help="skip the figure")
     compare.add_argument("--quiet", action="store_true", help="no progress bar")
     compare.add_argument(
-        "--study", choices=sorted(STUDIES),
+        "--study", choices=sorted({*STUDIES, *SIMULATION_STUDIES}),
         help="run one of the paper's studies instead: " + "; ".join(
-            f"{name}: {spec.description}" for name, spec in STUDIES.items()))
+            f"{name}: {spec.description}" for name, spec in STUDIES.items()) + "; " + "; ".join(
+            f"{name}: {text}" for name, text in SIMULATION_STUDIES.items()))
     compare.add_argument("--observer", choices=SIDESLIP_SOURCES,
                          help="with --study: sideslip source of the cases that use one "
                          "(default: observer)")
@@ -73,6 +76,7 @@ def build_parser() -> argparse.ArgumentParser:
                          help="with --study: seed of the noise and the soil forces")
     compare.add_argument("--workers", type=int, default=None,
                          help="worker processes for --study (default: all CPUs)")
+    _add_simulation_study_arguments(compare)
 
     simulate = commands.add_parser(
         "simulate",
@@ -141,13 +145,14 @@ def build_parser() -> argparse.ArgumentParser:
                       help="worker processes (default: all CPUs)")
     tune.add_argument("--no-figure", action="store_true", help="skip the figure")
     tune.add_argument("--quiet", action="store_true", help="no progress bar")
+    _add_sweep_parser(commands)
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``hitchtrack`` console script; returns the exit status."""
     parser = build_parser()
-    arguments = list(sys.argv[1:] if argv is None else argv)
+    arguments = _protect_negative_ranges(list(sys.argv[1:] if argv is None else argv))
     if not arguments or (arguments[0].startswith("-") and arguments[0] not in (
         "-h", "--help", "--version"
     )):
@@ -158,6 +163,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _simulate(options)
         if options.command == "tune":
             return _tune(options)
+        if options.command == "sweep":
+            return _sweep(options)
         return _compare(options)
     except (ValueError, TypeError, OSError, ImportError) as error:
         print(f"hitchtrack: error: {error}", file=sys.stderr)
@@ -167,7 +174,16 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 130
 
 
+def _protect_negative_ranges(arguments: list[str]) -> list[str]:
+    """Let argparse read ranges that start with a minus (``-3:3:0.25``) as values."""
+    return [f" {item}" if re.match(r"^-\.?\d[\d.]*:", item) else item for item in arguments]
+
+
 def _study(options: argparse.Namespace) -> int:
+    from hitchtrack.experiments.simulation_studies import SIMULATION_STUDIES
+
+    if options.study in SIMULATION_STUDIES:
+        return _simulation_study(options)
     from hitchtrack.experiments.parallel import default_workers
     from hitchtrack.experiments.studies import run_study
     from hitchtrack.io.results import format_study_table, write_json_atomic
@@ -315,6 +331,263 @@ def _tune(options: argparse.Namespace) -> int:
     runs = sum(len(search.candidates) * len(search.per_path_rmse) for search in run.searches)
     print(f"\n{runs} runs in {elapsed:.1f} s (checkpoint {checkpoint}); wrote "
           + ", ".join(written))
+    return 0
+
+
+# --------------------------------------------------------------------------- hitchtrack sweep
+
+
+def _add_sweep_parser(commands: argparse._SubParsersAction) -> None:
+    from hitchtrack.experiments.compare import MOUNT_NAMES
+    from hitchtrack.experiments.registry import CONTROLLERS
+    from hitchtrack.experiments.runs import ENGINES
+    from hitchtrack.experiments.sweep import PATH_SETS
+    from hitchtrack.observers import SIDESLIP_SOURCES
+    from hitchtrack.params import TERRAINS, TOOLS
+
+    sweep = commands.add_parser(
+        "sweep",
+        help="run one controller over a grid of paths, implements, speeds, horizons, seeds",
+        description="Run one controller over every combination of the given paths, implement "
+        "points, speeds, prediction horizons and seeds; print a summary, write every run to "
+        "--json/--csv. Ranges are START:STOP:STEP (both ends included) or one number. "
+        "Finished runs go to a checkpoint next to the output, so an interrupted sweep resumes "
+        "where it stopped. Parameters not swept are the controller's simulation parameters.",
+    )
+    sweep.add_argument("--controller", required=True, choices=sorted(CONTROLLERS))
+    sweep.add_argument("--paths", nargs="+", default=["evaluation"], metavar="SET_OR_FILE",
+                       help=f"path sets ({', '.join(PATH_SETS)}) or CSV files (header 'x,y', "
+                       "metres); default: evaluation")
+    where = sweep.add_mutually_exclusive_group()
+    where.add_argument("--implements", nargs=2, metavar=("IS_RANGE", "IY_RANGE"),
+                       help="grid of implement points: I_s range and I_y range [m], "
+                       "e.g. -3:3:0.25 -3:3:0.25")
+    where.add_argument("--mount", nargs="+", type=str.upper, choices=MOUNT_NAMES,
+                       help="the paper's mounts (default: all four)")
+    sweep.add_argument("--speeds", default="1", metavar="RANGE",
+                       help="forward speeds [m/s] (default: 1)")
+    sweep.add_argument("--horizons", metavar="RANGE",
+                       help="prediction horizons s_h [m], predictive law only "
+                       "(default: its simulation parameters')")
+    sweep.add_argument("--terrain", choices=sorted(TERRAINS), default="wet-soil",
+                       help="ground preset (default: wet-soil, the paper's simulations)")
+    sweep.add_argument("--tool", choices=sorted(TOOLS), default="none",
+                       help="soil-engaging tool (default: none)")
+    sweep.add_argument("--observer", choices=SIDESLIP_SOURCES, default="observer",
+                       help="sideslip source of the controller (default: observer)")
+    sweep.add_argument("--gnss-noise", nargs=2, type=float, metavar=("POS_STD", "HEAD_STD"),
+                       help="GNSS noise: position std [m] and heading std [rad]")
+    sweep.add_argument("--seeds", default="0", metavar="RANGE",
+                       help="seeds of the noise and the soil, whole numbers (default: 0)")
+    sweep.add_argument("--engine", choices=ENGINES, default="auto",
+                       help="simulation engine (default: auto)")
+    sweep.add_argument("--workers", type=int, default=None,
+                       help="worker processes (default: all CPUs)")
+    sweep.add_argument("--scheduler", metavar="ADDRESS",
+                       help="address of a Dask scheduler to run on (needs the dist extra)")
+    sweep.add_argument("--json", metavar="FILE", help="write every run as JSON")
+    sweep.add_argument("--csv", metavar="FILE",
+                       help="write every run as CSV (transition_max joined by ';')")
+    sweep.add_argument("--checkpoint", metavar="FILE",
+                       help="JSON-lines checkpoint (default: next to --json, else --csv)")
+    sweep.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def _workers(options: argparse.Namespace) -> int:
+    from hitchtrack.experiments.parallel import default_workers
+
+    if options.workers is not None and options.workers < 1:
+        raise ValueError(f"--workers must be >= 1, got {options.workers}")
+    return options.workers or default_workers()
+
+
+def _sweep(options: argparse.Namespace) -> int:
+    from hitchtrack.experiments.sweep import (
+        SweepGrid,
+        default_checkpoint,
+        implement_grid,
+        mounts_of,
+        parse_range,
+        resolve_path_items,
+        run_sweep,
+    )
+    from hitchtrack.io.results import write_json_atomic
+    from hitchtrack.io.sweeps import format_sweep_table, write_rows_csv
+
+    if options.implements:
+        implements = implement_grid(parse_range(options.implements[0]),
+                                    parse_range(options.implements[1]))
+    else:
+        implements = mounts_of(options.mount or ("FL", "FR", "RL", "RR"))
+    grid = SweepGrid(
+        controller=options.controller, paths=resolve_path_items(options.paths),
+        implements=implements, speeds=parse_range(options.speeds),
+        horizons=parse_range(options.horizons) if options.horizons else None,
+        seeds=parse_range(options.seeds, integer=True), terrain=options.terrain,
+        observer=options.observer, tool=options.tool,
+        gnss_noise=tuple(options.gnss_noise) if options.gnss_noise else None)
+    checkpoint = options.checkpoint or default_checkpoint(options.json, options.csv)
+    started = time.perf_counter()
+    result = run_sweep(grid, engine=options.engine, workers=_workers(options),
+                       scheduler=options.scheduler,
+                       progress=not options.quiet and sys.stderr.isatty(),
+                       checkpoint=checkpoint)
+    elapsed = time.perf_counter() - started
+    print(format_sweep_table(result))
+    written = []
+    if options.json:
+        write_json_atomic(result.to_json(), options.json)
+        written.append(options.json)
+    if options.csv:
+        write_rows_csv(result.rows(), options.csv)
+        written.append(options.csv)
+    where = f" (checkpoint {checkpoint})" if checkpoint else ""
+    print(f"\n{grid.size} runs in {elapsed:.1f} s{where}"
+          + ("; wrote " + ", ".join(written) if written else ""))
+    return 0
+
+
+# --------------------------------------------------------------- compare --study horizon|...
+
+
+def _add_simulation_study_arguments(compare: argparse.ArgumentParser) -> None:
+    from hitchtrack.experiments.runs import ENGINES
+
+    group = compare.add_argument_group(
+        "simulation studies (--study horizon, speed, offsets)",
+        "The paper's SIMULATIONS section on wet soil with the sideslip observer (--terrain, "
+        "--observer, --gnss-noise, --seed, --mounts, --workers and --json apply too; "
+        "--params does not: the predictive law uses the paper's simulation gains).")
+    group.add_argument("--quick", action="store_true",
+                       help="tiny grids for a first look: 3 horizons, 2 speeds, 3x3 offsets, "
+                       "2 paths of each set")
+    group.add_argument("--paths", nargs="+", metavar="SET_OR_FILE",
+                       help="evaluation paths of speed/offsets (default: evaluation)")
+    group.add_argument("--training-paths", nargs="+", metavar="SET_OR_FILE",
+                       help="paths of the s_h search (default: training)")
+    group.add_argument("--speeds", metavar="RANGE",
+                       help="speeds of horizon/speed [m/s] (default: 0.25:2:0.25)")
+    group.add_argument("--horizons", metavar="RANGE",
+                       help="s_h search grid [m] (default: 0.5:3:0.01, the paper's)")
+    group.add_argument("--horizon-step", type=float, metavar="STEP",
+                       help="coarser step of the s_h search over 0.5–3 m [m], for a first look")
+    group.add_argument("--wide-horizons", metavar="RANGE",
+                       help="wider s_h interval searched when s_h* is on an edge [m] "
+                       "(default: 0.1:6:0.1 for horizon/speed, none for offsets)")
+    group.add_argument("--offsets", metavar="RANGE",
+                       help="I_s and I_y grid of offsets [m] (default: -3:3:0.25)")
+    group.add_argument("--horizon", type=float, metavar="S_H",
+                       help="offsets: one fixed s_h [m] instead of the per-point search")
+    group.add_argument("--horizons-from", metavar="FILE",
+                       help="reuse the s_h searches of a finished horizon study (its --json "
+                       "or cache file; default: the cache in --out when it matches)")
+    group.add_argument("--no-baselines", action="store_true",
+                       help="speed/offsets: skip backstepping and lateral servoing")
+    group.add_argument("--engine", choices=ENGINES, default="auto",
+                       help="simulation engine (default: auto)")
+    group.add_argument("--scheduler", metavar="ADDRESS",
+                       help="address of a Dask scheduler (needs the dist extra)")
+    group.add_argument("--checkpoint", metavar="FILE",
+                       help="JSON-lines checkpoint (default: OUT/study_NAME_checkpoint.jsonl)")
+
+
+def _first(paths: dict, count: int | None) -> dict:
+    return paths if count is None else dict(list(paths.items())[:count])
+
+
+def _simulation_study(options: argparse.Namespace) -> int:
+    from hitchtrack.experiments import simulation_studies as studies
+    from hitchtrack.experiments.sweep import parse_range, resolve_path_items
+    from hitchtrack.io.results import write_json_atomic
+    from hitchtrack.io.sweeps import (
+        format_horizon_table,
+        format_offsets_table,
+        format_speed_table,
+    )
+
+    name = options.study
+    quick = studies.QUICK_GRID if options.quick else None
+    count = quick["paths"] if quick else None
+    conditions = studies.SimulationConditions(
+        terrain=options.terrain or "wet-soil", observer=options.observer or "observer",
+        gnss_noise=tuple(options.gnss_noise) if options.gnss_noise else None, seed=options.seed)
+    if options.horizons:
+        horizons = parse_range(options.horizons)
+    elif options.horizon_step is not None:
+        horizons = parse_range(f"0.5:3:{options.horizon_step}")
+    else:
+        horizons = quick["horizons"] if quick else studies.PAPER_HORIZONS
+    if options.wide_horizons:
+        wide = parse_range(options.wide_horizons)
+    else:
+        wide = () if quick or name == "offsets" else studies.WIDE_HORIZONS
+    if options.speeds:
+        speeds = parse_range(options.speeds)
+    else:
+        speeds = quick["speeds"] if quick else studies.PAPER_SPEEDS
+    training = _first(resolve_path_items(options.training_paths or ["training"]), count)
+    os.makedirs(options.out, exist_ok=True)
+    stem = os.path.join(options.out, f"study_{name}")
+    checkpoint = options.checkpoint or stem + "_checkpoint.jsonl"
+    cache = os.path.join(options.out, studies.horizon_cache_name(conditions, tuple(training),
+                                                                  horizons))
+    reuse = None
+    if options.horizons_from:
+        reuse = studies.read_horizon_study(options.horizons_from)
+    elif os.path.exists(cache):
+        reuse = studies.read_horizon_study(cache)
+
+    def keep(found: studies.HorizonStudy) -> None:
+        write_json_atomic(found.merged(reuse).to_json(include_runs=False), cache)
+
+    run = {"engine": options.engine, "workers": _workers(options),
+           "scheduler": options.scheduler, "checkpoint": checkpoint,
+           "progress": not options.quiet and sys.stderr.isatty()}
+    common = {"horizons": horizons, "wide_horizons": wide, "conditions": conditions, **run}
+    baselines = () if options.no_baselines else studies.BASELINES
+    started = time.perf_counter()
+    if name == "horizon":
+        result = studies.search_horizons(options.mounts, speeds, paths=training, reuse=reuse,
+                                         **common)
+        keep(result)
+        table = format_horizon_table(result)
+        runs = len(result.runs)
+    else:
+        evaluation = _first(resolve_path_items(options.paths or ["evaluation"]), count)
+        if name == "speed":
+            result = studies.run_speed_study(
+                mounts=options.mounts, speeds=speeds, paths=evaluation,
+                training_paths=training, horizon_study=reuse, baselines=baselines, **common)
+            keep(result.horizons)
+            table = format_speed_table(result)
+        else:
+            if options.offsets:
+                offsets = parse_range(options.offsets)
+            else:
+                offsets = quick["offsets"] if quick else studies.PAPER_OFFSETS
+            result = studies.run_offsets_study(
+                forward=offsets, left=offsets, speed=options.speed, paths=evaluation,
+                training_paths=training, horizon=options.horizon, horizon_study=reuse,
+                baselines=baselines, on_horizons=keep, **common)
+            table = format_offsets_table(result)
+        runs = len(result.specs) + (len(result.horizons.runs) if result.horizons else 0)
+    elapsed = time.perf_counter() - started
+    print(table)
+    with open(stem + "_table.txt", "w", encoding="utf-8") as stream:
+        stream.write(table + "\n")
+    written = [stem + "_table.txt"]
+    if not options.no_figure:
+        from hitchtrack.plots import sweeps as figures
+
+        plot = {"horizon": figures.plot_horizon_study, "speed": figures.plot_speed_study,
+                "offsets": figures.plot_offsets_study}[name]
+        plot(result).save(stem + ".png")
+        written.append(stem + ".png")
+    if options.json:
+        write_json_atomic(result.to_json(), options.json)
+        written.append(options.json)
+    print(f"\n{runs} runs in {elapsed:.1f} s (checkpoint {checkpoint}, s_h cache {cache}); "
+          "wrote " + ", ".join(written))
     return 0
 
 

@@ -61,6 +61,7 @@ __all__ = [
     "SimulationConditions",
     "SpeedStudy",
     "aggregate_outcomes",
+    "horizon_cache_name",
     "pooled_rmse",
     "read_horizon_study",
     "run_horizon_study",
@@ -418,6 +419,19 @@ class HorizonStudy:
                 and tuple(self.path_names) == tuple(path_names)
                 and tuple(self.horizons) == tuple(float(h) for h in horizons))
 
+    def merged(self, other: HorizonStudy | None) -> HorizonStudy:
+        """These searches plus those of ``other`` (when reusable) this study does not have.
+
+        Runs are not carried over (the result is meant for a cache).
+        """
+        searches = list(self.searches)
+        if other is not None and other.reusable_for(self.conditions, self.path_names,
+                                                    self.horizons):
+            have = {_point_key(s.implement, s.speed) for s in searches}
+            searches += [s for s in other.searches
+                         if _point_key(s.implement, s.speed) not in have]
+        return dataclasses.replace(self, searches=tuple(searches), runs=())
+
     def to_json(self, *, include_runs: bool = True) -> dict[str, Any]:
         """``{"study": "horizon", "conditions", "paths", "horizons", "searches", "runs"}``."""
         data = {"study": "horizon", "conditions": self.conditions.to_json(),
@@ -446,6 +460,21 @@ def read_horizon_study(file: str | os.PathLike[str]) -> HorizonStudy:
 
     with open(file, encoding="utf-8") as stream:
         return HorizonStudy.from_json(json.load(stream))
+
+
+def horizon_cache_name(conditions: SimulationConditions, path_names: Sequence[str],
+                       horizons: Sequence[float]) -> str:
+    """File name of the s_h search cache for these conditions, training paths and grid.
+
+    ``study_horizon_cache_<hash>.json``: searches made under other conditions never share a
+    cache file, so a quick look never overwrites the full protocol's searches.
+    """
+    import hashlib
+    import json
+
+    text = json.dumps([conditions.comparable(), list(path_names),
+                       [repr(float(h)) for h in horizons]], sort_keys=True)
+    return f"study_horizon_cache_{hashlib.sha1(text.encode('utf-8')).hexdigest()[:12]}.json"
 
 
 def _study_row(study: str, spec: RunSpec, outcome: RunOutcome) -> dict[str, Any]:
