@@ -360,10 +360,26 @@ def run_specs(
                              "(pip install 'hitchtrack[dist]') and a hitchtrack with Dask "
                              "support; run without --scheduler to use local processes")
         options["scheduler"] = scheduler
+    if checkpoint is not None:
+        _end_cut_line(checkpoint)
     rows = run_tasks(functools.partial(_outcome_row, engine=engine), list(specs),
                      key=RunSpec.key, workers=workers, progress=progress, desc=desc,
                      checkpoint=checkpoint, **options)
     return [RunOutcome.from_dict(row) for row in rows]
+
+
+def _end_cut_line(checkpoint: str | os.PathLike[str]) -> None:
+    """End a checkpoint whose last line was cut by an interruption with a newline.
+
+    Otherwise the next finished run would be appended to the cut line and lost with it.
+    """
+    file = os.fspath(checkpoint)
+    if not os.path.exists(file) or os.path.getsize(file) == 0:
+        return
+    with open(file, "rb+") as stream:
+        stream.seek(-1, os.SEEK_END)
+        if stream.read(1) != b"\n":
+            stream.write(b"\n")
 
 
 def default_checkpoint(*outputs: str | os.PathLike[str] | None) -> str | None:
