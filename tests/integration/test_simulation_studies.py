@@ -1,0 +1,112 @@
+"""The simulation studies (horizon, speed, offsets) on tiny grids, through the CLI."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from hitchtrack.cli import main
+from hitchtrack.experiments.simulation_studies import (
+    HorizonStudy,
+    read_horizon_study,
+    run_offsets_study,
+)
+from hitchtrack.io.paths import write_path_csv
+from hitchtrack.paths import Arc, Path, Straight
+
+pytestmark = pytest.mark.slow
+
+ROW_KEYS = {"study", "controller", "path", "implement_forward", "implement_left", "speed",
+            "horizon_length", "seed", "status", "median", "iqr", "rmse", "max",
+            "transition_max"}
+
+
+def gentle() -> Path:
+    return Path.from_segments([Straight(10), Arc(radius=8, angle=0.6), Straight(10)])
+
+
+def tight() -> Path:
+    return Path.from_segments([Straight(10), Arc(radius=3, angle=0.6), Straight(10)])
+
+
+@pytest.fixture
+def path_file(tmp_path):
+    file = tmp_path / "gentle.csv"
+    write_path_csv(gentle(), file)
+    return str(file)
+
+
+def _run(tmp_path, study, path_file, *extra):
+    out = tmp_path / "out"
+    json_file = tmp_path / f"{study}.json"
+    arguments = ["compare", "--study", study, "--quick", "--out", str(out), "--json",
+                 str(json_file), "--training-paths", path_file, "--workers", "1", "--quiet",
+                 *extra]
+    assert main(arguments) == 0
+    assert (out / f"study_{study}_table.txt").exists()
+    assert (out / f"study_{study}.png").stat().st_size > 0
+    return json.loads(json_file.read_text(encoding="utf-8")), out
+
+
+def test_horizon_study(tmp_path, path_file):
+    data, out = _run(tmp_path, "horizon", path_file, "--mounts", "FL", "RR", "--speeds", "1")
+    assert data["study"] == "horizon"
+    assert len(data["runs"]) == 2 * 3  # mounts × horizons × 1 path
+    assert ROW_KEYS <= set(data["runs"][0])
+    search = data["searches"][0]
+    assert set(search["rmse_by_horizon"]) == {"1.0", "2.0", "3.0"}
+    assert search["optimal_horizon"] in (1.0, 2.0, 3.0)
+    assert {"near_optimal", "near_optimal_width", "at_edge"} <= set(search)
+    study = HorizonStudy.from_json(data)
+    assert study.optimal_horizon("FL", 1.0) == search["optimal_horizon"]
+    caches = list(out.glob("study_horizon_cache_*.json"))
+    assert len(caches) == 1
+    assert read_horizon_study(caches[0]).searches == study.searches
+
+
+def test_speed_study_reuses_horizon_study(tmp_path, path_file):
+    _run(tmp_path, "horizon", path_file, "--mounts", "FL", "RR", "--speeds", "1")
+    data, _ = _run(tmp_path, "speed", path_file, "--mounts", "FL", "RR", "--speeds", "1",
+                   "--paths", path_file)
+    assert data["study"] == "speed"
+    assert {row["controller"] for row in data["runs"]} == {
+        "predictive", "backstepping", "lateral-servoing"}
+    assert len(data["runs"]) == 3 * 2  # controllers × mounts × 1 speed × 1 path
+    assert ROW_KEYS <= set(data["runs"][0])
+    groups = {(row["controller"], row["group"]) for row in data["aggregates"]}
+    assert ("predictive", "front") in groups and ("predictive", "rear") in groups
+    predictive = [row for row in data["runs"] if row["controller"] == "predictive"]
+    optima = {(s["implement_forward"], s["speed"]): s["optimal_horizon"]
+              for s in data["optimal_horizons"]}
+    for row in predictive:
+        assert row["horizon_length"] == optima[(row["implement_forward"], row["speed"])]
+
+
+def test_offsets_study_cli(tmp_path, path_file):
+    data, _ = _run(tmp_path, "offsets", path_file, "--paths", path_file, "--no-baselines",
+                   "--horizons", "2:3:1")
+    assert data["study"] == "offsets"
+    assert len(data["cells"]) == 9
+    assert {(c["implement_forward"], c["implement_left"]) for c in data["cells"]} == {
+        (s, y) for s in (-2.0, 0.0, 2.0) for y in (-2.0, 0.0, 2.0)}
+    assert ROW_KEYS <= set(data["runs"][0])
+
+
+def test_offsets_marks_h5(tmp_path):
+    from hitchtrack.io.sweeps import format_offsets_table
+    from hitchtrack.plots.sweeps import plot_offsets_study
+
+    paths = {"tight": tight()}
+    study = run_offsets_study(forward=(0.0, 3.0), left=(0.0,), paths=paths,
+                              training_paths={"gentle": gentle()}, horizons=(2.0, 3.0),
+                              baselines=("backstepping",))
+    cells = {(c["controller"], c["implement_forward"]): c for c in study.cells()}
+    assert cells[("predictive", 3.0)]["status"] == "h5"
+    assert cells[("backstepping", 3.0)]["status"] == "h5"
+    assert cells[("predictive", 3.0)]["statuses"] == {"h5": 1}
+    assert cells[("predictive", 0.0)]["status"] == "completed"
+    rows = study.to_json()["runs"]
+    assert [r["status"] for r in rows if r["implement_forward"] == 3.0] == ["h5", "h5"]
+    assert "H5" in format_offsets_table(study)
+    plot_offsets_study(study).save(str(tmp_path / "offsets.png"))
