@@ -101,20 +101,14 @@ def test_grid_errors():
         tiny_grid(horizons=(0.0,))
 
 
-def test_scheduler_without_dask_support_is_a_clear_error(monkeypatch):
-    def plain_run_tasks(function, tasks, *, key=None, workers=1, progress=False, desc="",
-                        checkpoint=None):  # pragma: no cover - never called
-        raise AssertionError
-
-    monkeypatch.setattr(sweep_module, "run_tasks", plain_run_tasks)
-    with pytest.raises(ValueError, match="dist"):
-        run_specs(build_specs(tiny_grid()), scheduler="tcp://127.0.0.1:8786")
-
-
 def test_default_checkpoint():
     assert default_checkpoint(None, "out/runs.csv") == "out/runs.checkpoint.jsonl"
     assert default_checkpoint("a/b.json", "c.csv") == "a/b.checkpoint.jsonl"
     assert default_checkpoint(None, None) is None
+
+
+def _fake_rows(specs, engine, threads, fake=None):
+    return [(fake or _fake_outcome)(spec, engine) for spec in specs]
 
 
 def _fake_outcome(spec, engine):
@@ -129,7 +123,9 @@ def test_checkpoint_resume_runs_nothing_twice(tmp_path, monkeypatch):
         calls.append(spec.key())
         return _fake_outcome(spec, engine)
 
-    monkeypatch.setattr(sweep_module, "_outcome_row", counted)
+    monkeypatch.setattr(sweep_module, "_outcome_rows",
+                        lambda specs, engine, threads: _fake_rows(specs, engine, threads,
+                                                                  counted))
     checkpoint = tmp_path / "runs.checkpoint.jsonl"
     specs = build_specs(tiny_grid(horizons=(1.0, 2.0, 3.0, 4.0)))
     first = run_specs(specs[:2], checkpoint=checkpoint)
@@ -144,7 +140,7 @@ def test_checkpoint_resume_runs_nothing_twice(tmp_path, monkeypatch):
 
 
 def test_json_and_csv_schema(tmp_path, monkeypatch):
-    monkeypatch.setattr(sweep_module, "_outcome_row", _fake_outcome)
+    monkeypatch.setattr(sweep_module, "_outcome_rows", _fake_rows)
     result = run_sweep(tiny_grid())
     rows = result.to_json()["runs"]
     assert len(rows) == 2
@@ -166,7 +162,9 @@ def test_cli_sweep_tiny_grid_and_resume(tmp_path, monkeypatch, capsys):
         calls.append(spec.key())
         return _fake_outcome(spec, engine)
 
-    monkeypatch.setattr(sweep_module, "_outcome_row", counted)
+    monkeypatch.setattr(sweep_module, "_outcome_rows",
+                        lambda specs, engine, threads: _fake_rows(specs, engine, threads,
+                                                                  counted))
     path_file = tmp_path / "tiny.csv"
     write_path_csv(tiny_path(), path_file)
     out = tmp_path / "runs.json"

@@ -36,10 +36,12 @@ from hitchtrack.simulation import PoseSensor, Scenario, simulate
 
 __all__ = [
     "BATCH_CONTROLLERS",
+    "BATCH_SIZE",
     "ENGINES",
     "STATUSES",
     "RunOutcome",
     "RunSpec",
+    "batch_capable",
     "outcome_of",
     "simulate_many",
     "simulate_spec",
@@ -270,7 +272,33 @@ def _check_engine(engine: str) -> None:
         raise ValueError(f"engine must be one of {ENGINES}, got {engine!r}")
 
 
-def simulate_many(specs: Sequence[RunSpec], *, engine: str = "auto") -> list[RunOutcome]:
+#: Largest number of runs one call of the batch kernel advances (bounds the sample buffers:
+#: about 16 B per plant step per run).
+BATCH_SIZE = 512
+
+
+def batch_capable(spec: RunSpec) -> bool:
+    """Whether the batch engine runs ``spec`` (a closed-form controller on the dynamic plant)."""
+    from hitchtrack.simulation.batch import BATCH_PARAMS
+
+    return spec.controller in BATCH_CONTROLLERS and isinstance(spec.params, BATCH_PARAMS)
+
+
+def _simulate_batch(specs: Sequence[RunSpec], threads: int | None) -> list[RunOutcome]:
+    from hitchtrack.simulation.batch import simulate_batch
+
+    outcomes: list[RunOutcome] = []
+    for begin in range(0, len(specs), BATCH_SIZE):
+        part = specs[begin:begin + BATCH_SIZE]
+        runs = simulate_batch([spec.scenario() for spec in part], [spec.params for spec in part],
+                              [spec.sideslip for spec in part], threads=threads)
+        outcomes.extend(outcome_of(run.status, run.implement_s, run.implement_error, spec.path,
+                                   run.end_time, "batch") for spec, run in zip(part, runs))
+    return outcomes
+
+
+def simulate_many(specs: Sequence[RunSpec], *, engine: str = "auto",
+                  threads: int | None = None) -> list[RunOutcome]:
     """Run every spec and return their outcomes in the same order.
 
     Parameters
@@ -280,11 +308,34 @@ def simulate_many(specs: Sequence[RunSpec], *, engine: str = "auto") -> list[Run
     engine : {"auto", "batch", "scalar"}
         See the module docstring. ``"batch"`` raises ``ValueError`` for a spec whose
         controller the batch engine does not cover.
+    threads : int, optional
+        Threads of the batch kernel (all CPUs by default; a process-pool worker passes its
+        share).
 
     Returns
     -------
     list of RunOutcome
-        Aligned with ``specs``.
+        Aligned with ``specs``. Runs that cannot start (H5 violated by the path, or a path
+        sharper than the robot can steer) get status ``"h5"``/``"infeasible"`` and NaN metrics
+        on either engine.
     """
     _check_engine(engine)
-    return [simulate_spec(spec) for spec in specs]
+    specs = list(specs)
+    outcomes: list[RunOutcome | None] = [None] * len(specs)
+    batch: list[int] = []
+    for index, spec in enumerate(specs):
+        reason = spec.feasibility()
+        if reason is not None:
+            outcomes[index] = RunOutcome.unsimulated(reason, len(spec.path.transitions),
+                                                     "scalar" if engine == "scalar" else "batch")
+        elif engine != "scalar" and batch_capable(spec):
+            batch.append(index)
+        elif engine == "batch":
+            raise ValueError(f"the batch engine runs {BATCH_CONTROLLERS} (closed-form laws), "
+                             f"not {spec.controller!r}; use engine='auto' or 'scalar'")
+        else:
+            outcomes[index] = simulate_spec(spec)
+    if batch:
+        for index, outcome in zip(batch, _simulate_batch([specs[i] for i in batch], threads)):
+            outcomes[index] = outcome
+    return [outcome for outcome in outcomes if outcome is not None]

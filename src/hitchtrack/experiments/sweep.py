@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import dataclasses
 import functools
-import inspect
 import math
 import os
 from collections.abc import Iterable, Mapping, Sequence
@@ -303,9 +302,10 @@ def build_specs(grid: SweepGrid) -> list[RunSpec]:
 # --------------------------------------------------------------------------- running
 
 
-def _outcome_row(spec: RunSpec, engine: str) -> dict[str, Any]:
-    """One run as a checkpointable dict (module level, so worker processes can call it)."""
-    return simulate_many([spec], engine=engine)[0].to_dict()
+def _outcome_rows(specs: list[RunSpec], engine: str, threads: int) -> list[dict[str, Any]]:
+    """A chunk of runs as checkpointable dicts (module level, so workers can call it)."""
+    return [outcome.to_dict()
+            for outcome in simulate_many(specs, engine=engine, threads=threads)]
 
 
 def run_specs(
@@ -317,6 +317,7 @@ def run_specs(
     progress: bool = False,
     checkpoint: str | os.PathLike[str] | None = None,
     desc: str = "runs",
+    chunk_size: int | None = None,
 ) -> list[RunOutcome]:
     """Run every spec and return the outcomes in order: the one place sweeps and studies run.
 
@@ -337,6 +338,10 @@ def run_specs(
         is lost or run twice.
     desc : str
         Label of the progress bar.
+    chunk_size : int, optional
+        Runs per job (one batch-kernel call, one process or Dask task); by default the
+        runs are split in about four chunks per worker, at most
+        :data:`hitchtrack.experiments.parallel.MAX_DEFAULT_CHUNK_SIZE` each.
 
     Returns
     -------
@@ -353,33 +358,15 @@ def run_specs(
         raise ValueError(f"engine must be one of {ENGINES}, got {engine!r}")
     if workers < 1:
         raise ValueError(f"workers must be >= 1, got {workers}")
-    options: dict[str, Any] = {}
-    if scheduler is not None:
-        if "scheduler" not in inspect.signature(run_tasks).parameters:
-            raise ValueError("running on a Dask scheduler needs the 'dist' extra "
-                             "(pip install 'hitchtrack[dist]') and a hitchtrack with Dask "
-                             "support; run without --scheduler to use local processes")
-        options["scheduler"] = scheduler
-    if checkpoint is not None:
-        _end_cut_line(checkpoint)
-    rows = run_tasks(functools.partial(_outcome_row, engine=engine), list(specs),
-                     key=RunSpec.key, workers=workers, progress=progress, desc=desc,
-                     checkpoint=checkpoint, **options)
+    from hitchtrack.experiments.parallel import default_workers
+
+    threads = max(1, default_workers() // workers) if scheduler is None else 1
+    rows = run_tasks(None, list(specs), key=RunSpec.key, workers=workers, progress=progress,
+                     desc=desc, checkpoint=checkpoint, scheduler=scheduler,
+                     chunk_size=chunk_size,
+                     chunk_function=functools.partial(_outcome_rows, engine=engine,
+                                                      threads=threads))
     return [RunOutcome.from_dict(row) for row in rows]
-
-
-def _end_cut_line(checkpoint: str | os.PathLike[str]) -> None:
-    """End a checkpoint whose last line was cut by an interruption with a newline.
-
-    Otherwise the next finished run would be appended to the cut line and lost with it.
-    """
-    file = os.fspath(checkpoint)
-    if not os.path.exists(file) or os.path.getsize(file) == 0:
-        return
-    with open(file, "rb+") as stream:
-        stream.seek(-1, os.SEEK_END)
-        if stream.read(1) != b"\n":
-            stream.write(b"\n")
 
 
 def default_checkpoint(*outputs: str | os.PathLike[str] | None) -> str | None:

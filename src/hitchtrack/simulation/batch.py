@@ -471,6 +471,7 @@ def simulate_batch(
     sideslip: Sequence[str],
     *,
     trace_every: int = 0,
+    threads: int | None = None,
 ) -> list[BatchRun]:
     """Run many closed loops at once; each exactly as :func:`hitchtrack.simulation.simulate`.
 
@@ -485,6 +486,8 @@ def simulate_batch(
     trace_every : int
         Keep a decimated trace (:data:`TRACE_CHANNELS`) every this many plant steps; 0 keeps
         none.
+    threads : int, optional
+        Threads the kernel runs on (numba's default, all CPUs, when omitted).
 
     Returns
     -------
@@ -510,6 +513,8 @@ def simulate_batch(
                              f"{[kind.__name__ for kind in BATCH_PARAMS]} and sideslip in "
                              f"{SIDESLIP_SOURCES}; got plant {scenario.plant!r}, "
                              f"{type(chosen).__name__}, {source!r}")
+    if threads is not None:
+        _numba.set_num_threads(max(1, min(int(threads), _numba.config.NUMBA_NUM_THREADS)))
     results: list[BatchRun | None] = [None] * len(scenarios)
     groups: dict[int, list[int]] = {}
     paths = {}

@@ -9,8 +9,9 @@ import numpy as np
 __all__ = ["STATUSES", "ControlTrace", "PlantTrace", "SimResult"]
 
 #: How a run ended: the implement reached the path end, its error exceeded the scenario's
-#: divergence threshold, or the time limit passed first.
-STATUSES = ("completed", "diverged", "timeout")
+#: divergence threshold, the time limit passed first, or the controller's law was undefined
+#: (hypothesis H5 violated at the rear axle's matched point).
+STATUSES = ("completed", "diverged", "timeout", "h5")
 
 
 @dataclass(frozen=True)

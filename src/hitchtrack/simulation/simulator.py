@@ -20,6 +20,7 @@ import numpy as np
 
 from hitchtrack._angles import wrap_angle
 from hitchtrack.controllers import Controller
+from hitchtrack.laws import H5Error
 from hitchtrack.observers import NoSideslip, SideslipEstimator
 from hitchtrack.simulation.integrators import rk4_step
 from hitchtrack.simulation.result import ControlTrace, PlantTrace, SimResult
@@ -85,7 +86,8 @@ def simulate(
     Returns
     -------
     SimResult
-        Traces and how the run ended (``"completed"``, ``"diverged"`` or ``"timeout"``).
+        Traces and how the run ended (``"completed"``, ``"diverged"``, ``"timeout"``, or
+        ``"h5"`` when the controller found hypothesis H5 violated and could not steer).
     """
     estimator = sideslip if sideslip is not None else NoSideslip()
     path = scenario.path
@@ -193,7 +195,11 @@ def simulate(
                 arc_length=raw.arc_length,
             )
             tick = wallclock.perf_counter()
-            command = controller.step(observation)
+            try:
+                command = controller.step(observation)
+            except H5Error:
+                status = "h5"
+                break
             elapsed = wallclock.perf_counter() - tick
             command_steering = command.steering
             info = command.info
