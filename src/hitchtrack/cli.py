@@ -20,13 +20,14 @@ def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``hitchtrack`` command."""
     from hitchtrack import __version__
     from hitchtrack.experiments.compare import MOUNT_NAMES
-    from hitchtrack.experiments.registry import CONTROLLERS, PARAMETER_SETS
-    from hitchtrack.experiments.studies import STUDIES
-    from hitchtrack.experiments.tuned import (
+    from hitchtrack.experiments.equal_tuning import (
         MAX_EXTENSIONS,
         TUNED_CONTROLLERS,
         TUNING_CONDITIONS,
     )
+    from hitchtrack.experiments.parameter_sets import PARAMETER_SETS
+    from hitchtrack.experiments.registry import CONTROLLERS
+    from hitchtrack.experiments.studies import STUDIES
     from hitchtrack.observers import SIDESLIP_SOURCES
     from hitchtrack.params import TERRAINS, TOOLS
 
@@ -237,7 +238,7 @@ def _simulate(options: argparse.Namespace) -> int:
     from dataclasses import replace
 
     from hitchtrack.experiments.compare import run_case
-    from hitchtrack.experiments.registry import parameter_set_params
+    from hitchtrack.experiments.parameter_sets import parameter_set_params
     from hitchtrack.io.paths import read_path_csv
     from hitchtrack.io.results import write_json_atomic
     from hitchtrack.observers import make_sideslip
@@ -279,8 +280,8 @@ def _simulate(options: argparse.Namespace) -> int:
 
 
 def _tune(options: argparse.Namespace) -> int:
+    from hitchtrack.experiments.equal_tuning import tune_controllers
     from hitchtrack.experiments.parallel import default_workers
-    from hitchtrack.experiments.tuned import tune_controllers
     from hitchtrack.io.results import format_tuning_table, write_json_atomic
 
     if options.workers is not None and options.workers < 1:

@@ -1,7 +1,9 @@
-"""Grid searches (hitchtrack.experiments.tuning) and the tuned presets (…tuned)."""
+"""Grid searches (hitchtrack.experiments.grid_search), the equal tuning of every method
+(…equal_tuning) and the tuned presets it ships (…parameter_sets)."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 
@@ -16,27 +18,22 @@ from hitchtrack.controllers import (
     StanleyParams,
 )
 from hitchtrack.controllers.mpc import MPCParams
-from hitchtrack.experiments.registry import (
-    CONTROLLERS,
-    make_controller,
-    paper_params,
-    parameter_set_params,
-)
-from hitchtrack.experiments.tuned import (
-    TUNED_CONTROLLERS,
-    TUNING_GRIDS,
-    load_tuned_presets,
-    params_from_json,
-    params_to_json,
-    tuned_params,
-)
-from hitchtrack.experiments.tuning import (
+from hitchtrack.experiments.equal_tuning import TUNED_CONTROLLERS, TUNING_GRIDS
+from hitchtrack.experiments.grid_search import (
     axis_value,
     expand_grid,
     extend_grid,
     grid_search,
     horizon_grid_search,
 )
+from hitchtrack.experiments.parameter_sets import (
+    load_tuned_presets,
+    parameter_set_params,
+    params_from_json,
+    params_to_json,
+    tuned_params,
+)
+from hitchtrack.experiments.registry import CONTROLLERS, make_controller, paper_params
 from hitchtrack.params import ImplementPoint, mount
 from hitchtrack.paths import Arc, Path, Straight
 from hitchtrack.simulation import Scenario, simulate
@@ -153,9 +150,9 @@ def test_grid_search_marks_a_winner_on_the_edge_of_its_grid():
 
 
 def test_grid_search_counts_failed_candidates_as_infinite(monkeypatch):
-    import hitchtrack.experiments.tuning as tuning
+    import hitchtrack.experiments.grid_search as grid_search_module
 
-    real = tuning._run
+    real = grid_search_module._run
 
     def fail_small_gains(task):
         outcome = real(task)
@@ -163,7 +160,7 @@ def test_grid_search_counts_failed_candidates_as_infinite(monkeypatch):
             outcome["completed"] = False
         return outcome
 
-    monkeypatch.setattr(tuning, "_run", fail_small_gains)
+    monkeypatch.setattr(grid_search_module, "_run", fail_small_gains)
     search = grid_search("backstepping", mount("FL"), {"heading_gain": (0.3, 1.0)}, paths=SHORT)
     assert math.isinf(search.rmse[0]) and math.isfinite(search.rmse[1])
     assert search.failures == 1
@@ -264,7 +261,7 @@ def test_shipped_presets_are_what_the_tuning_finds(mount_name, controller):
 
     Fails when the simulator or a law changed without ``hitchtrack tune --write-presets``.
     """
-    from hitchtrack.experiments.tuned import TUNING_CONDITIONS
+    from hitchtrack.experiments.equal_tuning import TUNING_CONDITIONS
     from hitchtrack.params import terrain
 
     entry = load_tuned_presets()["presets"][mount_name][controller]
@@ -282,7 +279,7 @@ def test_shipped_presets_are_what_the_tuning_finds(mount_name, controller):
 
 
 def test_tune_controllers_widens_edge_grids_and_skips_the_rear_mpc(tmp_path):
-    from hitchtrack.experiments.tuned import tune_controllers
+    from hitchtrack.experiments.equal_tuning import tune_controllers
     from hitchtrack.io.results import format_tuning_table
 
     grids = {"backstepping": {"heading_gain": (0.05, 0.1)}, "mpc": {"horizon_time": (1.0,)}}
@@ -315,7 +312,7 @@ def test_tune_controllers_widens_edge_grids_and_skips_the_rear_mpc(tmp_path):
 
 
 def test_tune_controllers_rejects_bad_arguments():
-    from hitchtrack.experiments.tuned import tune_controllers
+    from hitchtrack.experiments.equal_tuning import tune_controllers
 
     with pytest.raises(ValueError, match="no tuning grid"):
         tune_controllers(controllers=("backstepping",), grids={}, paths=SHORT)
@@ -328,7 +325,7 @@ def test_tune_controllers_rejects_bad_arguments():
 
 
 def test_plot_tuning_draws_one_panel_per_controller(tmp_path):
-    from hitchtrack.experiments.tuned import tune_controllers
+    from hitchtrack.experiments.equal_tuning import tune_controllers
     from hitchtrack.plots import plot_tuning
 
     run = tune_controllers(mounts=("FL",), controllers=("backstepping", "stanley"),
@@ -358,3 +355,17 @@ def test_tune_command_writes_table_presets_and_figure(tmp_path, capsys):
     assert (tmp_path / "tune.png").stat().st_size > 5_000
     assert (tmp_path / "tune_checkpoint.jsonl").read_text().count("\n") == 125
     assert tuned_params("backstepping", mount("FL"), file=target) is not None
+
+
+def test_every_registered_controller_has_its_parameter_sets():
+    from hitchtrack.experiments.parameter_sets import PARAMETERISED_CONTROLLERS, field_params
+
+    assert set(PARAMETERISED_CONTROLLERS) == set(CONTROLLERS)
+    for name in CONTROLLERS:
+        for implement in (mount("FL"), mount("RR")):
+            assert dataclasses.is_dataclass(paper_params(name, implement))
+            assert type(field_params(name, implement)) is type(paper_params(name, implement))
+    with pytest.raises(ValueError, match="unknown controller"):
+        parameter_set_params("nope", mount("FL"), "field")
+    with pytest.raises(ValueError, match="parameter_set must be"):
+        parameter_set_params("predictive", mount("FL"), "best")

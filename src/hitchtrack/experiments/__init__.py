@@ -10,14 +10,12 @@ from hitchtrack.experiments.metrics import (
     transition_labels,
     transition_maxima,
 )
-from hitchtrack.experiments.registry import (
-    CONTROLLER_LABELS,
-    CONTROLLERS,
+from hitchtrack.experiments.parameter_sets import (
     PARAMETER_SETS,
-    make_controller,
     paper_params,
     parameter_set_params,
 )
+from hitchtrack.experiments.registry import CONTROLLER_LABELS, CONTROLLERS, make_controller
 
 __all__ = [
     "CONTROLLERS",

@@ -2,7 +2,7 @@
 
 ``compare()`` is what ``hitchtrack compare`` runs: on the embedded validation path
 (:func:`hitchtrack.paths.validation_path`) at 1 m/s, on the paper's simulated wet soil, with the
-paper's parameters (:func:`hitchtrack.experiments.registry.paper_params`) and no sideslip
+paper's parameters (:func:`hitchtrack.experiments.parameter_sets.paper_params`) and no sideslip
 estimate, each controller drives each mount FL, FR, RL, RR once.
 """
 
@@ -141,8 +141,8 @@ def run_case(
     speed : float
         Forward speed [m/s].
     params : optional
-        Controller parameters; the paper's (:func:`~hitchtrack.experiments.registry.paper_params`)
-        when omitted.
+        Controller parameters; the paper's simulation set
+        (:func:`~hitchtrack.experiments.parameter_sets.paper_params`) when omitted.
     sideslip : SideslipEstimator, optional
         Sideslip source (none by default).
     scenario_options : dict, optional

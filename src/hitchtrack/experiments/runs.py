@@ -75,7 +75,7 @@ class RunSpec:
         Forward speed [m/s], > 0.
     params : dataclass or None
         The controller's parameters; ``None`` takes
-        :func:`~hitchtrack.experiments.registry.paper_params`.
+        :func:`~hitchtrack.experiments.parameter_sets.paper_params`.
     sideslip : {"none", "observer", "oracle"}
         Sideslip source of the controller.
     terrain : str

@@ -10,9 +10,9 @@ Like the paper's experiments ("damp grass after a light rainfall"), ``methods``,
 ``rear-mpc`` and ``ablation`` run on the slippery ``"damp-grass"`` terrain with the sideslip
 observer unless stated; ``field`` runs on ``"tilled-soil"`` with the weeder and the
 spring-tine cultivator in the soil. Parameters are the paper's experimental Tables
-(:func:`hitchtrack.experiments.registry.field_params`) unless ``parameter_set`` is
+(:func:`hitchtrack.experiments.parameter_sets.field_params`) unless ``parameter_set`` is
 ``"simulation"`` (the paper's simulation gains) or ``"tuned"`` (every method tuned by the same
-grid search, :mod:`hitchtrack.experiments.tuned`).
+grid search, :mod:`hitchtrack.experiments.equal_tuning`).
 """
 
 from __future__ import annotations
@@ -26,11 +26,8 @@ import numpy as np
 
 from hitchtrack.experiments.compare import Comparison, RunRecord, simulate_case
 from hitchtrack.experiments.parallel import run_tasks
-from hitchtrack.experiments.registry import (
-    CONTROLLER_LABELS,
-    PARAMETER_SETS,
-    parameter_set_params,
-)
+from hitchtrack.experiments.parameter_sets import PARAMETER_SETS, parameter_set_params
+from hitchtrack.experiments.registry import CONTROLLER_LABELS
 from hitchtrack.observers import make_sideslip
 from hitchtrack.params import ImplementPoint, mount, terrain, tool
 from hitchtrack.paths import Path, field_path, validation_path
@@ -336,7 +333,7 @@ def run_study(
     parameter_set : {"field", "simulation", "tuned"}
         The paper's experimental Tables (default), the paper's simulation gains with the
         grid-searched s_h, or every method tuned by one protocol
-        (:mod:`hitchtrack.experiments.tuned`).
+        (:mod:`hitchtrack.experiments.equal_tuning`).
     gnss_noise : tuple of (float, float), optional
         Position std [m] and heading std [rad] of the GNSS pose given to the controllers
         (:class:`~hitchtrack.simulation.PoseSensor`); perfect sensing by default.

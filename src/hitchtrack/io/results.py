@@ -10,10 +10,10 @@ from collections.abc import Sequence
 from typing import Any
 
 from hitchtrack.experiments.compare import Comparison, RunRecord
+from hitchtrack.experiments.equal_tuning import TuningRun
+from hitchtrack.experiments.grid_search import axis_value
 from hitchtrack.experiments.metrics import transition_labels
 from hitchtrack.experiments.studies import STUDIES, StudyResult
-from hitchtrack.experiments.tuned import TuningRun
-from hitchtrack.experiments.tuning import axis_value
 
 __all__ = [
     "format_comparison_table",
@@ -233,7 +233,7 @@ def format_tuning_table(run: TuningRun) -> str:
     Parameters
     ----------
     run : TuningRun
-        Result of :func:`hitchtrack.experiments.tuned.tune_controllers`.
+        Result of :func:`hitchtrack.experiments.equal_tuning.tune_controllers`.
 
     Returns
     -------

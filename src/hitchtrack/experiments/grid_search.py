@@ -24,7 +24,8 @@ import numpy as np
 
 from hitchtrack.controllers import PREDICTIVE_PRESETS, PredictiveParams
 from hitchtrack.experiments.parallel import run_tasks
-from hitchtrack.experiments.registry import CONTROLLERS, make_controller, paper_params
+from hitchtrack.experiments.parameter_sets import paper_params
+from hitchtrack.experiments.registry import CONTROLLERS, make_controller
 from hitchtrack.observers import SIDESLIP_SOURCES, make_sideslip
 from hitchtrack.params import ImplementPoint
 from hitchtrack.paths import Path
@@ -342,7 +343,7 @@ def grid_search(
         Parameter name → candidate values (see :func:`expand_grid`).
     base_params : dataclass, optional
         Values of the parameters not in ``grid``; the controller's simulation parameters
-        (:func:`~hitchtrack.experiments.registry.paper_params`) by default.
+        (:func:`~hitchtrack.experiments.parameter_sets.paper_params`) by default.
     paths : mapping of str to Path, optional
         Training paths; :func:`hitchtrack.paths.library.training_paths` by default.
     speed : float

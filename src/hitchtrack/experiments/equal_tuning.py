@@ -13,36 +13,42 @@ comparison tunes every method again, here, by one protocol:
 * the candidate with the lowest RMSE of the implement error pooled over all training samples
   wins (the paper's objective for s_h), per controller and mount;
 * when the winner sits on the first or last value of a numeric axis, that axis gets one more
-  value beyond it (:func:`hitchtrack.experiments.tuning.extend_grid`) and the search runs
+  value beyond it (:func:`hitchtrack.experiments.grid_search.extend_grid`) and the search runs
   again, at most :data:`MAX_EXTENSIONS` times, so that no method is held back by its grid.
 
 ``hitchtrack tune`` runs the protocol and writes the winners to a JSON file; the file shipped as
 ``hitchtrack/data/tuned_presets.json`` is the output of ``hitchtrack tune --write-presets``, and
-:func:`tuned_params` reads it. The MPC is tuned for the front mounts only: with a rear mount it
-diverges (the paper's finding, study ``rear-mpc``).
+:func:`~hitchtrack.experiments.parameter_sets.tuned_params` reads it (the presets document is
+loaded by :mod:`hitchtrack.experiments.parameter_sets`, below this module, so that the registry
+and the studies read the ``"tuned"`` set without importing the tuning protocol). The MPC is
+tuned for the front mounts only: with a rear mount it diverges (the paper's finding, study
+``rear-mpc``).
 """
 
 from __future__ import annotations
 
 import dataclasses
-import json
-import math
 import os
 import tempfile
-import types
-import typing
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from functools import lru_cache
-from importlib import resources
 from typing import Any
 
-from hitchtrack._validation import from_mapping
-from hitchtrack.experiments.registry import CONTROLLERS, paper_params
-from hitchtrack.experiments.tuning import GridSearch, extend_grid, grid_search
-from hitchtrack.params import ImplementPoint, mount, terrain
+from hitchtrack.experiments.grid_search import GridSearch, extend_grid, grid_search
+from hitchtrack.experiments.parameter_sets import (
+    PRESETS_RESOURCE,
+    load_tuned_presets,
+    params_from_json,
+    params_to_json,
+    tuned_params,
+)
+from hitchtrack.experiments.registry import CONTROLLERS
+from hitchtrack.params import mount, terrain
 from hitchtrack.paths.library import training_paths
 
+# PRESETS_RESOURCE, load_tuned_presets, params_from_json, params_to_json and tuned_params live
+# in hitchtrack.experiments.parameter_sets (the "tuned" parameter set reads the presets); they
+# are re-exported here beside the protocol that writes the presets document.
 __all__ = [
     "MAX_EXTENSIONS",
     "PRESETS_RESOURCE",
@@ -98,41 +104,8 @@ TUNED_CONTROLLERS = tuple(TUNING_GRIDS)
 TUNING_CONDITIONS: dict[str, Any] = {"terrain": "damp-grass", "sideslip": "observer",
                                      "speed": 1.0}
 
-#: The shipped presets, inside the package.
-PRESETS_RESOURCE = "data/tuned_presets.json"
-
 #: Controllers that are not tuned for rear mounts, and why.
 _FRONT_ONLY = {"mpc": "the MPC diverges with a rear mount (study rear-mpc)"}
-
-
-def params_to_json(params: Any) -> dict[str, Any]:
-    """A parameter dataclass as a JSON-ready dict (tuples become lists)."""
-    return {key: list(value) if isinstance(value, tuple) else value
-            for key, value in dataclasses.asdict(params).items()}
-
-
-def _is_tuple_type(annotation: Any) -> bool:
-    origins = {typing.get_origin(annotation)}
-    if typing.get_origin(annotation) in (typing.Union, types.UnionType):
-        origins = {typing.get_origin(member) for member in typing.get_args(annotation)}
-    return tuple in origins or annotation is tuple
-
-
-def params_from_json(controller: str, data: Mapping[str, Any]) -> Any:
-    """Rebuild the parameter dataclass of ``controller`` from :func:`params_to_json` output.
-
-    Raises
-    ------
-    ValueError
-        For an unknown controller or unknown keys (``from_mapping``), or values out of range.
-    """
-    if controller not in CONTROLLERS:
-        raise ValueError(f"unknown controller {controller!r}; choose one of {sorted(CONTROLLERS)}")
-    cls = type(paper_params(controller, mount("FL")))
-    hints = typing.get_type_hints(cls)
-    values = {key: tuple(value) if isinstance(value, list) and _is_tuple_type(hints.get(key))
-              else value for key, value in data.items()}
-    return from_mapping(cls, values)
 
 
 @dataclass(frozen=True)
@@ -199,7 +172,7 @@ def tune_controllers(
     progress: bool = False,
     checkpoint: str | os.PathLike[str] | None = None,
 ) -> TuningRun:
-    """Tune every controller for every mount by :func:`hitchtrack.experiments.tuning.grid_search`.
+    """Tune every controller for every mount by :func:`~.grid_search.grid_search`.
 
     Parameters
     ----------
@@ -276,62 +249,3 @@ def tune_controllers(
     return TuningRun(searches=tuple(searches), conditions=conditions, skipped=skipped,
                      max_extensions=max_extensions,
                      grids={name: dict(chosen_grids[name]) for name in controllers})
-
-
-@lru_cache(maxsize=8)
-def _read_presets(file: str | None) -> dict[str, Any]:
-    if file is None:
-        text = resources.files("hitchtrack").joinpath(PRESETS_RESOURCE).read_text("utf-8")
-    else:
-        with open(file, encoding="utf-8") as stream:
-            text = stream.read()
-    document = json.loads(text)
-    if not isinstance(document, dict) or not isinstance(document.get("presets"), dict):
-        raise ValueError(f"{file or PRESETS_RESOURCE}: not a hitchtrack tuned-presets file")
-    return document
-
-
-def load_tuned_presets(file: str | os.PathLike[str] | None = None) -> dict[str, Any]:
-    """The presets document written by ``hitchtrack tune`` (the shipped one by default).
-
-    Raises
-    ------
-    ValueError
-        When the file is not a presets document.
-    OSError
-        When it cannot be read.
-    """
-    return _read_presets(None if file is None else os.fspath(file))
-
-
-def tuned_params(name: str, implement: ImplementPoint,
-                 file: str | os.PathLike[str] | None = None) -> Any:
-    """The tuned parameters of controller ``name`` for the mount ``implement``.
-
-    Parameters
-    ----------
-    name : str
-        Registry name.
-    implement : ImplementPoint
-        A named mount (``FL``, ``FR``, ``RL``, ``RR``): presets are per mount.
-    file : path-like, optional
-        A presets file from ``hitchtrack tune --write-presets``; the shipped one by default.
-
-    Raises
-    ------
-    ValueError
-        When there is no tuned preset for this controller and mount.
-    """
-    document = load_tuned_presets(file)
-    presets = document["presets"]
-    label = implement.label()
-    entry = presets.get(label, {}).get(name)
-    if entry is None:
-        why = document.get("skipped", {}).get(f"{label}/{name}")
-        reason = f" ({why})" if why else ""
-        raise ValueError(f"no tuned parameters for controller {name!r} with mount {label}"
-                         f"{reason}; tuned mounts: {sorted(presets)}")
-    params = params_from_json(name, entry["params"])
-    if not math.isfinite(float(entry.get("rmse", math.nan))):
-        raise ValueError(f"the tuned preset of {name!r} for {label} has no finite score")
-    return params
