@@ -63,15 +63,16 @@ def build_parser() -> argparse.ArgumentParser:
                          "(default: observer)")
     compare.add_argument("--terrain", choices=sorted(TERRAINS),
                          help="with --study: terrain preset (default: the study's)")
-    compare.add_argument("--params", choices=PARAMETER_SETS, default="field",
-                         help="with --study: the paper's experimental Tables (field, default), "
-                         "the paper's simulation gains with the grid-searched s_h (simulation), "
-                         "or every method tuned by 'hitchtrack tune' (tuned)")
+    compare.add_argument("--params", choices=PARAMETER_SETS, default=None,
+                         help="controller parameters: the paper's simulation gains with the "
+                         "grid-searched s_h (simulation, the default without --study), its "
+                         "experimental Tables (field, the default with --study), or every "
+                         "method tuned by 'hitchtrack tune' (tuned)")
     compare.add_argument("--gnss-noise", nargs=2, type=float, metavar=("POS_STD", "HEAD_STD"),
-                         help="with --study: GNSS noise, position std [m] and heading std "
-                         "[rad] (RTK: 0.02 0.0035); perfect sensing by default")
+                         help="GNSS noise, position std [m] and heading std [rad] (RTK: 0.02 "
+                         "0.0035); perfect sensing by default")
     compare.add_argument("--seed", type=int, default=0,
-                         help="with --study: seed of the noise and the soil forces")
+                         help="seed of the noise (and, with --study, of the soil forces)")
     compare.add_argument("--workers", type=int, default=None,
                          help="worker processes for --study (default: all CPUs)")
 
@@ -175,7 +176,7 @@ def _study(options: argparse.Namespace) -> int:
 
     started = time.perf_counter()
     study = run_study(options.study, observer=options.observer, terrain_name=options.terrain,
-                      parameter_set=options.params, gnss_noise=options.gnss_noise,
+                      parameter_set=options.params or "field", gnss_noise=options.gnss_noise,
                       seed=options.seed,
                       workers=options.workers or default_workers(),
                       progress=not options.quiet and sys.stderr.isatty())
@@ -202,18 +203,29 @@ def _study(options: argparse.Namespace) -> int:
 def _compare(options: argparse.Namespace) -> int:
     if options.study:
         return _study(options)
-    for flag in ("observer", "terrain", "gnss_noise"):
+    for flag in ("observer", "terrain"):
         if getattr(options, flag):
-            raise ValueError(f"--{flag.replace('_', '-')} applies to --study runs only")
+            raise ValueError(f"--{flag} applies to --study runs only")
     from hitchtrack.experiments.compare import compare
     from hitchtrack.io.results import format_comparison_table, write_json_atomic
+    from hitchtrack.simulation import PoseSensor
 
+    parameter_set = options.params or "simulation"
+    sensing: dict[str, object] = {"seed": options.seed}
+    if options.gnss_noise:
+        sensing["sensor"] = PoseSensor(*options.gnss_noise)
     started = time.perf_counter()
-    comparison = compare(mounts=options.mounts, speed=options.speed,
+    comparison = compare(mounts=options.mounts, speed=options.speed, parameter_set=parameter_set,
+                         scenario_options=sensing,
                          progress=not options.quiet and sys.stderr.isatty())
     elapsed = time.perf_counter() - started
+    pose = "perfect pose"
+    if options.gnss_noise:
+        position_std, heading_std = options.gnss_noise
+        pose = f"GNSS noise {position_std:g} m / {heading_std:g} rad, seed {options.seed}"
     title = (f"hitchtrack compare: validation path ({comparison.path.length:.1f} m), "
-             f"{options.speed:g} m/s, wet soil (C = 7500 N/rad per axle), no sideslip observer")
+             f"{options.speed:g} m/s, wet soil (C = 7500 N/rad per axle), no sideslip observer, "
+             f"parameters: {parameter_set}, {pose}")
     table = format_comparison_table(comparison, title=title)
     print(table)
     os.makedirs(options.out, exist_ok=True)
@@ -228,7 +240,10 @@ def _compare(options: argparse.Namespace) -> int:
         plot_comparison(comparison, title=title).save(figure_file)
         written.append(figure_file)
     if options.json:
-        write_json_atomic(comparison.to_json(), options.json)
+        document = {"parameter_set": parameter_set,
+                    "gnss_noise": list(options.gnss_noise) if options.gnss_noise else None,
+                    "seed": options.seed, **comparison.to_json()}
+        write_json_atomic(document, options.json)
         written.append(options.json)
     print(f"\n{len(comparison.records)} runs in {elapsed:.1f} s; wrote " + ", ".join(written))
     return 0

@@ -2,7 +2,8 @@
 
 ``compare()`` is what ``hitchtrack compare`` runs: on the embedded validation path
 (:func:`hitchtrack.paths.validation_path`) at 1 m/s, on the paper's simulated wet soil, with the
-paper's parameters (:func:`hitchtrack.experiments.parameter_sets.paper_params`) and no sideslip
+paper's simulation parameters (:func:`hitchtrack.experiments.parameter_sets.paper_params`, or
+another of :data:`~hitchtrack.experiments.parameter_sets.PARAMETER_SETS`) and no sideslip
 estimate, each controller drives each mount FL, FR, RL, RR once.
 """
 
@@ -16,6 +17,7 @@ from typing import Any
 from tqdm.auto import tqdm
 
 from hitchtrack.experiments.metrics import ErrorSummary, summarize
+from hitchtrack.experiments.parameter_sets import PARAMETER_SETS, parameter_set_params
 from hitchtrack.experiments.registry import make_controller
 from hitchtrack.observers import NoSideslip, SideslipEstimator
 from hitchtrack.params import ImplementPoint, mount
@@ -199,6 +201,7 @@ def compare(
     mounts: Iterable[str | ImplementPoint] = MOUNT_NAMES,
     controllers: Sequence[str] = ("backstepping", "predictive"),
     speed: float = 1.0,
+    parameter_set: str = "simulation",
     progress: bool = False,
     scenario_options: dict[str, Any] | None = None,
 ) -> Comparison:
@@ -214,25 +217,40 @@ def compare(
         Registry names.
     speed : float
         Forward speed [m/s].
+    parameter_set : {"simulation", "field", "tuned"}
+        Where every controller's parameters come from
+        (:func:`~hitchtrack.experiments.parameter_sets.parameter_set_params`): the paper's
+        simulation gains (default), its experimental Tables, or the shipped tuned presets
+        (named mounts only).
     progress : bool
         Show a progress bar on stderr.
     scenario_options : dict, optional
-        Extra scenario fields applied to every run.
+        Extra scenario fields applied to every run (``terrain``, ``sensor``, ``seed``, …).
 
     Returns
     -------
     Comparison
         Records and traces, mount-major then controller order.
+
+    Raises
+    ------
+    ValueError
+        For an unknown parameter set, mount or controller, or a controller and mount without
+        a tuned preset.
     """
+    if parameter_set not in PARAMETER_SETS:
+        raise ValueError(f"parameter_set must be one of {PARAMETER_SETS}, got {parameter_set!r}")
     reference = path if path is not None else validation_path()
     implements = [item if isinstance(item, ImplementPoint) else mount(item) for item in mounts]
     cases = [(implement, name) for implement in implements for name in controllers]
+    # Look every parameter up before the first run, so that a missing preset fails at once.
+    chosen = [parameter_set_params(name, implement, parameter_set) for implement, name in cases]
     records: list[RunRecord] = []
     results: list[SimResult] = []
     bar = tqdm(cases, desc="compare", unit="run", disable=not progress, leave=False)
-    for implement, name in bar:
+    for (implement, name), params in zip(bar, chosen):
         bar.set_postfix_str(f"{name} {_mount_label(implement)}")
-        record, result = run_case(reference, name, implement, speed=speed,
+        record, result = run_case(reference, name, implement, speed=speed, params=params,
                                   scenario_options=scenario_options)
         records.append(record)
         results.append(result)
