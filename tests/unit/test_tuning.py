@@ -278,18 +278,18 @@ def test_shipped_presets_are_what_the_tuning_finds(mount_name, controller):
         assert scores[value] == min(scores.values()), (axis, scores)
 
 
-def test_tune_controllers_widens_edge_grids_and_skips_the_rear_mpc(tmp_path):
+def test_tune_controllers_widens_edge_grids(tmp_path):
     from hitchtrack.experiments.equal_tuning import tune_controllers
     from hitchtrack.io.results import format_tuning_table
 
-    grids = {"backstepping": {"heading_gain": (0.05, 0.1)}, "mpc": {"horizon_time": (1.0,)}}
-    run = tune_controllers(mounts=("FL", "RR"), controllers=("backstepping", "mpc"),
+    grids = {"backstepping": {"heading_gain": (0.05, 0.1)}}
+    run = tune_controllers(mounts=("FL", "RR"), controllers=("backstepping",),
                            grids=grids, paths=SHORT, max_extensions=2, terrain_name="wet-soil",
                            sideslip="none", checkpoint=tmp_path / "c.jsonl")
     labels = [(s.implement.label(), s.controller) for s in run.searches]
-    assert labels == [("FL", "backstepping"), ("FL", "mpc"), ("RR", "backstepping")]
-    assert "RR/mpc" in run.skipped
-    for search in run.searches[::2]:
+    assert labels == [("FL", "backstepping"), ("RR", "backstepping")]
+    assert run.skipped == {}
+    for search in run.searches:
         # 0.1 wins against 0.05, so the grid grew twice (0.2, 0.4), and no further.
         assert search.grid()["heading_gain"] == (0.05, 0.1, 0.2, 0.4)
     document = json.loads(json.dumps(run.to_json()))
@@ -300,8 +300,7 @@ def test_tune_controllers_widens_edge_grids_and_skips_the_rear_mpc(tmp_path):
     # The starting grids recorded are the ones searched, not the defaults.
     assert document["grids"]["backstepping"] == {"heading_gain": [0.05, 0.1]}
     assert entry["candidates"] == 4
-    table = format_tuning_table(run)
-    assert "not tuned: RR/mpc" in table and "heading_gain" in table
+    assert "heading_gain" in format_tuning_table(run)
     # The presets file it writes is read back by tuned_params.
     file = tmp_path / "presets.json"
     file.write_text(json.dumps(document))
@@ -309,6 +308,21 @@ def test_tune_controllers_widens_edge_grids_and_skips_the_rear_mpc(tmp_path):
     assert restored == run.searches[0].best
     with pytest.raises(ValueError, match="no tuned parameters"):
         tuned_params("predictive", mount("FL"), file=file)
+
+
+@pytest.mark.mpc
+def test_tune_controllers_tunes_the_mpc_in_front_and_skips_it_at_the_rear(tmp_path):
+    pytest.importorskip("casadi")
+    from hitchtrack.experiments.equal_tuning import tune_controllers
+    from hitchtrack.io.results import format_tuning_table
+
+    run = tune_controllers(mounts=("FL", "RR"), controllers=("mpc",),
+                           grids={"mpc": {"horizon_time": (1.0,)}}, paths=SHORT,
+                           max_extensions=0, terrain_name="wet-soil", sideslip="none")
+    assert [(s.implement.label(), s.controller) for s in run.searches] == [("FL", "mpc")]
+    assert "diverges with a rear mount" in run.skipped["RR/mpc"]
+    assert run.to_json()["skipped"] == run.skipped
+    assert "not tuned: RR/mpc" in format_tuning_table(run)
 
 
 def test_tune_controllers_rejects_bad_arguments():
