@@ -9,6 +9,8 @@ import pytest
 
 from hitchtrack.cli import main
 from hitchtrack.experiments.studies import STUDIES, run_study
+from hitchtrack.paths import validation_path
+from hitchtrack.simulation import Scenario
 
 pytestmark = [pytest.mark.slow, pytest.mark.mpc]
 
@@ -74,14 +76,29 @@ def test_field_predictive_beats_both_reactive_baselines_in_the_deviations(studie
     _assert_predictive_beats_reactive_in_deviations(_rows(studies["field"]))
 
 
-def test_rear_mpc_reports_what_happens(studies):
-    rows = [row for row in _rows(studies["rear-mpc"]) if row["controller"] == "mpc"]
-    assert {row["mount"] for row in rows} == {"FL", "RL", "RR"}
-    for row in rows:
-        assert row["status"] in ("completed", "diverged", "timeout")
-        assert math.isfinite(row["end_abscissa"])
-    predictive = [row for row in _rows(studies["rear-mpc"]) if row["controller"] == "predictive"]
-    assert all(row["status"] == "completed" for row in predictive)
+def test_rear_mpc_diverges_with_the_rear_mounts_and_the_predictive_law_does_not(studies):
+    # The paper: "when the implement is positioned at the rear, the method fails to converge".
+    # Measured (docs/studies.md): the MPC, with or without the actuator lag in its model,
+    # completes with FL and diverges with RL and RR early in the first arc C1 (|e| > 5 m, the
+    # divergence threshold) with no solver failure; the predictive law completes at the rear.
+    path = validation_path()
+    arc = next(segment for segment in path.segments if segment.name == "C1")
+    status = {(row["group"], row["mount"]): row["status"] for row in _rows(studies["rear-mpc"])}
+    assert status == {
+        ("MPC", "FL"): "completed", ("MPC", "RL"): "diverged", ("MPC", "RR"): "diverged",
+        ("MPC+actuator", "FL"): "completed", ("MPC+actuator", "RL"): "diverged",
+        ("MPC+actuator", "RR"): "diverged",
+        ("Predictive", "RL"): "completed", ("Predictive", "RR"): "completed",
+    }
+    for row in _rows(studies["rear-mpc"]):
+        if row["status"] == "diverged":
+            assert arc.start < row["end_abscissa"] < arc.end, row["column"]
+            assert row["max"] > Scenario.divergence_threshold, row["column"]
+        else:
+            assert row["end_abscissa"] == pytest.approx(path.length, abs=0.1), row["column"]
+            assert row["max"] < 1.0, row["column"]
+        if row["controller"] == "mpc":
+            assert row["solver_failures"] == 0, row["column"]
 
 
 def test_mounts_runs_the_predictive_law_on_the_four_mounts(studies):
