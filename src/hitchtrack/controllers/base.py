@@ -124,11 +124,8 @@ def observed_gamma(
     )
 
 
-def rear_axle_pose(path: Path, observation: Observation) -> tuple[float, float, float]:
-    """World pose (x [m], y [m], heading [rad]) of O rebuilt from its Frenet observation.
-
-    O sits at ``path.position(s, y)`` with heading ``path.heading_at(s) + ψ̃``, s being
-    ``observation.arc_length``.
+def matched_abscissa(observation: Observation) -> float:
+    """``observation.arc_length``: the abscissa s of O's matched point [m].
 
     Raises
     ------
@@ -140,6 +137,20 @@ def rear_axle_pose(path: Path, observation: Observation) -> tuple[float, float, 
             "this controller reads the path itself and needs Observation.arc_length, the "
             "abscissa of the rear-axle centre's matched point"
         )
-    s = observation.arc_length
+    return float(observation.arc_length)
+
+
+def rear_axle_pose(path: Path, observation: Observation) -> tuple[float, float, float]:
+    """World pose (x [m], y [m], heading [rad]) of O rebuilt from its Frenet observation.
+
+    O sits at ``path.position(s, y)`` with heading ``path.heading_at(s) + ψ̃``, s being
+    ``observation.arc_length``.
+
+    Raises
+    ------
+    ValueError
+        When the observation has no ``arc_length`` (path-aware controllers need it).
+    """
+    s = matched_abscissa(observation)
     point = path.position(s, observation.lateral_error)
     return float(point[0]), float(point[1]), float(path.heading_at(s)) + observation.heading_error

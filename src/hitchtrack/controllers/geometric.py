@@ -13,7 +13,12 @@ from dataclasses import dataclass
 
 from hitchtrack._angles import wrap_angle
 from hitchtrack._validation import require_range
-from hitchtrack.controllers.base import checked_params, clip_steering, rear_axle_pose
+from hitchtrack.controllers.base import (
+    checked_params,
+    clip_steering,
+    matched_abscissa,
+    rear_axle_pose,
+)
 from hitchtrack.laws import pure_pursuit_steering, stanley_steering
 from hitchtrack.params import ALPO, ImplementPoint, VehicleParams
 from hitchtrack.paths import Path
@@ -102,7 +107,7 @@ class PurePursuit(_ShiftedPathController):
         x, y, heading = rear_axle_pose(self.path, observation)
         lookahead = self.params.lookahead_distance + self.params.lookahead_time * abs(
             observation.speed)
-        start = float(observation.arc_length)  # type: ignore[arg-type]
+        start = matched_abscissa(observation)
 
         def distance(s: float) -> float:
             point = self.path.position(s, self.shift)
@@ -193,7 +198,7 @@ class Stanley(_ShiftedPathController):
         x, y, heading = rear_axle_pose(self.path, observation)
         wheelbase = self.vehicle.wheelbase
         front = (x + wheelbase * math.cos(heading), y + wheelbase * math.sin(heading))
-        matched = self.path.project(front, s_hint=float(observation.arc_length) + wheelbase,
+        matched = self.path.project(front, s_hint=matched_abscissa(observation) + wheelbase,
                                     window=3.0)
         heading_error = wrap_angle(heading - float(self.path.heading_at(matched.s)))
         cross_track = matched.d - self.shift

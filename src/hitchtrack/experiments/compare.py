@@ -190,7 +190,8 @@ def simulate_case(
         speed=speed,
         summary=summarize(result, path),
         status=result.status,
-        params=dataclasses.asdict(chosen) if dataclasses.is_dataclass(chosen) else {},
+        params=(dataclasses.asdict(chosen)
+                if dataclasses.is_dataclass(chosen) and not isinstance(chosen, type) else {}),
     )
     return record, result, built
 

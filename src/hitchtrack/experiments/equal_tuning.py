@@ -232,7 +232,7 @@ def tune_controllers(
                 if name in _FRONT_ONLY and not implement.is_front:
                     skipped[f"{implement.label()}/{name}"] = _FRONT_ONLY[name]
                     continue
-                grid = dict(chosen_grids[name])
+                grid: Mapping[str, Sequence[Any]] = dict(chosen_grids[name])
                 for extension in range(max_extensions + 1):
                     search = grid_search(
                         name, implement, grid, paths=training, speed=speed, sideslip=sideslip,
@@ -246,6 +246,7 @@ def tune_controllers(
                 searches.append(search)
     conditions = {"terrain": ground.name, "sideslip": sideslip, "speed": speed,
                   "paths": list(training)}
+    starting_grids = {name: {axis: tuple(values) for axis, values in chosen_grids[name].items()}
+                      for name in controllers}
     return TuningRun(searches=tuple(searches), conditions=conditions, skipped=skipped,
-                     max_extensions=max_extensions,
-                     grids={name: dict(chosen_grids[name]) for name in controllers})
+                     max_extensions=max_extensions, grids=starting_grids)

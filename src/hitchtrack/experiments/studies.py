@@ -127,7 +127,7 @@ def section_maxima(result: SimResult, path: Path, sections: dict[str, tuple[str,
     return maxima
 
 
-def _milliseconds(values: Sequence[float]) -> tuple[float, float]:
+def _milliseconds(values: Sequence[float] | np.ndarray) -> tuple[float, float]:
     if len(values) == 0:
         return float("nan"), float("nan")
     array = np.asarray(values, dtype=float) * 1e3

@@ -17,7 +17,7 @@ Errors name the file and the 1-based line number.
 from __future__ import annotations
 
 import os
-from collections.abc import Iterable
+from collections.abc import Iterable, Iterator
 from typing import IO
 
 import numpy as np
@@ -37,7 +37,7 @@ def _source_name(file: str | os.PathLike[str] | IO[str]) -> str:
     return str(getattr(file, "name", "<stream>"))
 
 
-def _content_lines(lines: Iterable[str]) -> Iterable[tuple[int, str]]:
+def _content_lines(lines: Iterable[str]) -> Iterator[tuple[int, str]]:
     for number, raw in enumerate(lines, start=1):
         text = raw.strip()
         if text and not text.startswith("#"):

@@ -16,10 +16,16 @@ class Plant(Protocol):
     steering angle [rad]. Integration lives in :mod:`hitchtrack.simulation`.
     """
 
-    #: Constant forward speed [m/s].
-    speed: float
-    #: Names of the state entries, in order.
-    state_labels: tuple[str, ...]
+    # Read-only members, so that the frozen dataclass models satisfy the protocol.
+    @property
+    def speed(self) -> float:
+        """Constant forward speed [m/s]."""
+        ...
+
+    @property
+    def state_labels(self) -> tuple[str, ...]:
+        """Names of the state entries, in order."""
+        ...
 
     def derivative(self, t: float, x: list[float], u: float) -> list[float]:
         """Return dx/dt."""

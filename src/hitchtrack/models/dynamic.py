@@ -99,6 +99,11 @@ class DynamicBicycle:
     state_labels: tuple[str, ...] = field(
         default=("x", "y", "heading", "lateral_speed", "yaw_rate", "steering"), init=False
     )
+    # Derived in __post_init__: the tool point relative to the centre of gravity, body frame
+    # [m], and the slope's side force [N].
+    _tool_arm: tuple[float, float] = field(default=(0.0, 0.0), init=False, repr=False,
+                                           compare=False)
+    _slope_force: float = field(default=0.0, init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         owner = type(self).__name__

@@ -16,10 +16,13 @@ import math
 from bisect import bisect_right
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike
+
+if TYPE_CHECKING:
+    from scipy.spatial import cKDTree
 
 from hitchtrack.paths.segments import (
     MAX_PIECE_PHASE,
@@ -487,9 +490,9 @@ class Path:
             offset = float(d)  # type: ignore[arg-type]
             return np.array((x - offset * math.sin(th), y + offset * math.cos(th)))
         s_arr, d_arr = np.broadcast_arrays(np.asarray(s, dtype=float), np.asarray(d, dtype=float))
-        x, y, th, _ = self._eval_many(s_arr.ravel())
-        offset = d_arr.ravel()
-        out = np.stack((x - offset * np.sin(th), y + offset * np.cos(th)), axis=-1)
+        xs, ys, headings, _ = self._eval_many(s_arr.ravel())
+        offsets = d_arr.ravel()
+        out = np.stack((xs - offsets * np.sin(headings), ys + offsets * np.cos(headings)), axis=-1)
         return out.reshape((*s_arr.shape, 2))
 
     def heading_at(self, s: ArrayLike) -> float | np.ndarray:
@@ -575,7 +578,7 @@ class Path:
         self._table_y = np.ascontiguousarray(y)
         self._table_count = count
         self._table_step = self._length / (count - 1)
-        self._kdtree = None
+        self._kdtree: cKDTree | None = None  # built on the first global search
 
     def _newton(
         self, x: float, y: float, s: float, low: float, high: float
@@ -610,7 +613,7 @@ class Path:
         return s, d, dist2
 
     def project(
-        self, xy: ArrayLike, s_hint: float | None = None, window: float = 5.0
+        self, xy: Sequence[float] | np.ndarray, s_hint: float | None = None, window: float = 5.0
     ) -> FrenetPoint:
         """Frenet coordinates (s, d) of the closest point of the (extended) path to ``xy``.
 
@@ -649,8 +652,8 @@ class Path:
         within the window; all evaluations are exact. About 6–9 µs per call with a hint
         (``benchmarks/bench_paths.py``); a global search scans the whole table.
         """
-        x = float(xy[0])  # type: ignore[index]
-        y = float(xy[1])  # type: ignore[index]
+        x = float(xy[0])
+        y = float(xy[1])
         if s_hint is None:
             low, high = -math.inf, math.inf
             first, stop = 0, self._table_count
