@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import math
 import os
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from typing import IO, Any
 
@@ -51,7 +51,7 @@ def _source_name(file: str | os.PathLike[str] | IO[str]) -> str:
     return str(getattr(file, "name", "<stream>"))
 
 
-def _content_lines(lines: Iterable[str]) -> Iterable[tuple[int, str]]:
+def _content_lines(lines: Iterable[str]) -> Iterator[tuple[int, str]]:
     for number, raw in enumerate(lines, start=1):
         text = raw.strip()
         if text and not text.startswith("#"):

@@ -489,9 +489,9 @@ class Path:
             offset = float(d)  # type: ignore[arg-type]
             return np.array((x - offset * math.sin(th), y + offset * math.cos(th)))
         s_arr, d_arr = np.broadcast_arrays(np.asarray(s, dtype=float), np.asarray(d, dtype=float))
-        x, y, th, _ = self._eval_many(s_arr.ravel())
-        offset = d_arr.ravel()
-        out = np.stack((x - offset * np.sin(th), y + offset * np.cos(th)), axis=-1)
+        xs, ys, headings, _ = self._eval_many(s_arr.ravel())
+        offsets = d_arr.ravel()
+        out = np.stack((xs - offsets * np.sin(headings), ys + offsets * np.cos(headings)), axis=-1)
         return out.reshape((*s_arr.shape, 2))
 
     def heading_at(self, s: ArrayLike) -> float | np.ndarray:
@@ -593,7 +593,7 @@ class Path:
         return self._geometry
 
     def project(
-        self, xy: ArrayLike, s_hint: float | None = None, window: float = 5.0
+        self, xy: Sequence[float] | np.ndarray, s_hint: float | None = None, window: float = 5.0
     ) -> FrenetPoint:
         """Frenet coordinates (s, d) of the closest point of the (extended) path to ``xy``.
 
@@ -632,8 +632,8 @@ class Path:
         within the window; all evaluations are exact. About 6–9 µs per call with a hint
         (``benchmarks/bench_paths.py``); a global search scans the whole table.
         """
-        x = float(xy[0])  # type: ignore[index]
-        y = float(xy[1])  # type: ignore[index]
+        x = float(xy[0])
+        y = float(xy[1])
         hint = None
         if s_hint is not None:
             if not window > 0.0:
