@@ -18,7 +18,7 @@ def wrap_angle(angle: float) -> float:
 try:  # numba has no math.remainder: compiled code wraps by the nearest whole turn instead
     from numba.extending import overload as _overload
 except ImportError:  # pragma: no cover - exercised only without numba
-    _overload = None
+    _overload = None  # type: ignore[assignment]
 
 if _overload is not None:
 

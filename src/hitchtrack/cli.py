@@ -11,6 +11,7 @@ import re
 import sys
 import time
 from collections.abc import Sequence
+from typing import Any
 
 __all__ = ["build_parser", "main"]
 
@@ -488,7 +489,8 @@ def _sweep(options: argparse.Namespace) -> int:
         controller=options.controller, paths=resolve_path_items(options.paths),
         implements=implements, speeds=parse_range(options.speeds),
         horizons=parse_range(options.horizons) if options.horizons else None,
-        seeds=parse_range(options.seeds, integer=True), terrain=options.terrain,
+        seeds=tuple(int(seed) for seed in parse_range(options.seeds, integer=True)),
+        terrain=options.terrain,
         observer=options.observer, tool=options.tool,
         gnss_noise=tuple(options.gnss_noise) if options.gnss_noise else None)
     checkpoint = options.checkpoint or default_checkpoint(options.json, options.csv)
@@ -611,6 +613,7 @@ def _simulation_study(options: argparse.Namespace) -> int:
     common = {"horizons": horizons, "wide_horizons": wide, "conditions": conditions, **run}
     baselines = () if options.no_baselines else studies.BASELINES
     started = time.perf_counter()
+    result: Any
     if name == "horizon":
         result = studies.search_horizons(options.mounts, speeds, paths=training, reuse=reuse,
                                          **common)
@@ -644,7 +647,7 @@ def _simulation_study(options: argparse.Namespace) -> int:
     if not options.no_figure:
         from hitchtrack.plots import sweeps as figures
 
-        plot = {"horizon": figures.plot_horizon_study, "speed": figures.plot_speed_study,
+        plot: Any = {"horizon": figures.plot_horizon_study, "speed": figures.plot_speed_study,
                 "offsets": figures.plot_offsets_study}[name]
         plot(result).save(stem + ".png")
         written.append(stem + ".png")

@@ -56,10 +56,12 @@ def test_a_scheduler_address_gives_the_outcomes_of_this_process(cluster, expecte
     assert [_as_text(outcome) for outcome in outcomes] == expected
 
 
-def test_a_client_and_a_chunk_function_give_the_same_outcomes(client, expected):
+def test_a_client_and_a_chunk_function_give_the_same_outcomes(client):
+    # simulate_many runs these closed-form controllers on the batch engine.
+    here = [_as_text(outcome) for outcome in simulate_many(SPECS)]
     outcomes = run_tasks(None, SPECS, key=RunSpec.key, chunk_function=simulate_many,
                          chunk_size=3, scheduler=client)
-    assert [_as_text(outcome) for outcome in outcomes] == expected
+    assert [_as_text(outcome) for outcome in outcomes] == here
     assert client.status == "running"  # a client given by the caller stays open
 
 

@@ -137,54 +137,18 @@ def implement_grid(forward: Iterable[float], left: Iterable[float]) -> tuple[Imp
 def resolve_path_items(items: Sequence[str]) -> dict[str, Path]:
     """Reference paths from set names (:data:`PATH_SETS`) and CSV files, by name.
 
-    Uses :func:`hitchtrack.io.paths.resolve_paths` when it is available; otherwise resolves
-    ``training``, ``validation``, ``field``, ``evaluation`` (when
-    :func:`hitchtrack.paths.evaluation_paths` exists) and CSV files (named by their stem) here.
+    See :func:`hitchtrack.io.paths.resolve_paths`.
 
     Raises
     ------
     ValueError
         For an unknown set name, an empty list or two paths with the same name.
     """
+    from hitchtrack.io.paths import resolve_paths
+
     if not items:
         raise ValueError("give at least one path set or CSV file")
-    try:
-        from hitchtrack.io.paths import resolve_paths  # type: ignore[attr-defined]
-    except ImportError:
-        resolve_paths = None
-    if resolve_paths is not None:
-        return dict(resolve_paths(list(items)))
-    paths: dict[str, Path] = {}
-    for item in items:
-        for name, path in _resolve_one(item).items():
-            if name in paths:
-                raise ValueError(f"two paths are named {name!r}; rename one of the CSV files")
-            paths[name] = path
-    return paths
-
-
-def _resolve_one(item: str) -> dict[str, Path]:
-    from hitchtrack.paths import library
-
-    if item.lower().endswith(".csv"):
-        from hitchtrack.io.paths import read_path_csv
-
-        return {os.path.splitext(os.path.basename(item))[0]: read_path_csv(item)}
-    if item == "training":
-        return library.training_paths()
-    if item == "validation":
-        return {"validation": library.validation_path()}
-    if item == "field":
-        return {"field": library.field_path()}
-    if item == "evaluation":
-        try:
-            from hitchtrack.paths import evaluation_paths  # type: ignore[attr-defined]
-        except ImportError:
-            raise ValueError("the evaluation path set is not available in this version of "
-                             "hitchtrack; use training, validation, field or a CSV file"
-                             ) from None
-        return dict(evaluation_paths())
-    raise ValueError(f"unknown path set {item!r}; choose one of {PATH_SETS} or a .csv file")
+    return dict(resolve_paths(list(items)))
 
 
 # --------------------------------------------------------------------------- grid

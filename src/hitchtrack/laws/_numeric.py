@@ -25,7 +25,7 @@ import numpy as np
 try:  # numba is a dependency of the batch engine, never of the laws themselves
     from numba.extending import register_jitable as _register_jitable
 except ImportError:  # pragma: no cover - exercised only without numba
-    _register_jitable = None
+    _register_jitable = None  # type: ignore[assignment]
 
 __all__ = [
     "DENOMINATOR_FLOOR",

@@ -85,15 +85,61 @@ def evaluate_path(pieces: Any, poses: Any, length: float, nodes: Any, weights: A
 
 
 @kernel
+def evaluate_frame(pieces: Any, poses: Any, length: float, nodes: Any, weights: Any,
+                   s: float) -> tuple[float, float, float, float, float]:
+    """Position [m], cos and sin of the heading, and curvature [1/m] at abscissa ``s`` [m].
+
+    On straights and arcs the heading's cosine and sine come from the chord's angle by the
+    angle-addition formulas (one transcendental call fewer than :func:`evaluate_path`
+    followed by cos and sin; equal to round-off).
+    """
+    if s < 0.0:
+        return (poses[0, 0] + s * poses[0, 3], poses[0, 1] + s * poses[0, 4], poses[0, 3],
+                poses[0, 4], 0.0)
+    if s > length:
+        u = s - length
+        return (poses[1, 0] + u * poses[1, 3], poses[1, 1] + u * poses[1, 4], poses[1, 3],
+                poses[1, 4], 0.0)
+    low = 0
+    high = pieces.shape[1]
+    while low < high:
+        middle = (low + high) // 2
+        if s < pieces[_START, middle]:
+            high = middle
+        else:
+            low = middle + 1
+    index = max(low - 1, 0)
+    u = s - pieces[_START, index]
+    c0 = pieces[_C0, index]
+    if pieces[_A, index] != 0.0:
+        order = int(pieces[_ORDER, index])
+        px, py, th, c = advance_kernel(pieces[_X0, index], pieces[_Y0, index],
+                                       pieces[_TH0, index], c0, pieces[_A, index], u,
+                                       nodes[order], weights[order], order)
+        return px, py, math.cos(th), math.sin(th), c
+    half = 0.5 * c0 * u
+    sin_half = math.sin(half)
+    if -1e-4 < half < 1e-4:
+        chord = u * (1.0 - half * half / 6.0)
+    else:
+        chord = u * sin_half / half
+    mid = pieces[_TH0, index] + half
+    cos_mid = math.cos(mid)
+    sin_mid = math.sin(mid)
+    cos_half = math.cos(half)  # an arc is one piece: |half| may exceed π/2
+    return (pieces[_X0, index] + chord * cos_mid, pieces[_Y0, index] + chord * sin_mid,
+            cos_mid * cos_half - sin_mid * sin_half, sin_mid * cos_half + cos_mid * sin_half,
+            c0)
+
+
+@kernel
 def _newton(pieces: Any, poses: Any, length: float, nodes: Any, weights: Any, x: float,
             y: float, s: float, low: float, high: float) -> tuple[float, float, float]:
     """Root of f(s) = (xy − p(s))·τ(s) in [low, high] from ``s``: returns (s, d, dist²)."""
     d = 0.0
     dist2 = math.inf
     for _ in range(NEWTON_MAX_ITER):
-        px, py, th, c = evaluate_path(pieces, poses, length, nodes, weights, s)
-        cos_th = math.cos(th)
-        sin_th = math.sin(th)
+        px, py, cos_th, sin_th, c = evaluate_frame(pieces, poses, length, nodes, weights, s)
         dx = x - px
         dy = y - py
         f = dx * cos_th + dy * sin_th

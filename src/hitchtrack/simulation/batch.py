@@ -29,6 +29,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -48,7 +49,12 @@ from hitchtrack.laws.commands import (
     lateral_servoing_command,
     predictive_command,
 )
-from hitchtrack.models.dynamic import GRAVITY, dynamic_bicycle_derivative, external_forces_kernel
+from hitchtrack.models.dynamic import (
+    GRAVITY,
+    DynamicBicycle,
+    dynamic_bicycle_derivative,
+    external_forces_kernel,
+)
 from hitchtrack.observers import SIDESLIP_SOURCES
 from hitchtrack.observers.linear_tangent import (
     OBSERVER_PRESETS,
@@ -189,6 +195,7 @@ def _row(scenario: Scenario, params: object, sideslip: str, trace_every: int) ->
     actuator = scenario.actuator
     tool = scenario.tool
     plant = scenario.build_plant()
+    assert isinstance(plant, DynamicBicycle)  # batch_supports() checked the dynamic plant
     row = np.zeros(len(_COLUMNS))
     i_s, i_y = implement.forward, implement.left
     heading0 = float(path.heading_at(scenario.start)) + scenario.start_heading_error
@@ -252,6 +259,12 @@ def _row(scenario: Scenario, params: object, sideslip: str, trace_every: int) ->
     for name, value in values.items():
         row[_C[name]] = float(value)
     return row
+
+
+def _draft_profile(scenario: Scenario) -> tuple[float, ...]:
+    plant = scenario.build_plant()
+    assert isinstance(plant, DynamicBicycle)
+    return plant.draft_profile
 
 
 def _capacity(scenario: Scenario) -> int:
@@ -453,8 +466,8 @@ def _run_all(params, constants, noise, profiles, pieces, poses, table, length, t
 try:
     import numba as _numba
 except ImportError:  # pragma: no cover - the batch engine needs numba
-    _numba = None
-    _prange = range
+    _numba = None  # type: ignore[assignment]
+    _prange: Any = range
     _kernel = None
 else:
     from numba.extending import register_jitable as _jitable
@@ -514,7 +527,7 @@ def simulate_batch(
                              f"{SIDESLIP_SOURCES}; got plant {scenario.plant!r}, "
                              f"{type(chosen).__name__}, {source!r}")
     if threads is not None:
-        _numba.set_num_threads(max(1, min(int(threads), _numba.config.NUMBA_NUM_THREADS)))
+        _numba.set_num_threads(max(1, min(int(threads), _numba.config.NUMBA_NUM_THREADS)))  # type: ignore[attr-defined]
     results: list[BatchRun | None] = [None] * len(scenarios)
     groups: dict[int, list[int]] = {}
     paths = {}
@@ -536,7 +549,7 @@ def simulate_batch(
             if noisy[j]:
                 noise[j, :3 * ticks[j]] = np.random.default_rng(
                     scenarios[i].seed).standard_normal(3 * ticks[j])
-        profile_list = [scenarios[i].build_plant().draft_profile for i in members]
+        profile_list = [_draft_profile(scenarios[i]) for i in members]
         profiles = np.zeros((len(members), max(1, max(len(item) for item in profile_list))))
         for j, item in enumerate(profile_list):
             profiles[j, :len(item)] = item
