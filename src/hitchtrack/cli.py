@@ -545,6 +545,12 @@ def _add_simulation_study_arguments(compare: argparse.ArgumentParser) -> None:
                        help="I_s and I_y grid of offsets [m] (default: -3:3:0.25)")
     group.add_argument("--horizon", type=float, metavar="S_H",
                        help="offsets: one fixed s_h [m] instead of the per-point search")
+    group.add_argument("--coarse-step", type=float, metavar="STEP", default=None,
+                       help="offsets: coarse step of the per-point coarse-to-fine s_h search "
+                       "[m] (default 0.1)")
+    group.add_argument("--full-horizon-search", action="store_true",
+                       help="offsets: score every s_h of the grid at every point (the paper's "
+                       "protocol, about 5x the runs of the default coarse-to-fine search)")
     group.add_argument("--horizons-from", metavar="FILE",
                        help="reuse the s_h searches of a finished horizon study (its --json "
                        "or cache file; default: the cache in --out when it matches)")
@@ -636,7 +642,9 @@ def _simulation_study(options: argparse.Namespace) -> int:
             result = studies.run_offsets_study(
                 forward=offsets, left=offsets, speed=options.speed, paths=evaluation,
                 training_paths=training, horizon=options.horizon, horizon_study=reuse,
-                baselines=baselines, on_horizons=keep, **common)
+                baselines=baselines, on_horizons=keep,
+                coarse_step=(None if options.full_horizon_search else
+                             options.coarse_step or studies.OFFSETS_COARSE_STEP), **common)
             table = format_offsets_table(result)
         runs = len(result.specs) + (len(result.horizons.runs) if result.horizons else 0)
     elapsed = time.perf_counter() - started

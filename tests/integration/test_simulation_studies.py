@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 
 import pytest
 
@@ -110,3 +111,26 @@ def test_offsets_marks_h5(tmp_path):
     assert [r["status"] for r in rows if r["implement_forward"] == 3.0] == ["h5", "h5"]
     assert "H5" in format_offsets_table(study)
     plot_offsets_study(study).save(str(tmp_path / "offsets.png"))
+
+
+def test_coarse_to_fine_search_scores_fewer_horizons_and_finds_the_grid_optimum():
+    from hitchtrack.experiments.simulation_studies import search_horizons
+    from hitchtrack.experiments.sweep import parse_range
+    from hitchtrack.params import ImplementPoint
+    from hitchtrack.paths.library import training_paths
+
+    paths = dict(list(training_paths().items())[:2])
+    grid = parse_range("1:3:0.1")
+    point = [ImplementPoint(0.0, 0.0)]
+    full = search_horizons(point, (1.0,), paths=paths, horizons=grid, wide_horizons=())
+    fast = search_horizons(point, (1.0,), paths=paths, horizons=grid, wide_horizons=(),
+                           coarse_step=0.5)
+    scored = [h for h, rmse in zip(grid, fast.searches[0].rmse) if not math.isnan(rmse)]
+    coarse = {1.0, 1.5, 2.0, 2.5, 3.0}
+    best = fast.searches[0].optimal_horizon
+    score = dict(zip(grid, fast.searches[0].rmse))
+    centre = min(coarse, key=lambda h: score[h])
+    assert coarse <= set(scored) and len(scored) < len(grid)
+    assert all(h in coarse or abs(h - centre) <= 0.5 + 1e-9 for h in scored)
+    assert best == full.searches[0].optimal_horizon
+    assert fast.searches[0].optimal_rmse == full.searches[0].optimal_rmse

@@ -48,6 +48,7 @@ __all__ = [
     "BASELINES",
     "MOUNT_NAMES",
     "NEAR_OPTIMAL",
+    "OFFSETS_COARSE_STEP",
     "PAPER_HORIZONS",
     "PAPER_OFFSETS",
     "PAPER_SPEEDS",
@@ -88,6 +89,8 @@ PAPER_HORIZONS = parse_range("0.5:3:0.01")
 #: The wider, coarser s_h interval searched in addition when the optimum is on an edge of
 #: the paper's interval (reported beside the protocol's optimum, never replacing it).
 WIDE_HORIZONS = parse_range("0.1:6:0.1")
+#: Coarse step of the offsets study's per-point s_h search [m] (``docs/choices.md``).
+OFFSETS_COARSE_STEP = 0.1
 #: The paper's implement offsets on each axis: −3 to 3 m every 0.25 m.
 PAPER_OFFSETS = parse_range("-3:3:0.25")
 #: Methods run beside the predictive law in ``speed`` and ``offsets``.
@@ -273,6 +276,7 @@ class HorizonSearch:
     @staticmethod
     def _best(horizons: Sequence[float], rmse: Sequence[float]) -> int | None:
         values = np.asarray(rmse, dtype=float)
+        values = np.where(np.isnan(values), np.inf, values)  # not scored (coarse-to-fine)
         if values.size == 0 or not np.any(np.isfinite(values)):
             return None
         return int(np.argmin(values))
@@ -512,6 +516,50 @@ def _default_evaluation_paths() -> dict[str, Path]:
     return dict(evaluation_paths())
 
 
+def _coarse_to_fine(grid: tuple[float, ...], coarse_step: float,
+                    points: Sequence[tuple[ImplementPoint, float]], paths: Mapping[str, Path],
+                    conditions: SimulationConditions, execution: _Execution, study: str,
+                    rows: list[dict[str, Any]]) -> list[tuple[float, ...]]:
+    """Pooled RMSE on ``grid`` for every point, by a coarse-to-fine search.
+
+    A coarse subset is scored, then the coarse optimum's neighbourhood; NaN where not
+    scored (see :func:`search_horizons`).
+    """
+    if not (math.isfinite(coarse_step) and coarse_step > 0.0):
+        raise ValueError(f"coarse_step must be a length > 0 m, got {coarse_step!r}")
+    values = np.asarray(grid, dtype=float)
+    coarse = [index for index, value in enumerate(values)
+              if abs(((value - values[0]) / coarse_step) - round((value - values[0])
+                                                                / coarse_step)) < 1e-6]
+    scores = [np.full(values.size, math.nan) for _ in points]
+
+    def score(wanted: list[list[int]], desc: str) -> None:
+        flat = [conditions.spec(name, path, "predictive", implement, speed, float(values[i]))
+                for (implement, speed), indices in zip(points, wanted) for i in indices
+                for name, path in paths.items()]
+        outcomes = execution.run(flat, desc)
+        rows.extend(_study_row(study, spec, outcome) for spec, outcome in zip(flat, outcomes))
+        position = 0
+        for point_scores, indices in zip(scores, wanted):
+            for i in indices:
+                point_scores[i] = pooled_rmse(outcomes[position:position + len(paths)])
+                position += len(paths)
+
+    score([coarse] * len(points), f"{study}: coarse s_h grid")
+    fine = []
+    for point_scores in scores:
+        finite = np.where(np.isnan(point_scores), math.inf, point_scores)
+        if not np.any(np.isfinite(finite)):
+            fine.append([])
+            continue
+        centre = values[int(np.argmin(finite))]
+        fine.append([index for index, value in enumerate(values)
+                     if abs(value - centre) <= coarse_step + 1e-9
+                     and np.isnan(point_scores[index])])
+    score(fine, f"{study}: fine s_h grid")
+    return [tuple(float(v) for v in point_scores) for point_scores in scores]
+
+
 def search_horizons(
     implements: Sequence[str | ImplementPoint],
     speeds: Sequence[float],
@@ -522,6 +570,7 @@ def search_horizons(
     conditions: SimulationConditions | None = None,
     reuse: HorizonStudy | None = None,
     study: str = "horizon",
+    coarse_step: float | None = None,
     engine: str = "auto",
     workers: int = 1,
     scheduler: str | None = None,
@@ -550,6 +599,13 @@ def search_horizons(
         they are, the others run.
     study : str
         ``"study"`` field of the run rows.
+    coarse_step : float, optional
+        Coarse-to-fine search [m]: first every ``coarse_step`` of ``horizons`` (their first
+        value included), then every value of ``horizons`` within ± ``coarse_step`` of the
+        coarse optimum. The search then scores fewer horizons (about 47 instead of 251 for
+        the paper's grid with 0.1 m) and finds the grid's optimum whenever the RMSE curve has
+        a single minimum at the coarse spacing; the RMSE of the values not searched is NaN.
+        ``None`` (default) scores every value, the paper's protocol.
     engine, workers, scheduler, progress, checkpoint
         See :func:`hitchtrack.experiments.sweep.run_specs`.
 
@@ -606,8 +662,14 @@ def search_horizons(
 
     rows: list[dict[str, Any]] = []
     todo_now = todo
-    for (implement, speed), rmse in zip(todo, evaluate(grid, f"{study}: s_h grid")):
-        known[_point_key(implement, speed)] = HorizonSearch(implement, speed, grid, tuple(rmse))
+    if coarse_step is None:
+        for (implement, speed), rmse in zip(todo, evaluate(grid, f"{study}: s_h grid")):
+            known[_point_key(implement, speed)] = HorizonSearch(implement, speed, grid,
+                                                                tuple(rmse))
+    elif todo:
+        for point, rmse in zip(todo, _coarse_to_fine(grid, float(coarse_step), todo, paths,
+                                                     conditions, execution, study, rows)):
+            known[_point_key(*point)] = HorizonSearch(point[0], point[1], grid, rmse)
     extra = tuple(h for h in (float(v) for v in wide_horizons) if h not in grid)
     edge = [point for point in todo if known[_point_key(*point)].at_edge is not None]
     if extra and edge:
@@ -903,6 +965,7 @@ def run_offsets_study(
     horizon_study: HorizonStudy | None = None,
     baselines: Sequence[str] = BASELINES,
     conditions: SimulationConditions | None = None,
+    coarse_step: float | None = OFFSETS_COARSE_STEP,
     engine: str = "auto",
     workers: int = 1,
     scheduler: str | None = None,
@@ -935,6 +998,11 @@ def run_offsets_study(
         Controllers run through the same grid.
     conditions : SimulationConditions, optional
         Default: the paper's simulator.
+    coarse_step : float or None
+        Coarse-to-fine s_h search per point (see :func:`search_horizons`); default
+        :data:`OFFSETS_COARSE_STEP` (0.1 m: 47 horizons per point instead of 251, so that the
+        625 searches take minutes, not the better part of an hour). ``None`` scores the whole
+        grid, the paper's protocol.
     engine, workers, scheduler, progress, checkpoint
         See :func:`hitchtrack.experiments.sweep.run_specs`.
     on_horizons : callable, optional
@@ -954,7 +1022,8 @@ def run_offsets_study(
     if horizon is None:
         found = search_horizons(implements, (speed,), paths=training_paths, horizons=horizons,
                                 wide_horizons=wide_horizons, conditions=conditions,
-                                reuse=horizon_study, study="offsets", engine=engine,
+                                reuse=horizon_study, study="offsets",
+                                coarse_step=coarse_step, engine=engine,
                                 workers=workers, scheduler=scheduler, progress=progress,
                                 checkpoint=checkpoint)
         if on_horizons is not None:
