@@ -10,7 +10,8 @@ Targets (checked here, printed as OK / SLOW, never asserted in the unit tests):
 * the tuning grid search (``hitchtrack tune``'s engine) at least 5 training-path runs per second
   per worker for a closed-form controller (the full ``hitchtrack tune`` is 8 250 runs).
 
-Path projection timings come from ``benchmarks/bench_paths.py``.
+Path projection timings come from ``benchmarks/bench_paths.py``, the batch engine's from
+``benchmarks/bench_batch.py``.
 """
 
 from __future__ import annotations
@@ -25,6 +26,7 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
+import bench_batch
 import bench_paths
 
 from hitchtrack.controllers import (
@@ -169,6 +171,8 @@ def main() -> None:
     bench_tuning()
     print()
     bench_paths.main()
+    print()
+    bench_batch.main([])
 
 
 if __name__ == "__main__":
