@@ -321,6 +321,7 @@ def run_study(
     seed: int = 0,
     workers: int = 1,
     progress: bool = False,
+    exclude_controllers: Sequence[str] = (),
 ) -> StudyResult:
     """Run the study called ``name``.
 
@@ -346,6 +347,8 @@ def run_study(
         Worker processes.
     progress : bool
         Show a progress bar.
+    exclude_controllers : sequence of str
+        Registry names whose cases are left out (e.g. ``("mpc",)`` without CasADi).
 
     Returns
     -------
@@ -362,7 +365,10 @@ def run_study(
                        (float(gnss_noise[0]), float(gnss_noise[1])), seed=int(seed))
     if sensing.gnss_noise is not None:
         PoseSensor(*sensing.gnss_noise)  # range check before starting the workers
-    cases = spec.cases(observer, terrain_name)
+    cases = [case for case in spec.cases(observer, terrain_name)
+             if case.controller not in set(exclude_controllers)]
+    if not cases:
+        raise ValueError(f"study {name!r} has no case left without {list(exclude_controllers)}")
     outcomes = run_tasks(_run, [(name, case, parameter_set, sensing) for case in cases],
                          key=lambda task: f"{task[1]}", workers=workers, progress=progress,
                          desc=f"study {name}")

@@ -1,0 +1,739 @@
+"""Every study of the paper in one call, with a report next to the paper's numbers.
+
+:func:`reproduce` (``hitchtrack reproduce --out DIR``) runs the five experiment studies of
+``hitchtrack compare --study`` (``methods``, ``mounts``, ``rear-mpc``, ``ablation``,
+``field``, with the paper's experimental Tables: parameter set ``"field"``) and the three
+simulation-section studies (``horizon``, ``speed``, ``offsets``, under their default
+:class:`~hitchtrack.experiments.simulation_studies.SimulationConditions`), and writes into
+``DIR``, per study, ``NAME_table.txt``, ``NAME.png`` and ``NAME.json``, then ``report.md``
+(:func:`build_report`): hitchtrack's numbers next to the paper's
+(:data:`hitchtrack.experiments.paper.PAPER_NUMBERS`) and the paper's claims checked on the
+results (:data:`hitchtrack.experiments.paper.CLAIMS`).
+
+Resuming
+--------
+Each study's JSON is written last, atomically, with a ``"reproduce"`` block (grid, runs, wall
+time, conditions). A study whose JSON has that block for the same grid, and whose table (and
+figure) exist, is finished and is not run again: a re-run of a finished ``DIR`` only rebuilds
+the report from the JSON files. The simulation studies checkpoint every run in
+``DIR/NAME_checkpoint.jsonl``, so an interrupted one resumes with the runs it is missing. The
+experiment studies (2–8 runs, seconds each) are not checkpointed: an interrupted one runs
+again whole.
+
+Grids
+-----
+:data:`FULL_GRID` is the paper's protocol (the full ``horizon`` and ``offsets`` grids are
+hundreds of thousands of runs); :data:`QUICK_GRID` is a coarse first look (``--quick``). The
+report says which grid it comes from.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import math
+import os
+import time
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+from hitchtrack.experiments import paper
+from hitchtrack.experiments.simulation_studies import (
+    BASELINES,
+    MOUNT_NAMES,
+    PAPER_HORIZONS,
+    PAPER_OFFSETS,
+    PAPER_SPEEDS,
+    WIDE_HORIZONS,
+    HorizonStudy,
+    SimulationConditions,
+)
+from hitchtrack.experiments.sweep import parse_range
+
+__all__ = [
+    "EXPERIMENT_STUDIES",
+    "FULL_GRID",
+    "QUICK_GRID",
+    "REPORT_NAME",
+    "REPRODUCED_STUDIES",
+    "SIMULATION_STUDY_NAMES",
+    "Reproduction",
+    "ReproductionGrid",
+    "StudyRun",
+    "build_report",
+    "load_finished",
+    "mpc_available",
+    "reproduce",
+]
+
+#: The studies of ``hitchtrack compare --study`` from the paper's EXPERIMENTS section.
+EXPERIMENT_STUDIES = ("methods", "mounts", "rear-mpc", "ablation", "field")
+#: The studies of the paper's SIMULATIONS section.
+SIMULATION_STUDY_NAMES = ("horizon", "speed", "offsets")
+#: Every study, in the order they run and appear in the report.
+REPRODUCED_STUDIES = (*EXPERIMENT_STUDIES, *SIMULATION_STUDY_NAMES)
+#: The report's file name in the output folder.
+REPORT_NAME = "report.md"
+#: Parameter set of the experiment studies: the paper's experimental Tables.
+EXPERIMENT_PARAMETER_SET = "field"
+_MPC_STUDIES = ("methods", "rear-mpc")
+
+
+@dataclass(frozen=True)
+class ReproductionGrid:
+    """The grids of the simulation studies.
+
+    Attributes
+    ----------
+    name : str
+        ``"full"`` (the paper's protocol) or ``"quick"``.
+    horizons : tuple of float
+        s_h search grid [m].
+    wide_horizons : tuple of float
+        Wider s_h searched for optima on an edge in ``horizon`` and ``speed`` [m] (empty:
+        never).
+    speeds : tuple of float
+        Speeds of ``horizon`` and ``speed`` [m/s].
+    offsets : tuple of float
+        I_s and I_y axis of ``offsets`` [m].
+    offsets_speed : float
+        Speed of ``offsets`` [m/s].
+    training_paths : int or None
+        How many of the training paths the s_h search uses (``None``: all five).
+    evaluation_paths : int or None
+        How many of the 17 evaluation paths ``speed`` and ``offsets`` use (``None``: all).
+    """
+
+    name: str
+    horizons: tuple[float, ...]
+    wide_horizons: tuple[float, ...]
+    speeds: tuple[float, ...]
+    offsets: tuple[float, ...]
+    offsets_speed: float = 1.0
+    training_paths: int | None = None
+    evaluation_paths: int | None = None
+
+    def to_json(self) -> dict[str, Any]:
+        """A JSON-serialisable dict (what a finished study must match to be kept)."""
+        return {"name": self.name, "horizons": list(self.horizons),
+                "wide_horizons": list(self.wide_horizons), "speeds": list(self.speeds),
+                "offsets": list(self.offsets), "offsets_speed": self.offsets_speed,
+                "training_paths": self.training_paths,
+                "evaluation_paths": self.evaluation_paths}
+
+    def describe(self) -> str:
+        """One line for the report."""
+        def span(values: Sequence[float], unit: str) -> str:
+            if len(values) < 2:
+                return f"{', '.join(f'{v:g}' for v in values)} {unit}"
+            return f"{values[0]:g}–{values[-1]:g} {unit} ({len(values)} values)"
+
+        paths = lambda count, total: f"{count or total} of {total}"  # noqa: E731
+        return (f"s_h {span(self.horizons, 'm')}; speeds {span(self.speeds, 'm/s')}; offsets "
+                f"{span(self.offsets, 'm')} on each axis at {self.offsets_speed:g} m/s; "
+                f"training paths {paths(self.training_paths, 5)}, evaluation paths "
+                f"{paths(self.evaluation_paths, 17)}; wider s_h on an edge: "
+                + (span(self.wide_horizons, "m") if self.wide_horizons else "none"))
+
+
+#: The paper's protocol (s_h 0.5–3 m every 1 cm, eight speeds, 25 × 25 offsets, all paths).
+FULL_GRID = ReproductionGrid("full", tuple(PAPER_HORIZONS), tuple(WIDE_HORIZONS),
+                             tuple(PAPER_SPEEDS), tuple(PAPER_OFFSETS))
+#: A coarse first look: s_h every 10 cm, three speeds, a 5 × 5 offsets grid, 3 training and
+#: 4 evaluation paths.
+QUICK_GRID = ReproductionGrid("quick", tuple(parse_range("0.5:3:0.1")), (), (0.5, 1.0, 1.5),
+                              (-2.0, -1.0, 0.0, 1.0, 2.0), training_paths=3, evaluation_paths=4)
+
+
+@dataclass(frozen=True)
+class StudyRun:
+    """What :func:`reproduce` did for one study.
+
+    Attributes
+    ----------
+    name : str
+        The study.
+    runs : int
+        Simulation runs behind its results.
+    seconds : float
+        Wall time of the call that finished it [s].
+    kept : bool
+        ``True`` when it had finished earlier and was not run again.
+    files : tuple of str
+        Files written (or kept), relative to the output folder.
+    notes : tuple of str
+        E.g. the MPC columns skipped without CasADi.
+    """
+
+    name: str
+    runs: int
+    seconds: float
+    kept: bool
+    files: tuple[str, ...]
+    notes: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
+class Reproduction:
+    """The result of :func:`reproduce`.
+
+    Attributes
+    ----------
+    out : str
+        The output folder.
+    grid : ReproductionGrid
+        The grids used.
+    studies : tuple of StudyRun
+        One per study run or kept, in order.
+    report : str
+        Path of ``report.md``.
+    seconds : float
+        Wall time of the call [s].
+    """
+
+    out: str
+    grid: ReproductionGrid
+    studies: tuple[StudyRun, ...]
+    report: str
+    seconds: float = 0.0
+    data: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
+
+
+def mpc_available() -> bool:
+    """Whether CasADi (the ``mpc`` extra) can be imported."""
+    return importlib.util.find_spec("casadi") is not None
+
+
+def _files(name: str, figures: bool) -> tuple[str, ...]:
+    return (f"{name}_table.txt", *((f"{name}.png",) if figures else ()), f"{name}.json")
+
+
+def load_finished(out: str | os.PathLike[str], name: str, grid: ReproductionGrid, *,
+                  figures: bool = True, excluded: Sequence[str] = ()) -> dict[str, Any] | None:
+    """The JSON of study ``name`` in ``out`` if it finished with this grid, else ``None``.
+
+    Finished means: ``NAME.json`` holds a ``"reproduce"`` block with the same grid (and, for
+    the experiment studies, the same controllers left out), and its table (and, with
+    ``figures``, its figure) exist.
+    """
+    folder = os.fspath(out)
+    if not all(os.path.exists(os.path.join(folder, f)) for f in _files(name, figures)):
+        return None
+    try:
+        with open(os.path.join(folder, f"{name}.json"), encoding="utf-8") as stream:
+            data = json.load(stream)
+    except (OSError, ValueError):
+        return None
+    meta = data.get("reproduce") if isinstance(data, dict) else None
+    if not isinstance(meta, dict) or meta.get("grid") != grid.to_json():
+        return None
+    if name in EXPERIMENT_STUDIES and list(meta.get("excluded_controllers", [])) != list(
+            excluded):
+        return None
+    return data
+
+
+def _checkpoint_lines(file: str) -> int:
+    if not os.path.exists(file):
+        return 0
+    with open(file, encoding="utf-8") as stream:
+        return sum(1 for line in stream if line.strip())
+
+
+def _write_text(file: str, text: str) -> None:
+    temporary = file + ".tmp"
+    with open(temporary, "w", encoding="utf-8") as stream:
+        stream.write(text)
+    os.replace(temporary, file)
+
+
+def _first(paths: Mapping[str, Any], count: int | None) -> dict[str, Any]:
+    return dict(paths) if count is None else dict(list(paths.items())[:count])
+
+
+@dataclass(frozen=True)
+class _Context:
+    out: str
+    grid: ReproductionGrid
+    workers: int
+    scheduler: str | None
+    engine: str
+    progress: bool
+    figures: bool
+    excluded: tuple[str, ...]
+
+
+def _experiment(name: str, ctx: _Context) -> tuple[dict[str, Any], int, list[str]]:
+    from hitchtrack.experiments.studies import run_study
+    from hitchtrack.io.results import format_study_table
+
+    notes = []
+    excluded = ctx.excluded if name in _MPC_STUDIES else ()
+    if excluded:
+        notes.append("CasADi is not installed (the `mpc` extra): the MPC cases were skipped.")
+    study = run_study(name, parameter_set=EXPERIMENT_PARAMETER_SET, workers=ctx.workers,
+                      progress=ctx.progress, exclude_controllers=excluded)
+    table = format_study_table(study)
+    _write_text(os.path.join(ctx.out, f"{name}_table.txt"), table + "\n")
+    if ctx.figures:
+        from hitchtrack.plots import plot_comparison
+
+        plot_comparison(study, title=table.splitlines()[0]).save(
+            os.path.join(ctx.out, f"{name}.png"))
+    data = study.to_json()
+    rows = data["runs"]
+    data["conditions"] = {
+        "parameter_set": EXPERIMENT_PARAMETER_SET,
+        "speed": sorted({row["speed"] for row in rows}),
+        "terrain": sorted({row["terrain"] for row in rows}),
+        "observer": sorted({row["observer"] for row in rows}),
+        "tool": sorted({row["tool"] for row in rows}),
+        "path": "field" if name == "field" else "validation",
+        "gnss_noise": None,
+    }
+    return data, len(rows), notes
+
+
+def _horizon_paths(ctx: _Context) -> dict[str, Any]:
+    from hitchtrack.paths.library import training_paths
+
+    return _first(training_paths(), ctx.grid.training_paths)
+
+
+def _evaluation_paths(ctx: _Context) -> dict[str, Any]:
+    from hitchtrack.paths import evaluation_paths
+
+    return _first(evaluation_paths(), ctx.grid.evaluation_paths)
+
+
+def _simulation(name: str, ctx: _Context, horizon_study: HorizonStudy | None
+                ) -> tuple[dict[str, Any], int, list[str], Any]:
+    from hitchtrack.experiments import simulation_studies as studies
+    from hitchtrack.io import sweeps as tables
+
+    grid = ctx.grid
+    conditions = SimulationConditions()
+    run = {"engine": ctx.engine, "workers": ctx.workers, "scheduler": ctx.scheduler,
+           "progress": ctx.progress,
+           "checkpoint": os.path.join(ctx.out, f"{name}_checkpoint.jsonl"),
+           "conditions": conditions, "horizons": grid.horizons}
+    training = _horizon_paths(ctx)
+    if name == "horizon":
+        result = studies.run_horizon_study(mounts=MOUNT_NAMES, speeds=grid.speeds,
+                                           paths=training, wide_horizons=grid.wide_horizons,
+                                           **run)
+        table, runs = tables.format_horizon_table(result), len(result.runs)
+    elif name == "speed":
+        result = studies.run_speed_study(
+            mounts=MOUNT_NAMES, speeds=grid.speeds, paths=_evaluation_paths(ctx),
+            training_paths=training, wide_horizons=grid.wide_horizons,
+            horizon_study=horizon_study, baselines=BASELINES, **run)
+        table = tables.format_speed_table(result)
+        runs = len(result.specs) + len(result.horizons.runs)
+    else:
+        result = studies.run_offsets_study(
+            forward=grid.offsets, left=grid.offsets, speed=grid.offsets_speed,
+            paths=_evaluation_paths(ctx), training_paths=training, wide_horizons=(),
+            horizon_study=horizon_study, baselines=BASELINES, **run)
+        table = tables.format_offsets_table(result)
+        runs = len(result.specs) + (len(result.horizons.runs) if result.horizons else 0)
+    _write_text(os.path.join(ctx.out, f"{name}_table.txt"), table + "\n")
+    if ctx.figures:
+        from hitchtrack.plots import sweeps as figures
+
+        plot = {"horizon": figures.plot_horizon_study, "speed": figures.plot_speed_study,
+                "offsets": figures.plot_offsets_study}[name]
+        plot(result).save(os.path.join(ctx.out, f"{name}.png"))
+    data = result.to_json()
+    data["conditions"] = {**conditions.to_json(), "training_paths": list(training)}
+    return data, runs, [], result
+
+
+def _planned_runs(name: str, ctx: _Context, horizon_reused: bool) -> str:
+    from hitchtrack.experiments.studies import STUDIES
+
+    grid = ctx.grid
+    if name in EXPERIMENT_STUDIES:
+        excluded = ctx.excluded if name in _MPC_STUDIES else ()
+        cases = [c for c in STUDIES[name].cases(None, None) if c.controller not in excluded]
+        return f"{len(cases)} runs"
+    training = len(_horizon_paths(ctx))
+    evaluation = grid.evaluation_paths or 17
+    search = len(MOUNT_NAMES) * len(grid.speeds) * len(grid.horizons) * training
+    wide = " + the wider s_h for optima on an edge" if grid.wide_horizons else ""
+    controllers = 1 + len(BASELINES)
+    if name == "horizon":
+        return f"{search} runs{wide}"
+    if name == "speed":
+        own = controllers * len(MOUNT_NAMES) * len(grid.speeds) * evaluation
+        return (f"{own} runs (s_h* from horizon)" if horizon_reused
+                else f"{own + search} runs{wide}")
+    points = len(grid.offsets) ** 2
+    return f"{points * len(grid.horizons) * training + controllers * points * evaluation} runs"
+
+
+def reproduce(
+    out: str | os.PathLike[str],
+    *,
+    quick: bool = False,
+    only: Sequence[str] | None = None,
+    workers: int = 1,
+    scheduler: str | None = None,
+    engine: str = "auto",
+    progress: bool = False,
+    figures: bool = True,
+    log: Callable[[str], None] | None = None,
+    grid: ReproductionGrid | None = None,
+) -> Reproduction:
+    """Run every study of the paper (or those of ``only``) into ``out`` and write the report.
+
+    Parameters
+    ----------
+    out : path-like
+        Output folder (created). Finished studies found there are kept (module docstring).
+    quick : bool
+        Use :data:`QUICK_GRID` instead of :data:`FULL_GRID` for the simulation studies.
+    only : sequence of str, optional
+        Names of :data:`REPRODUCED_STUDIES` to run; the report covers every finished study
+        in ``out``.
+    workers : int
+        Local worker processes.
+    scheduler : str, optional
+        Address of a Dask scheduler for the simulation studies' runs (the experiment
+        studies, a few runs each, run in local processes).
+    engine : {"auto", "batch", "scalar"}
+        Simulation engine of the simulation studies.
+    progress : bool
+        Per-study progress bars.
+    figures : bool
+        Write ``NAME.png`` (needs matplotlib).
+    log : callable, optional
+        Called with one line when each study starts and finishes.
+    grid : ReproductionGrid, optional
+        Other grids (overrides ``quick``; e.g. an even smaller one in tests).
+
+    Returns
+    -------
+    Reproduction
+        What was run or kept, and where the report is.
+    """
+    started = time.perf_counter()
+    chosen = grid or (QUICK_GRID if quick else FULL_GRID)
+    names = list(REPRODUCED_STUDIES if not only else dict.fromkeys(only))
+    unknown = [name for name in names if name not in REPRODUCED_STUDIES]
+    if unknown:
+        raise ValueError(f"unknown study {unknown[0]!r}; choose from {list(REPRODUCED_STUDIES)}")
+    if workers < 1:
+        raise ValueError(f"workers must be >= 1, got {workers}")
+    folder = os.fspath(out)
+    os.makedirs(folder, exist_ok=True)
+    excluded = () if mpc_available() else ("mpc",)
+    ctx = _Context(folder, chosen, workers, scheduler, engine, progress, figures, excluded)
+    say = log or (lambda line: None)
+    from hitchtrack.io.results import write_json_atomic
+
+    done: list[StudyRun] = []
+    horizon_study: HorizonStudy | None = None
+    ordered = [name for name in REPRODUCED_STUDIES if name in names]
+    for number, name in enumerate(ordered, start=1):
+        tag = f"[{number}/{len(ordered)}] {name}"
+        finished = load_finished(folder, name, chosen, figures=figures,
+                                 excluded=ctx.excluded if name in _MPC_STUDIES else ())
+        if finished is not None:
+            meta = finished["reproduce"]
+            done.append(StudyRun(name, int(meta["runs"]), float(meta["seconds"]), True,
+                                 _files(name, figures), tuple(meta.get("notes", ()))))
+            say(f"{tag}: finished earlier ({meta['runs']} runs, {meta['seconds']:.1f} s), kept")
+            if name == "horizon":
+                horizon_study = HorizonStudy.from_json(finished)
+            continue
+        if name in ("speed", "offsets") and horizon_study is None:
+            previous = load_finished(folder, "horizon", chosen, figures=False)
+            horizon_study = HorizonStudy.from_json(previous) if previous else None
+        reused = name == "speed" and horizon_study is not None
+        checkpoint = os.path.join(folder, f"{name}_checkpoint.jsonl")
+        before = _checkpoint_lines(checkpoint) if name in SIMULATION_STUDY_NAMES else 0
+        resumed = f", {before} already in its checkpoint" if before else ""
+        say(f"{tag}: starting, {_planned_runs(name, ctx, reused)}{resumed}")
+        clock = time.perf_counter()
+        if name in EXPERIMENT_STUDIES:
+            data, runs, notes = _experiment(name, ctx)
+        else:
+            data, runs, notes, result = _simulation(name, ctx, horizon_study)
+            if name == "horizon":
+                horizon_study = result
+        seconds = time.perf_counter() - clock
+        data["reproduce"] = {
+            "grid": chosen.to_json(), "runs": runs, "seconds": seconds,
+            "from_checkpoint": before, "notes": notes,
+            "excluded_controllers": list(ctx.excluded if name in _MPC_STUDIES else ()),
+        }
+        write_json_atomic(data, os.path.join(folder, f"{name}.json"))
+        done.append(StudyRun(name, runs, seconds, False, _files(name, figures), tuple(notes)))
+        say(f"{tag}: done, {runs} runs in {seconds:.1f} s")
+    data = {}
+    for name in REPRODUCED_STUDIES:
+        found = load_finished(folder, name, chosen, figures=figures,
+                              excluded=ctx.excluded if name in _MPC_STUDIES else ())
+        if found is not None:
+            data[name] = found
+    report = os.path.join(folder, REPORT_NAME)
+    _write_text(report, build_report(data, grid=chosen, figures=figures))
+    return Reproduction(out=folder, grid=chosen, studies=tuple(done), report=report,
+                        seconds=time.perf_counter() - started, data=data)
+
+
+# --------------------------------------------------------------------------- the report
+
+
+_DESCRIPTIONS = {
+    "methods": "FL mount on the validation path: the paper's four methods (and two classic "
+               "baselines); paper: Table \"quantitative_comparison_expe3\"",
+    "mounts": "the predictive law with FL, FR, RL, RR on the validation path; paper: Fig. "
+              "\"control_law_validation\" and its text",
+    "rear-mpc": "the MPC with rear mounts (and the predictive law for reference); paper: "
+                "the text of the comparison section",
+    "ablation": "the predictive law (FL) with and without the sliding observer; paper: "
+                "Table \"observer_ablation\"",
+    "field": "the agricultural scenario, RR mount, weeder and spring-tine cultivator; paper: "
+             "Table \"quantitative_comparison_agri_scenario\"",
+    "horizon": "RMSE on the training paths vs the prediction horizon s_h; paper: Fig. "
+               "\"square_error_vs_sh\" and its text",
+    "speed": "median and IQR on the evaluation paths vs speed, s_h* per speed; paper: Fig. "
+             "\"erreur_en_fonction_vitesse\" and its text",
+    "offsets": "median and IQR on the evaluation paths vs implement position; paper: Fig. "
+               "\"error_colormap_ts_ty\" and its text",
+}
+
+_MARK = {True: "✔", False: "✘", None: "–"}
+
+
+def _num(value: float | None) -> str:
+    return "–" if value is None or not math.isfinite(value) else f"{value:.3f}"
+
+
+def _compared(name: str, data: Mapping[str, Any]
+              ) -> list[tuple[paper.PaperNumber, float | None, bool]]:
+    rows = list(data.get("runs") or [])
+    compared = []
+    for number in paper.PAPER_NUMBERS:
+        if number.study != name:
+            continue
+        row = paper.find_row(rows, number.select)
+        completed = row is not None and row.get("status", "completed") == "completed"
+        value = paper.metric_value(row, number.metric) if completed else None
+        compared.append((number, value, paper.agrees(value, number.value)))
+    return compared
+
+
+def _conditions_text(name: str, data: Mapping[str, Any]) -> str:
+    conditions = data.get("conditions") or {}
+    if name in EXPERIMENT_STUDIES:
+        join = lambda key: ", ".join(str(v) for v in conditions.get(key, []))  # noqa: E731
+        return (f"parameter set `{conditions.get('parameter_set', data.get('parameter_set'))}` "
+                f"(the paper's experimental Tables); {join('speed')} m/s; terrain "
+                f"{join('terrain')}; sideslip {join('observer')}; tool {join('tool')}; "
+                f"{conditions.get('path', '?')} path; perfect pose")
+    params = conditions.get("params", {})
+    gains = ", ".join(f"{key} {value}" for key, value in params.items()
+                      if key != "horizon_length")
+    return (f"the paper's simulation conditions: terrain {conditions.get('terrain')}, sideslip "
+            f"{conditions.get('observer')}, tool {conditions.get('tool')}, predictive law "
+            f"{gains} with s_h searched; baselines backstepping and lateral servoing with their "
+            f"simulation parameters; training paths "
+            f"{', '.join(conditions.get('training_paths', []))}"
+            + ("" if name == "horizon" else
+               f"; evaluation paths {', '.join(data.get('paths', [])) or '–'}")
+            + "; perfect pose")
+
+
+def _horizon_table(data: Mapping[str, Any]) -> list[str]:
+    searches = list(data.get("searches") or [])
+    speeds = sorted({float(s["speed"]) for s in searches})
+    mounts = list(dict.fromkeys(s.get("mount") or "I" for s in searches))
+    by = {(s.get("mount") or "I", float(s["speed"])): s for s in searches}
+    lines = ["s_h* [m] (RMSE at s_h* [m]; width within 5 % [m]; `edge` when s_h* is an end of "
+             "the grid):", "", "| mount | " + " | ".join(f"{v:g} m/s" for v in speeds) + " |",
+             "|---|" + "---|" * len(speeds)]
+    for mount_name in mounts:
+        cells = []
+        for speed in speeds:
+            s = by.get((mount_name, speed))
+            if s is None:
+                cells.append("")
+                continue
+            edge = f" {s['at_edge']} edge" if s.get("at_edge") else ""
+            cells.append(f"{_num(s.get('optimal_horizon'))} ({_num(s.get('optimal_rmse'))}; "
+                         f"{_num(s.get('near_optimal_width'))}{edge})")
+        lines.append(f"| {mount_name} | " + " | ".join(cells) + " |")
+    return lines
+
+
+def _speed_table(data: Mapping[str, Any]) -> list[str]:
+    rows = list(data.get("aggregates") or [])
+    controllers = list(dict.fromkeys(row["controller"] for row in rows))
+    speeds = sorted({float(row["speed"]) for row in rows})
+    by = {(row["controller"], row["group"], float(row["speed"])): row for row in rows}
+    columns = [(c, g) for c in controllers for g in ("front", "rear")]
+    lines = ["median (IQR) of |e| [m] over the evaluation paths and the group's mounts:", "",
+             "| speed [m/s] | " + " | ".join(f"{c} {g}" for c, g in columns) + " |",
+             "|---|" + "---|" * len(columns)]
+    for speed in speeds:
+        cells = []
+        for c, g in columns:
+            row = by.get((c, g, speed))
+            if row is None:
+                cells.append("")
+            elif row.get("median") is None:
+                cells.append(f"not completed ({row.get('status')})")
+            else:
+                cells.append(f"{_num(row['median'])} ({_num(row.get('iqr'))})")
+        lines.append(f"| {speed:g} | " + " | ".join(cells) + " |")
+    return lines
+
+
+def _offsets_table(data: Mapping[str, Any]) -> list[str]:
+    cells = [c for c in data.get("cells") or [] if c.get("controller") == "predictive"]
+    forward = sorted({float(c["implement_forward"]) for c in cells})
+    left = sorted({float(c["implement_left"]) for c in cells}, reverse=True)
+    by = {(float(c["implement_forward"]), float(c["implement_left"])): c for c in cells}
+    if len(forward) * len(left) > 81:
+        return ["The predictive law's maps are in the figure and the table file."]
+    lines = ["Predictive law, median (IQR) of |e| [m]; rows I_y, columns I_s [m]:", "",
+             "| I_y \\ I_s | " + " | ".join(f"{v:g}" for v in forward) + " |",
+             "|---|" + "---|" * len(forward)]
+    for y in left:
+        row = []
+        for s in forward:
+            c = by.get((s, y))
+            row.append("" if c is None else (f"{_num(c.get('median'))} ({_num(c.get('iqr'))})"
+                                             if c.get("median") is not None
+                                             else str(c.get("status"))))
+        lines.append(f"| {y:g} | " + " | ".join(row) + " |")
+    return lines
+
+
+def _statuses(data: Mapping[str, Any]) -> str:
+    counts: dict[str, int] = {}
+    for row in data.get("runs") or []:
+        counts[row.get("status", "?")] = counts.get(row.get("status", "?"), 0) + 1
+    return ", ".join(f"{count} {status}" for status, count in sorted(counts.items()))
+
+
+def build_report(data: Mapping[str, Mapping[str, Any]], *, grid: ReproductionGrid,
+                 figures: bool = True) -> str:
+    """``report.md``: hitchtrack's numbers next to the paper's, and the claims checked.
+
+    Parameters
+    ----------
+    data : mapping of str to dict
+        Study name → the study's JSON as :func:`reproduce` writes it (with its
+        ``"reproduce"`` block: runs, seconds, notes). Studies missing here are listed as not
+        run.
+    grid : ReproductionGrid
+        The grid the simulation studies ran on (named in the report).
+    figures : bool
+        Link the figures.
+
+    Returns
+    -------
+    str
+        Markdown. Every hitchtrack number in it comes from ``data``.
+    """
+    sections: list[str] = []
+    disagreements: list[str] = []
+    totals = {"numbers": 0, "agree": 0, "claims": 0, "hold": 0, "undecided": 0,
+              "runs": 0, "seconds": 0.0}
+    for name in REPRODUCED_STUDIES:
+        if name not in data:
+            disagreements.append(f"**{name}**: not run (no finished results in this folder)")
+            continue
+        study = data[name]
+        meta = study.get("reproduce") or {}
+        lines = [f"## {name}", "", _DESCRIPTIONS[name] + ".", ""]
+        files = [f"[table]({name}_table.txt)", f"[JSON]({name}.json)"]
+        if figures:
+            files.insert(0, f"[figure]({name}.png)")
+        kind = "evaluation runs" if name in ("speed", "offsets") else "runs"
+        statuses = _statuses(study)
+        lines += [f"- Runs: {meta.get('runs', '?')}"
+                  + (f" (status of the {len(study.get('runs') or [])} {kind}: {statuses})"
+                     if statuses else "")
+                  + f"; wall time {float(meta.get('seconds', math.nan)):.1f} s"
+                  + (f" (resumed with {meta['from_checkpoint']} runs from its checkpoint)"
+                     if meta.get("from_checkpoint") else ""),
+                  f"- Conditions: {_conditions_text(name, study)}",
+                  "- Files: " + ", ".join(files)]
+        if name in SIMULATION_STUDY_NAMES:
+            lines.append(f"- Grid: **{grid.name}** — {grid.describe()}")
+        lines += [f"- Note: {note}" for note in meta.get("notes", [])]
+        lines.append("")
+        compared = _compared(name, study)
+        if compared:
+            lines += ["| case | metric | paper [m] | hitchtrack [m] | difference [m] | agrees |",
+                      "|---|---|---|---|---|---|"]
+            missed = []
+            for number, value, ok in compared:
+                difference = "–" if value is None else f"{value - number.value:+.3f}"
+                lines.append(f"| {number.case} | {number.label} | {number.value:.2f} | "
+                             f"{_num(value)} | {difference} | {'yes' if ok else '**no**'} |")
+                totals["numbers"] += 1
+                totals["agree"] += ok
+                if not ok:
+                    missed.append(f"{number.case} {number.label} {_num(value)} vs "
+                                  f"{number.value:.2f}")
+            lines += ["", f"{sum(ok for *_, ok in compared)} of {len(compared)} numbers agree "
+                      f"(within {paper.ABSOLUTE_TOLERANCE:g} m or "
+                      f"{paper.RELATIVE_TOLERANCE:.0%} of the paper's value).", ""]
+            if missed:
+                disagreements.append(f"**{name}** numbers ({len(missed)} of {len(compared)} "
+                                     "outside the tolerance): " + "; ".join(missed))
+        if name == "horizon":
+            lines += [*_horizon_table(study), ""]
+        elif name == "speed":
+            lines += [*_speed_table(study), ""]
+        elif name == "offsets":
+            lines += [*_offsets_table(study), ""]
+        checks = paper.check_claims(name, study)
+        if checks:
+            lines += ["Claims of the paper:", ""]
+            for claim, check in checks:
+                lines.append(f"- {_MARK[check.holds]} {claim.text} — {check.measured} "
+                             f"(paper: {claim.source})")
+                totals["claims"] += 1
+                totals["hold"] += check.holds is True
+                totals["undecided"] += check.holds is None
+                if check.holds is not True:
+                    verdict = "does not hold" if check.holds is False else "cannot be checked"
+                    disagreements.append(f"**{name}** claim {verdict}: {claim.text} — "
+                                         f"{check.measured}")
+            lines.append("")
+        sections.append("\n".join(lines))
+        totals["seconds"] += float(meta.get("seconds", 0.0))
+        totals["runs"] += int(meta.get("runs", 0))
+    header = ["# hitchtrack reproduce: the paper's studies next to the paper's numbers", ""]
+    if grid.name == "quick":
+        header += ["> **Quick run** (`--quick`): the simulation studies ran on coarse grids "
+                   "and a few paths, not the paper's protocol. Their numbers are a first "
+                   "look, not the reproduction.", ""]
+    header += [
+        f"Simulation grid: **{grid.name}** — {grid.describe()}.",
+        "Experiment studies: parameter set `field` (the paper's experimental Tables).",
+        "",
+        "## Summary",
+        "",
+        f"- Numbers: {totals['agree']} of {totals['numbers']} of the paper's numbers agree "
+        f"with hitchtrack's (within {paper.ABSOLUTE_TOLERANCE:g} m or "
+        f"{paper.RELATIVE_TOLERANCE:.0%}).",
+        f"- Claims: {totals['hold']} of {totals['claims']} hold"
+        + (f", {totals['undecided']} cannot be checked" if totals["undecided"] else "") + ".",
+        f"- Studies: {len(data)} of {len(REPRODUCED_STUDIES)} finished, {totals['runs']} runs, "
+        f"{totals['seconds']:.1f} s of wall time in total (sum over the studies).",
+        "",
+    ]
+    if disagreements:
+        header += ["Disagreements:", "", *(f"- {item}" for item in disagreements), ""]
+    else:
+        header += ["No disagreement.", ""]
+    return "\n".join(header + sections).rstrip() + "\n"
