@@ -1,4 +1,6 @@
-"""The ``hitchtrack [compare|simulate|tune] …`` command: it parses arguments and calls the library.
+"""The ``hitchtrack [compare|simulate|tune|sweep|paths|reproduce] …`` command.
+
+It parses arguments and calls the library.
 
 ``hitchtrack`` alone runs ``hitchtrack compare`` on the embedded validation path.
 """
@@ -147,6 +149,7 @@ def build_parser() -> argparse.ArgumentParser:
     tune.add_argument("--quiet", action="store_true", help="no progress bar")
     _add_paths_parser(commands)
     _add_sweep_parser(commands)
+    _add_reproduce_parser(commands)
     return parser
 
 
@@ -168,6 +171,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _paths(options)
         if options.command == "sweep":
             return _sweep(options)
+        if options.command == "reproduce":
+            return _reproduce(options)
         return _compare(options)
     except (ValueError, TypeError, OSError, ImportError) as error:
         print(f"hitchtrack: error: {error}", file=sys.stderr)
@@ -637,6 +642,54 @@ def _simulation_study(options: argparse.Namespace) -> int:
         written.append(options.json)
     print(f"\n{runs} runs in {elapsed:.1f} s (checkpoint {checkpoint}, s_h cache {cache}); "
           "wrote " + ", ".join(written))
+    return 0
+
+
+# --------------------------------------------------------------------------- hitchtrack reproduce
+
+
+def _add_reproduce_parser(commands: argparse._SubParsersAction) -> None:
+    from hitchtrack.experiments.reproduce import REPORT_NAME, REPRODUCED_STUDIES
+    from hitchtrack.experiments.runs import ENGINES
+
+    reproduce = commands.add_parser(
+        "reproduce",
+        help="run every study of the paper and write a report next to the paper's numbers",
+        description="Run the paper's five experiment studies (parameter set 'field', the "
+        "paper's experimental Tables) and its three simulation studies (horizon, speed, "
+        "offsets, the paper's simulation conditions); write NAME_table.txt, NAME.png and "
+        f"NAME.json per study and {REPORT_NAME} to --out. Finished studies are kept and the "
+        "simulation studies checkpoint every run, so an interrupted reproduce resumes where "
+        "it stopped; with everything finished it only rebuilds the report.",
+    )
+    reproduce.add_argument("--out", required=True, help="output folder")
+    reproduce.add_argument("--quick", action="store_true",
+                           help="coarse grids for a first look (s_h every 10 cm, 3 speeds, "
+                           "5x5 offsets, 3 training and 4 evaluation paths)")
+    reproduce.add_argument("--only", nargs="+", choices=REPRODUCED_STUDIES, metavar="NAME",
+                           help="run only these studies (" + ", ".join(REPRODUCED_STUDIES)
+                           + "); the report covers every finished study in --out")
+    reproduce.add_argument("--workers", type=int, default=None,
+                           help="worker processes (default: all CPUs)")
+    reproduce.add_argument("--scheduler", metavar="ADDRESS",
+                           help="address of a Dask scheduler for the simulation studies "
+                           "(needs the dist extra)")
+    reproduce.add_argument("--engine", choices=ENGINES, default="auto",
+                           help="simulation engine of the simulation studies (default: auto)")
+    reproduce.add_argument("--no-figure", action="store_true", help="skip the figures")
+    reproduce.add_argument("--quiet", action="store_true", help="no progress bars")
+
+
+def _reproduce(options: argparse.Namespace) -> int:
+    from hitchtrack.experiments.reproduce import reproduce
+
+    result = reproduce(options.out, quick=options.quick, only=options.only,
+                       workers=_workers(options), scheduler=options.scheduler,
+                       engine=options.engine, figures=not options.no_figure,
+                       progress=not options.quiet and sys.stderr.isatty(),
+                       log=lambda line: print(line, flush=True))
+    print(f"\n{len(result.studies)} studies in {result.seconds:.1f} s "
+          f"({result.grid.name} grid); wrote {result.report}")
     return 0
 
 
