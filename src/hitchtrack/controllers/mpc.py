@@ -35,6 +35,7 @@ import numpy as np
 from hitchtrack._angles import wrap_angle
 from hitchtrack._validation import require_range
 from hitchtrack.controllers.base import clip_steering, rear_axle_pose
+from hitchtrack.models.frames import body_point
 from hitchtrack.params import ALPO, ImplementPoint, VehicleParams
 from hitchtrack.paths import Path
 from hitchtrack.types import Command, Observation
@@ -336,9 +337,8 @@ class MPC:
             x = x + dt * speed * ca.cos(heading)
             y = y + dt * speed * ca.sin(heading)
             heading = heading + dt * speed * ca.tan(acting) / wheelbase
-            cos_h, sin_h = ca.cos(heading), ca.sin(heading)
-            implement_x = x + i_s * cos_h - i_y * sin_h
-            implement_y = y + i_s * sin_h + i_y * cos_h
+            implement_x, implement_y = body_point(x, y, ca.cos(heading), ca.sin(heading), i_s,
+                                                  i_y)
             ref_x = reference[3 * k]
             ref_y = reference[3 * k + 1]
             ref_heading = reference[3 * k + 2]
@@ -446,7 +446,7 @@ class MPC:
         s = float(observation.arc_length)  # type: ignore[arg-type]  # checked above
         cos_h, sin_h = math.cos(heading), math.sin(heading)
         i_s, i_y = self.implement.forward, self.implement.left
-        implement_xy = (rear_x + i_s * cos_h - i_y * sin_h, rear_y + i_s * sin_h + i_y * cos_h)
+        implement_xy = body_point(rear_x, rear_y, cos_h, sin_h, i_s, i_y)
         # The implement's abscissa is within its lever arm of s + (its offset along the
         # tangent); the hint comes from this observation alone, so that steps stay
         # independent of the order of the observations.

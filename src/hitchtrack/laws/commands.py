@@ -77,6 +77,22 @@ def heading_rate_for(use_gyro: bool, yaw_rate: float, speed: float, steering: fl
 
 
 @kernel
+def _implement_state(lateral_error: float, heading_error: float, curvature: float,
+                     speed: float, steering: float, sideslip_rear: float,
+                     sideslip_front: float, yaw_rate: float, use_gyro: bool,
+                     implement_forward: float, implement_left: float, wheelbase: float
+                     ) -> tuple[bool, float, float]:
+    """(H5 holds, e_I [m], γ [1/m]): what both offset-point laws start from."""
+    if h5_ratio(curvature, implement_forward, implement_left) >= 1.0:
+        return False, math.nan, math.nan
+    error = implement_error_kernel(lateral_error, heading_error, curvature, implement_forward,
+                                   implement_left)
+    gamma = heading_rate_for(use_gyro, yaw_rate, speed, steering, sideslip_rear,
+                             sideslip_front, wheelbase, curvature, heading_error, lateral_error)
+    return True, error, gamma
+
+
+@kernel
 def predictive_command(lateral_error: float, heading_error: float, curvature: float,
                        curvature_ahead: float, speed: float, steering: float,
                        sideslip_rear: float, sideslip_front: float, yaw_rate: float,
@@ -94,12 +110,11 @@ def predictive_command(lateral_error: float, heading_error: float, curvature: fl
         ``(steering [rad], saturated, e_I [m], ψ̃_d [rad], h5_holds)``; when H5 fails
         (``h5_holds`` False) the law is undefined and the steering is 0 with saturated True.
     """
-    if h5_ratio(curvature, implement_forward, implement_left) >= 1.0:
+    h5, error, gamma = _implement_state(lateral_error, heading_error, curvature, speed,
+                                        steering, sideslip_rear, sideslip_front, yaw_rate,
+                                        use_gyro, implement_forward, implement_left, wheelbase)
+    if not h5:
         return 0.0, True, math.nan, math.nan, False
-    error = implement_error_kernel(lateral_error, heading_error, curvature, implement_forward,
-                                   implement_left)
-    gamma = heading_rate_for(use_gyro, yaw_rate, speed, steering, sideslip_rear,
-                             sideslip_front, wheelbase, curvature, heading_error, lateral_error)
     gamma_ahead = heading_rate_for(use_gyro, yaw_rate, speed, steering, sideslip_rear,
                                    sideslip_front, wheelbase, curvature_ahead, heading_error,
                                    lateral_error)
@@ -127,12 +142,11 @@ def backstepping_command(lateral_error: float, heading_error: float, curvature: 
     tuple
         As :func:`predictive_command`.
     """
-    if h5_ratio(curvature, implement_forward, implement_left) >= 1.0:
+    h5, error, gamma = _implement_state(lateral_error, heading_error, curvature, speed,
+                                        steering, sideslip_rear, sideslip_front, yaw_rate,
+                                        use_gyro, implement_forward, implement_left, wheelbase)
+    if not h5:
         return 0.0, True, math.nan, math.nan, False
-    error = implement_error_kernel(lateral_error, heading_error, curvature, implement_forward,
-                                   implement_left)
-    gamma = heading_rate_for(use_gyro, yaw_rate, speed, steering, sideslip_rear,
-                             sideslip_front, wheelbase, curvature, heading_error, lateral_error)
     desired = backstepping_heading_kernel(error, lateral_error, curvature, gamma, sideslip_rear,
                                           implement_left, position_gain)
     command = steering_for_heading_kernel(heading_error, desired, lateral_error, curvature,

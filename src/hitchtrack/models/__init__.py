@@ -3,6 +3,7 @@
 from hitchtrack.models.actuator import steering_rate
 from hitchtrack.models.base import Plant
 from hitchtrack.models.dynamic import DynamicBicycle, DynamicState
+from hitchtrack.models.frames import body_point
 from hitchtrack.models.kinematic import KinematicBicycle, KinematicState
 
 __all__ = [
@@ -11,5 +12,6 @@ __all__ = [
     "KinematicBicycle",
     "KinematicState",
     "Plant",
+    "body_point",
     "steering_rate",
 ]

@@ -60,15 +60,8 @@ class PathGeometry(NamedTuple):
 
 
 @kernel
-def evaluate_path(pieces: Any, poses: Any, length: float, nodes: Any, weights: Any,
-                  s: float) -> tuple[float, float, float, float]:
-    """Position [m], unwrapped heading [rad] and curvature [1/m] at abscissa ``s`` [m]."""
-    if s < 0.0:
-        return poses[0, 0] + s * poses[0, 3], poses[0, 1] + s * poses[0, 4], poses[0, 2], 0.0
-    if s > length:
-        u = s - length
-        return poses[1, 0] + u * poses[1, 3], poses[1, 1] + u * poses[1, 4], poses[1, 2], 0.0
-    # bisect_right(starts, s) − 1
+def _piece_index(pieces: Any, s: float) -> int:
+    """Index of the piece holding abscissa ``s`` [m]: ``bisect_right(starts, s) − 1``, ≥ 0."""
     low = 0
     high = pieces.shape[1]
     while low < high:
@@ -77,7 +70,19 @@ def evaluate_path(pieces: Any, poses: Any, length: float, nodes: Any, weights: A
             high = middle
         else:
             low = middle + 1
-    index = max(low - 1, 0)
+    return max(low - 1, 0)
+
+
+@kernel
+def evaluate_path(pieces: Any, poses: Any, length: float, nodes: Any, weights: Any,
+                  s: float) -> tuple[float, float, float, float]:
+    """Position [m], unwrapped heading [rad] and curvature [1/m] at abscissa ``s`` [m]."""
+    if s < 0.0:
+        return poses[0, 0] + s * poses[0, 3], poses[0, 1] + s * poses[0, 4], poses[0, 2], 0.0
+    if s > length:
+        u = s - length
+        return poses[1, 0] + u * poses[1, 3], poses[1, 1] + u * poses[1, 4], poses[1, 2], 0.0
+    index = _piece_index(pieces, s)
     order = int(pieces[_ORDER, index])
     return advance_kernel(pieces[_X0, index], pieces[_Y0, index], pieces[_TH0, index],
                           pieces[_C0, index], pieces[_A, index], s - pieces[_START, index],
@@ -100,15 +105,7 @@ def evaluate_frame(pieces: Any, poses: Any, length: float, nodes: Any, weights: 
         u = s - length
         return (poses[1, 0] + u * poses[1, 3], poses[1, 1] + u * poses[1, 4], poses[1, 3],
                 poses[1, 4], 0.0)
-    low = 0
-    high = pieces.shape[1]
-    while low < high:
-        middle = (low + high) // 2
-        if s < pieces[_START, middle]:
-            high = middle
-        else:
-            low = middle + 1
-    index = max(low - 1, 0)
+    index = _piece_index(pieces, s)
     u = s - pieces[_START, index]
     c0 = pieces[_C0, index]
     if pieces[_A, index] != 0.0:

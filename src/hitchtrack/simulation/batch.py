@@ -55,6 +55,7 @@ from hitchtrack.models.dynamic import (
     dynamic_bicycle_derivative,
     external_forces_kernel,
 )
+from hitchtrack.models.frames import body_point
 from hitchtrack.observers import SIDESLIP_SOURCES
 from hitchtrack.observers.linear_tangent import (
     OBSERVER_PRESETS,
@@ -188,7 +189,6 @@ def batch_supports(scenario: Scenario, params: object, sideslip: str) -> bool:
 
 def _row(scenario: Scenario, params: object, sideslip: str, trace_every: int) -> np.ndarray:
     """The kernel's parameter row of one run (same quantities as the scalar simulator)."""
-    path = scenario.path
     implement = scenario.implement
     vehicle = scenario.vehicle
     terrain = scenario.terrain
@@ -198,11 +198,7 @@ def _row(scenario: Scenario, params: object, sideslip: str, trace_every: int) ->
     assert isinstance(plant, DynamicBicycle)  # batch_supports() checked the dynamic plant
     row = np.zeros(len(_COLUMNS))
     i_s, i_y = implement.forward, implement.left
-    heading0 = float(path.heading_at(scenario.start)) + scenario.start_heading_error
-    anchor = path.position(scenario.start, scenario.start_offset)
-    rear_x0 = float(anchor[0]) - (i_s * math.cos(heading0) - i_y * math.sin(heading0))
-    rear_y0 = float(anchor[1]) - (i_s * math.sin(heading0) + i_y * math.cos(heading0))
-    rear_hint = scenario.start - i_s
+    start = scenario.start_pose()
     point = tool.force_point if tool.force_point is not None else (i_s, i_y)
     values = {
         "speed": scenario.speed, "implement_forward": i_s, "implement_left": i_y,
@@ -226,9 +222,9 @@ def _row(scenario: Scenario, params: object, sideslip: str, trace_every: int) ->
         "position_noise": scenario.sensor.position_noise,
         "heading_noise": scenario.sensor.heading_noise,
         "sideslip": _SIDESLIP_CODES[sideslip],
-        "rear_x0": rear_x0, "rear_y0": rear_y0, "heading0": heading0,
-        "steering0": math.atan(vehicle.wheelbase * float(path.curvature_at(rear_hint))),
-        "rear_hint0": rear_hint, "implement_hint0": scenario.start,
+        "rear_x0": start.rear_x, "rear_y0": start.rear_y, "heading0": start.heading,
+        "steering0": start.steering, "rear_hint0": start.rear_hint,
+        "implement_hint0": scenario.start,
         "profile_count": len(plant.draft_profile), "trace_every": trace_every,
     }
     if isinstance(params, PredictiveParams):
@@ -331,8 +327,7 @@ def _run_one(run: int, params: np.ndarray, constants: np.ndarray, noise: np.ndar
         sin_h = math.sin(x2)
         rear_x = x0 - l_r * cos_h
         rear_y = x1 - l_r * sin_h
-        implement_x = rear_x + i_s * cos_h - i_y * sin_h
-        implement_y = rear_y + i_s * sin_h + i_y * cos_h
+        implement_x, implement_y = body_point(rear_x, rear_y, cos_h, sin_h, i_s, i_y)
         matched_s, matched_d = project_point(pieces, poses, table, length, table_step, nodes,
                                              weights, implement_x, implement_y, implement_hint,
                                              True, MATCH_WINDOW)

@@ -4,11 +4,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
 from hitchtrack._validation import require_range
-from hitchtrack.models import DynamicBicycle, KinematicBicycle, Plant
+from hitchtrack.models import DynamicBicycle, KinematicBicycle, Plant, body_point
 from hitchtrack.models.soil import draft_multipliers
 from hitchtrack.params import (
     ALPO,
@@ -24,11 +25,33 @@ from hitchtrack.params import (
 from hitchtrack.paths import Path
 from hitchtrack.simulation.sensors import PoseSensor
 
-__all__ = ["PLANTS", "Scenario"]
+__all__ = ["PLANTS", "Scenario", "StartPose"]
 
 #: Plant models a scenario can use: ``"dynamic"`` (single track, linear tyres, the paper's
 #: simulator) or ``"kinematic"`` (no tyre slip; for closed-form checks).
 PLANTS = ("dynamic", "kinematic")
+
+
+class StartPose(NamedTuple):
+    """Where a run starts (see :meth:`Scenario.start_pose`).
+
+    Attributes
+    ----------
+    rear_x, rear_y : float
+        World position of the rear-axle centre O [m].
+    heading : float
+        Robot heading ψ [rad].
+    steering : float
+        Initial wheel angle [rad]: the steady angle arctan(L c) of the curvature under O.
+    rear_hint : float
+        First guess of O's abscissa [m] (the implement's minus I_s).
+    """
+
+    rear_x: float
+    rear_y: float
+    heading: float
+    steering: float
+    rear_hint: float
 
 
 @dataclass(frozen=True)
@@ -144,6 +167,23 @@ class Scenario:
                 f"{self.implement.lever_arm:.3g} m is not shorter than the path's smallest "
                 f"radius of curvature {1.0 / curvature:.3g} m"
             )
+
+    def start_pose(self) -> StartPose:
+        """The initial pose of a run.
+
+        The implement at ``start`` (offset sideways by ``start_offset``), the robot heading
+        along the tangent there plus ``start_heading_error``, the wheels at the steady angle
+        of the curvature under the rear axle.
+        """
+        path = self.path
+        heading = float(path.heading_at(self.start)) + self.start_heading_error
+        anchor = path.position(self.start, self.start_offset)
+        rear_x, rear_y = body_point(float(anchor[0]), float(anchor[1]), math.cos(heading),
+                                    math.sin(heading), -self.implement.forward,
+                                    -self.implement.left)
+        rear_hint = self.start - self.implement.forward
+        steering = math.atan(self.vehicle.wheelbase * float(path.curvature_at(rear_hint)))
+        return StartPose(rear_x, rear_y, heading, steering, rear_hint)
 
     @property
     def control_ratio(self) -> int:

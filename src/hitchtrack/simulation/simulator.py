@@ -21,6 +21,7 @@ import numpy as np
 from hitchtrack._angles import wrap_angle
 from hitchtrack.controllers import Controller
 from hitchtrack.laws import H5Error
+from hitchtrack.models import body_point
 from hitchtrack.observers import NoSideslip, SideslipEstimator
 from hitchtrack.simulation.integrators import rk4_step
 from hitchtrack.simulation.result import ControlTrace, PlantTrace, SimResult
@@ -106,19 +107,10 @@ def simulate(
     i_s = implement.forward
     i_y = implement.left
 
-    # Start: the implement at `start` (offset sideways by `start_offset`), the robot heading
-    # along the tangent there plus `start_heading_error`.
-    heading0 = float(path.heading_at(scenario.start)) + scenario.start_heading_error
-    anchor = path.position(scenario.start, scenario.start_offset)
-    cos0 = math.cos(heading0)
-    sin0 = math.sin(heading0)
-    rear_x0 = float(anchor[0]) - (i_s * cos0 - i_y * sin0)
-    rear_y0 = float(anchor[1]) - (i_s * sin0 + i_y * cos0)
-    rear_s_hint = scenario.start - i_s
-    steering0 = math.atan(
-        scenario.vehicle.wheelbase * float(path.curvature_at(rear_s_hint))
-    )
-    x = plant.initial_state(rear_x0, rear_y0, heading0, steering0)
+    start = scenario.start_pose()
+    rear_s_hint = start.rear_hint
+    steering0 = start.steering
+    x = plant.initial_state(start.rear_x, start.rear_y, start.heading, steering0)
 
     controller.reset()
     estimator.reset()
@@ -141,8 +133,7 @@ def simulate(
         rear_x, rear_y, heading = plant.rear_axle_pose(x)
         cos_h = math.cos(heading)
         sin_h = math.sin(heading)
-        implement_x = rear_x + i_s * cos_h - i_y * sin_h
-        implement_y = rear_y + i_s * sin_h + i_y * cos_h
+        implement_x, implement_y = body_point(rear_x, rear_y, cos_h, sin_h, i_s, i_y)
         matched = path.project((implement_x, implement_y), s_hint=implement_hint,
                                window=MATCH_WINDOW)
         implement_hint = matched.s
