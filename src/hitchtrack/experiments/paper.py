@@ -319,10 +319,11 @@ def _mounts_rear_worse(index: int) -> Callable[[Mapping[str, Any]], ClaimCheck]:
         values = {name: metric_value(_row(data, mount=name), f"transition_max.{index}")
                   for name in ("FL", "FR", "RL", "RR")}
         text = ", ".join(f"{k} {_m(v)}" for k, v in values.items())
-        if any(v is None for v in values.values()):
+        measured = {k: v for k, v in values.items() if v is not None}
+        if len(measured) < len(values):
             return ClaimCheck(None, text)
-        front = max(values["FL"], values["FR"])
-        rear = min(values["RL"], values["RR"])
+        front = max(measured["FL"], measured["FR"])
+        rear = min(measured["RL"], measured["RR"])
         return ClaimCheck(rear > front, f"{text} [m] (rear min {rear:.3f} vs front max "
                           f"{front:.3f})")
     return check
@@ -390,10 +391,11 @@ def _field_predictive_lowest(metric: str) -> Callable[[Mapping[str, Any]], Claim
         for tool_name in ("weeder", "cultivator"):
             values = {name: metric_value(_row(data, controller=name, tool=tool_name), metric)
                       for name in ("lateral-servoing", "backstepping", "predictive")}
-            if any(v is None for v in values.values()):
+            measured = {k: v for k, v in values.items() if v is not None}
+            if len(measured) < len(values):
                 return ClaimCheck(None, f"{tool_name}: a run is missing or did not finish")
-            ours = values.pop("predictive")
-            best = min(values.values())
+            ours = measured.pop("predictive")
+            best = min(measured.values())
             holds = holds and ours < best
             parts.append(f"{tool_name}: predictive {ours:.3f} vs best reactive {best:.3f} "
                          f"({(ours / best - 1.0) * 100:+.0f} %)")
@@ -457,9 +459,14 @@ def _speed_below_limit(data: Mapping[str, Any]) -> ClaimCheck:
     if not rows:
         return ClaimCheck(None, "no predictive aggregates")
     values = {key: metric_value(row, "median") for key, row in rows.items()}
-    worst_key = max(values, key=lambda k: -1.0 if values[k] is None else values[k])
-    failed = [f"{g} {v:g} m/s: {_m(values[(g, v)])}" for g, v in sorted(values)
-              if values[(g, v)] is None or values[(g, v)] >= SPEED_MEDIAN_LIMIT]
+
+    def badness(key: tuple[str, float]) -> float:
+        median = values[key]
+        return -1.0 if median is None else median
+
+    worst_key = max(values, key=badness)
+    failed = [f"{g} {v:g} m/s: {_m(median)}" for (g, v), median in sorted(values.items())
+              if median is None or median >= SPEED_MEDIAN_LIMIT]
     text = (f"largest median {_m(values[worst_key])} m ({worst_key[0]}, {worst_key[1]:g} m/s) "
             f"over {len(values)} (group, speed) pairs")
     return ClaimCheck(not failed, text + ("; at or above 0.15 m or failed: " + ", ".join(failed)
@@ -476,7 +483,8 @@ def _speed_rear_worse(data: Mapping[str, Any]) -> ClaimCheck:
         front, rear = rows.get(("front", speed)), rows.get(("rear", speed))
         m_f, m_r = metric_value(front, "median"), metric_value(rear, "median")
         i_f, i_r = metric_value(front, "iqr"), metric_value(rear, "iqr")
-        ok = None not in (m_f, m_r, i_f, i_r) and m_r > m_f and i_r > i_f
+        ok = (m_f is not None and m_r is not None and i_f is not None and i_r is not None
+              and m_r > m_f and i_r > i_f)
         holds = holds and ok
         parts.append(f"{speed:g} m/s: median {_m(m_r)} vs {_m(m_f)}, IQR {_m(i_r)} vs {_m(i_f)}"
                      + ("" if ok else " ✘"))
@@ -494,8 +502,9 @@ def _speed_horizon_grows(data: Mapping[str, Any]) -> ClaimCheck:
     for mount_name, pairs in by_mount.items():
         pairs.sort()
         values = [h for _, h in pairs]
-        ok = (None not in values and all(b >= a for a, b in pairwise(values))
-              and values[-1] > values[0])
+        found = [h for h in values if h is not None]
+        ok = (len(found) == len(values) and all(b >= a for a, b in pairwise(found))
+              and found[-1] > found[0])
         holds = holds and ok
         parts.append(f"{mount_name}: " + ", ".join(f"{_m(h)}" for h in values)
                      + ("" if ok else " ✘"))
@@ -533,7 +542,7 @@ def _offsets_origin_minimal(data: Mapping[str, Any]) -> ClaimCheck:
     for statistic in ("median", "iqr"):
         values = {k: metric_value(c, statistic) for k, c in cells.items()}
         finite = {k: v for k, v in values.items() if v is not None}
-        lowest = min(finite, key=finite.get)
+        lowest = min(finite, key=finite.__getitem__)
         ok = finite[(0.0, 0.0)] <= finite[lowest]
         holds = holds and ok
         parts.append(f"{statistic} at origin {finite[(0.0, 0.0)]:.3f} m, lowest "
@@ -570,7 +579,13 @@ def _column_means(data: Mapping[str, Any], statistic: str) -> dict[float, float 
     columns: dict[float, list[float | None]] = {}
     for (forward, _), cell in _cells(data).items():
         columns.setdefault(forward, []).append(metric_value(cell, statistic))
-    return {k: (None if None in v else sum(v) / len(v)) for k, v in sorted(columns.items())}
+    return {k: _mean_or_none(v) for k, v in sorted(columns.items())}
+
+
+def _mean_or_none(values: Sequence[float | None]) -> float | None:
+    """The mean of ``values``, or ``None`` when any of them is ``None``."""
+    found = [v for v in values if v is not None]
+    return None if len(found) < len(values) else sum(found) / len(found)
 
 
 def _offsets_grows(data: Mapping[str, Any]) -> ClaimCheck:
@@ -579,10 +594,11 @@ def _offsets_grows(data: Mapping[str, Any]) -> ClaimCheck:
         return ClaimCheck(None, "the grid needs I_s = 0 and offsets on both sides")
     text = "mean median over I_y [m] per I_s: " + ", ".join(
         f"{k:g}: {_m(v)}" for k, v in means.items())
-    if None in means.values():
+    found = {k: v for k, v in means.items() if v is not None}
+    if len(found) < len(means):
         return ClaimCheck(False, text + " (a column has failed runs)")
-    front = [means[k] for k in sorted(k for k in means if k >= 0.0)]
-    rear = [means[k] for k in sorted((k for k in means if k <= 0.0), reverse=True)]
+    front = [found[k] for k in sorted(k for k in found if k >= 0.0)]
+    rear = [found[k] for k in sorted((k for k in found if k <= 0.0), reverse=True)]
     holds = all(all(b > a for a, b in pairwise(side)) for side in (front, rear))
     return ClaimCheck(holds, text)
 

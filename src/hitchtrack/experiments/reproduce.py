@@ -36,7 +36,7 @@ import os
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, TypedDict
 
 from hitchtrack.experiments import paper
 from hitchtrack.experiments.simulation_studies import (
@@ -47,7 +47,9 @@ from hitchtrack.experiments.simulation_studies import (
     PAPER_SPEEDS,
     WIDE_HORIZONS,
     HorizonStudy,
+    OffsetsStudy,
     SimulationConditions,
+    SpeedStudy,
 )
 from hitchtrack.experiments.sweep import parse_range
 
@@ -307,47 +309,77 @@ def _evaluation_paths(ctx: _Context) -> dict[str, Any]:
     return _first(evaluation_paths(), ctx.grid.evaluation_paths)
 
 
+#: What :func:`_simulation` runs: one of the three simulation studies.
+_SimulationStudy = HorizonStudy | SpeedStudy | OffsetsStudy
+
+
+class _SimulationOptions(TypedDict):
+    """The keyword arguments :func:`_simulation` gives every simulation study."""
+
+    engine: str
+    workers: int
+    scheduler: str | None
+    progress: bool
+    checkpoint: str
+    conditions: SimulationConditions
+    horizons: tuple[float, ...]
+
+
 def _simulation(name: str, ctx: _Context, horizon_study: HorizonStudy | None
-                ) -> tuple[dict[str, Any], int, list[str], Any]:
+                ) -> tuple[dict[str, Any], int, list[str], _SimulationStudy]:
     from hitchtrack.experiments import simulation_studies as studies
     from hitchtrack.io import sweeps as tables
 
     grid = ctx.grid
     conditions = SimulationConditions()
-    run = {"engine": ctx.engine, "workers": ctx.workers, "scheduler": ctx.scheduler,
-           "progress": ctx.progress,
-           "checkpoint": os.path.join(ctx.out, f"{name}_checkpoint.jsonl"),
-           "conditions": conditions, "horizons": grid.horizons}
+    run: _SimulationOptions = {
+        "engine": ctx.engine, "workers": ctx.workers, "scheduler": ctx.scheduler,
+        "progress": ctx.progress,
+        "checkpoint": os.path.join(ctx.out, f"{name}_checkpoint.jsonl"),
+        "conditions": conditions, "horizons": grid.horizons}
     training = _horizon_paths(ctx)
+    result: _SimulationStudy
     if name == "horizon":
-        result = studies.run_horizon_study(mounts=MOUNT_NAMES, speeds=grid.speeds,
-                                           paths=training, wide_horizons=grid.wide_horizons,
-                                           **run)
-        table, runs = tables.format_horizon_table(result), len(result.runs)
+        horizon_result = studies.run_horizon_study(
+            mounts=MOUNT_NAMES, speeds=grid.speeds, paths=training,
+            wide_horizons=grid.wide_horizons, **run)
+        table, runs = tables.format_horizon_table(horizon_result), len(horizon_result.runs)
+        result = horizon_result
     elif name == "speed":
-        result = studies.run_speed_study(
+        speed_result = studies.run_speed_study(
             mounts=MOUNT_NAMES, speeds=grid.speeds, paths=_evaluation_paths(ctx),
             training_paths=training, wide_horizons=grid.wide_horizons,
             horizon_study=horizon_study, baselines=BASELINES, **run)
-        table = tables.format_speed_table(result)
-        runs = len(result.specs) + len(result.horizons.runs)
+        table = tables.format_speed_table(speed_result)
+        runs = len(speed_result.specs) + len(speed_result.horizons.runs)
+        result = speed_result
     else:
-        result = studies.run_offsets_study(
+        offsets_result = studies.run_offsets_study(
             forward=grid.offsets, left=grid.offsets, speed=grid.offsets_speed,
             paths=_evaluation_paths(ctx), training_paths=training, wide_horizons=(),
             horizon_study=horizon_study, baselines=BASELINES, **run)
-        table = tables.format_offsets_table(result)
-        runs = len(result.specs) + (len(result.horizons.runs) if result.horizons else 0)
+        table = tables.format_offsets_table(offsets_result)
+        searched = offsets_result.horizons
+        runs = len(offsets_result.specs) + (len(searched.runs) if searched else 0)
+        result = offsets_result
     _write_text(os.path.join(ctx.out, f"{name}_table.txt"), table + "\n")
     if ctx.figures:
-        from hitchtrack.plots import sweeps as figures
-
-        plot = {"horizon": figures.plot_horizon_study, "speed": figures.plot_speed_study,
-                "offsets": figures.plot_offsets_study}[name]
-        plot(result).save(os.path.join(ctx.out, f"{name}.png"))
+        _save_simulation_figure(result, os.path.join(ctx.out, f"{name}.png"))
     data = result.to_json()
     data["conditions"] = {**conditions.to_json(), "training_paths": list(training)}
     return data, runs, [], result
+
+
+def _save_simulation_figure(result: _SimulationStudy, path: str) -> None:
+    from hitchtrack.plots import sweeps as figures
+
+    if isinstance(result, HorizonStudy):
+        figure = figures.plot_horizon_study(result)
+    elif isinstance(result, SpeedStudy):
+        figure = figures.plot_speed_study(result)
+    else:
+        figure = figures.plot_offsets_study(result)
+    figure.save(path)
 
 
 def _planned_runs(name: str, ctx: _Context, horizon_reused: bool) -> str:
@@ -461,7 +493,7 @@ def reproduce(
             data, runs, notes = _experiment(name, ctx)
         else:
             data, runs, notes, result = _simulation(name, ctx, horizon_study)
-            if name == "horizon":
+            if isinstance(result, HorizonStudy):  # the ``horizon`` study itself
                 horizon_study = result
         seconds = time.perf_counter() - clock
         data["reproduce"] = {

@@ -546,7 +546,7 @@ def _coarse_to_fine(grid: tuple[float, ...], coarse_step: float,
                 position += len(paths)
 
     score([coarse] * len(points), f"{study}: coarse s_h grid")
-    fine = []
+    fine: list[list[int]] = []
     for point_scores in scores:
         finite = np.where(np.isnan(point_scores), math.inf, point_scores)
         if not np.any(np.isfinite(finite)):
@@ -667,9 +667,10 @@ def search_horizons(
             known[_point_key(implement, speed)] = HorizonSearch(implement, speed, grid,
                                                                 tuple(rmse))
     elif todo:
-        for point, rmse in zip(todo, _coarse_to_fine(grid, float(coarse_step), todo, paths,
-                                                     conditions, execution, study, rows)):
-            known[_point_key(*point)] = HorizonSearch(point[0], point[1], grid, rmse)
+        searched = _coarse_to_fine(grid, float(coarse_step), todo, paths, conditions,
+                                   execution, study, rows)
+        for point, point_rmse in zip(todo, searched):
+            known[_point_key(*point)] = HorizonSearch(point[0], point[1], grid, point_rmse)
     extra = tuple(h for h in (float(v) for v in wide_horizons) if h not in grid)
     edge = [point for point in todo if known[_point_key(*point)].at_edge is not None]
     if extra and edge:
