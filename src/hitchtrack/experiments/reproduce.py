@@ -38,7 +38,7 @@ from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, TypedDict
 
-from hitchtrack.experiments import paper
+import hitchtrack.experiments.paper as paper
 from hitchtrack.experiments.simulation_studies import (
     BASELINES,
     MOUNT_NAMES,
@@ -327,7 +327,7 @@ class _SimulationOptions(TypedDict):
 
 def _simulation(name: str, ctx: _Context, horizon_study: HorizonStudy | None
                 ) -> tuple[dict[str, Any], int, list[str], _SimulationStudy]:
-    from hitchtrack.experiments import simulation_studies as studies
+    import hitchtrack.experiments.simulation_studies as studies
     from hitchtrack.io import sweeps as tables
 
     grid = ctx.grid
