@@ -402,7 +402,21 @@ def _planned_runs(name: str, ctx: _Context, horizon_reused: bool) -> str:
         return (f"{own} runs (s_h* from horizon)" if horizon_reused
                 else f"{own + search} runs{wide}")
     points = len(grid.offsets) ** 2
-    return f"{points * len(grid.horizons) * training + controllers * points * evaluation} runs"
+    own = controllers * points * evaluation
+    return (f"{own} runs + the coarse-to-fine s_h search of {points} points "
+            f"(about {len(_coarse_to_fine_scored(grid.horizons))} of {len(grid.horizons)} "
+            f"horizons each, {training} training paths)")
+
+
+def _coarse_to_fine_scored(horizons: Sequence[float]) -> list[float]:
+    """The horizons the offsets study's default coarse-to-fine search scores, at most."""
+    from hitchtrack.experiments.simulation_studies import OFFSETS_COARSE_STEP
+
+    first = horizons[0]
+    coarse = [h for h in horizons if abs((h - first) / OFFSETS_COARSE_STEP
+                                         - round((h - first) / OFFSETS_COARSE_STEP)) < 1e-6]
+    fine = 2 * round(OFFSETS_COARSE_STEP / (horizons[1] - horizons[0])) if len(horizons) > 1 else 0
+    return coarse + [math.nan] * max(0, min(fine, len(horizons) - len(coarse)))
 
 
 def reproduce(
