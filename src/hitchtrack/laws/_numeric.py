@@ -34,6 +34,8 @@ __all__ = [
     "guard",
     "is_scalar",
     "kernel",
+    "source_tag",
+    "tagged_copy",
     "vectorised",
     "where",
 ]
@@ -113,6 +115,35 @@ def vectorised(function: Callable[..., Any]) -> Callable[..., Any]:
     twin.__doc__ = function.__doc__
     _VECTORISED[function] = twin
     return twin
+
+
+def source_tag(*modules: Any) -> str:
+    """A short hash of the source files of ``modules`` (module objects).
+
+    numba's on-disk cache checks only the file of the function it compiles; a compiled
+    kernel that inlines kernels from other files names itself with this tag, so that editing
+    any of those files compiles it anew instead of loading a stale binary.
+    """
+    import hashlib
+
+    digest = hashlib.sha1()
+    for module in modules:
+        with open(module.__file__, "rb") as stream:
+            digest.update(stream.read())
+    return digest.hexdigest()[:12]
+
+
+def tagged_copy(function: Callable[..., Any], tag: str) -> Callable[..., Any]:
+    """A copy of ``function`` whose qualified name ends with ``_<tag>`` (see :func:`source_tag`).
+
+    numba names its cache files after the qualified name, so the copy's compiled code is
+    cached apart from any compiled before the tagged sources changed.
+    """
+    copy = types.FunctionType(function.__code__, function.__globals__, function.__name__,
+                              function.__defaults__, function.__closure__)
+    copy.__qualname__ = f"{function.__qualname__}_{tag}"
+    copy.__doc__ = function.__doc__
+    return copy
 
 
 def is_scalar(*inputs: Any) -> bool:

@@ -235,8 +235,14 @@ except ImportError:  # pragma: no cover - exercised only without numba
     _compiled_point = project_point
     _compiled_points = _project_points
 else:
-    _compiled_point = _numba.njit(cache=True)(project_point)
-    _compiled_points = _numba.njit(cache=True)(_project_points)
+    import sys as _sys
+
+    from hitchtrack.laws import _numeric
+    from hitchtrack.paths import segments as _segments
+
+    _TAG = _numeric.source_tag(_sys.modules[__name__], _segments, _numeric)
+    _compiled_point = _numba.njit(cache=True)(_numeric.tagged_copy(project_point, _TAG))
+    _compiled_points = _numba.njit(cache=True)(_numeric.tagged_copy(_project_points, _TAG))
 
 
 def project_points(geometry: PathGeometry, xy: np.ndarray, hints: np.ndarray | None,

@@ -27,6 +27,7 @@ times the path length, chunk by chunk, never with the batch as a whole.
 from __future__ import annotations
 
 import math
+import sys
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -470,7 +471,30 @@ else:
     _prange = _numba.prange
     _jitable(_derivative)
     _jitable(_run_one)
-    _kernel = _numba.njit(parallel=True, cache=True)(_run_all)
+    import hitchtrack._angles
+    import hitchtrack.laws._numeric
+    import hitchtrack.laws.backstepping
+    import hitchtrack.laws.commands
+    import hitchtrack.laws.lateral_servo
+    import hitchtrack.laws.offset
+    import hitchtrack.laws.predictive
+    import hitchtrack.models.actuator
+    import hitchtrack.models.dynamic
+    import hitchtrack.models.frames
+    import hitchtrack.observers.linear_tangent
+    import hitchtrack.paths.projection
+    import hitchtrack.paths.segments
+
+    #: Hash of every file whose kernels the batch kernel inlines (its cache key).
+    KERNEL_SOURCES_TAG = hitchtrack.laws._numeric.source_tag(
+        sys.modules[__name__], hitchtrack._angles, hitchtrack.laws._numeric,
+        hitchtrack.laws.backstepping, hitchtrack.laws.commands, hitchtrack.laws.lateral_servo,
+        hitchtrack.laws.offset, hitchtrack.laws.predictive, hitchtrack.models.actuator,
+        hitchtrack.models.dynamic, hitchtrack.models.frames,
+        hitchtrack.observers.linear_tangent, hitchtrack.paths.projection,
+        hitchtrack.paths.segments)
+    _kernel = _numba.njit(parallel=True, cache=True)(
+        hitchtrack.laws._numeric.tagged_copy(_run_all, KERNEL_SOURCES_TAG))
 
 
 def simulate_batch(
