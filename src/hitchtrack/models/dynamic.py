@@ -131,6 +131,16 @@ class DynamicBicycle:
         slope_force = self.vehicle.mass * GRAVITY * math.sin(self.terrain.slope)
         object.__setattr__(self, "_slope_force", slope_force)
 
+    @property
+    def tool_arm(self) -> tuple[float, float]:
+        """Where the tool forces act, from the centre of gravity in the body frame [m]."""
+        return self._tool_arm
+
+    @property
+    def slope_force(self) -> float:
+        """Gravity's pull along the slope, m g sin(slope) [N]."""
+        return self._slope_force
+
     def tool_multiplier(self, t: float) -> float:
         """Multiplier m(d) of the tool forces after travelling d = v_x t metres (≥ 0)."""
         return tool_multiplier_kernel(t, self.speed, self.draft_profile, self.draft_spacing)

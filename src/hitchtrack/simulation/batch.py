@@ -51,7 +51,6 @@ from hitchtrack.laws.commands import (
     predictive_command,
 )
 from hitchtrack.models.dynamic import (
-    GRAVITY,
     DynamicBicycle,
     dynamic_bicycle_derivative,
     external_forces_kernel,
@@ -188,8 +187,12 @@ def batch_supports(scenario: Scenario, params: object, sideslip: str) -> bool:
             and sideslip in _SIDESLIP_CODES)
 
 
-def _row(scenario: Scenario, params: object, sideslip: str, trace_every: int) -> np.ndarray:
-    """The kernel's parameter row of one run (same quantities as the scalar simulator)."""
+def _row(scenario: Scenario, params: object, sideslip: str, trace_every: int
+         ) -> tuple[np.ndarray, tuple[float, ...]]:
+    """The kernel's parameter row of one run and its tool-force profile.
+
+    The same quantities as the scalar simulator takes from the scenario and its plant.
+    """
     implement = scenario.implement
     vehicle = scenario.vehicle
     terrain = scenario.terrain
@@ -200,7 +203,7 @@ def _row(scenario: Scenario, params: object, sideslip: str, trace_every: int) ->
     row = np.zeros(len(_COLUMNS))
     i_s, i_y = implement.forward, implement.left
     start = scenario.start_pose()
-    point = tool.force_point if tool.force_point is not None else (i_s, i_y)
+    arm_x, arm_y = plant.tool_arm
     values = {
         "speed": scenario.speed, "implement_forward": i_s, "implement_left": i_y,
         "wheelbase": vehicle.wheelbase, "cog_to_front": vehicle.cog_to_front,
@@ -211,11 +214,10 @@ def _row(scenario: Scenario, params: object, sideslip: str, trace_every: int) ->
         "max_steering": vehicle.max_steering, "actuator_max_angle": actuator.max_angle,
         "actuator_time_constant": actuator.time_constant,
         "actuator_max_rate": math.inf if actuator.max_rate is None else actuator.max_rate,
-        "slope_force": vehicle.mass * GRAVITY * math.sin(terrain.slope),
+        "slope_force": plant.slope_force,
         "downhill_direction": terrain.downhill_direction,
         "draft_force": tool.draft_force, "lateral_stiffness": tool.lateral_stiffness,
-        "arm_x": point[0] - vehicle.cog_to_rear if tool.engaged or tool.force_point else 0.0,
-        "arm_y": point[1] if tool.engaged or tool.force_point else 0.0,
+        "arm_x": arm_x, "arm_y": arm_y,
         "draft_spacing": plant.draft_spacing, "dt": scenario.dt,
         "substeps": scenario.substeps(plant), "ratio": scenario.control_ratio,
         "control_period": scenario.control_period, "time_limit": scenario.duration_limit,
@@ -255,13 +257,7 @@ def _row(scenario: Scenario, params: object, sideslip: str, trace_every: int) ->
                          f"not {type(params).__name__}")
     for name, value in values.items():
         row[_C[name]] = float(value)
-    return row
-
-
-def _draft_profile(scenario: Scenario) -> tuple[float, ...]:
-    plant = scenario.build_plant()
-    assert isinstance(plant, DynamicBicycle)
-    return plant.draft_profile
+    return row, plant.draft_profile
 
 
 def _capacity(scenario: Scenario) -> int:
@@ -556,8 +552,8 @@ def simulate_batch(
     default_constants = observer_constants(OBSERVER_PRESETS["default"], 0.0)
     for key, members in groups.items():
         geometry = paths[key].geometry
-        rows = np.array([_row(scenarios[i], params[i], sideslip[i], trace_every)
-                         for i in members])
+        prepared = [_row(scenarios[i], params[i], sideslip[i], trace_every) for i in members]
+        rows = np.array([row for row, _ in prepared])
         constants = np.array([(*default_constants[:-1], scenarios[i].vehicle.wheelbase)
                               for i in members])
         ticks = [int(rows[j, _P_TIME_LIMIT] / rows[j, _P_CONTROL_PERIOD]) + 2
@@ -568,7 +564,7 @@ def simulate_batch(
             if noisy[j]:
                 noise[j, :3 * ticks[j]] = np.random.default_rng(
                     scenarios[i].seed).standard_normal(3 * ticks[j])
-        profile_list = [_draft_profile(scenarios[i]) for i in members]
+        profile_list = [profile for _, profile in prepared]
         profiles = np.zeros((len(members), max(1, max(len(item) for item in profile_list))))
         for j, item in enumerate(profile_list):
             profiles[j, :len(item)] = item
