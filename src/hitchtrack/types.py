@@ -26,7 +26,9 @@ class Observation:
         δ, measured front steering angle [rad], + left.
     curvature_ahead : float or None
         Path curvature at ``preview_distance`` ahead of O's matched point, where the controller's
-        ``preview_distance`` attribute says [1/m]. ``None`` means "same as ``curvature``".
+        ``preview_distance`` attribute says [1/m]. ``None`` is accepted only by a controller
+        whose ``preview_distance`` is 0 (it then reads ``curvature``); the others raise
+        ``ValueError`` naming this field and their preview distance.
     sideslip_rear : float
         β_R estimate [rad]; 0 when no observer runs.
     sideslip_front : float
@@ -75,10 +77,6 @@ class Observation:
             if not isinstance(value, (int, float)) or not math.isfinite(value):
                 raise ValueError(f"Observation.{item.name} must be a finite number, got {value!r}")
 
-    @property
-    def ahead(self) -> float:
-        """Curvature at the preview distance, falling back to the current one [1/m]."""
-        return self.curvature if self.curvature_ahead is None else self.curvature_ahead
 
 
 @dataclass(frozen=True, slots=True)

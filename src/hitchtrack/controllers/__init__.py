@@ -21,6 +21,7 @@ from hitchtrack.controllers.offset_point import (
     BacksteppingParams,
     Predictive,
     PredictiveParams,
+    predictive_preset_for,
 )
 
 __all__ = [
@@ -42,5 +43,6 @@ __all__ = [
     "StanleyParams",
     "clip_steering",
     "observed_gamma",
+    "predictive_preset_for",
     "rear_axle_pose",
 ]

@@ -16,7 +16,8 @@ from hitchtrack.params import ImplementPoint, VehicleParams
 from hitchtrack.paths import Path
 from hitchtrack.types import Command, Observation
 
-__all__ = ["YAW_RATE_SOURCES", "Controller", "clip_steering", "observed_gamma"]
+__all__ = ["YAW_RATE_SOURCES", "Controller", "clip_steering", "observed_gamma",
+           "previewed_curvature"]
 
 ParamsT = TypeVar("ParamsT")
 
@@ -55,6 +56,40 @@ def checked_params(params: object, expected: type[ParamsT]) -> ParamsT:
     if not isinstance(params, expected):
         raise TypeError(f"expected {expected.__name__}, got {type(params).__name__}")
     return params
+
+
+def previewed_curvature(observation: Observation, preview_distance: float, owner: str) -> float:
+    """``observation.curvature_ahead``, required when ``preview_distance`` ≠ 0 [1/m].
+
+    With a zero preview distance the curvature ahead is the current one, and ``None`` is read
+    as ``observation.curvature``.
+
+    Parameters
+    ----------
+    observation : Observation
+        The tick's measurement.
+    preview_distance : float
+        The controller's ``preview_distance`` [m].
+    owner : str
+        The controller's name, for the message.
+
+    Raises
+    ------
+    ValueError
+        When ``preview_distance`` ≠ 0 and ``observation.curvature_ahead`` is ``None``: falling
+        back to the current curvature would make the law predict nothing.
+    """
+    ahead = observation.curvature_ahead
+    if ahead is not None:
+        return float(ahead)
+    if preview_distance == 0.0:
+        return observation.curvature
+    raise ValueError(
+        f"{owner} has preview_distance = {preview_distance:g} m: Observation.curvature_ahead "
+        f"must be the path curvature {preview_distance:g} m "
+        f"{'ahead of' if preview_distance > 0.0 else 'behind'} the rear-axle centre's matched "
+        "point [1/m], got None"
+    )
 
 
 def observed_gamma(

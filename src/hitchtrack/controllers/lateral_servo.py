@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from hitchtrack._validation import require_range
-from hitchtrack.controllers.base import checked_params
+from hitchtrack.controllers.base import checked_params, previewed_curvature
 from hitchtrack.laws.commands import REFERENCE_HEADING_CODES, lateral_servoing_command
 from hitchtrack.params import ALPO, ImplementPoint, VehicleParams
 from hitchtrack.types import Command, Observation
@@ -82,7 +82,8 @@ class LateralServoing:
 
     Notes
     -----
-    ``preview_distance`` is I_s when ``curvature_point == "implement"``, else 0.
+    ``preview_distance`` is I_s when ``curvature_point == "implement"``, else 0; when it is not
+    0 every observation must carry ``curvature_ahead`` (``ValueError`` otherwise).
     """
 
     def __init__(
@@ -107,8 +108,8 @@ class LateralServoing:
         return self._outcome(observation)[2]
 
     def _outcome(self, observation: Observation) -> tuple[float, bool, float]:
-        curvature = (observation.ahead if self.params.curvature_point == "implement"
-                     else observation.curvature)
+        curvature = (previewed_curvature(observation, self.preview_distance, "LateralServoing")
+                     if self.params.curvature_point == "implement" else observation.curvature)
         return lateral_servoing_command(
             observation.lateral_error, observation.heading_error, observation.curvature,
             curvature, observation.sideslip_rear, observation.sideslip_front,

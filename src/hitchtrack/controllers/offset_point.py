@@ -11,7 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from hitchtrack._validation import require_range
-from hitchtrack.controllers.base import YAW_RATE_SOURCES, checked_params
+from hitchtrack.controllers.base import YAW_RATE_SOURCES, checked_params, previewed_curvature
 from hitchtrack.laws import H5Error, horizon_sums, implement_error
 from hitchtrack.laws.commands import backstepping_command, predictive_command
 from hitchtrack.params import ALPO, ImplementPoint, VehicleParams
@@ -24,6 +24,7 @@ __all__ = [
     "BacksteppingParams",
     "Predictive",
     "PredictiveParams",
+    "predictive_preset_for",
 ]
 
 
@@ -74,6 +75,10 @@ BACKSTEPPING_PRESETS: dict[str, BacksteppingParams] = {
 class PredictiveParams:
     """Parameters of the closed-form predictive law.
 
+    The defaults are the paper's front experimental preset ``PREDICTIVE_PRESETS["expe2-front"]``
+    (for a front-mounted implement); :class:`Predictive` built without parameters picks the
+    preset of its mount instead (:func:`predictive_preset_for`).
+
     Parameters
     ----------
     convergence_rate : float
@@ -119,6 +124,23 @@ PREDICTIVE_PRESETS: dict[str, PredictiveParams] = {
     "expe2-rear": PredictiveParams(convergence_rate=0.2, heading_gain=0.8, horizon_length=2.0),
     "simulation": PredictiveParams(convergence_rate=0.15, heading_gain=0.6, horizon_length=3.0),
 }
+
+
+def predictive_preset_for(implement: ImplementPoint) -> str:
+    """Name of the :data:`PREDICTIVE_PRESETS` entry :class:`Predictive` uses by default.
+
+    The paper's experimental presets by mount: ``"expe2-front"`` when the implement is ahead of
+    the rear axle (I_s ≥ 0), ``"expe2-rear"`` otherwise.
+
+    Examples
+    --------
+    >>> from hitchtrack.params import mount
+    >>> predictive_preset_for(mount("RR")), predictive_preset_for(mount("FL"))
+    ('expe2-rear', 'expe2-front')
+    """
+    if not isinstance(implement, ImplementPoint):
+        raise TypeError(f"implement must be an ImplementPoint, got {implement!r}")
+    return "expe2-front" if implement.is_front else "expe2-rear"
 
 
 class _OffsetPointController:
@@ -208,17 +230,33 @@ class Predictive(_OffsetPointController):
 
     Parameters
     ----------
-    params : PredictiveParams
-        λ, k_ψ, s_h, n_h.
+    params : PredictiveParams or None
+        λ, k_ψ, s_h, n_h. ``None`` picks the paper's experimental preset of the mount,
+        ``PREDICTIVE_PRESETS[predictive_preset_for(implement)]``: ``"expe2-front"`` for
+        I_s ≥ 0, ``"expe2-rear"`` for a rear implement; :attr:`preset` then names it.
     implement : ImplementPoint
         The controlled point I.
     vehicle : VehicleParams
         The robot (wheelbase and steering range are used).
 
+    Attributes
+    ----------
+    preset : str or None
+        The name of the preset chosen when ``params`` was ``None``; ``None`` when the
+        parameters were given.
+
     Notes
     -----
-    ``preview_distance`` equals s_h: the observation's ``curvature_ahead`` must be
-    c(s_R + s_h). The horizon sums are computed once, at construction.
+    ``preview_distance`` equals s_h: every observation must carry ``curvature_ahead`` =
+    c(s_R + s_h), or :meth:`step` raises ``ValueError``. The horizon sums are computed once,
+    at construction.
+
+    Examples
+    --------
+    >>> from hitchtrack.params import mount
+    >>> ctrl = Predictive(implement=mount("RR"))
+    >>> ctrl.preset, ctrl.params.horizon_length, ctrl.preview_distance
+    ('expe2-rear', 2.0, 2.0)
     """
 
     def __init__(
@@ -229,6 +267,10 @@ class Predictive(_OffsetPointController):
         vehicle: VehicleParams = ALPO,
     ) -> None:
         super().__init__(implement, vehicle)
+        self.preset: str | None = None
+        if params is None:
+            self.preset = predictive_preset_for(implement)
+            params = PREDICTIVE_PRESETS[self.preset]
         self.params = checked_params(params, PredictiveParams)
         self.preview_distance = self.params.horizon_length
         self._use_gyro = self.params.yaw_rate_source == "gyro"
@@ -239,13 +281,17 @@ class Predictive(_OffsetPointController):
         )
 
     def step(self, observation: Observation) -> Command:
-        """Return the steering command for ``observation`` (raises ``ValueError`` on NaN input)."""
+        """Return the steering command for ``observation``.
+
+        Raises ``ValueError`` on NaN input or when ``observation.curvature_ahead`` is ``None``.
+        """
         observation.validate()
+        ahead = previewed_curvature(observation, self.preview_distance, "Predictive")
         yaw_rate = observation.yaw_rate
         sums = self._sums
         return self._command(predictive_command(
             observation.lateral_error, observation.heading_error, observation.curvature,
-            observation.ahead, observation.speed, observation.steering,
+            ahead, observation.speed, observation.steering,
             observation.sideslip_rear, observation.sideslip_front,
             0.0 if yaw_rate is None else yaw_rate, self._use_gyro and yaw_rate is not None,
             self.implement.forward, self.implement.left, self.vehicle.wheelbase,
