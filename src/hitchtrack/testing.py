@@ -467,6 +467,9 @@ def check_controller(controller: Any, *, samples: int = 200, seed: int = 0,
     assert abs(command.steering) <= atol, (
         f"{name}: implement on a straight path and robot aligned, yet steering "
         f"{command.steering!r} rad instead of 0")
+    assert command.status == "ok", (
+        f"{name}: implement on a straight path and robot aligned, yet status "
+        f"{command.status!r} instead of 'ok'")
 
     observations = _random_observations(controller, samples, seed)
     controller.reset()

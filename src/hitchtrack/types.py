@@ -5,7 +5,20 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field, fields
 
-__all__ = ["Command", "Observation"]
+__all__ = ["COMMAND_STATUSES", "Command", "Observation"]
+
+#: What :attr:`Command.status` can say about a tick, from good to bad for a supervisor:
+#:
+#: * ``"ok"``: the law's steering, within the actuator's range;
+#: * ``"saturated"``: the law asked for more than the range and was clipped to it;
+#: * ``"singular"``: the robot points (nearly) across the path, |cos ψ̃| < 0.1, or O sits near
+#:   or beyond the centre of curvature, 1 − c y < 0.1
+#:   (:data:`hitchtrack.laws.commands.SINGULARITY_MARGIN`). The Frenet laws' steering goes to
+#:   0 there whatever the error, so the command (≈ 0 rad) cannot bring the robot back: stop, or
+#:   hand over to a manoeuvre that turns it towards the path;
+#: * ``"non-finite"``: the law's output overflowed to NaN or ±inf for a finite observation;
+#:   the steering is 0 rad (and ``saturated`` True) and must not be trusted.
+COMMAND_STATUSES = ("ok", "saturated", "non-finite", "singular")
 
 
 @dataclass(frozen=True, slots=True)
@@ -88,12 +101,25 @@ class Command:
     steering : float
         Front steering angle to command [rad], already within the actuator's range. Never NaN.
     saturated : bool
-        Whether the law asked for more than the range and was clipped.
+        Whether the law asked for more than the range and was clipped (also True when its
+        output was not finite).
     info : dict[str, float]
         Diagnostics of the law (e.g. ``implement_error`` [m], ``desired_heading_error`` [rad]),
         for logs and plots; never needed to drive the robot.
+    status : str
+        One of :data:`COMMAND_STATUSES`: ``"ok"``, ``"saturated"``, ``"singular"`` or
+        ``"non-finite"``, for a supervisor to act on. Left at ``"ok"`` with ``saturated``
+        True, it becomes ``"saturated"``.
     """
 
     steering: float
     saturated: bool = False
     info: dict[str, float] = field(default_factory=dict)
+    status: str = "ok"
+
+    def __post_init__(self) -> None:
+        if self.status not in COMMAND_STATUSES:
+            raise ValueError(f"Command.status must be one of {COMMAND_STATUSES}, "
+                             f"got {self.status!r}")
+        if self.saturated and self.status == "ok":
+            object.__setattr__(self, "status", "saturated")

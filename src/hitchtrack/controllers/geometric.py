@@ -15,14 +15,14 @@ from hitchtrack._angles import wrap_angle
 from hitchtrack._validation import require_range
 from hitchtrack.controllers.base import (
     checked_params,
-    clip_steering,
     matched_abscissa,
     rear_axle_pose,
 )
 from hitchtrack.laws import pure_pursuit_steering, stanley_steering
+from hitchtrack.laws.commands import finish_command
 from hitchtrack.params import ALPO, ImplementPoint, VehicleParams
 from hitchtrack.paths import Path
-from hitchtrack.types import Command, Observation
+from hitchtrack.types import COMMAND_STATUSES, Command, Observation
 
 __all__ = [
     "PurePursuit",
@@ -140,8 +140,8 @@ class PurePursuit(_ShiftedPathController):
         forward, left = self.target(observation)
         steering = pure_pursuit_steering(target_forward=forward, target_left=left,
                                          wheelbase=self.vehicle.wheelbase)
-        clipped, saturated = clip_steering(steering, self.vehicle.max_steering)
-        return Command(steering=clipped, saturated=saturated,
+        clipped, saturated, status = finish_command(steering, self.vehicle.max_steering, False)
+        return Command(steering=clipped, saturated=saturated, status=COMMAND_STATUSES[status],
                        info={"target_forward": forward, "target_left": left})
 
 
@@ -207,7 +207,7 @@ class Stanley(_ShiftedPathController):
                                     softening=self.params.softening)
         if self.params.curvature_feedforward:
             steering += math.atan(wheelbase * float(self.path.curvature_at(matched.s)))
-        clipped, saturated = clip_steering(steering, self.vehicle.max_steering)
-        return Command(steering=clipped, saturated=saturated,
+        clipped, saturated, status = finish_command(steering, self.vehicle.max_steering, False)
+        return Command(steering=clipped, saturated=saturated, status=COMMAND_STATUSES[status],
                        info={"front_lateral_error": cross_track,
                              "front_heading_error": heading_error})

@@ -8,7 +8,7 @@ from hitchtrack._validation import require_range
 from hitchtrack.controllers.base import checked_params, previewed_curvature
 from hitchtrack.laws.commands import REFERENCE_HEADING_CODES, lateral_servoing_command
 from hitchtrack.params import ALPO, ImplementPoint, VehicleParams
-from hitchtrack.types import Command, Observation
+from hitchtrack.types import COMMAND_STATUSES, Command, Observation
 
 __all__ = [
     "LATERAL_SERVOING_PRESETS",
@@ -105,9 +105,9 @@ class LateralServoing:
 
     def desired_offset(self, observation: Observation) -> float:
         """y_d [m] for ``observation``."""
-        return self._outcome(observation)[2]
+        return self._outcome(observation)[3]
 
-    def _outcome(self, observation: Observation) -> tuple[float, bool, float]:
+    def _outcome(self, observation: Observation) -> tuple[float, bool, int, float]:
         curvature = (previewed_curvature(observation, self.preview_distance, "LateralServoing")
                      if self.params.curvature_point == "implement" else observation.curvature)
         return lateral_servoing_command(
@@ -120,6 +120,6 @@ class LateralServoing:
     def step(self, observation: Observation) -> Command:
         """Return the steering command for ``observation`` (raises ``ValueError`` on NaN input)."""
         observation.validate()
-        steering, saturated, target = self._outcome(observation)
+        steering, saturated, status, target = self._outcome(observation)
         return Command(steering=steering, saturated=saturated,
-                       info={"desired_lateral_error": target})
+                       info={"desired_lateral_error": target}, status=COMMAND_STATUSES[status])

@@ -513,6 +513,7 @@ class MPC:
         return Command(
             steering=clipped,
             saturated=saturated,
+            status="non-finite" if not math.isfinite(steering) else "ok",
             info={
                 "implement_error": float(matched.d),
                 "solve_seconds": elapsed,

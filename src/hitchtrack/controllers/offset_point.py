@@ -15,7 +15,7 @@ from hitchtrack.controllers.base import YAW_RATE_SOURCES, checked_params, previe
 from hitchtrack.laws import H5Error, horizon_sums, implement_error
 from hitchtrack.laws.commands import backstepping_command, predictive_command
 from hitchtrack.params import ALPO, ImplementPoint, VehicleParams
-from hitchtrack.types import Command, Observation
+from hitchtrack.types import COMMAND_STATUSES, Command, Observation
 
 __all__ = [
     "BACKSTEPPING_PRESETS",
@@ -159,9 +159,9 @@ class _OffsetPointController:
     def reset(self) -> None:
         """Nothing to forget: both laws are memoryless."""
 
-    def _command(self, outcome: tuple[float, bool, float, float, bool],
+    def _command(self, outcome: tuple[float, bool, int, float, float, bool],
                  observation: Observation) -> Command:
-        steering, saturated, error, desired, h5 = outcome
+        steering, saturated, status, error, desired, h5 = outcome
         if not h5:
             # Raises H5Error with the measured numbers (the law is undefined there).
             implement_error(lateral_error=observation.lateral_error,
@@ -171,7 +171,8 @@ class _OffsetPointController:
                             implement_left=self.implement.left)
             raise H5Error("hypothesis H5 violated")  # pragma: no cover - raised just above
         return Command(steering=steering, saturated=saturated,
-                       info={"implement_error": error, "desired_heading_error": desired})
+                       info={"implement_error": error, "desired_heading_error": desired},
+                       status=COMMAND_STATUSES[status])
 
 
 class Backstepping(_OffsetPointController):

@@ -25,10 +25,13 @@ from hitchtrack.laws.offset import (
 from hitchtrack.laws.predictive import predictive_heading_kernel
 
 __all__ = [
+    "COMMAND_STATUS_CODES",
     "GYRO_MIN_SPEED",
     "REFERENCE_HEADING_CODES",
+    "SINGULARITY_MARGIN",
     "backstepping_command",
     "clip_steering",
+    "finish_command",
     "heading_rate_for",
     "lateral_servoing_command",
     "predictive_command",
@@ -36,6 +39,23 @@ __all__ = [
 
 #: Below this speed [m/s] a gyro-based γ is meaningless and the steering model is used instead.
 GYRO_MIN_SPEED = 0.1
+
+#: Status codes the command kernels return, in the order of
+#: :data:`hitchtrack.types.COMMAND_STATUSES` (the code is the index of the status name).
+STATUS_OK = 0
+STATUS_SATURATED = 1
+STATUS_NON_FINITE = 2
+STATUS_SINGULAR = 3
+#: Status name → code.
+COMMAND_STATUS_CODES = {"ok": STATUS_OK, "saturated": STATUS_SATURATED,
+                        "non-finite": STATUS_NON_FINITE, "singular": STATUS_SINGULAR}
+#: A command is reported ``"singular"`` when the cosine of the heading error (of the course
+#: ψ̃ + β_R for lateral servoing) is smaller than this in magnitude (|ψ̃| within 5.7° of
+#: ±π/2), or α = 1 − c y is smaller than this (O near or beyond the centre of curvature).
+#: Dimensionless. There the laws' steering scales with cos ψ̃ (or the Frenet frame folds) and
+#: goes to 0 whatever the error: the Frenet laws cannot bring the robot back and a supervisor
+#: must take over.
+SINGULARITY_MARGIN = 0.1
 
 #: Codes of the lateral-servoing reference heading ψ̃* (see
 #: :data:`hitchtrack.controllers.lateral_servo.REFERENCE_HEADINGS`).
@@ -47,9 +67,10 @@ def clip_steering(steering: float, limit: float) -> tuple[float, bool]:
     """Clip a steering angle to ``±limit`` [rad] and say whether it was clipped.
 
     A non-finite input becomes 0 with ``saturated = True``, so the output is always a usable
-    angle. The closed-form laws keep their denominators away from zero, but extreme finite
-    inputs (tan near ±π/2, huge curvatures) can still overflow to ±inf or NaN: this is where
-    that is caught.
+    angle. The closed-form laws keep their denominators away from zero, but finite
+    observations can still make them overflow to ±inf or NaN (tan of an angle near ±π/2,
+    huge curvatures or errors): this is where that is caught, and :func:`finish_command`
+    reports it as the status ``"non-finite"`` rather than as a plain saturation.
     """
     if not math.isfinite(steering):
         return 0.0, True
@@ -58,6 +79,35 @@ def clip_steering(steering: float, limit: float) -> tuple[float, bool]:
     if steering < -limit:
         return -limit, True
     return steering, False
+
+
+@kernel
+def finish_command(steering: float, limit: float, singular: bool) -> tuple[float, bool, int]:
+    """Clip a law's steering [rad] to ``±limit`` [rad] and give the tick's status code.
+
+    Returns
+    -------
+    tuple
+        ``(steering [rad], saturated, status code)``: :data:`STATUS_NON_FINITE` when the law's
+        output is NaN or infinite (the steering is then 0), else :data:`STATUS_SINGULAR` when
+        ``singular``, else :data:`STATUS_SATURATED` when clipped, else :data:`STATUS_OK`.
+    """
+    clipped, saturated = clip_steering(steering, limit)
+    if not math.isfinite(steering):
+        return clipped, saturated, STATUS_NON_FINITE
+    if singular:
+        return clipped, saturated, STATUS_SINGULAR
+    if saturated:
+        return clipped, saturated, STATUS_SATURATED
+    return clipped, saturated, STATUS_OK
+
+
+@kernel
+def near_frenet_singularity(heading_error: float, curvature: float,
+                            lateral_error: float) -> bool:
+    """Whether |cos ψ̃| or α = 1 − c y is below :data:`SINGULARITY_MARGIN`."""
+    return (math.fabs(math.cos(heading_error)) < SINGULARITY_MARGIN
+            or 1.0 - curvature * lateral_error < SINGULARITY_MARGIN)
 
 
 @kernel
@@ -83,7 +133,7 @@ def predictive_command(lateral_error: float, heading_error: float, curvature: fl
                        use_gyro: bool, implement_forward: float, implement_left: float,
                        wheelbase: float, max_steering: float, sigma1: float, sigma2: float,
                        sigma3: float, sigma_e: float, heading_gain: float
-                       ) -> tuple[float, bool, float, float, bool]:
+                       ) -> tuple[float, bool, int, float, float, bool]:
     """One tick of the predictive law.
 
     Eqs. RelationEcart, PredictiveControlLaw3, optimal_psi and ControlLawB.
@@ -91,11 +141,13 @@ def predictive_command(lateral_error: float, heading_error: float, curvature: fl
     Returns
     -------
     tuple
-        ``(steering [rad], saturated, e_I [m], ψ̃_d [rad], h5_holds)``; when H5 fails
-        (``h5_holds`` False) the law is undefined and the steering is 0 with saturated True.
+        ``(steering [rad], saturated, status code, e_I [m], ψ̃_d [rad], h5_holds)``, the
+        status as :func:`finish_command` gives it (singular near ψ̃ = ±π/2 or α = 0); when H5
+        fails (``h5_holds`` False) the law is undefined and the steering is 0 with saturated
+        True and the status non-finite.
     """
     if h5_ratio(curvature, implement_forward, implement_left) >= 1.0:
-        return 0.0, True, math.nan, math.nan, False
+        return 0.0, True, STATUS_NON_FINITE, math.nan, math.nan, False
     error = implement_error_kernel(lateral_error, heading_error, curvature, implement_forward,
                                    implement_left)
     gamma = heading_rate_for(use_gyro, yaw_rate, speed, steering, sideslip_rear,
@@ -109,8 +161,9 @@ def predictive_command(lateral_error: float, heading_error: float, curvature: fl
     command = steering_for_heading_kernel(heading_error, desired, lateral_error, curvature,
                                           sideslip_rear, sideslip_front, wheelbase,
                                           heading_gain)
-    clipped, saturated = clip_steering(command, max_steering)
-    return clipped, saturated, error, desired, True
+    clipped, saturated, status = finish_command(
+        command, max_steering, near_frenet_singularity(heading_error, curvature, lateral_error))
+    return clipped, saturated, status, error, desired, True
 
 
 @kernel
@@ -119,7 +172,7 @@ def backstepping_command(lateral_error: float, heading_error: float, curvature: 
                          sideslip_front: float, yaw_rate: float, use_gyro: bool,
                          implement_forward: float, implement_left: float, wheelbase: float,
                          max_steering: float, position_gain: float, heading_gain: float
-                         ) -> tuple[float, bool, float, float, bool]:
+                         ) -> tuple[float, bool, int, float, float, bool]:
     """One tick of two-stage backstepping: eqs. RelationEcart, Step01, ControlLawB.
 
     Returns
@@ -128,7 +181,7 @@ def backstepping_command(lateral_error: float, heading_error: float, curvature: 
         As :func:`predictive_command`.
     """
     if h5_ratio(curvature, implement_forward, implement_left) >= 1.0:
-        return 0.0, True, math.nan, math.nan, False
+        return 0.0, True, STATUS_NON_FINITE, math.nan, math.nan, False
     error = implement_error_kernel(lateral_error, heading_error, curvature, implement_forward,
                                    implement_left)
     gamma = heading_rate_for(use_gyro, yaw_rate, speed, steering, sideslip_rear,
@@ -138,8 +191,9 @@ def backstepping_command(lateral_error: float, heading_error: float, curvature: 
     command = steering_for_heading_kernel(heading_error, desired, lateral_error, curvature,
                                           sideslip_rear, sideslip_front, wheelbase,
                                           heading_gain)
-    clipped, saturated = clip_steering(command, max_steering)
-    return clipped, saturated, error, desired, True
+    clipped, saturated, status = finish_command(
+        command, max_steering, near_frenet_singularity(heading_error, curvature, lateral_error))
+    return clipped, saturated, status, error, desired, True
 
 
 @kernel
@@ -148,7 +202,7 @@ def lateral_servoing_command(lateral_error: float, heading_error: float, curvatu
                              sideslip_front: float, implement_forward: float,
                              implement_left: float, wheelbase: float, max_steering: float,
                              reference_code: int, derivative_gain: float,
-                             proportional_gain: float) -> tuple[float, bool, float]:
+                             proportional_gain: float) -> tuple[float, bool, int, float]:
     """One tick of lateral offset servoing: y_d, then Lenain's law for the rear-axle centre.
 
     ``geometry_curvature`` is the curvature of y_d's geometry (at O's match or at the
@@ -157,7 +211,9 @@ def lateral_servoing_command(lateral_error: float, heading_error: float, curvatu
     Returns
     -------
     tuple
-        ``(steering [rad], saturated, y_d [m])``.
+        ``(steering [rad], saturated, status code, y_d [m])``, the status as
+        :func:`finish_command` gives it (singular when the course ψ̃ + β_R is near ±π/2 or
+        α near 0).
     """
     if reference_code == 0:
         reference = -sideslip_rear
@@ -170,5 +226,7 @@ def lateral_servoing_command(lateral_error: float, heading_error: float, curvatu
     command = lenain_steering_kernel(lateral_error, target, heading_error, curvature,
                                      sideslip_rear, sideslip_front, wheelbase, derivative_gain,
                                      proportional_gain)
-    clipped, saturated = clip_steering(command, max_steering)
-    return clipped, saturated, target
+    clipped, saturated, status = finish_command(
+        command, max_steering,
+        near_frenet_singularity(heading_error + sideslip_rear, curvature, lateral_error))
+    return clipped, saturated, status, target

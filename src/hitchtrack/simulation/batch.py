@@ -388,7 +388,7 @@ def _run_one(run: int, params: np.ndarray, constants: np.ndarray, noise: np.ndar
                 beta_rear = math.atan2(x3 - l_r * x4, speed)
                 beta_front = math.atan2(x3 + l_f * x4, speed) - x5
             if controller == _PREDICTIVE:
-                command, _, _, _, h5 = predictive_command(
+                command, _, _, _, _, h5 = predictive_command(
                     rear_d, heading_error, curvature, curvature_ahead, speed, x5, beta_rear,
                     beta_front, x4, p[_P_USE_GYRO] != 0.0, i_s, i_y, wheelbase,
                     p[_P_MAX_STEERING], p[_P_SIGMA1], p[_P_SIGMA2], p[_P_SIGMA3],
@@ -397,7 +397,7 @@ def _run_one(run: int, params: np.ndarray, constants: np.ndarray, noise: np.ndar
                     status = _H5
                     break
             elif controller == _BACKSTEPPING:
-                command, _, _, _, h5 = backstepping_command(
+                command, _, _, _, _, h5 = backstepping_command(
                     rear_d, heading_error, curvature, speed, x5, beta_rear, beta_front, x4,
                     p[_P_USE_GYRO] != 0.0, i_s, i_y, wheelbase, p[_P_MAX_STEERING],
                     p[_P_POSITION_GAIN], p[_P_HEADING_GAIN])
@@ -406,7 +406,7 @@ def _run_one(run: int, params: np.ndarray, constants: np.ndarray, noise: np.ndar
                     break
             else:
                 geometry = curvature_ahead if p[_P_IMPLEMENT_CURVATURE] != 0.0 else curvature
-                command, _, _ = lateral_servoing_command(
+                command, _, _, _ = lateral_servoing_command(
                     rear_d, heading_error, curvature, geometry, beta_rear, beta_front, i_s, i_y,
                     wheelbase, p[_P_MAX_STEERING], int(p[_P_REFERENCE_CODE]),
                     p[_P_DERIVATIVE_GAIN], p[_P_PROPORTIONAL_GAIN])
