@@ -117,9 +117,13 @@ class PurePursuit(_ShiftedPathController):
         if distance(start) < lookahead:
             low = start
             high = start + _SCAN_STEP
-            limit = start + 3.0 * lookahead + abs(self.shift) + 1.0
-            while distance(high) < lookahead and high < limit:
-                low, high = high, high + _SCAN_STEP
+            # A bounded number of steps: for a huge |start|, start + k·step may not move at all
+            # (and a while loop on the abscissa would never end).
+            scan = math.ceil((3.0 * lookahead + abs(self.shift) + 1.0) / _SCAN_STEP)
+            for k in range(2, scan + 1):
+                if distance(high) >= lookahead:
+                    break
+                low, high = high, start + k * _SCAN_STEP
             for _ in range(30):
                 middle = 0.5 * (low + high)
                 if distance(middle) < lookahead:

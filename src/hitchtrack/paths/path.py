@@ -46,6 +46,10 @@ _TABLE_MAX = 2_000_000
 #: are considered to join smoothly (no transition between them).
 TRANSITION_TOLERANCE = 1e-9
 _TWO_PI = 2.0 * math.pi
+#: Largest |coordinate| [m] and |abscissa| [m] :meth:`Path.project` accepts (a thousand times
+#: the Earth's circumference: beyond it a point is a unit or overflow bug, and the projection's
+#: squared distances would lose all precision or overflow).
+MAX_COORDINATE = 1e10
 
 
 class FrenetPoint(NamedTuple):
@@ -126,6 +130,39 @@ def _finite(name: str, value: object, unit: str) -> float:
         raise PathError(f"{name} must be a number [{unit}], got {value!r}") from None
     if not math.isfinite(number):
         raise PathError(f"{name} must be finite [{unit}], got {value!r}")
+    return number
+
+
+def _query_abscissa(s: ArrayLike, method: str) -> float | np.ndarray:
+    """``s`` as a float (scalar) or float array, ``ValueError`` if any value is not finite."""
+    if np.ndim(s) == 0:
+        try:
+            value = float(s)  # type: ignore[arg-type]
+        except (TypeError, ValueError):
+            raise ValueError(f"Path.{method}: s must be a number [m], got {s!r}") from None
+        if not math.isfinite(value):
+            raise ValueError(f"Path.{method}: s must be finite [m], got {value!r}")
+        return value
+    array = np.asarray(s, dtype=float)
+    bad = ~np.isfinite(array)
+    if bad.any():
+        where = np.argwhere(bad)[0]
+        raise ValueError(f"Path.{method}: s must be finite [m], got {array[tuple(where)]!r} at "
+                         f"index {tuple(int(i) for i in where)}")
+    return array
+
+
+def _query_point(value: object, name: str, unit: str = "m") -> float:
+    """A coordinate or hint given to :meth:`Path.project`: finite and within MAX_COORDINATE."""
+    try:
+        number = float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        raise ValueError(f"Path.project: {name} must be a number [{unit}], got {value!r}") from None
+    if not math.isfinite(number):
+        raise ValueError(f"Path.project: {name} must be finite [{unit}], got {number!r}")
+    if abs(number) > MAX_COORDINATE:
+        raise ValueError(f"Path.project: |{name}| = {abs(number):.3g} {unit} exceeds "
+                         f"{MAX_COORDINATE:.0e} {unit}; check the units and the inputs")
     return number
 
 
@@ -483,12 +520,23 @@ class Path:
         ndarray
             Shape (2,) for scalar ``s`` and ``d``, otherwise ``broadcast(s, d).shape + (2,)``
             (so (N, 2) for s of shape (N,)) [m].
+
+        Raises
+        ------
+        ValueError
+            If a value of ``s`` or ``d`` is NaN or infinite.
         """
+        checked = _query_abscissa(s, "position")
         if np.ndim(s) == 0 and np.ndim(d) == 0:
-            x, y, th, _ = self._eval(float(s))  # type: ignore[arg-type]
+            x, y, th, _ = self._eval(float(checked))
             offset = float(d)  # type: ignore[arg-type]
+            if not math.isfinite(offset):
+                raise ValueError(f"Path.position: d must be finite [m], got {offset!r}")
             return np.array((x - offset * math.sin(th), y + offset * math.cos(th)))
-        s_arr, d_arr = np.broadcast_arrays(np.asarray(s, dtype=float), np.asarray(d, dtype=float))
+        s_arr, d_arr = np.broadcast_arrays(np.asarray(checked, dtype=float),
+                                           np.asarray(d, dtype=float))
+        if not np.all(np.isfinite(d_arr)):
+            raise ValueError("Path.position: d must be finite [m]")
         xs, ys, headings, _ = self._eval_many(s_arr.ravel())
         offsets = d_arr.ravel()
         out = np.stack((xs - offsets * np.sin(headings), ys + offsets * np.cos(headings)), axis=-1)
@@ -506,10 +554,16 @@ class Path:
         -------
         float or ndarray
             Float for scalar ``s``, else an array of the shape of ``s`` [rad].
+
+        Raises
+        ------
+        ValueError
+            If a value of ``s`` is NaN or infinite.
         """
-        if np.ndim(s) == 0:
-            return _wrap(self._eval(float(s))[2])  # type: ignore[arg-type]
-        s_arr = np.asarray(s, dtype=float)
+        checked = _query_abscissa(s, "heading_at")
+        if isinstance(checked, float):
+            return _wrap(self._eval(checked)[2])
+        s_arr = checked
         return _wrap_many(self._eval_many(s_arr.ravel())[2]).reshape(s_arr.shape)
 
     def curvature_at(self, s: ArrayLike) -> float | np.ndarray:
@@ -525,10 +579,16 @@ class Path:
         -------
         float or ndarray
             Float for scalar ``s``, else an array of the shape of ``s`` [1/m].
+
+        Raises
+        ------
+        ValueError
+            If a value of ``s`` is NaN or infinite (rather than returning 0 for NaN).
         """
-        if np.ndim(s) == 0:
-            return self._eval(float(s))[3]  # type: ignore[arg-type]
-        s_arr = np.asarray(s, dtype=float)
+        checked = _query_abscissa(s, "curvature_at")
+        if isinstance(checked, float):
+            return self._eval(checked)[3]
+        s_arr = checked
         return self._eval_many(s_arr.ravel())[3].reshape(s_arr.shape)
 
     def segment_at(self, s: float) -> str:
@@ -536,8 +596,9 @@ class Path:
 
         Segments are half-open [start, end) except the last, which includes the path end.
         Before the start the first segment's name is returned, after the end the last one's.
+        ``ValueError`` for a NaN or infinite ``s``.
         """
-        index = bisect_right(self._span_starts, float(s)) - 1
+        index = bisect_right(self._span_starts, float(_query_abscissa(s, "segment_at"))) - 1
         return self._spans[max(index, 0)].name
 
     def sample(self, spacing: float = 0.1) -> PathSamples:
@@ -620,7 +681,8 @@ class Path:
         Raises
         ------
         ValueError
-            If ``window`` is not > 0 or ``s_hint`` is not finite.
+            If ``window`` is not > 0, or a coordinate of ``xy`` or ``s_hint`` is NaN,
+            infinite or larger in magnitude than :data:`MAX_COORDINATE` (1e10 m).
 
         Notes
         -----
@@ -632,15 +694,14 @@ class Path:
         within the window; all evaluations are exact. About 6–9 µs per call with a hint
         (``benchmarks/bench_paths.py``); a global search scans the whole table.
         """
-        x = float(xy[0])
-        y = float(xy[1])
+        x = _query_point(xy[0], "x")
+        y = _query_point(xy[1], "y")
         hint = None
         if s_hint is not None:
             if not window > 0.0:
                 raise ValueError(f"window must be > 0 [m], got {window!r}")
-            hint = float(s_hint)
-            if not math.isfinite(hint):
-                raise ValueError(f"s_hint must be finite [m] or None, got {s_hint!r}")
+            hint = _query_point(s_hint, "s_hint")
+            window = min(float(window), MAX_COORDINATE)
         s, d = project_one(self._geometry, x, y, hint, float(window))
         return FrenetPoint(s, d)
 
@@ -669,12 +730,20 @@ class Path:
         points = np.asarray(xy, dtype=float)
         if points.ndim != 2 or points.shape[1] != 2:
             raise ValueError(f"xy must have shape (N, 2), got {points.shape}")
+        bad = np.flatnonzero(~np.all(np.isfinite(points) & (np.abs(points) <= MAX_COORDINATE),
+                                     axis=1))
+        if bad.size:
+            raise ValueError(f"Path.project_many: xy row {int(bad[0])} = "
+                             f"{tuple(points[bad[0]].tolist())} is not finite or exceeds "
+                             f"{MAX_COORDINATE:.0e} m")
         hints = None
         if s_hint is not None:
             if not window > 0.0:
                 raise ValueError(f"window must be > 0 [m], got {window!r}")
+            window = min(float(window), MAX_COORDINATE)
             hints = np.broadcast_to(np.asarray(s_hint, dtype=float), (points.shape[0],))
-            if not np.all(np.isfinite(hints)):
-                raise ValueError("s_hint must be finite [m] (or None)")
+            if not np.all(np.isfinite(hints) & (np.abs(hints) <= MAX_COORDINATE)):
+                raise ValueError(f"s_hint must be finite and within ±{MAX_COORDINATE:.0e} m "
+                                 "(or None)")
         out = project_points(self._geometry, points, hints, float(window))
         return out[:, 0].copy(), out[:, 1].copy()
