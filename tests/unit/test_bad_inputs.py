@@ -87,3 +87,57 @@ def test_mpc_raises_value_error_for_huge_inputs(bend):
     controller = make_controller("mpc", mount("FL"), path=bend)
     with pytest.raises(ValueError, match=r"Path\.project"):
         controller.step(_observation(lateral_error=1e200))
+
+
+# -- Path fits ---------------------------------------------------------------------------------
+
+@pytest.fixture(scope="module")
+def recorded() -> np.ndarray:
+    from hitchtrack.paths import validation_path
+
+    samples = validation_path().sample(0.5)
+    return np.column_stack((samples.x, samples.y))
+
+
+@pytest.mark.parametrize("scale", [1e-6, 1e-3, 10.0])
+def test_a_scaled_path_fits_like_the_original(recorded, scale):
+    # The same points in another unit, with the smoothing scaled alike: the same spline (the
+    # pieces, 0.05 m long whatever the unit, make the only difference).
+    reference = Path.from_points(recorded, smoothing=2.0)
+    scaled = Path.from_points(recorded * scale, smoothing=2.0 * scale)
+    assert scaled.length / scale == pytest.approx(reference.length, rel=1e-7)
+    assert scaled.max_abs_curvature * scale == pytest.approx(reference.max_abs_curvature,
+                                                             rel=1e-3)
+
+
+@pytest.mark.parametrize(("scale", "smoothing"), [(1e-6, 0.5), (1e-3, 50.0), (1.0, 1e6),
+                                                  (1e4, 0.5), (1e200, 0.5)])
+def test_path_fits_raise_only_path_errors(recorded, scale, smoothing):
+    from hitchtrack.paths import PathError
+
+    try:
+        path = Path.from_points(recorded * scale, smoothing=smoothing)
+    except PathError as error:
+        assert "km" in str(error) or "s =" in str(error)
+    else:
+        assert math.isfinite(path.length) and math.isfinite(path.max_abs_curvature)
+
+
+def test_a_smooth_path_in_kilometres_has_no_false_cusp(recorded):
+    first = recorded[:60]  # 30 m of the validation path, in millimetres: 30 km
+    path = Path.from_points(first * 1000.0, smoothing=0.5)  # used to report a cusp
+    assert path.length == pytest.approx(Path.from_points(first, smoothing=0.5e-3).length * 1e3,
+                                        rel=1e-6)
+
+
+def test_a_huge_smoothing_gives_the_best_quadratic(recorded):
+    wide = Path.from_points(recorded, smoothing=1e6)  # used to raise LinAlgError
+    widest = Path.from_points(recorded, smoothing=1e12)
+    assert wide.length == pytest.approx(widest.length, rel=1e-12)
+
+
+def test_absurd_coordinates_raise_a_path_error_naming_the_units(recorded):
+    from hitchtrack.paths import PathError
+
+    with pytest.raises(PathError, match="check the units"):
+        Path.from_points(recorded * 1e200)

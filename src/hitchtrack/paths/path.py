@@ -372,7 +372,9 @@ class Path:
             The default 0.5 m suits RTK-GPS recordings of field paths (centimetre noise,
             headland radii of 2.5 m or more: about 1.5 cm deviation in a 2.5 m turn). 0
             interpolates the points exactly (not-a-knot cubic spline), as happens whatever
-            ``smoothing`` is with fewer than 5 points.
+            ``smoothing`` is with fewer than 5 points. The fit does not depend on the unit of
+            the coordinates; ℓ is used within [0.05 × the median point spacing, the chord
+            length of the points] (beyond those bounds it changes nothing the fit can show).
         max_curvature : float or None
             If given, largest allowed |curvature| [1/m] of the fitted path; a sharper fit
             raises :class:`PathError` giving the curvature, where it occurs and the limit.
@@ -393,8 +395,9 @@ class Path:
         PathError
             If ``xy`` is not (N, 2), has fewer than 2 rows, a NaN or infinite value (the
             message names the row, 0-based), repeated consecutive points (naming the rows),
-            zero total length, a degenerate fit (cusp), or a fitted curvature sharper than
-            ``max_curvature``.
+            zero total length, a chord length above 500 km (a unit error, usually), a
+            degenerate fit (cusp, naming the abscissa), or a fitted curvature sharper than
+            ``max_curvature``. No other exception escapes for numeric input.
 
         Notes
         -----

@@ -52,6 +52,12 @@ NOISE_FACTOR = 6.0
 _MAD_TO_STD = 1.4826
 #: Spacing of the uniform grid on which transitions are searched [m] (upper bound).
 _TRANSITION_GRID = 0.05
+#: Most pieces a sampled path may have (500 km at :data:`PIECE_SPACING`); longer point sets
+#: are refused (usually a unit error) rather than exhausting memory.
+MAX_PIECES = 10_000_000
+#: The smoothing length is used within [SMOOTHING_FLOOR · median spacing, chord length]
+#: (see :func:`smoothing_spline`).
+SMOOTHING_FLOOR = 0.05
 
 
 @dataclass(frozen=True)
@@ -185,9 +191,25 @@ def smoothing_spline(t: np.ndarray, values: np.ndarray, smoothing: float) -> BSp
     quarter of the median sample spacing and at most a quarter of t[-1]); for uniform cubic
     B-splines r⁽³⁾ is constant on each knot interval and equal to the third difference of the
     coefficients over h³, so the penalty is exact and the normal equations are banded.
+
+    The fit is scale-free: it is computed in units of the chord length t[-1] and scaled back,
+    so that the result does not depend on the unit of the coordinates (1e-6 m or 1e200 m
+    alike). ℓ is used within [:data:`SMOOTHING_FLOOR` × the median spacing, t[-1]]: a smaller
+    ℓ filters nothing the samples can resolve but leaves knot intervals without data (a
+    singular system), and a larger one makes the penalty swamp the data (the fit is then the
+    best quadratic already, to 1e-4).
+
+    Raises
+    ------
+    PathError
+        If the normal equations are still not positive definite.
     """
-    total = float(t[-1])
+    scale = float(t[-1])
+    t = t / scale
+    values = values / scale
     spacing = float(np.median(np.diff(t)))
+    smoothing = min(max(smoothing / scale, SMOOTHING_FLOOR * spacing), 1.0)
+    total = 1.0
     step = min(max(0.5 * smoothing, 0.25 * spacing), 0.25 * total)
     intervals = max(4, math.ceil(total / step))
     step = total / intervals
@@ -200,8 +222,12 @@ def smoothing_spline(t: np.ndarray, values: np.ndarray, smoothing: float) -> BSp
     for offset in range(4):
         banded[3 - offset, offset:] += gram.diagonal(offset)
     rhs = design.T @ (weights[:, None] * values)
-    coefficients = solveh_banded(banded, rhs)
-    return BSpline(knots, coefficients, 3)
+    try:
+        coefficients = solveh_banded(banded, rhs)
+    except np.linalg.LinAlgError as error:
+        raise PathError(f"the smoothing spline could not be fitted ({error}); try another "
+                        "smoothing length or check the points") from None
+    return BSpline(knots * scale, coefficients * scale, 3)
 
 
 def _fit_spline(t: np.ndarray, local: np.ndarray, smoothing: float) -> BSpline | CubicSpline:
@@ -262,6 +288,12 @@ def fit_points(
 
     # Nodes: every sample interval split into pieces of at most PIECE_SPACING.
     gaps = np.diff(t)
+    if float(t[-1]) / PIECE_SPACING > MAX_PIECES - gaps.size:
+        raise PathError(
+            f"the points span {float(t[-1]):.6g} m of chord length: more than {MAX_PIECES} "
+            f"pieces of {PIECE_SPACING} m ({MAX_PIECES * PIECE_SPACING / 1000:.0f} km); "
+            "check the units (coordinates are in metres)"
+        )
     splits = np.maximum(1, np.ceil(gaps / PIECE_SPACING).astype(np.int64))
     owner = np.repeat(np.arange(gaps.size), splits)
     within = np.arange(owner.size) - np.repeat(np.cumsum(splits) - splits, splits)
