@@ -141,3 +141,42 @@ def test_absurd_coordinates_raise_a_path_error_naming_the_units(recorded):
 
     with pytest.raises(PathError, match="check the units"):
         Path.from_points(recorded * 1e200)
+
+
+# -- CSV files ---------------------------------------------------------------------------------
+
+_CSV = "x,y\n" + "".join(f"{0.5 * k},{0.01 * k * k}\n" for k in range(40))
+
+
+def test_a_csv_with_a_byte_order_mark_is_read(tmp_path):
+    from hitchtrack.io.paths import read_path_csv
+
+    plain = tmp_path / "plain.csv"
+    plain.write_text(_CSV, encoding="utf-8")
+    marked = tmp_path / "excel.csv"
+    marked.write_bytes(b"\xef\xbb\xbf" + _CSV.encode("utf-8"))
+    assert read_path_csv(marked).length == read_path_csv(plain).length
+
+
+def test_a_non_utf8_csv_names_the_file_and_line(tmp_path):
+    from hitchtrack.io.paths import read_path_csv
+    from hitchtrack.paths import PathError
+
+    latin = tmp_path / "latin.csv"
+    latin.write_bytes(("# relevé GPS\n" + _CSV).encode("latin-1"))
+    with pytest.raises(PathError, match=r"latin\.csv: line 1: the file is not UTF-8"):
+        read_path_csv(latin)
+    later = tmp_path / "later.csv"
+    later.write_bytes(_CSV.encode() + "# fin du relevé\n".encode("cp1252"))
+    with pytest.raises(PathError, match=r"later\.csv: line 42"):
+        read_path_csv(later)
+
+
+def test_a_csv_in_absurd_units_names_the_file(tmp_path):
+    from hitchtrack.io.paths import read_path_csv
+    from hitchtrack.paths import PathError
+
+    huge = tmp_path / "huge.csv"
+    huge.write_text("x,y\n" + "".join(f"{k}e200,{k * k}e199\n" for k in range(1, 30)))
+    with pytest.raises(PathError, match=r"huge\.csv: .*check the units"):
+        read_path_csv(huge)

@@ -13,12 +13,16 @@ Format
 * Every following line has as many cells as the header; ``x`` and ``y`` are numbers in metres
   (whitespace around cells is ignored).
 * Blank lines and lines starting with ``#`` (after optional whitespace) are skipped anywhere.
+* Files are read as UTF-8; a leading byte-order mark (as spreadsheet programs write) is
+  ignored. A file that is not UTF-8 is refused with its name and the line of the first bad
+  byte.
 
 Errors name the file and the 1-based line number.
 """
 
 from __future__ import annotations
 
+import io
 import math
 import os
 from collections.abc import Iterable, Iterator, Mapping, Sequence
@@ -54,6 +58,8 @@ def _source_name(file: str | os.PathLike[str] | IO[str]) -> str:
 def _content_lines(lines: Iterable[str]) -> Iterator[tuple[int, str]]:
     for number, raw in enumerate(lines, start=1):
         text = raw.strip()
+        if number == 1:
+            text = text.lstrip("\ufeff").strip()
         if text and not text.startswith("#"):
             yield number, text
 
@@ -127,15 +133,26 @@ def read_path_csv(
     Raises
     ------
     PathError
-        If the header is missing or lacks ``x``/``y`` (the message gives the expected header
-        and what was found), a line has the wrong number of cells or a non-numeric, NaN or
-        infinite x/y (the message gives the line number), consecutive points repeat, or the
-        fit fails (see :meth:`~hitchtrack.paths.Path.from_points`).
+        If the file is not UTF-8 text, the header is missing or lacks ``x``/``y`` (the message
+        gives the expected header and what was found), a line has the wrong number of cells
+        or a non-numeric, NaN or infinite x/y (the message gives the line number),
+        consecutive points repeat, or the fit fails (see
+        :meth:`~hitchtrack.paths.Path.from_points`).
     """
     source = _source_name(file)
     if isinstance(file, (str, os.PathLike)):
-        with open(file, encoding="utf-8", newline="") as stream:
-            points, line_numbers = _parse(stream, source)
+        with open(file, "rb") as binary:
+            data = binary.read()
+        try:
+            text = data.decode("utf-8-sig")
+        except UnicodeDecodeError as error:
+            line = data.count(b"\n", 0, error.start) + 1
+            raise PathError(
+                f"{source}: line {line}: the file is not UTF-8 text (byte "
+                f"{data[error.start:error.start + 1]!r} at offset {error.start}); save it as "
+                "UTF-8 (or plain ASCII) CSV"
+            ) from None
+        points, line_numbers = _parse(io.StringIO(text, newline=""), source)
     else:
         points, line_numbers = _parse(file, source)
     validate_points(points, label=lambda i: f"line {line_numbers[i]}", what=source)
