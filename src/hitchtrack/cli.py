@@ -95,7 +95,8 @@ def build_parser() -> argparse.ArgumentParser:
                        help="one of the paper's mounts")
     where.add_argument("--implement", nargs=2, type=float, metavar=("I_S", "I_Y"),
                        help="implement point [m]: forward (+ front), left (+ left)")
-    simulate.add_argument("--speed", type=float, default=1.0, help="forward speed [m/s]")
+    simulate.add_argument("--speed", type=float, default=1.0,
+                          help="forward speed [m/s], 0.1 to 10 (default: 1)")
     simulate.add_argument("--path", metavar="FILE.csv",
                           help="reference path as CSV with header 'x,y' [m]")
     simulate.add_argument("--horizon", type=float, metavar="S_H",
@@ -115,6 +116,8 @@ def build_parser() -> argparse.ArgumentParser:
     simulate.add_argument("--seed", type=int, default=0, help="seed of the noise and the soil")
     simulate.add_argument("--json", metavar="FILE", help="write the result row as JSON")
     simulate.add_argument("--plot", metavar="FILE", help="write a figure of the run")
+    simulate.add_argument("--quiet", action="store_true",
+                          help="no progress bar (shown on a terminal otherwise)")
 
     tune = commands.add_parser(
         "tune",
@@ -299,7 +302,8 @@ def _simulate(options: argparse.Namespace) -> int:
         scenario_options["sensor"] = PoseSensor(*options.gnss_noise)
     record, result = run_case(path, options.controller, implement, speed=options.speed,
                               params=params, sideslip=make_sideslip(options.observer),
-                              scenario_options=scenario_options)
+                              scenario_options=scenario_options,
+                              progress=not options.quiet and sys.stderr.isatty())
     summary = record.summary
     print(f"{options.controller} with implement {implement.label()} at {options.speed:g} m/s: "
           f"{result.status} in {result.wall_seconds:.2f} s")

@@ -180,3 +180,54 @@ def test_a_csv_in_absurd_units_names_the_file(tmp_path):
     huge.write_text("x,y\n" + "".join(f"{k}e200,{k * k}e199\n" for k in range(1, 30)))
     with pytest.raises(PathError, match=r"huge\.csv: .*check the units"):
         read_path_csv(huge)
+
+
+# -- Slow runs ---------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("speed", [0.01, 1e-6, 0.099])
+def test_a_scenario_refuses_crawling_speeds(bend, speed):
+    from hitchtrack.simulation import MIN_SPEED, Scenario
+
+    assert MIN_SPEED == 0.1
+    with pytest.raises(ValueError, match=r"speed = .* below the minimum 0\.1 m/s"):
+        Scenario(path=bend, implement=mount("FL"), speed=speed)
+    Scenario(path=bend, implement=mount("FL"), speed=MIN_SPEED)
+
+
+def test_simulate_refuses_a_run_of_unbounded_work(bend):
+    from hitchtrack.controllers import Backstepping
+    from hitchtrack.simulation import Scenario, simulate
+
+    scenario = Scenario(path=bend, implement=mount("FL"), speed=0.1, time_limit=1e6)
+    with pytest.raises(ValueError, match=r"integration sub-steps.*time_limit"):
+        simulate(scenario, Backstepping(implement=mount("FL")))
+
+
+def test_simulate_shows_progress_when_asked(bend, capsys):
+    from hitchtrack.controllers import Backstepping
+    from hitchtrack.simulation import Scenario, simulate
+
+    scenario = Scenario(path=bend, implement=mount("FL"), speed=2.0)
+    quiet = simulate(scenario, Backstepping(implement=mount("FL")))
+    assert capsys.readouterr().err == ""
+    shown = simulate(scenario, Backstepping(implement=mount("FL")), progress=True)
+    assert "implement on path" in capsys.readouterr().err
+    np.testing.assert_array_equal(shown.trace.implement_error, quiet.trace.implement_error)
+
+
+def test_cli_simulate_at_a_crawl_fails_at_once(capsys):
+    from hitchtrack.cli import main
+
+    assert main(["simulate", "--controller", "backstepping", "--mount", "FL",
+                 "--speed", "0.01"]) == 2
+    assert "below the minimum 0.1 m/s" in capsys.readouterr().err
+
+
+def test_cli_simulate_on_a_csv_in_absurd_units_exits_with_a_message(tmp_path, capsys):
+    from hitchtrack.cli import main
+
+    huge = tmp_path / "huge.csv"
+    huge.write_text("x,y\n" + "".join(f"{k}e200,{k * k}e199\n" for k in range(1, 30)))
+    assert main(["simulate", "--controller", "backstepping", "--mount", "FL",
+                 "--path", str(huge)]) == 2
+    assert "huge.csv" in capsys.readouterr().err

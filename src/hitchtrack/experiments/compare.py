@@ -129,6 +129,7 @@ def run_case(
     params: Any = None,
     sideslip: SideslipEstimator | None = None,
     scenario_options: dict[str, Any] | None = None,
+    progress: bool = False,
 ) -> tuple[RunRecord, SimResult]:
     """Simulate one controller with one implement on ``path`` and summarise the run.
 
@@ -149,6 +150,8 @@ def run_case(
         Sideslip source (none by default).
     scenario_options : dict, optional
         Extra :class:`~hitchtrack.simulation.Scenario` fields (``terrain``, ``dt``, …).
+    progress : bool
+        Show the run's progress bar (:func:`~hitchtrack.simulation.simulate`).
 
     Returns
     -------
@@ -156,7 +159,8 @@ def run_case(
         The summary row and the full traces.
     """
     record, result, _ = simulate_case(path, controller, implement, speed=speed, params=params,
-                                      sideslip=sideslip, scenario_options=scenario_options)
+                                      sideslip=sideslip, scenario_options=scenario_options,
+                                      progress=progress)
     return record, result
 
 
@@ -169,6 +173,7 @@ def simulate_case(
     params: Any = None,
     sideslip: SideslipEstimator | None = None,
     scenario_options: dict[str, Any] | None = None,
+    progress: bool = False,
 ) -> tuple[RunRecord, SimResult, Any]:
     """:func:`run_case`, also returning the controller after the run (for its diagnostics).
 
@@ -180,7 +185,8 @@ def simulate_case(
     scenario = Scenario(path=path, implement=implement, speed=speed, **(scenario_options or {}))
     built = make_controller(controller, implement, vehicle=scenario.vehicle, params=params,
                             path=path)
-    result = simulate(scenario, built, sideslip=sideslip if sideslip is not None else NoSideslip())
+    result = simulate(scenario, built, sideslip=sideslip if sideslip is not None else NoSideslip(),
+                      progress=progress)
     chosen = getattr(built, "params", None)
     record = RunRecord(
         controller=controller,

@@ -24,11 +24,19 @@ from hitchtrack.params import (
 from hitchtrack.paths import Path
 from hitchtrack.simulation.sensors import PoseSensor
 
-__all__ = ["PLANTS", "Scenario"]
+__all__ = ["MAX_SUBSTEPS", "MIN_SPEED", "PLANTS", "Scenario"]
 
 #: Plant models a scenario can use: ``"dynamic"`` (single track, linear tyres, the paper's
 #: simulator) or ``"kinematic"`` (no tyre slip; for closed-form checks).
 PLANTS = ("dynamic", "kinematic")
+#: Slowest speed a scenario runs at [m/s]. Below it the run's cost grows as 1/v² (the time
+#: limit as 1/v, and the integration sub-steps too, the tyre modes stiffening), from seconds
+#: at 1 m/s to hours at 0.01 m/s; the gyro-based γ is unusable there as well
+#: (:data:`hitchtrack.laws.commands.GYRO_MIN_SPEED`).
+MIN_SPEED = 0.1
+#: Most RK4 sub-steps a run may take (time limit / dt × sub-steps per step): about 20 minutes of
+#: computing at the scalar engine's ~25 µs per sub-step. A longer run raises ``ValueError``.
+MAX_SUBSTEPS = 50_000_000
 
 
 @dataclass(frozen=True)
@@ -42,7 +50,7 @@ class Scenario:
     implement : ImplementPoint
         The controlled point I.
     speed : float
-        Constant forward speed [m/s], in (0, 10].
+        Constant forward speed [m/s], in [:data:`MIN_SPEED`, 10] = [0.1, 10].
     vehicle : VehicleParams
         Robot geometry and inertia.
     terrain : TerrainParams
@@ -71,7 +79,9 @@ class Scenario:
         The run stops as ``"diverged"`` once the true implement error exceeds this [m].
     time_limit : float or None
         The run stops as ``"timeout"`` after this time [s]; ``None`` means three times the time
-        the path takes at ``speed`` plus 30 s.
+        the path takes at ``speed`` plus 30 s. The time limit, ``dt`` and the sub-steps
+        together may not ask for more than :data:`MAX_SUBSTEPS` integration sub-steps
+        (:func:`~hitchtrack.simulation.simulate` raises ``ValueError`` otherwise).
     tool : ToolParams
         Soil–tool interaction of the implement (dynamic plant only); none by default. Its
         soil variability is drawn from ``seed``.
@@ -103,6 +113,11 @@ class Scenario:
             raise TypeError(f"{owner}.implement must be an ImplementPoint, got {self.implement!r}")
         require_range(owner, "speed", self.speed, low=0.0, high=10.0, low_inclusive=False,
                       unit="m/s")
+        if self.speed < MIN_SPEED:
+            raise ValueError(
+                f"{owner}.speed = {self.speed:g} m/s is below the minimum {MIN_SPEED:g} m/s: "
+                "the run's cost grows as 1/v² (hours at 0.01 m/s); simulate at 0.1 m/s or more"
+            )
         if self.plant not in PLANTS:
             raise ValueError(f"{owner}.plant must be one of {PLANTS}, got {self.plant!r}")
         require_range(owner, "dt", self.dt, low=0.0, high=0.01, low_inclusive=False, unit="s")
@@ -175,3 +190,19 @@ class Scenario:
     def substeps(self, plant: Plant) -> int:
         """Number of integration sub-steps per plant step ``dt`` (≥ 1)."""
         return max(1, math.ceil(self.dt / plant.stable_step() - 1e-12))
+
+    def check_work(self, plant: Plant) -> None:
+        """Raise ``ValueError`` when a run could take more than :data:`MAX_SUBSTEPS` sub-steps.
+
+        The bound is the time limit over ``dt`` times :meth:`substeps`, so a run that ends
+        early costs less; the message gives the three numbers.
+        """
+        per_step = self.substeps(plant)
+        total = self.duration_limit / self.dt * per_step
+        if total > MAX_SUBSTEPS:
+            raise ValueError(
+                f"this run could take {total:.3g} integration sub-steps (time limit "
+                f"{self.duration_limit:.6g} s at dt = {self.dt:g} s, {per_step} sub-steps per "
+                f"step), more than {MAX_SUBSTEPS:.3g}: shorten time_limit or the path, or "
+                "raise the speed"
+            )

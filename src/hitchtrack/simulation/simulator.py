@@ -69,6 +69,7 @@ def simulate(
     controller: Controller,
     *,
     sideslip: SideslipEstimator | None = None,
+    progress: bool = False,
 ) -> SimResult:
     """Run ``controller`` in closed loop on ``scenario`` until the implement reaches the path end.
 
@@ -82,17 +83,26 @@ def simulate(
     sideslip : SideslipEstimator, optional
         Source of the sideslip estimates given to the controller; :class:`NoSideslip` (β = 0)
         by default.
+    progress : bool
+        Show a progress bar (tqdm, on stderr) of the implement's abscissa along the path.
 
     Returns
     -------
     SimResult
         Traces and how the run ended (``"completed"``, ``"diverged"``, ``"timeout"``, or
         ``"h5"`` when the controller found hypothesis H5 violated and could not steer).
+
+    Raises
+    ------
+    ValueError
+        When the run could take more than :data:`~hitchtrack.simulation.scenario.MAX_SUBSTEPS`
+        integration sub-steps (:meth:`Scenario.check_work`).
     """
     estimator = sideslip if sideslip is not None else NoSideslip()
     path = scenario.path
     implement = scenario.implement
     plant = scenario.build_plant()
+    scenario.check_work(plant)
     substeps = scenario.substeps(plant)
     dt = scenario.dt
     sub_dt = dt / substeps
@@ -135,6 +145,14 @@ def simulate(
     command_steering = steering0
     status = "timeout"
     started = wallclock.perf_counter()
+    bar = None
+    if progress:
+        from tqdm.auto import tqdm
+
+        bar = tqdm(total=end - scenario.start, unit="m", desc="implement on path",
+                   leave=False, bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} m [{elapsed}<"
+                   "{remaining}]")
+    shown = scenario.start
     step = 0
     t = 0.0
     while t <= limit:
@@ -163,6 +181,10 @@ def simulate(
             break
 
         if step % ratio == 0:
+            if bar is not None and matched.s - shown >= 0.1:
+                reached = min(matched.s, end)
+                bar.update(reached - shown)
+                shown = reached
             measured = sensor.measure((rear_x, rear_y, heading), rng)
             rear = path.project((measured[0], measured[1]), s_hint=rear_s_hint,
                                 window=MATCH_WINDOW)
@@ -222,6 +244,8 @@ def simulate(
         step += 1
         t = step * dt
 
+    if bar is not None:
+        bar.close()
     trace = PlantTrace(**{name: np.asarray(values, dtype=float)
                           for name, values in columns.items()})
     return SimResult(
