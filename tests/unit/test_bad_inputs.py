@@ -231,3 +231,23 @@ def test_cli_simulate_on_a_csv_in_absurd_units_exits_with_a_message(tmp_path, ca
     assert main(["simulate", "--controller", "backstepping", "--mount", "FL",
                  "--path", str(huge)]) == 2
     assert "huge.csv" in capsys.readouterr().err
+
+
+# -- Figures -----------------------------------------------------------------------------------
+
+def test_a_panel_of_several_mounts_names_each_implement():
+    import dataclasses
+
+    from hitchtrack.experiments.compare import Comparison, run_case
+    from hitchtrack.plots import plot_comparison
+
+    path = Path.from_segments([Straight(6.0), Arc(8.0, 0.6), Straight(6.0)])
+    records, results = [], []
+    for name in ("FL", "RR"):
+        record, result = run_case(path, "backstepping", mount(name), speed=2.0)
+        records.append(dataclasses.replace(record, extra={"group": "backstepping",
+                                                          "column": name}))
+        results.append(result)
+    handle = plot_comparison(Comparison(path, tuple(records), tuple(results)))
+    title = handle.axes["path:backstepping"].get_title()
+    assert "FL 2, 0.5" in title and "RR -2, -0.5" in title

@@ -85,6 +85,27 @@ def _colours(records: Sequence[RunRecord]) -> list[str]:
     return [_PALETTE[series.index(_label(record)) % len(_PALETTE)] for record in records]
 
 
+def panel_title(group: str, records: Sequence[RunRecord]) -> str:
+    """Title of a comparison panel: its group and every implement point its runs use.
+
+    Examples
+    --------
+    >>> from types import SimpleNamespace as Run
+    >>> panel_title("FL", [Run(mount="FL", implement_forward=2.0, implement_left=0.5)] * 2)
+    'FL  (I_s=2 m, I_y=0.5 m)'
+    >>> panel_title("rear", [Run(mount="RL", implement_forward=-2.0, implement_left=0.5),
+    ...                      Run(mount="RR", implement_forward=-2.0, implement_left=-0.5)])
+    'rear  (I_s, I_y: RL -2, 0.5; RR -2, -0.5 m)'
+    """
+    points = list(dict.fromkeys((record.mount, record.implement_forward, record.implement_left)
+                                for record in records))
+    if len(points) == 1:
+        _, forward, left = points[0]
+        return f"{group}  (I_s={forward:g} m, I_y={left:g} m)"
+    listed = "; ".join(f"{name} {forward:g}, {left:g}" for name, forward, left in points)
+    return f"{group}  (I_s, I_y: {listed} m)"
+
+
 def _draw_path(ax: Axes, path: Path) -> None:
     samples = path.sample(spacing=0.1)
     ax.plot(samples.x, samples.y, "k--", linewidth=1.0, label="reference")
@@ -175,15 +196,13 @@ def plot_comparison(comparison: Comparison, *, title: str | None = None) -> Figu
     for column, group in enumerate(groups):
         runs = [(record, result, colour) for record, result, colour
                 in zip(records, comparison.results, colours) if _group(record) == group]
-        first = runs[0][0]
         ax = figure.add_subplot(grid[0, column])
         _draw_path(ax, path)
         for record, result, colour in runs:
             ax.plot(result.trace.implement_x, result.trace.implement_y, color=colour,
                     linewidth=1.0, label=_label(record))
         ax.set_aspect("equal")
-        ax.set_title(f"{group}  (I_s={first.implement_forward:g} m, "
-                     f"I_y={first.implement_left:g} m)", fontsize=10)
+        ax.set_title(panel_title(group, [record for record, _, _ in runs]), fontsize=10)
         ax.set_xlabel("x [m]")
         ax.set_ylabel("y [m]")
         if column == 0 or len(runs) > 2:
