@@ -5,7 +5,20 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field, fields
 
-__all__ = ["Command", "Observation"]
+__all__ = ["COMMAND_STATUSES", "Command", "Observation"]
+
+#: What :attr:`Command.status` can say about a tick, from good to bad for a supervisor:
+#:
+#: * ``"ok"``: the law's steering, within the actuator's range;
+#: * ``"saturated"``: the law asked for more than the range and was clipped to it;
+#: * ``"singular"``: the robot points (nearly) across the path, |cos ψ̃| < 0.1, or O sits near
+#:   or beyond the centre of curvature, 1 − c y < 0.1
+#:   (:data:`hitchtrack.laws.commands.SINGULARITY_MARGIN`). The Frenet laws' steering goes to
+#:   0 there whatever the error, so the command (≈ 0 rad) cannot bring the robot back: stop, or
+#:   hand over to a manoeuvre that turns it towards the path;
+#: * ``"non-finite"``: the law's output overflowed to NaN or ±inf for a finite observation;
+#:   the steering is 0 rad (and ``saturated`` True) and must not be trusted.
+COMMAND_STATUSES = ("ok", "saturated", "non-finite", "singular")
 
 
 @dataclass(frozen=True, slots=True)
@@ -26,7 +39,9 @@ class Observation:
         δ, measured front steering angle [rad], + left.
     curvature_ahead : float or None
         Path curvature at ``preview_distance`` ahead of O's matched point, where the controller's
-        ``preview_distance`` attribute says [1/m]. ``None`` means "same as ``curvature``".
+        ``preview_distance`` attribute says [1/m]. ``None`` is accepted only by a controller
+        whose ``preview_distance`` is 0 (it then reads ``curvature``); the others raise
+        ``ValueError`` naming this field and their preview distance.
     sideslip_rear : float
         β_R estimate [rad]; 0 when no observer runs.
     sideslip_front : float
@@ -75,10 +90,6 @@ class Observation:
             if not isinstance(value, (int, float)) or not math.isfinite(value):
                 raise ValueError(f"Observation.{item.name} must be a finite number, got {value!r}")
 
-    @property
-    def ahead(self) -> float:
-        """Curvature at the preview distance, falling back to the current one [1/m]."""
-        return self.curvature if self.curvature_ahead is None else self.curvature_ahead
 
 
 @dataclass(frozen=True, slots=True)
@@ -90,12 +101,25 @@ class Command:
     steering : float
         Front steering angle to command [rad], already within the actuator's range. Never NaN.
     saturated : bool
-        Whether the law asked for more than the range and was clipped.
+        Whether the law asked for more than the range and was clipped (also True when its
+        output was not finite).
     info : dict[str, float]
         Diagnostics of the law (e.g. ``implement_error`` [m], ``desired_heading_error`` [rad]),
         for logs and plots; never needed to drive the robot.
+    status : str
+        One of :data:`COMMAND_STATUSES`: ``"ok"``, ``"saturated"``, ``"singular"`` or
+        ``"non-finite"``, for a supervisor to act on. Left at ``"ok"`` with ``saturated``
+        True, it becomes ``"saturated"``.
     """
 
     steering: float
     saturated: bool = False
     info: dict[str, float] = field(default_factory=dict)
+    status: str = "ok"
+
+    def __post_init__(self) -> None:
+        if self.status not in COMMAND_STATUSES:
+            raise ValueError(f"Command.status must be one of {COMMAND_STATUSES}, "
+                             f"got {self.status!r}")
+        if self.saturated and self.status == "ok":
+            object.__setattr__(self, "status", "saturated")
