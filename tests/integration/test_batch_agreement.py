@@ -93,3 +93,17 @@ def test_decimated_traces_have_the_requested_spacing():
     times = run.trace["time"]
     np.testing.assert_allclose(np.diff(times), 0.25, atol=1e-9)
     assert times[-1] <= run.end_time
+
+
+def test_worker_processes_fork_safely_after_the_parallel_kernel_ran_here():
+    # GNU OpenMP kills a child forked after the parent used it; the batch engine picks a
+    # fork-safe threading layer so that sweeps can mix in-process and process-pool runs.
+    import numba
+
+    from hitchtrack.experiments.sweep import run_specs
+
+    specs = _specs()[:6]
+    here = simulate_many(specs, engine="batch")
+    assert numba.threading_layer() != "omp"
+    forked = run_specs(specs, workers=2, chunk_size=2)
+    assert [item.to_dict() for item in forked] == [item.to_dict() for item in here]

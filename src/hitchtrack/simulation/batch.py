@@ -462,8 +462,16 @@ except ImportError:  # pragma: no cover - the batch engine needs numba
     _prange: Any = range
     _kernel = None
 else:
+    import os as _os
+
     from numba.extending import register_jitable as _jitable
 
+    # Sweeps fork worker processes after this process has run the parallel kernel: GNU
+    # OpenMP, numba's first choice on Linux, kills a forked child ("fork() called from a
+    # process already using GNU OpenMP"). Unless the user chose a layer, take a fork-safe one
+    # (TBB, or numba's own work queue).
+    if "NUMBA_THREADING_LAYER" not in _os.environ:
+        _numba.config.THREADING_LAYER = "forksafe"
     _prange = _numba.prange
     _jitable(_derivative)
     _jitable(_run_one)
