@@ -42,6 +42,7 @@ import hitchtrack.experiments.paper as paper
 from hitchtrack.experiments.simulation_studies import (
     BASELINES,
     MOUNT_NAMES,
+    OFFSETS_COARSE_STEP,
     PAPER_HORIZONS,
     PAPER_OFFSETS,
     PAPER_SPEEDS,
@@ -136,7 +137,9 @@ class ReproductionGrid:
                 f"{span(self.offsets, 'm')} on each axis at {self.offsets_speed:g} m/s; "
                 f"training paths {paths(self.training_paths, 5)}, evaluation paths "
                 f"{paths(self.evaluation_paths, 17)}; wider s_h on an edge: "
-                + (span(self.wide_horizons, "m") if self.wide_horizons else "none"))
+                + (span(self.wide_horizons, "m") if self.wide_horizons else "none")
+                + f"; offsets' per-position s_h search coarse to fine "
+                f"({OFFSETS_COARSE_STEP:g} m, then the grid around the coarse optimum)")
 
 
 #: The paper's protocol (s_h 0.5–3 m every 1 cm, eight speeds, 25 × 25 offsets, all paths).

@@ -471,7 +471,7 @@ else:
     # process already using GNU OpenMP"). Unless the user chose a layer, take a fork-safe one
     # (TBB, or numba's own work queue).
     if "NUMBA_THREADING_LAYER" not in _os.environ:
-        _numba.config.THREADING_LAYER = "forksafe"
+        _numba.config.THREADING_LAYER = "forksafe"  # type: ignore[attr-defined]
     _prange = _numba.prange
     _jitable(_derivative)
     _jitable(_run_one)
