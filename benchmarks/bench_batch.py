@@ -44,8 +44,8 @@ def _verdict(ok: bool) -> str:
 
 
 def offsets_specs(count: int | None = None) -> list[RunSpec]:
-    """The offsets study's runs at s_h = 3 m (all 10 625, or the first ``count``, interleaved
-    so that every subset spans every path)."""
+    """The offsets study's runs at s_h = 3 m: all 10 625, or ``count`` of them drawn at random
+    (fixed seed), so that every subset spans every path and position."""
     paths = evaluation_paths()
     params = PREDICTIVE_PRESETS["simulation"]
     specs = [RunSpec(path, name, "predictive", ImplementPoint(float(i_s), float(i_y)),
@@ -53,8 +53,8 @@ def offsets_specs(count: int | None = None) -> list[RunSpec]:
              for i_s in OFFSETS for i_y in OFFSETS for name, path in paths.items()]
     if count is None:
         return specs
-    stride = max(1, len(specs) // count)
-    return specs[::stride][:count]
+    chosen = np.sort(np.random.default_rng(0).choice(len(specs), size=count, replace=False))
+    return [specs[index] for index in chosen]
 
 
 def _steps(outcomes) -> int:
