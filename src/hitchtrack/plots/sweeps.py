@@ -22,9 +22,11 @@ def plot_horizon_study(study: HorizonStudy, *, speeds: Sequence[float] = (0.5, 1
                        title: str | None = None) -> FigureHandle:
     """RMSE over the training paths vs s_h, one panel per mount, one line per speed.
 
-    Dashed vertical lines mark each optimum s_h*. Speeds of ``speeds`` the study did not run
-    are skipped; when none of them was run, every speed of the study is drawn. Failed s_h
-    (infinite RMSE) are gaps in the lines.
+    Dashed vertical lines mark each optimum s_h*. Where s_h* sits on an edge of the protocol's
+    interval and a wider interval was searched, its points beyond the interval are drawn as
+    dots of the same colour, with a dotted line at their optimum. Speeds of ``speeds`` the
+    study did not run are skipped; when none of them was run, every speed of the study is
+    drawn. Failed s_h (infinite RMSE) are gaps in the lines.
 
     Returns
     -------
@@ -54,6 +56,17 @@ def plot_horizon_study(study: HorizonStudy, *, speeds: Sequence[float] = (0.5, 1
             ax.plot(search.horizons, rmse, color=colour, label=f"{speed:g} m/s")
             if search.optimal_horizon is not None:
                 ax.axvline(search.optimal_horizon, color=colour, linestyle="--", linewidth=1.0)
+            if search.wide_horizons:
+                low, high = min(search.horizons), max(search.horizons)
+                wide = np.asarray(search.wide_horizons, dtype=float)
+                wide_rmse = np.asarray(search.wide_rmse, dtype=float)
+                outside = ((wide < low) | (wide > high)) & np.isfinite(wide_rmse)
+                ax.plot(wide[outside], wide_rmse[outside], linestyle="none", marker=".",
+                        color=colour)
+                if np.any(np.isfinite(wide_rmse)):
+                    best = wide[int(np.nanargmin(np.where(np.isfinite(wide_rmse), wide_rmse,
+                                                          np.nan)))]
+                    ax.axvline(best, color=colour, linestyle=":", linewidth=1.0)
         ax.set_title(implement.label())
         ax.set_xlabel("prediction horizon $s_h$ [m]")
         ax.set_ylabel("RMSE of $e_I$ [m]")
@@ -61,7 +74,8 @@ def plot_horizon_study(study: HorizonStudy, *, speeds: Sequence[float] = (0.5, 1
         ax.legend(fontsize="small")
     for index in range(len(implements), rows * columns):
         grid[index // columns][index % columns].set_visible(False)
-    figure.suptitle(title or "RMSE on the training paths vs $s_h$ (dashed: optima)")
+    figure.suptitle(title or "RMSE on the training paths vs $s_h$ (dashed: optima on the "
+                    "paper's interval; dots and dotted: the wider search)")
     return FigureHandle(figure, axes)
 
 
