@@ -23,12 +23,14 @@ def build_parser() -> argparse.ArgumentParser:
     from hitchtrack import __version__
     from hitchtrack.experiments.compare import MOUNT_NAMES
     from hitchtrack.experiments.equal_tuning import (
+        CLOSED_FORM_EXTENSIONS,
         MAX_EXTENSIONS,
         TUNED_CONTROLLERS,
         TUNING_CONDITIONS,
     )
     from hitchtrack.experiments.parameter_sets import PARAMETER_SETS
     from hitchtrack.experiments.registry import CONTROLLERS
+    from hitchtrack.experiments.runs import ENGINES
     from hitchtrack.experiments.simulation_studies import SIMULATION_STUDIES
     from hitchtrack.experiments.studies import STUDIES
     from hitchtrack.observers import SIDESLIP_SOURCES
@@ -136,7 +138,10 @@ def build_parser() -> argparse.ArgumentParser:
                       help="forward speed [m/s]")
     tune.add_argument("--max-extensions", type=int, default=MAX_EXTENSIONS,
                       help="widen a grid whose winner is on an edge at most this many times "
-                      f"(default: {MAX_EXTENSIONS}; 0: never)")
+                      f"(MPC, pure pursuit, Stanley; default: {MAX_EXTENSIONS}; 0: never)")
+    tune.add_argument("--closed-form-extensions", type=int, default=CLOSED_FORM_EXTENSIONS,
+                      help="the same limit for the closed-form laws (predictive, backstepping, "
+                      f"lateral servoing; default: {CLOSED_FORM_EXTENSIONS})")
     tune.add_argument("--out", default=DEFAULT_OUT,
                       help=f"output folder (default: {DEFAULT_OUT})")
     tune.add_argument("--checkpoint", metavar="FILE",
@@ -144,8 +149,13 @@ def build_parser() -> argparse.ArgumentParser:
     tune.add_argument("--write-presets", metavar="FILE",
                       help="also write the presets JSON to FILE (the shipped file is "
                       "src/hitchtrack/data/tuned_presets.json)")
+    tune.add_argument("--engine", choices=ENGINES, default="auto",
+                      help="simulation engine (default: auto: batch for the closed-form laws, "
+                      "scalar for the others)")
     tune.add_argument("--workers", type=int, default=None,
                       help="worker processes (default: all CPUs)")
+    tune.add_argument("--scheduler", metavar="ADDRESS",
+                      help="address of a Dask scheduler to run on (needs the dist extra)")
     tune.add_argument("--no-figure", action="store_true", help="skip the figure")
     tune.add_argument("--quiet", action="store_true", help="no progress bar")
     _add_paths_parser(commands)
@@ -327,6 +337,8 @@ def _tune(options: argparse.Namespace) -> int:
     run = tune_controllers(mounts=options.mounts, controllers=options.controllers,
                            terrain_name=options.terrain, sideslip=options.observer,
                            speed=options.speed, max_extensions=options.max_extensions,
+                           closed_form_extensions=options.closed_form_extensions,
+                           engine=options.engine, scheduler=options.scheduler,
                            workers=options.workers or default_workers(),
                            progress=not options.quiet and sys.stderr.isatty(),
                            checkpoint=checkpoint)

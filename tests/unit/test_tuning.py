@@ -34,9 +34,10 @@ from hitchtrack.experiments.parameter_sets import (
     tuned_params,
 )
 from hitchtrack.experiments.registry import CONTROLLERS, make_controller, paper_params
-from hitchtrack.params import ImplementPoint, mount
+from hitchtrack.experiments.runs import RunOutcome
+from hitchtrack.params import ImplementPoint, mount, terrain
 from hitchtrack.paths import Arc, Path, Straight
-from hitchtrack.simulation import Scenario, simulate
+from hitchtrack.simulation import PoseSensor, Scenario, simulate
 
 #: A short training path: straight, left arc, straight (about 26 m, 3 s to simulate per grid).
 SHORT = {"short": Path.from_segments([Straight(8.0, name="L1"),
@@ -152,15 +153,15 @@ def test_grid_search_marks_a_winner_on_the_edge_of_its_grid():
 def test_grid_search_counts_failed_candidates_as_infinite(monkeypatch):
     import hitchtrack.experiments.grid_search as grid_search_module
 
-    real = grid_search_module._run
+    real = grid_search_module.run_specs
 
-    def fail_small_gains(task):
-        outcome = real(task)
-        if task.params.heading_gain < 0.5:
-            outcome["completed"] = False
-        return outcome
+    def fail_small_gains(specs, **options):
+        outcomes = real(specs, **options)
+        return [dataclasses.replace(outcome, status="diverged")
+                if spec.params.heading_gain < 0.5 else outcome
+                for spec, outcome in zip(specs, outcomes)]
 
-    monkeypatch.setattr(grid_search_module, "_run", fail_small_gains)
+    monkeypatch.setattr(grid_search_module, "run_specs", fail_small_gains)
     search = grid_search("backstepping", mount("FL"), {"heading_gain": (0.3, 1.0)}, paths=SHORT)
     assert math.isinf(search.rmse[0]) and math.isfinite(search.rmse[1])
     assert search.failures == 1
@@ -172,12 +173,63 @@ def test_grid_search_counts_failed_candidates_as_infinite(monkeypatch):
     ({"sideslip": "magic"}, "unknown sideslip source"),
     ({"speed": 0.0}, "speed must be"),
     ({"paths": {}}, "at least one training path"),
+    ({"engine": "gpu"}, "engine must be one of"),
+    ({"scenario_options": {"plant": "kinematic"}}, "does not support the scenario options"),
+    ({"scenario_options": {"terrain": "moon"}}, "unknown terrain"),
+    ({"scenario_options": {"terrain": dataclasses.replace(terrain("wet-soil"), slope=0.1)}},
+     "must be one of the presets"),
+    ({"scenario_options": {"sensor": PoseSensor(), "gnss_noise": (0.0, 0.0)}}, "not both"),
 ])
 def test_grid_search_rejects_bad_arguments(kwargs, message):
     arguments = {"controller": "backstepping", "paths": SHORT, **kwargs}
     controller = arguments.pop("controller")
     with pytest.raises(ValueError, match=message):
         grid_search(controller, mount("FL"), {"heading_gain": (1.0,)}, **arguments)
+
+
+@pytest.mark.parametrize("controller, grid", [
+    ("backstepping", {"position_gain": (0.3, 0.8), "heading_gain": (0.6, 1.5)}),
+    ("predictive", {"horizon_length": (1.0, 3.0), "heading_gain": (0.6, 1.5)}),
+    ("lateral-servoing", {"proportional_gain": (0.25, 0.5)}),
+])
+def test_grid_search_scores_the_same_on_the_batch_and_the_scalar_engine(controller, grid):
+    options = {"terrain": terrain("damp-grass"), "gnss_noise": (0.02, 0.0035), "seed": 3}
+    searches = {engine: grid_search(controller, mount("RL"), grid, paths=SHORT,
+                                    sideslip="observer", scenario_options=options,
+                                    engine=engine)
+                for engine in ("batch", "scalar")}
+    np.testing.assert_allclose(searches["batch"].rmse, searches["scalar"].rmse, rtol=0,
+                               atol=1e-6)
+    for name in SHORT:
+        np.testing.assert_allclose(searches["batch"].per_path_rmse[name],
+                                   searches["scalar"].per_path_rmse[name], rtol=0, atol=1e-6)
+    assert searches["batch"].best == searches["scalar"].best
+
+
+def test_grid_search_passes_scenario_options_to_every_run(monkeypatch):
+    import hitchtrack.experiments.grid_search as grid_search_module
+
+    seen = []
+
+    def record(specs, **options):
+        seen.extend(specs)
+        seen.append(options)
+        return [RunOutcome("completed", 0.0, 0.0, 0.1, 0.2, (0.0,), 10, 0.1,
+                           1.0, "batch")] * len(specs)
+
+    monkeypatch.setattr(grid_search_module, "run_specs", record)
+    search = grid_search("stanley", mount("FL"), {"gain": (1.0, 1.0, 2.0)}, paths=SHORT,
+                         scenario_options={"terrain": terrain("dry-grass"), "tool": "weeder",
+                                           "sensor": PoseSensor(0.02, 0.0035), "seed": 7},
+                         engine="scalar", scheduler="tcp://somewhere:8786", workers=3)
+    *specs, options = seen
+    # The value listed twice is simulated once.
+    assert [spec.params.gain for spec in specs] == [1.0, 2.0]
+    assert {(spec.terrain, spec.tool, spec.gnss_noise, spec.seed) for spec in specs} == {
+        ("dry-grass", "weeder", (0.02, 0.0035), 7)}
+    assert options["engine"] == "scalar" and options["workers"] == 3
+    assert options["scheduler"] == "tcp://somewhere:8786"
+    np.testing.assert_allclose(search.rmse, [0.1, 0.1, 0.1])
 
 
 def test_horizon_grid_search_is_the_predictive_grid_along_s_h():
@@ -284,8 +336,9 @@ def test_tune_controllers_widens_edge_grids(tmp_path):
 
     grids = {"backstepping": {"heading_gain": (0.05, 0.1)}}
     run = tune_controllers(mounts=("FL", "RR"), controllers=("backstepping",),
-                           grids=grids, paths=SHORT, max_extensions=2, terrain_name="wet-soil",
-                           sideslip="none", checkpoint=tmp_path / "c.jsonl")
+                           grids=grids, paths=SHORT, closed_form_extensions=2,
+                           terrain_name="wet-soil", sideslip="none",
+                           checkpoint=tmp_path / "c.jsonl")
     labels = [(s.implement.label(), s.controller) for s in run.searches]
     assert labels == [("FL", "backstepping"), ("RR", "backstepping")]
     assert run.skipped == {}
@@ -301,6 +354,11 @@ def test_tune_controllers_widens_edge_grids(tmp_path):
     assert document["grids"]["backstepping"] == {"heading_gain": [0.05, 0.1]}
     assert entry["candidates"] == 4
     assert "heading_gain" in format_tuning_table(run)
+    # Still on the edge after the two widenings allowed: reported as the cap.
+    assert entry["extensions"] == 2
+    assert entry["edge_reasons"] == {"heading_gain": "cap: high edge 0.4 after 2 widenings "
+                                                     "(limit 2)"}
+    assert "heading_gain (cap)" in format_tuning_table(run)
     # The presets file it writes is read back by tuned_params.
     file = tmp_path / "presets.json"
     file.write_text(json.dumps(document))
@@ -325,6 +383,77 @@ def test_tune_controllers_tunes_the_mpc_in_front_and_skips_it_at_the_rear(tmp_pa
     assert "not tuned: RR/mpc" in format_tuning_table(run)
 
 
+def _synthetic_search(optimum):
+    """A stand-in for grid_search: RMSE = |log(value / optimum)| along the single axis."""
+    from hitchtrack.experiments.grid_search import GridSearch
+
+    def search(controller, implement, grid, **options):
+        candidates = expand_grid(paper_params(controller, implement), grid)
+        (axis,) = grid
+        rmse = np.asarray([abs(math.log(axis_value(c, axis) / optimum)) for c in candidates])
+        return GridSearch(controller=controller, implement=implement, axes=(axis,),
+                          candidates=tuple(candidates), rmse=rmse, per_path_rmse={})
+
+    return search
+
+
+def test_tune_controllers_widens_closed_form_grids_until_no_winner_is_on_an_edge(monkeypatch):
+    import hitchtrack.experiments.equal_tuning as equal_tuning
+
+    monkeypatch.setattr(equal_tuning, "grid_search", _synthetic_search(optimum=0.7))
+    grids = {"backstepping": {"heading_gain": (0.05, 0.1)},
+             "stanley": {"gain": (0.05, 0.1)}}
+    run = equal_tuning.tune_controllers(mounts=("FL",), controllers=("backstepping", "stanley"),
+                                        grids=grids, paths=SHORT)
+    backstepping, stanley = run.searches
+    # Ratio 2 beyond the edge: 0.2, 0.4, 0.8 (wins, on the edge), 1.6 (0.8 now inside): stop.
+    assert backstepping.grid()["heading_gain"] == (0.05, 0.1, 0.2, 0.4, 0.8, 1.6)
+    assert backstepping.best.heading_gain == 0.8 and backstepping.at_edge() == ()
+    assert run.extensions["FL/backstepping"] == 4
+    assert "FL/backstepping" not in run.edge_notes
+    # Stanley is not a closed-form law: it keeps the cap of MAX_EXTENSIONS widenings.
+    assert run.extensions["FL/stanley"] == equal_tuning.MAX_EXTENSIONS == 2
+    assert stanley.grid()["gain"] == (0.05, 0.1, 0.2, 0.4)
+    assert run.edge_notes["FL/stanley"]["gain"].startswith("cap: high edge 0.4")
+    document = run.to_json()
+    assert document["closed_form_extensions"] == equal_tuning.CLOSED_FORM_EXTENSIONS
+    assert document["presets"]["FL"]["backstepping"]["edge_reasons"] == {}
+
+
+def test_tune_controllers_reports_a_winner_on_a_bound_of_its_range(monkeypatch):
+    import hitchtrack.experiments.equal_tuning as equal_tuning
+    from hitchtrack.io.results import format_tuning_table
+
+    monkeypatch.setattr(equal_tuning, "grid_search", _synthetic_search(optimum=50.0))
+    run = equal_tuning.tune_controllers(mounts=("RR",), controllers=("backstepping",),
+                                        grids={"backstepping": {"position_gain": (2.5, 5.0)}},
+                                        paths=SHORT)
+    (search,) = run.searches
+    # 10 is accepted, 20 and 15 are not (position_gain <= 10): the widening stops there.
+    assert search.grid()["position_gain"] == (2.5, 5.0, 10.0)
+    note = run.edge_notes["RR/backstepping"]["position_gain"]
+    assert note.startswith("bound: high edge 10: BacksteppingParams rejects the next value 20")
+    assert "<= 10" in note
+    table = format_tuning_table(run)
+    assert "position_gain (bound)" in table and "on an edge: RR/backstepping" in table
+    entry = run.to_json()["presets"]["RR"]["backstepping"]
+    assert entry["edge_reasons"]["position_gain"] == note and entry["extensions"] == 1
+
+
+def test_tune_command_parses_engine_scheduler_and_extension_flags():
+    from hitchtrack.cli import build_parser
+
+    options = build_parser().parse_args(["tune", "--engine", "batch", "--scheduler",
+                                         "tcp://host:8786", "--closed-form-extensions", "3",
+                                         "--max-extensions", "1"])
+    assert (options.engine, options.scheduler) == ("batch", "tcp://host:8786")
+    assert (options.closed_form_extensions, options.max_extensions) == (3, 1)
+    defaults = build_parser().parse_args(["tune"])
+    assert defaults.engine == "auto" and defaults.scheduler is None
+    with pytest.raises(SystemExit):
+        build_parser().parse_args(["tune", "--engine", "gpu"])
+
+
 def test_tune_controllers_rejects_bad_arguments():
     from hitchtrack.experiments.equal_tuning import tune_controllers
 
@@ -336,6 +465,8 @@ def test_tune_controllers_rejects_bad_arguments():
         tune_controllers(mounts=("XX",), paths=SHORT)
     with pytest.raises(ValueError, match="max_extensions"):
         tune_controllers(max_extensions=-1, paths=SHORT)
+    with pytest.raises(ValueError, match="closed_form_extensions"):
+        tune_controllers(closed_form_extensions=1.5, paths=SHORT)
 
 
 def test_plot_tuning_draws_one_panel_per_controller(tmp_path):
@@ -358,9 +489,9 @@ def test_tune_command_writes_table_presets_and_figure(tmp_path, capsys):
     from hitchtrack.cli import main
 
     target = tmp_path / "mine.json"
-    assert main(["tune", "--controllers", "backstepping", "--mounts", "FL", "--max-extensions",
-                 "0", "--out", str(tmp_path), "--write-presets", str(target), "--quiet",
-                 "--workers", "2"]) == 0
+    assert main(["tune", "--controllers", "backstepping", "--mounts", "FL",
+                 "--closed-form-extensions", "0", "--engine", "batch", "--out", str(tmp_path),
+                 "--write-presets", str(target), "--quiet", "--workers", "1"]) == 0
     printed = capsys.readouterr().out
     assert "backstepping" in printed and "125 runs" in printed
     document = json.loads(target.read_text())

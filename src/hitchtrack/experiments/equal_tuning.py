@@ -14,7 +14,16 @@ comparison tunes every method again, here, by one protocol:
   wins (the paper's objective for s_h), per controller and mount;
 * when the winner sits on the first or last value of a numeric axis, that axis gets one more
   value beyond it (:func:`hitchtrack.experiments.grid_search.extend_grid`) and the search runs
-  again, at most :data:`MAX_EXTENSIONS` times, so that no method is held back by its grid.
+  again, so that no method is held back by its grid: at most
+  :data:`CLOSED_FORM_EXTENSIONS` times for the closed-form laws
+  (:data:`~hitchtrack.experiments.runs.BATCH_CONTROLLERS`, whose runs are cheap on the batch
+  engine), at most :data:`MAX_EXTENSIONS` times for the others (the MPC's runs are slow);
+* a winner still on an edge is reported with its reason (:attr:`TuningRun.edge_notes`): the
+  cap on widenings was reached, or the next value is outside the range its parameter
+  dataclass accepts (which bound).
+
+The closed-form laws run on the compiled batch engine and the others on the scalar one
+(``engine="auto"`` of :func:`~hitchtrack.experiments.grid_search.grid_search`).
 
 ``hitchtrack tune`` runs the protocol and writes the winners to a JSON file; the file shipped as
 ``hitchtrack/data/tuned_presets.json`` is the output of ``hitchtrack tune --write-presets``, and
@@ -34,7 +43,13 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from hitchtrack.experiments.grid_search import GridSearch, extend_grid, grid_search
+from hitchtrack.experiments.grid_search import (
+    GridSearch,
+    axis_value,
+    edge_limits,
+    extend_grid,
+    grid_search,
+)
 from hitchtrack.experiments.parameter_sets import (
     PRESETS_RESOURCE,
     load_tuned_presets,
@@ -43,6 +58,7 @@ from hitchtrack.experiments.parameter_sets import (
     tuned_params,
 )
 from hitchtrack.experiments.registry import CONTROLLERS
+from hitchtrack.experiments.runs import BATCH_CONTROLLERS
 from hitchtrack.params import mount, terrain
 from hitchtrack.paths.library import training_paths
 
@@ -50,12 +66,14 @@ from hitchtrack.paths.library import training_paths
 # in hitchtrack.experiments.parameter_sets (the "tuned" parameter set reads the presets); they
 # are re-exported here beside the protocol that writes the presets document.
 __all__ = [
+    "CLOSED_FORM_EXTENSIONS",
     "MAX_EXTENSIONS",
     "PRESETS_RESOURCE",
     "TUNED_CONTROLLERS",
     "TUNING_CONDITIONS",
     "TUNING_GRIDS",
     "TuningRun",
+    "extension_cap",
     "load_tuned_presets",
     "params_from_json",
     "params_to_json",
@@ -94,8 +112,13 @@ TUNING_GRIDS: dict[str, dict[str, tuple[Any, ...]]] = {
     },
 }
 
-#: How many times a grid is widened when its winner is on an edge.
+#: How many times a grid is widened when its winner is on an edge (the MPC, pure pursuit and
+#: Stanley: scalar-engine runs, the MPC's slow).
 MAX_EXTENSIONS = 2
+#: The same limit for the closed-form laws (:data:`~hitchtrack.experiments.runs.
+#: BATCH_CONTROLLERS`), whose runs are cheap on the batch engine: enough for every winner of
+#: the shipped tuning to leave the edges it can leave.
+CLOSED_FORM_EXTENSIONS = 8
 
 #: Controllers tuned by default, in the studies' order.
 TUNED_CONTROLLERS = tuple(TUNING_GRIDS)
@@ -121,9 +144,18 @@ class TuningRun:
     skipped : dict
         ``"mount/controller"`` → why it was not tuned.
     max_extensions : int
-        The limit on grid widenings the run used.
+        The limit on grid widenings the run used for the controllers outside
+        :data:`~hitchtrack.experiments.runs.BATCH_CONTROLLERS`.
     grids : dict
         Controller → the starting grid it was searched on (before any widening).
+    closed_form_extensions : int
+        The limit on grid widenings for the closed-form laws.
+    extensions : dict
+        ``"mount/controller"`` → how many times its grid was widened.
+    edge_notes : dict
+        ``"mount/controller"`` → {axis: why the winner is still on that edge}, for every axis
+        of :meth:`GridSearch.at_edge`: the cap on widenings, or the bound of the parameter's
+        range that the next value would cross.
     """
 
     searches: tuple[GridSearch, ...]
@@ -131,6 +163,9 @@ class TuningRun:
     skipped: dict[str, str]
     max_extensions: int = MAX_EXTENSIONS
     grids: dict[str, dict[str, tuple[Any, ...]]] = dataclasses.field(default_factory=dict)
+    closed_form_extensions: int = CLOSED_FORM_EXTENSIONS
+    extensions: dict[str, int] = dataclasses.field(default_factory=dict)
+    edge_notes: dict[str, dict[str, str]] = dataclasses.field(default_factory=dict)
 
     def to_json(self) -> dict[str, Any]:
         """The presets document: conditions, objective, grids, winners and their scores."""
@@ -144,6 +179,8 @@ class TuningRun:
                 "failed_candidates": search.failures,
                 "grid": {axis: list(values) for axis, values in search.grid().items()},
                 "at_grid_edge": list(search.at_edge()),
+                "edge_reasons": dict(self.edge_notes.get(_key(search), {})),
+                "extensions": self.extensions.get(_key(search), 0),
             }
             presets.setdefault(label, {})[search.controller] = entry
         tuned = sorted({search.controller for search in self.searches})
@@ -153,9 +190,37 @@ class TuningRun:
             "grids": {name: {axis: list(values) for axis, values in self.grids[name].items()}
                       for name in tuned if name in self.grids},
             "max_extensions": self.max_extensions,
+            "closed_form_extensions": self.closed_form_extensions,
             "skipped": self.skipped,
             "presets": presets,
         }
+
+
+def _key(search: GridSearch) -> str:
+    return f"{search.implement.label()}/{search.controller}"
+
+
+def extension_cap(controller: str, max_extensions: int = MAX_EXTENSIONS,
+                  closed_form_extensions: int = CLOSED_FORM_EXTENSIONS) -> int:
+    """How many times :func:`tune_controllers` may widen ``controller``'s grid."""
+    return closed_form_extensions if controller in BATCH_CONTROLLERS else max_extensions
+
+
+def _edge_notes(search: GridSearch, edges: Sequence[str], widened: int,
+                cap: int) -> dict[str, str]:
+    """Axis → ``"bound: …"`` (the dataclass rejects the next value) or ``"cap: …"``."""
+    grid = search.grid()
+    bounds = edge_limits(grid, search.best, edges)
+    notes = {}
+    for axis in edges:
+        if axis in bounds:
+            notes[axis] = f"bound: {bounds[axis]}"
+            continue
+        value = axis_value(search.best, axis)
+        side = "high" if value == max(grid[axis]) else "low"
+        notes[axis] = (f"cap: {side} edge {value:g} after {widened} widening"
+                       f"{'' if widened == 1 else 's'} (limit {cap})")
+    return notes
 
 
 def tune_controllers(
@@ -168,7 +233,10 @@ def tune_controllers(
     speed: float = TUNING_CONDITIONS["speed"],
     paths: Mapping[str, Any] | None = None,
     max_extensions: int = MAX_EXTENSIONS,
+    closed_form_extensions: int = CLOSED_FORM_EXTENSIONS,
+    engine: str = "auto",
     workers: int = 1,
+    scheduler: str | None = None,
     progress: bool = False,
     checkpoint: str | os.PathLike[str] | None = None,
 ) -> TuningRun:
@@ -191,9 +259,16 @@ def tune_controllers(
     paths : mapping of str to Path, optional
         Training paths (:func:`hitchtrack.paths.library.training_paths` by default).
     max_extensions : int
-        Widen a grid whose winner is on an edge at most this many times (0: never).
+        Widen a grid whose winner is on an edge at most this many times (0: never), for the
+        controllers outside :data:`~hitchtrack.experiments.runs.BATCH_CONTROLLERS`.
+    closed_form_extensions : int
+        The same limit for the closed-form laws.
+    engine : {"auto", "batch", "scalar"}
+        Simulation engine of the runs (see :func:`~.grid_search.grid_search`).
     workers : int
         Worker processes.
+    scheduler : str, optional
+        Address of a Dask scheduler to run on instead of local processes.
     progress : bool
         Show progress bars.
     checkpoint : path-like, optional
@@ -217,13 +292,16 @@ def tune_controllers(
             raise ValueError(f"unknown controller {name!r}; choose one of {sorted(CONTROLLERS)}")
         if name not in chosen_grids:
             raise ValueError(f"no tuning grid for controller {name!r}")
-    if isinstance(max_extensions, bool) or not isinstance(max_extensions, int) \
-            or max_extensions < 0:
-        raise ValueError(f"max_extensions must be an integer >= 0, got {max_extensions!r}")
+    for label, limit in (("max_extensions", max_extensions),
+                         ("closed_form_extensions", closed_form_extensions)):
+        if isinstance(limit, bool) or not isinstance(limit, int) or limit < 0:
+            raise ValueError(f"{label} must be an integer >= 0, got {limit!r}")
     ground = terrain(terrain_name)
     training = dict(paths) if paths is not None else training_paths()
     searches = []
     skipped = {}
+    extensions: dict[str, int] = {}
+    edge_notes: dict[str, dict[str, str]] = {}
     with tempfile.TemporaryDirectory(prefix="hitchtrack-tune-") as scratch:
         # Widened grids rerun only their new candidates: finished runs live in the checkpoint.
         store = checkpoint if checkpoint is not None else os.path.join(scratch, "runs.jsonl")
@@ -233,20 +311,31 @@ def tune_controllers(
                     skipped[f"{implement.label()}/{name}"] = _FRONT_ONLY[name]
                     continue
                 grid: Mapping[str, Sequence[Any]] = dict(chosen_grids[name])
-                for extension in range(max_extensions + 1):
+                cap = extension_cap(name, max_extensions, closed_form_extensions)
+                widened = 0
+                while True:
                     search = grid_search(
                         name, implement, grid, paths=training, speed=speed, sideslip=sideslip,
-                        scenario_options={"terrain": ground}, workers=workers,
-                        progress=progress, checkpoint=store)
+                        scenario_options={"terrain": ground.name}, engine=engine,
+                        workers=workers, scheduler=scheduler, progress=progress,
+                        checkpoint=store)
                     wider = (extend_grid(grid, search.best, search.at_edge())
-                             if extension < max_extensions else None)
+                             if widened < cap else None)
                     if wider is None:
                         break
                     grid = wider
+                    widened += 1
                 searches.append(search)
+                key = _key(search)
+                extensions[key] = widened
+                edges = search.at_edge()
+                if edges:
+                    edge_notes[key] = _edge_notes(search, edges, widened, cap)
     conditions = {"terrain": ground.name, "sideslip": sideslip, "speed": speed,
                   "paths": list(training)}
     starting_grids = {name: {axis: tuple(values) for axis, values in chosen_grids[name].items()}
                       for name in controllers}
     return TuningRun(searches=tuple(searches), conditions=conditions, skipped=skipped,
-                     max_extensions=max_extensions, grids=starting_grids)
+                     max_extensions=max_extensions, grids=starting_grids,
+                     closed_form_extensions=closed_form_extensions, extensions=extensions,
+                     edge_notes=edge_notes)

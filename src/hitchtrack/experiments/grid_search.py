@@ -23,19 +23,22 @@ from typing import Any
 import numpy as np
 
 from hitchtrack.controllers import PREDICTIVE_PRESETS, PredictiveParams
-from hitchtrack.experiments.parallel import run_tasks
 from hitchtrack.experiments.parameter_sets import paper_params
-from hitchtrack.experiments.registry import CONTROLLERS, make_controller
-from hitchtrack.observers import SIDESLIP_SOURCES, make_sideslip
-from hitchtrack.params import ImplementPoint
+from hitchtrack.experiments.registry import CONTROLLERS
+from hitchtrack.experiments.runs import ENGINES, RunSpec
+from hitchtrack.experiments.sweep import run_specs
+from hitchtrack.observers import SIDESLIP_SOURCES
+from hitchtrack.params import TERRAINS, TOOLS, ImplementPoint
 from hitchtrack.paths import Path
 from hitchtrack.paths.library import training_paths
-from hitchtrack.simulation import Scenario, simulate
+from hitchtrack.simulation import PoseSensor
 
 __all__ = [
+    "SCENARIO_OPTIONS",
     "GridSearch",
     "HorizonSearch",
     "axis_value",
+    "edge_limits",
     "expand_grid",
     "extend_grid",
     "grid_search",
@@ -162,6 +165,49 @@ def _is_number(value: Any) -> bool:
     return isinstance(value, (int, float)) and not isinstance(value, bool)
 
 
+def _numeric_edge(values: Sequence[Any], winner: Any) -> tuple[str, float, float] | None:
+    """``(side, outer, inner)`` when ``winner`` is the lowest or highest of numeric ``values``.
+
+    ``side`` is ``"low"`` or ``"high"``, ``outer`` the edge value and ``inner`` its neighbour;
+    ``None`` for a winner inside the grid or an axis that is not all numbers.
+    """
+    numbers = sorted(value for value in values if _is_number(value))
+    if len(numbers) < 2 or len(numbers) != len(values):
+        return None
+    if winner == numbers[-1]:
+        return "high", numbers[-1], numbers[-2]
+    if winner == numbers[0]:
+        return "low", numbers[0], numbers[1]
+    return None
+
+
+def _beyond_edge(values: Sequence[Any], best: Any, axis: str) -> tuple[float | None, str]:
+    """The next value past the winner's edge on ``axis``, or ``None`` and why there is none.
+
+    Tries the geometric continuation (when every value is > 0), then the arithmetic one; a
+    value the parameter dataclass rejects is skipped. The reason names the rejected values and
+    the dataclass's message (its range check).
+    """
+    edge = _numeric_edge(values, axis_value(best, axis))
+    if edge is None:
+        return None, "the winner is not on a numeric edge"
+    side, outer, inner = edge
+    steps = [outer + (outer - inner)]
+    if all(value > 0 for value in values):
+        steps.insert(0, outer * (outer / inner))
+    rejected = []
+    for step in steps:
+        candidate = float(f"{step:.4g}")
+        try:
+            expand_grid(best, {axis: (candidate,)})
+        except ValueError as error:
+            rejected.append(f"{candidate:g} ({error})")
+            continue
+        return candidate, ""
+    return None, (f"{side} edge {outer:g}: {type(best).__name__} rejects the next value "
+                  + " and ".join(rejected))
+
+
 def extend_grid(grid: Mapping[str, Sequence[Any]], best: Any,
                 edges: Sequence[str]) -> dict[str, tuple[Any, ...]] | None:
     """``grid`` with one more value beyond the winner on each numeric axis in ``edges``.
@@ -169,7 +215,7 @@ def extend_grid(grid: Mapping[str, Sequence[Any]], best: Any,
     The new value continues the grid's spacing past its end: geometric (ratio of the two
     outermost values) when every value of the axis is > 0, arithmetic otherwise or when the
     parameter dataclass rejects the geometric value. A value the dataclass rejects either way
-    (out of its range) is not added.
+    (out of its range) is not added (:func:`edge_limits` says which bound stopped it).
 
     Returns
     -------
@@ -179,29 +225,39 @@ def extend_grid(grid: Mapping[str, Sequence[Any]], best: Any,
     extended = {axis: tuple(values) for axis, values in grid.items()}
     changed = False
     for axis in edges:
-        values = sorted(value for value in extended[axis] if _is_number(value))
-        if len(values) < 2 or len(values) != len(extended[axis]):
-            continue
-        winner = axis_value(best, axis)
-        if winner == values[-1]:
-            outer, inner = values[-1], values[-2]
-        elif winner == values[0]:
-            outer, inner = values[0], values[1]
-        else:
-            continue
-        steps = [outer + (outer - inner)]
-        if all(value > 0 for value in values):
-            steps.insert(0, outer * (outer / inner))
-        for step in steps:
-            candidate = float(f"{step:.4g}")
-            try:
-                expand_grid(best, {axis: (candidate,)})
-            except ValueError:
-                continue
+        candidate, _ = _beyond_edge(extended[axis], best, axis)
+        if candidate is not None:
             extended[axis] = (*extended[axis], candidate)
             changed = True
-            break
     return extended if changed else None
+
+
+def edge_limits(grid: Mapping[str, Sequence[Any]], best: Any,
+                edges: Sequence[str]) -> dict[str, str]:
+    """Why each axis of ``edges`` cannot be widened further: its parameter's range.
+
+    Parameters
+    ----------
+    grid : mapping of str to sequence
+        The values tried per axis.
+    best : dataclass instance
+        The winner.
+    edges : sequence of str
+        Axes on which the winner is at an edge (:meth:`GridSearch.at_edge`).
+
+    Returns
+    -------
+    dict of str to str
+        Axis → the bound its dataclass enforces (e.g. ``"low edge 0.001: MPCParams rejects
+        the next value ..."``), for the axes :func:`extend_grid` cannot extend; axes it can
+        extend are left out.
+    """
+    limits = {}
+    for axis in edges:
+        candidate, reason = _beyond_edge(tuple(grid[axis]), best, axis)
+        if candidate is None:
+            limits[axis] = reason
+    return limits
 
 
 @dataclass(frozen=True)
@@ -283,38 +339,57 @@ class GridSearch:
         return tuple(edges)
 
 
-@dataclass(frozen=True)
-class _Task:
-    controller: str
-    path_name: str
-    path: Path
-    implement: ImplementPoint
-    params: Any
-    speed: float
-    sideslip: str
-    scenario_options: tuple[tuple[str, Any], ...]
-
-    def key(self) -> str:
-        return (f"{self.controller}|{self.path_name}|{self.implement.forward:g},"
-                f"{self.implement.left:g}|{self.speed:g}|{self.sideslip}|{self.params!r}|"
-                f"{self.scenario_options!r}")
+#: Keys of ``scenario_options`` that :func:`grid_search` understands (the scenario fields a
+#: :class:`~hitchtrack.experiments.runs.RunSpec` describes).
+SCENARIO_OPTIONS = ("terrain", "tool", "sensor", "gnss_noise", "seed")
 
 
-def _run(task: _Task) -> dict[str, float]:
-    scenario = Scenario(path=task.path, implement=task.implement, speed=task.speed,
-                        **dict(task.scenario_options))
-    controller = make_controller(task.controller, task.implement, vehicle=scenario.vehicle,
-                                 params=task.params, path=task.path)
-    result = simulate(scenario, controller,
-                      sideslip=make_sideslip(task.sideslip, vehicle=scenario.vehicle))
-    s = result.trace.implement_s
-    inside = (s >= 0.0) & (s <= task.path.length)
-    errors = result.trace.implement_error[inside]
-    return {
-        "sum_squares": float(np.sum(errors**2)),
-        "samples": int(errors.size),
-        "completed": result.completed,
-    }
+def _preset_name(value: Any, presets: Mapping[str, Any], kind: str) -> str:
+    """The preset name of ``value`` (a name, or a preset object equal to the named preset)."""
+    if isinstance(value, str):
+        if value not in presets:
+            raise ValueError(f"unknown {kind} {value!r}; choose one of {sorted(presets)}")
+        return value
+    name = getattr(value, "name", None)
+    if isinstance(name, str) and presets.get(name) == value:
+        return name
+    raise ValueError(f"the {kind} of a grid search must be one of the presets "
+                     f"{sorted(presets)} (by name or object), got {value!r}")
+
+
+def _spec_fields(scenario_options: Mapping[str, Any] | None) -> dict[str, Any]:
+    """``scenario_options`` as :class:`~hitchtrack.experiments.runs.RunSpec` fields.
+
+    Raises
+    ------
+    ValueError
+        For an option that is not in :data:`SCENARIO_OPTIONS`, a terrain or tool that is not a
+        preset, or both ``sensor`` and ``gnss_noise``.
+    """
+    options = dict(scenario_options or {})
+    unknown = sorted(set(options) - set(SCENARIO_OPTIONS))
+    if unknown:
+        raise ValueError(f"grid_search does not support the scenario options {unknown}; "
+                         f"it supports {list(SCENARIO_OPTIONS)}")
+    fields: dict[str, Any] = {}
+    if "terrain" in options:
+        fields["terrain"] = _preset_name(options["terrain"], TERRAINS, "terrain")
+    if "tool" in options:
+        fields["tool"] = _preset_name(options["tool"], TOOLS, "tool")
+    if "sensor" in options and "gnss_noise" in options:
+        raise ValueError("give the pose noise as 'sensor' or as 'gnss_noise', not both")
+    if "sensor" in options:
+        sensor = options["sensor"]
+        if not isinstance(sensor, PoseSensor):
+            raise TypeError(f"scenario option 'sensor' must be a PoseSensor, got {sensor!r}")
+        fields["gnss_noise"] = (None if sensor.is_perfect else
+                                (sensor.position_noise, sensor.heading_noise))
+    elif options.get("gnss_noise") is not None:
+        position, heading = options["gnss_noise"]
+        fields["gnss_noise"] = (float(position), float(heading))
+    if "seed" in options:
+        fields["seed"] = int(options["seed"])
+    return fields
 
 
 def grid_search(
@@ -327,7 +402,9 @@ def grid_search(
     speed: float = 1.0,
     sideslip: str = "none",
     scenario_options: Mapping[str, Any] | None = None,
+    engine: str = "auto",
     workers: int = 1,
+    scheduler: str | None = None,
     progress: bool = False,
     checkpoint: str | os.PathLike[str] | None = None,
 ) -> GridSearch:
@@ -351,9 +428,21 @@ def grid_search(
     sideslip : {"none", "observer", "oracle"}
         Sideslip source of every run.
     scenario_options : mapping, optional
-        Extra :class:`~hitchtrack.simulation.Scenario` fields (``terrain``, ``tool``, …).
+        Scenario conditions of every run (:data:`SCENARIO_OPTIONS`): ``terrain`` and ``tool``
+        (preset names, or the preset objects of :data:`hitchtrack.params.TERRAINS` /
+        :data:`~hitchtrack.params.TOOLS`), ``sensor`` (a
+        :class:`~hitchtrack.simulation.PoseSensor`) or ``gnss_noise`` ((position std [m],
+        heading std [rad])), and ``seed``. Unset ones take the
+        :class:`~hitchtrack.experiments.runs.RunSpec` defaults (wet soil, no tool, perfect
+        pose, seed 0).
+    engine : {"auto", "batch", "scalar"}
+        Simulation engine (:func:`~hitchtrack.experiments.runs.simulate_many`): with
+        ``"auto"`` the closed-form controllers run on the compiled batch engine and the others
+        on the scalar one.
     workers : int
         Worker processes.
+    scheduler : str, optional
+        Address of a Dask scheduler to run on instead of local processes.
     progress : bool
         Show a progress bar.
     checkpoint : path-like, optional
@@ -367,7 +456,8 @@ def grid_search(
     Raises
     ------
     ValueError
-        For an unknown controller or sideslip source, a bad grid, or no training path.
+        For an unknown controller, sideslip source or engine, a bad grid, an unsupported
+        scenario option, or no training path.
     """
     if controller not in CONTROLLERS:
         raise ValueError(f"unknown controller {controller!r}; choose one of {sorted(CONTROLLERS)}")
@@ -376,16 +466,24 @@ def grid_search(
                          f"{SIDESLIP_SOURCES}")
     if not (math.isfinite(speed) and speed > 0.0):
         raise ValueError(f"speed must be a finite speed > 0 m/s, got {speed}")
+    if engine not in ENGINES:
+        raise ValueError(f"engine must be one of {ENGINES}, got {engine!r}")
     base = base_params if base_params is not None else paper_params(controller, implement)
     candidates = expand_grid(base, grid)
     training = dict(paths) if paths is not None else training_paths()
     if not training:
         raise ValueError("need at least one training path")
-    options = tuple(sorted((scenario_options or {}).items()))
-    tasks = [_Task(controller, name, path, implement, candidate, float(speed), sideslip, options)
+    fields = _spec_fields(scenario_options)
+    specs = [RunSpec(path=path, path_name=name, controller=controller, implement=implement,
+                     speed=float(speed), params=candidate, sideslip=sideslip, **fields)
              for candidate in candidates for name, path in training.items()]
-    outcomes = run_tasks(_run, tasks, key=_Task.key, workers=workers, progress=progress,
-                         desc=f"tune {controller} {implement.label()}", checkpoint=checkpoint)
+    # A value listed twice on an axis gives the same run twice: simulate it once.
+    unique = list({spec.key(): spec for spec in specs}.values())
+    finished = run_specs(unique, engine=engine, workers=workers, scheduler=scheduler,
+                         progress=progress, checkpoint=checkpoint,
+                         desc=f"tune {controller} {implement.label()}")
+    by_key = {spec.key(): outcome for spec, outcome in zip(unique, finished)}
+    outcomes = [by_key[spec.key()] for spec in specs]
     names = list(training)
     per_path = {name: np.empty(len(candidates)) for name in names}
     pooled = np.empty(len(candidates))
@@ -395,12 +493,12 @@ def grid_search(
         failed = False
         for j, name in enumerate(names):
             outcome = outcomes[i * len(names) + j]
-            samples = max(1, outcome["samples"])
-            per_path[name][i] = (math.sqrt(outcome["sum_squares"] / samples)
-                                 if outcome["completed"] else math.inf)
-            failed = failed or not outcome["completed"]
-            total += outcome["sum_squares"]
-            count += outcome["samples"]
+            samples = max(1, outcome.samples)
+            per_path[name][i] = (math.sqrt(outcome.sum_squares / samples)
+                                 if outcome.completed else math.inf)
+            failed = failed or not outcome.completed
+            total += outcome.sum_squares
+            count += outcome.samples
         pooled[i] = math.inf if failed or count == 0 else math.sqrt(total / count)
     return GridSearch(controller=controller, implement=implement, axes=tuple(grid),
                       candidates=tuple(candidates), rmse=pooled, per_path_rmse=per_path)
@@ -414,7 +512,9 @@ def horizon_grid_search(
     speed: float = 1.0,
     base_params: PredictiveParams | None = None,
     scenario_options: Mapping[str, Any] | None = None,
+    engine: str = "auto",
     workers: int = 1,
+    scheduler: str | None = None,
     progress: bool = False,
     checkpoint: str | os.PathLike[str] | None = None,
 ) -> HorizonSearch:
@@ -431,7 +531,7 @@ def horizon_grid_search(
         Candidate s_h [m]; :func:`horizon_grid` () (0.5–3 m every 1 cm) by default.
     base_params : PredictiveParams, optional
         λ, k_ψ, n_h to keep; ``PREDICTIVE_PRESETS["simulation"]`` by default.
-    paths, speed, scenario_options, workers, progress, checkpoint
+    paths, speed, scenario_options, engine, workers, scheduler, progress, checkpoint
         As in :func:`grid_search`.
 
     Returns
@@ -445,8 +545,8 @@ def horizon_grid_search(
     base = base_params if base_params is not None else PREDICTIVE_PRESETS["simulation"]
     search = grid_search("predictive", implement, {"horizon_length": [float(h) for h in grid]},
                          base_params=base, paths=paths, speed=speed,
-                         scenario_options=scenario_options, workers=workers, progress=progress,
-                         checkpoint=checkpoint)
+                         scenario_options=scenario_options, engine=engine, workers=workers,
+                         scheduler=scheduler, progress=progress, checkpoint=checkpoint)
     best = float(grid[search.best_index]) if np.any(np.isfinite(search.rmse)) else float(grid[0])
     return HorizonSearch(horizons=grid, rmse=search.rmse, per_path_rmse=search.per_path_rmse,
                          best=best, params=dataclasses.replace(base, horizon_length=best))

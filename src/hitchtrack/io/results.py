@@ -240,7 +240,9 @@ def format_tuning_table(run: TuningRun) -> str:
     str
         Columns: mount, controller, the winning value of each tuned parameter, its pooled
         RMSE [m], the number of candidates and of failed candidates; ``edge`` names the
-        parameters whose winner is the first or last value of its grid.
+        parameters whose winner is the first or last value of its grid, with ``(cap)`` when
+        the widenings ran out or ``(bound)`` when the parameter's range stops the grid; one
+        ``on an edge:`` line below the table gives each reason in full.
     """
     conditions = run.conditions
     lines = [
@@ -254,7 +256,9 @@ def format_tuning_table(run: TuningRun) -> str:
         best = search.best
         winner = ", ".join(f"{axis} {_parameter_text(axis_value(best, axis))}"
                            for axis in search.axes)
-        edge = ", ".join(search.at_edge()) or "-"
+        notes = run.edge_notes.get(f"{search.implement.label()}/{search.controller}", {})
+        edge = ", ".join(f"{axis} ({notes[axis].split(':', 1)[0]})" if axis in notes else axis
+                         for axis in search.at_edge()) or "-"
         rows.append((search.implement.label(), search.controller, winner,
                      f"{search.best_rmse:.4f}", str(len(search.candidates)),
                      str(search.failures), edge))
@@ -265,6 +269,9 @@ def format_tuning_table(run: TuningRun) -> str:
     lines.append("  ".join("-" * width for width in widths))
     for row in rows:
         lines.append("  ".join(f"{row[i]:<{widths[i]}}" for i in range(len(row))))
+    for key, notes in run.edge_notes.items():
+        for axis, why in notes.items():
+            lines.append(f"on an edge: {key} {axis}: {why}")
     for key, why in run.skipped.items():
         lines.append(f"not tuned: {key} ({why})")
     return "\n".join(lines)
