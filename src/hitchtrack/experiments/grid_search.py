@@ -8,6 +8,12 @@ that protocol to any controller of the registry: every candidate of a parameter 
 implement along :func:`hitchtrack.paths.library.training_paths` (or any paths), and the
 candidate with the lowest RMSE pooled over all samples of all paths wins.
 :func:`horizon_grid_search` is the paper's s_h search, a one-axis grid of the predictive law.
+
+Every (candidate, training path) pair is one :class:`~hitchtrack.experiments.runs.RunSpec`, and
+all of them run through :func:`hitchtrack.experiments.sweep.run_specs`: with the default
+``engine="auto"`` the closed-form laws (predictive, backstepping, lateral servoing) run on the
+compiled batch engine and the others (MPC, pure pursuit, Stanley) on the scalar one, in
+chunks, on local processes or a Dask cluster (``scheduler``), with a resumable checkpoint.
 """
 
 from __future__ import annotations
