@@ -324,7 +324,7 @@ def test_shipped_presets_are_what_the_tuning_finds(mount_name, controller):
         search = grid_search(controller, mount(mount_name), {axis: _neighbours(values, value)},
                              base_params=winner, sideslip=TUNING_CONDITIONS["sideslip"],
                              speed=TUNING_CONDITIONS["speed"], scenario_options=options,
-                             workers=2)
+                             workers=1)
         scores = dict(zip(search.values(axis).tolist(), search.rmse.tolist()))
         assert scores[value] == pytest.approx(entry["rmse"], rel=1e-6), axis
         assert scores[value] == min(scores.values()), (axis, scores)
