@@ -81,3 +81,24 @@ def test_controllers_without_preview_accept_no_curvature_ahead():
                                    implement=ImplementPoint(0.0, 0.5))
     assert at_rear_axle.preview_distance == 0.0
     at_rear_axle.step(_observation())
+
+
+@pytest.mark.parametrize(("name", "preset"), [("FL", "expe3"), ("FR", "expe3"),
+                                              ("RL", "expe2-rear"), ("RR", "expe2-rear")])
+def test_backstepping_without_params_takes_the_gains_of_its_mount(name, preset):
+    from hitchtrack.controllers import BACKSTEPPING_PRESETS, backstepping_preset_for
+    from hitchtrack.experiments.parameter_sets import field_params
+
+    controller = Backstepping(implement=mount(name))
+    assert backstepping_preset_for(mount(name)) == preset
+    assert controller.preset == preset
+    assert controller.params == BACKSTEPPING_PRESETS[preset]
+    assert controller.params == field_params("backstepping", mount(name))
+
+
+def test_backstepping_with_params_names_no_preset():
+    from hitchtrack.controllers import BacksteppingParams
+
+    chosen = BacksteppingParams(position_gain=0.3, heading_gain=1.0)
+    controller = Backstepping(chosen, implement=mount("RR"))
+    assert controller.preset is None and controller.params == chosen

@@ -8,7 +8,12 @@ import numpy as np
 import pytest
 
 from conftest import DISCRETE
-from hitchtrack.controllers import Backstepping, Predictive, PredictiveParams
+from hitchtrack.controllers import (
+    BACKSTEPPING_PRESETS,
+    Backstepping,
+    Predictive,
+    PredictiveParams,
+)
 from hitchtrack.observers import OracleSideslip
 from hitchtrack.params import ImplementPoint, SteeringActuatorParams, mount
 from hitchtrack.paths import Arc, Path, Straight
@@ -170,7 +175,7 @@ def test_oracle_sideslip_removes_the_steady_offset_in_a_turn(circle):
     # a steady offset, with the plant's true angles (correct signs) it nearly vanishes.
     implement = mount("RR")
     scenario = Scenario(path=circle, implement=implement, speed=1.5, time_limit=40.0)
-    controller = Backstepping(implement=implement)
+    controller = Backstepping(BACKSTEPPING_PRESETS["expe3"], implement=implement)
     blind = simulate(scenario, controller)
     oracle = simulate(scenario, controller, sideslip=OracleSideslip())
     assert oracle.sideslip_source == "oracle"

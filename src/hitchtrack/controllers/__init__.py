@@ -21,6 +21,7 @@ from hitchtrack.controllers.offset_point import (
     BacksteppingParams,
     Predictive,
     PredictiveParams,
+    backstepping_preset_for,
     predictive_preset_for,
 )
 
@@ -41,6 +42,7 @@ __all__ = [
     "PurePursuitParams",
     "Stanley",
     "StanleyParams",
+    "backstepping_preset_for",
     "clip_steering",
     "observed_gamma",
     "predictive_preset_for",

@@ -24,6 +24,7 @@ __all__ = [
     "BacksteppingParams",
     "Predictive",
     "PredictiveParams",
+    "backstepping_preset_for",
     "predictive_preset_for",
 ]
 
@@ -126,6 +127,25 @@ PREDICTIVE_PRESETS: dict[str, PredictiveParams] = {
 }
 
 
+def backstepping_preset_for(implement: ImplementPoint) -> str:
+    """Name of the :data:`BACKSTEPPING_PRESETS` entry :class:`Backstepping` uses by default.
+
+    The paper's experimental gains by mount, as :func:`hitchtrack.experiments.parameter_sets.
+    field_params` reads them: ``"expe3"`` (k_y = 0.15, k_θ = 0.6) when the implement is ahead
+    of the rear axle (I_s ≥ 0), ``"expe2-rear"`` (k_y = 0.2, k_θ = 0.8, the gains the
+    agricultural scenario gives every method at the rear) otherwise.
+
+    Examples
+    --------
+    >>> from hitchtrack.params import mount
+    >>> backstepping_preset_for(mount("RL")), backstepping_preset_for(mount("FR"))
+    ('expe2-rear', 'expe3')
+    """
+    if not isinstance(implement, ImplementPoint):
+        raise TypeError(f"implement must be an ImplementPoint, got {implement!r}")
+    return "expe3" if implement.is_front else "expe2-rear"
+
+
 def predictive_preset_for(implement: ImplementPoint) -> str:
     """Name of the :data:`PREDICTIVE_PRESETS` entry :class:`Predictive` uses by default.
 
@@ -180,12 +200,20 @@ class Backstepping(_OffsetPointController):
 
     Parameters
     ----------
-    params : BacksteppingParams
-        Gains.
+    params : BacksteppingParams or None
+        Gains. ``None`` picks the paper's experimental gains of the mount,
+        ``BACKSTEPPING_PRESETS[backstepping_preset_for(implement)]``: ``"expe3"`` for
+        I_s ≥ 0, ``"expe2-rear"`` for a rear implement; :attr:`preset` then names it.
     implement : ImplementPoint
         The controlled point I.
     vehicle : VehicleParams
         The robot (wheelbase and steering range are used).
+
+    Attributes
+    ----------
+    preset : str or None
+        The name of the preset chosen when ``params`` was ``None``; ``None`` when the
+        parameters were given.
 
     Examples
     --------
@@ -207,6 +235,10 @@ class Backstepping(_OffsetPointController):
         vehicle: VehicleParams = ALPO,
     ) -> None:
         super().__init__(implement, vehicle)
+        self.preset: str | None = None
+        if params is None:
+            self.preset = backstepping_preset_for(implement)
+            params = BACKSTEPPING_PRESETS[self.preset]
         self.params = checked_params(params, BacksteppingParams)
         self.preview_distance = 0.0
         self._use_gyro = self.params.yaw_rate_source == "gyro"
