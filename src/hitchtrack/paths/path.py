@@ -12,6 +12,7 @@ tangents: positions and headings are extrapolated and the curvature is 0 there.
 
 from __future__ import annotations
 
+import copy
 import math
 from bisect import bisect_right
 from collections.abc import Iterable, Sequence
@@ -21,6 +22,7 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike
 
+from hitchtrack.geodesy import LocalFrame
 from hitchtrack.paths.projection import PathGeometry, project_one, project_points
 from hitchtrack.paths.segments import (
     GAUSS_NODES,
@@ -230,6 +232,30 @@ class Path:
         self._start_pose = (x_start, y_start, th_start, math.cos(th_start), math.sin(th_start))
         self._end_pose = (x_end, y_end, th_end, math.cos(th_end), math.sin(th_end))
         self._build_table()
+        self._frame: LocalFrame | None = None
+
+    def with_frame(self, frame: LocalFrame | None) -> Path:
+        """A copy of the path tagged with the geodetic frame its coordinates are in.
+
+        The geometry is shared, not copied. Readers of latitude/longitude files call it so that
+        the tracker and the log evaluation convert GNSS fixes into the same frame.
+
+        Parameters
+        ----------
+        frame : LocalFrame or None
+            The local east-north frame of x, y (:class:`hitchtrack.geodesy.LocalFrame`), or
+            ``None`` for a path in a plain metric frame.
+        """
+        if frame is not None and not isinstance(frame, LocalFrame):
+            raise TypeError(f"frame must be a LocalFrame or None, got {type(frame).__name__}")
+        tagged = copy.copy(self)
+        tagged._frame = frame
+        return tagged
+
+    @property
+    def frame(self) -> LocalFrame | None:
+        """The geodetic frame of the coordinates, or ``None`` (see :meth:`with_frame`)."""
+        return self._frame
 
     # ------------------------------------------------------------------------------------------
     # Construction
