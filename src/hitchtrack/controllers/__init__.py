@@ -24,6 +24,7 @@ from hitchtrack.controllers.offset_point import (
     backstepping_preset_for,
     predictive_preset_for,
 )
+from hitchtrack.controllers.preview import Preview, PreviewParams
 
 __all__ = [
     "BACKSTEPPING_PRESETS",
@@ -38,6 +39,8 @@ __all__ = [
     "LateralServoingParams",
     "Predictive",
     "PredictiveParams",
+    "Preview",
+    "PreviewParams",
     "PurePursuit",
     "PurePursuitParams",
     "Stanley",

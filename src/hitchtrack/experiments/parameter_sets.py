@@ -32,6 +32,7 @@ from hitchtrack.controllers import (
     BACKSTEPPING_PRESETS,
     LATERAL_SERVOING_PRESETS,
     PREDICTIVE_PRESETS,
+    PreviewParams,
     PurePursuitParams,
     StanleyParams,
 )
@@ -86,6 +87,7 @@ _SIMULATION: dict[str, Callable[[ImplementPoint], Any]] = {
     "predictive": lambda implement: PREDICTIVE_PRESETS["simulation"],
     "pure-pursuit": lambda implement: PurePursuitParams(),
     "stanley": lambda implement: StanleyParams(),
+    "preview": lambda implement: PreviewParams(),
 }
 
 #: Controller name → ``implement -> params`` of the paper's experiments.
@@ -96,6 +98,7 @@ _FIELD: dict[str, Callable[[ImplementPoint], Any]] = {
     "predictive": _predictive_field,
     "pure-pursuit": lambda implement: PurePursuitParams(),
     "stanley": lambda implement: StanleyParams(),
+    "preview": lambda implement: PreviewParams(),
 }
 
 #: The controllers that have parameter sets (the registry's names, checked by the tests).

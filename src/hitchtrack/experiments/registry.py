@@ -63,6 +63,7 @@ CONTROLLERS: dict[str, ControllerSpec] = {
     "pure-pursuit": ControllerSpec(
         "hitchtrack.controllers.geometric:PurePursuit", True, "Pure pursuit"),
     "stanley": ControllerSpec("hitchtrack.controllers.geometric:Stanley", True, "Stanley"),
+    "preview": ControllerSpec("hitchtrack.controllers.preview:Preview", True, "Preview"),
 }
 
 #: Display names used in tables and figures.

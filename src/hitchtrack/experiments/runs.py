@@ -50,7 +50,7 @@ __all__ = [
 #: Engines :func:`simulate_many` accepts.
 ENGINES = ("auto", "batch", "scalar")
 #: Controllers the batch engine runs (the closed-form laws); the others run on the scalar one.
-BATCH_CONTROLLERS = ("predictive", "backstepping", "lateral-servoing")
+BATCH_CONTROLLERS = ("predictive", "backstepping", "lateral-servoing", "preview")
 #: How a run ended: the three of :data:`hitchtrack.simulation.STATUSES`, plus ``"h5"`` when
 #: the implement is farther from the rear axle than the path's radius of curvature (hypothesis
 #: H5, the laws are undefined) and ``"infeasible"`` when the path is sharper than the robot can

@@ -42,7 +42,10 @@ from hitchtrack.controllers import (
     LateralServoingParams,
     Predictive,
     PredictiveParams,
+    Preview,
+    PreviewParams,
 )
+from hitchtrack.controllers.preview import MATCH_WINDOW as PREVIEW_MATCH_WINDOW
 from hitchtrack.laws import horizon_sums
 from hitchtrack.laws.commands import (
     REFERENCE_HEADING_CODES,
@@ -50,6 +53,7 @@ from hitchtrack.laws.commands import (
     lateral_servoing_command,
     predictive_command,
 )
+from hitchtrack.laws.preview import preview_command
 from hitchtrack.models.dynamic import (
     DynamicBicycle,
     dynamic_bicycle_derivative,
@@ -63,6 +67,7 @@ from hitchtrack.observers.linear_tangent import (
     observer_constants,
     observer_update,
 )
+from hitchtrack.paths.compensated import RobotReference, reference_at, robot_reference
 from hitchtrack.paths.projection import evaluate_path, project_point
 from hitchtrack.simulation.scenario import Scenario
 from hitchtrack.simulation.simulator import MATCH_WINDOW
@@ -70,7 +75,7 @@ from hitchtrack.simulation.simulator import MATCH_WINDOW
 __all__ = ["BATCH_PARAMS", "BatchRun", "batch_supports", "simulate_batch"]
 
 #: Controller parameter types the batch engine runs.
-BATCH_PARAMS = (PredictiveParams, BacksteppingParams, LateralServoingParams)
+BATCH_PARAMS = (PredictiveParams, BacksteppingParams, LateralServoingParams, PreviewParams)
 
 # Status codes of the kernel.
 _RUNNING, _COMPLETED, _DIVERGED, _TIMEOUT, _H5, _OVERFLOW = range(6)
@@ -88,7 +93,8 @@ _COLUMNS = (
     "sigma3", "sigma_e", "heading_gain", "position_gain", "derivative_gain",
     "proportional_gain", "reference_code", "implement_curvature", "sideslip", "rear_x0",
     "rear_y0", "heading0", "steering0", "rear_hint0", "implement_hint0", "profile_count",
-    "trace_every",
+    "trace_every", "preview_bandwidth", "preview_damping", "preview_time_constant",
+    "preview_period", "reference_start", "reference_spacing", "reference_count",
 )
 _C = {name: index for index, name in enumerate(_COLUMNS)}
 # The same indices as constants, for the compiled kernel.
@@ -143,7 +149,14 @@ _P_REAR_HINT0 = 47
 _P_IMPLEMENT_HINT0 = 48
 _P_PROFILE_COUNT = 49
 _P_TRACE_EVERY = 50
-_PREDICTIVE, _BACKSTEPPING, _LATERAL = range(3)
+_P_PREVIEW_BANDWIDTH = 51
+_P_PREVIEW_DAMPING = 52
+_P_PREVIEW_TIME_CONSTANT = 53
+_P_PREVIEW_PERIOD = 54
+_P_REFERENCE_START = 55
+_P_REFERENCE_SPACING = 56
+_P_REFERENCE_COUNT = 57
+_PREDICTIVE, _BACKSTEPPING, _LATERAL, _PREVIEW = range(4)
 # none, observer, oracle
 _SIDESLIP_CODES = {name: code for code, name in enumerate(SIDESLIP_SOURCES)}
 #: Channels of a decimated trace, in order.
@@ -187,8 +200,8 @@ def batch_supports(scenario: Scenario, params: object, sideslip: str) -> bool:
             and sideslip in _SIDESLIP_CODES)
 
 
-def _row(scenario: Scenario, params: object, sideslip: str, trace_every: int
-         ) -> tuple[np.ndarray, tuple[float, ...]]:
+def _row(scenario: Scenario, params: object, sideslip: str, trace_every: int,
+         reference: RobotReference | None = None) -> tuple[np.ndarray, tuple[float, ...]]:
     """The kernel's parameter row of one run and its tool-force profile.
 
     The same quantities as the scalar simulator takes from the scenario and its plant.
@@ -252,6 +265,14 @@ def _row(scenario: Scenario, params: object, sideslip: str, trace_every: int
                       proportional_gain=params.proportional_gain,
                       reference_code=REFERENCE_HEADING_CODES[params.reference_heading],
                       implement_curvature=params.curvature_point == "implement")
+    elif isinstance(params, PreviewParams):
+        assert reference is not None  # simulate_batch builds it
+        values.update(controller=_PREVIEW, preview_bandwidth=params.bandwidth,
+                      preview_damping=params.damping,
+                      preview_time_constant=params.actuator_time_constant,
+                      preview_period=params.control_period, reference_start=reference.start,
+                      reference_spacing=reference.spacing,
+                      reference_count=reference.table.shape[0])
     else:
         raise ValueError(f"the batch engine runs {[kind.__name__ for kind in BATCH_PARAMS]}, "
                          f"not {type(params).__name__}")
@@ -267,7 +288,8 @@ def _capacity(scenario: Scenario) -> int:
 
 
 def _run_one(run: int, params: np.ndarray, constants: np.ndarray, noise: np.ndarray,
-             profiles: np.ndarray, pieces: np.ndarray, poses: np.ndarray, table: np.ndarray,
+             profiles: np.ndarray, references: np.ndarray, pieces: np.ndarray,
+             poses: np.ndarray, table: np.ndarray,
              length: float, table_step: float, nodes: np.ndarray, weights: np.ndarray,
              samples_s: np.ndarray, samples_e: np.ndarray, counts: np.ndarray,
              statuses: np.ndarray, end_times: np.ndarray, traces: np.ndarray,
@@ -310,6 +332,8 @@ def _run_one(run: int, params: np.ndarray, constants: np.ndarray, noise: np.ndar
     x5 = p[_P_STEERING0]
     rear_hint = p[_P_REAR_HINT0]
     implement_hint = p[_P_IMPLEMENT_HINT0]
+    preview_hint = math.nan
+    reference = references[run, :max(1, int(p[_P_REFERENCE_COUNT]))]
     command = x5
     status = _TIMEOUT
     count = 0
@@ -396,6 +420,30 @@ def _run_one(run: int, params: np.ndarray, constants: np.ndarray, noise: np.ndar
                 if not h5:
                     status = _H5
                     break
+            elif controller == _PREVIEW:
+                # hitchtrack.controllers.Preview.step on the measured pose.
+                cos_m = math.cos(measured_h)
+                sin_m = math.sin(measured_h)
+                point_x, point_y = body_point(measured_x, measured_y, cos_m, sin_m, i_s, i_y)
+                if math.isnan(preview_hint):
+                    preview_hint = rear_s + i_s
+                sigma, error = project_point(pieces, poses, table, length, table_step, nodes,
+                                             weights, point_x, point_y, preview_hint, True,
+                                             PREVIEW_MATCH_WINDOW)
+                preview_hint = sigma
+                tangent = evaluate_path(pieces, poses, length, nodes, weights, sigma)[2]
+                offset = wrap_angle(measured_h - tangent)
+                start = p[_P_REFERENCE_START]
+                spacing = p[_P_REFERENCE_SPACING]
+                ref_offset, ref_curvature, _, progress = reference_at(reference, start,
+                                                                      spacing, sigma)
+                ahead = sigma + abs(speed) * p[_P_PREVIEW_PERIOD] / progress
+                next_curvature = reference_at(reference, start, spacing, ahead)[1]
+                command, _, _, _, _ = preview_command(
+                    error, offset, speed, x5, beta_rear, beta_front, ref_offset, ref_curvature,
+                    next_curvature, i_s, i_y, wheelbase, p[_P_MAX_STEERING],
+                    p[_P_PREVIEW_TIME_CONSTANT], p[_P_PREVIEW_PERIOD],
+                    p[_P_PREVIEW_BANDWIDTH], p[_P_PREVIEW_DAMPING])
             else:
                 geometry = curvature_ahead if p[_P_IMPLEMENT_CURVATURE] != 0.0 else curvature
                 command, _, _, _ = lateral_servoing_command(
@@ -446,11 +494,11 @@ def _derivative(p: np.ndarray, profile: np.ndarray, t: float, heading: float,
         p[_P_ACTUATOR_TIME_CONSTANT], p[_P_ACTUATOR_MAX_RATE])
 
 
-def _run_all(params, constants, noise, profiles, pieces, poses, table, length, table_step,
-             nodes, weights, samples_s, samples_e, counts, statuses, end_times, traces,
-             trace_counts):  # type: ignore[no-untyped-def]
+def _run_all(params, constants, noise, profiles, references, pieces, poses, table, length,
+             table_step, nodes, weights, samples_s, samples_e, counts, statuses, end_times,
+             traces, trace_counts):  # type: ignore[no-untyped-def]
     for run in _prange(params.shape[0]):
-        _run_one(run, params, constants, noise, profiles, pieces, poses, table, length,
+        _run_one(run, params, constants, noise, profiles, references, pieces, poses, table, length,
                  table_step, nodes, weights, samples_s, samples_e, counts, statuses, end_times,
                  traces, trace_counts)
 
@@ -482,10 +530,12 @@ else:
     import hitchtrack.laws.lateral_servo
     import hitchtrack.laws.offset
     import hitchtrack.laws.predictive
+    import hitchtrack.laws.preview
     import hitchtrack.models.actuator
     import hitchtrack.models.dynamic
     import hitchtrack.models.frames
     import hitchtrack.observers.linear_tangent
+    import hitchtrack.paths.compensated
     import hitchtrack.paths.projection
     import hitchtrack.paths.segments
 
@@ -493,10 +543,10 @@ else:
     KERNEL_SOURCES_TAG = hitchtrack.laws._numeric.source_tag(
         sys.modules[__name__], hitchtrack._angles, hitchtrack.laws._numeric,
         hitchtrack.laws.backstepping, hitchtrack.laws.commands, hitchtrack.laws.lateral_servo,
-        hitchtrack.laws.offset, hitchtrack.laws.predictive, hitchtrack.models.actuator,
-        hitchtrack.models.dynamic, hitchtrack.models.frames,
-        hitchtrack.observers.linear_tangent, hitchtrack.paths.projection,
-        hitchtrack.paths.segments)
+        hitchtrack.laws.offset, hitchtrack.laws.predictive, hitchtrack.laws.preview,
+        hitchtrack.models.actuator, hitchtrack.models.dynamic, hitchtrack.models.frames,
+        hitchtrack.observers.linear_tangent, hitchtrack.paths.compensated,
+        hitchtrack.paths.projection, hitchtrack.paths.segments)
     _kernel = _numba.njit(parallel=True, cache=True)(
         hitchtrack.laws._numeric.tagged_copy(_run_all, KERNEL_SOURCES_TAG))
 
@@ -515,8 +565,10 @@ def simulate_batch(
     ----------
     scenarios : sequence of Scenario
         One per run (dynamic plant).
-    params : sequence of PredictiveParams, BacksteppingParams or LateralServoingParams
-        The controller of each run (its type picks the law).
+    params : sequence of PredictiveParams, BacksteppingParams, LateralServoingParams or \
+PreviewParams
+        The controller of each run (its type picks the law; a preview run's robot reference is
+        integrated here, once per path, implement and grid step).
     sideslip : sequence of {"none", "observer", "oracle"}
         The sideslip source of each run (the observer with its default parameters).
     trace_every : int
@@ -558,9 +610,30 @@ def simulate_batch(
         groups.setdefault(id(scenario.path), []).append(index)
         paths[id(scenario.path)] = scenario.path
     default_constants = observer_constants(OBSERVER_PRESETS["default"], 0.0)
+    built: dict[tuple[int, float, float, float], RobotReference] = {}
     for key, members in groups.items():
         geometry = paths[key].geometry
-        prepared = [_row(scenarios[i], params[i], sideslip[i], trace_every) for i in members]
+        member_references: list[RobotReference | None] = []
+        for i in members:
+            chosen = params[i]
+            if isinstance(chosen, PreviewParams):
+                implement = scenarios[i].implement
+                ref_key = (key, implement.forward, implement.left, chosen.reference_spacing)
+                if ref_key not in built:
+                    built[ref_key] = robot_reference(paths[key], implement.forward,
+                                                     implement.left,
+                                                     spacing=chosen.reference_spacing)
+                member_references.append(built[ref_key])
+            else:
+                member_references.append(None)
+        prepared = [_row(scenarios[i], params[i], sideslip[i], trace_every, reference)
+                    for i, reference in zip(members, member_references)]
+        longest = max([1] + [item.table.shape[0] for item in member_references
+                             if item is not None])
+        references = np.zeros((len(members), longest, 4))
+        for j, item in enumerate(member_references):
+            if item is not None:
+                references[j, :item.table.shape[0]] = item.table
         rows = np.array([row for row, _ in prepared])
         constants = np.array([(*default_constants[:-1], scenarios[i].vehicle.wheelbase)
                               for i in members])
@@ -574,8 +647,8 @@ def simulate_batch(
                     scenarios[i].seed).standard_normal(3 * ticks[j])
         profile_list = [profile for _, profile in prepared]
         profiles = np.zeros((len(members), max(1, max(len(item) for item in profile_list))))
-        for j, item in enumerate(profile_list):
-            profiles[j, :len(item)] = item
+        for j, profile_row in enumerate(profile_list):
+            profiles[j, :len(profile_row)] = profile_row
         capacity = max(_capacity(scenarios[i]) for i in members)
         samples_s = np.empty((len(members), capacity))
         samples_e = np.empty((len(members), capacity))
@@ -585,7 +658,7 @@ def simulate_batch(
         trace_capacity = (capacity // trace_every + 1) if trace_every else 0
         traces = np.empty((len(members), trace_capacity, len(TRACE_CHANNELS)))
         trace_counts = np.zeros(len(members), dtype=np.int64)
-        _kernel(rows, constants, noise, profiles, geometry.pieces, geometry.poses,
+        _kernel(rows, constants, noise, profiles, references, geometry.pieces, geometry.poses,
                 geometry.table, geometry.length, geometry.table_step, geometry.nodes,
                 geometry.weights, samples_s, samples_e, counts, statuses, end_times, traces,
                 trace_counts)
@@ -611,8 +684,13 @@ def _scalar_fallback(scenario: Scenario, params: object, sideslip: str) -> Batch
 
     kinds = {PredictiveParams: Predictive, BacksteppingParams: Backstepping,
              LateralServoingParams: LateralServoing}
-    controller = kinds[type(params)](params, implement=scenario.implement,
-                                     vehicle=scenario.vehicle)
+    controller: Any
+    if isinstance(params, PreviewParams):
+        controller = Preview(params, implement=scenario.implement, vehicle=scenario.vehicle,
+                             path=scenario.path)
+    else:
+        controller = kinds[type(params)](params, implement=scenario.implement,
+                                         vehicle=scenario.vehicle)
     result = simulate(scenario, controller,
                       sideslip=make_sideslip(sideslip, vehicle=scenario.vehicle))
     s = result.trace.implement_s
