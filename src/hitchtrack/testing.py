@@ -455,7 +455,10 @@ def check_controller(controller: Any, *, samples: int = 200, seed: int = 0,
     arc_length = None
     if path is not None:
         reach = abs(controller.implement.forward) + controller.vehicle.wheelbase
-        arc_length = _straight_stretch(path, 1.0, reach + abs(preview) + 10.0)
+        # A controller that integrates the geometry around it says how far it reaches.
+        influence = float(getattr(controller, "path_influence", 0.0))
+        arc_length = _straight_stretch(path, 1.0 + influence,
+                                       reach + abs(preview) + 10.0 + influence)
         assert arc_length is not None, (
             f"{name}: its path has no straight segment long enough to check straight driving")
     controller.reset()

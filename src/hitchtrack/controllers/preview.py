@@ -90,6 +90,12 @@ class Preview:
         0: the controller reads the path ahead itself, ``curvature_ahead`` is not used.
     reference : RobotReference
         The compensated robot reference it tracks.
+    path_influence : float
+        How far along the path (ahead for a rear implement, behind for a front one) a change
+        of geometry still moves the command by more than e^−25 of its effect [m]: 25 |I_s|.
+        The reference relaxes over |I_s|, so on a straight closer than this to a curve the
+        robot is already (or still) turning a little; :func:`hitchtrack.testing.check_controller`
+        checks straight driving farther than this from any curve.
     """
 
     preview_distance = 0.0
@@ -102,6 +108,7 @@ class Preview:
         self.path = path
         self.reference: RobotReference = robot_reference(
             path, implement.forward, implement.left, spacing=self.params.reference_spacing)
+        self.path_influence = 25.0 * abs(implement.forward)
         self._geometry = path.geometry
         self._hint: float | None = None
 

@@ -97,22 +97,21 @@ class RobotReference:
         return reference_at(self.table, self.start, self.spacing, float(sigma))
 
 
-def _relax(previous: float, previous_curvature: float, curvature: float, step: float,
-           relaxation: float) -> float:
-    """One step of dε/du = −sin ε / |I_s| − d κ in the stable direction u.
+def _relax(previous: float, turn: float, step: float, relaxation: float) -> float:
+    """One step of dε/dσ = −sin ε / I_s − κ in the stable direction.
 
-    Trapezoidal (second order, A-stable) when the step is at most half the relaxation length
-    ``relaxation`` = |I_s| [m], implicit Euler (L-stable, exact in the quasi-static limit)
-    otherwise. ``previous_curvature`` and ``curvature`` are d·κ at the two points [1/m].
-    Solved by Newton from ``previous``.
+    ``turn`` is the path's heading change φ_b − φ_a over the step (the exact integral of κ, so
+    a curvature jump inside the step costs no accuracy), ``step`` the step length h > 0 and
+    ``relaxation`` = |I_s| [m]: ε_b = ε_a − turn − (h/|I_s|) ∫ sin ε, the integral by the
+    trapezoidal rule (second order, A-stable) when h ≤ |I_s|/2, by implicit Euler (L-stable,
+    exact in the quasi-static limit) otherwise; solved by Newton from ε_a.
     """
     ratio = step / relaxation
     weight = 0.5 if ratio <= 0.5 else 1.0
-    explicit = previous - (1.0 - weight) * (ratio * math.sin(previous)
-                                           + step * previous_curvature)
+    explicit = previous - turn - (1.0 - weight) * ratio * math.sin(previous)
     value = previous
     for _ in range(30):
-        residual = value - explicit + weight * (ratio * math.sin(value) + step * curvature)
+        residual = value - explicit + weight * ratio * math.sin(value)
         slope = 1.0 + weight * ratio * math.cos(value)
         if slope < 1e-6:
             slope = 1e-6
@@ -182,13 +181,12 @@ def robot_reference(path: Path, implement_forward: float, implement_left: float,
     offset = np.zeros(count)
     if i_s != 0.0:
         relaxation = abs(i_s)
-        direction = 1.0 if i_s > 0.0 else -1.0
         order = range(1, count) if i_s > 0.0 else range(count - 2, -1, -1)
         previous = 0.0
         previous_k = 0 if i_s > 0.0 else count - 1
         for k in order:
-            previous = _relax(previous, direction * float(curvature[previous_k]),
-                              direction * float(curvature[k]), spacing, relaxation)
+            previous = _relax(previous, float(tangent[k] - tangent[previous_k]), spacing,
+                              relaxation)
             offset[k] = previous
             previous_k = k
         heading_rate = -np.sin(offset) / i_s
@@ -208,8 +206,9 @@ def robot_reference(path: Path, implement_forward: float, implement_left: float,
     implement_xy = path.position(sigma)
     robot_x, robot_y = body_point(implement_xy[:, 0], implement_xy[:, 1], np.cos(heading),
                                   np.sin(heading), -i_s, -i_y)
-    robot_s = np.concatenate(([0.0], np.cumsum(0.5 * (safe_progress[1:] + safe_progress[:-1])
-                                                * spacing)))
+    # ds_O = cos ε dσ + I_y dθ: the I_y part integrated exactly (dθ has the path's jumps).
+    robot_s = np.concatenate(([0.0], np.cumsum(0.5 * (np.cos(offset[1:]) + np.cos(offset[:-1]))
+                                                * spacing + i_y * np.diff(heading))))
     # dκ_O/ds_O = (dκ_O/dσ) / (ds_O/dσ), with κ_O = (dθ/dσ) / (ds_O/dσ).
     slope = ((heading_rate_slope * safe_progress - heading_rate * progress_slope)
              / safe_progress**3)
