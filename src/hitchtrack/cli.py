@@ -165,6 +165,7 @@ def build_parser() -> argparse.ArgumentParser:
     tune.add_argument("--quiet", action="store_true", help="no progress bar")
     _add_paths_parser(commands)
     _add_sweep_parser(commands)
+    _add_check_parser(commands)
     _add_reproduce_parser(commands)
     return parser
 
@@ -189,6 +190,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _sweep(options)
         if options.command == "reproduce":
             return _reproduce(options)
+        if options.command == "check":
+            return _check(options)
         return _compare(options)
     except (ValueError, TypeError, OSError, ImportError) as error:
         print(f"hitchtrack: error: {error}", file=sys.stderr)
@@ -419,6 +422,56 @@ def _paths(options: argparse.Namespace) -> int:
     if written:
         print("\nwrote " + ", ".join(written))
     return 0
+
+
+# --------------------------------------------------------------------------- hitchtrack check
+
+
+def _add_check_parser(commands: argparse._SubParsersAction) -> None:
+    from hitchtrack.experiments.compare import MOUNT_NAMES
+    from hitchtrack.experiments.feasibility import DEFAULT_MAX_STEERING_RATE
+
+    check = commands.add_parser(
+        "check",
+        help="before driving: where the implement cannot follow a path, and how far off it is",
+        description="Integrate the robot path that holds the implement on the reference path "
+        "and list the stretches where it cannot (H5, no forward robot motion, steering angle "
+        "or rate saturation), with their abscissae and the implement error the preview "
+        "controller makes there in the kinematic plant. Exit status 1 when a stretch is found.",
+    )
+    check.add_argument("--path", required=True, nargs="+", metavar="FILE_OR_SET",
+                       help="path files or sets (validation, field, evaluation, training)")
+    where = check.add_mutually_exclusive_group(required=True)
+    where.add_argument("--mount", type=str.upper, choices=MOUNT_NAMES,
+                       help="one of the paper's mounts")
+    where.add_argument("--implement", nargs=2, type=float, metavar=("I_S", "I_Y"),
+                       help="implement point [m]: forward (+ front), left (+ left)")
+    check.add_argument("--speed", type=float, default=1.0, help="forward speed [m/s]")
+    check.add_argument("--max-steering-rate", type=float, default=DEFAULT_MAX_STEERING_RATE,
+                       help="steering rate limit [rad/s] (default: %(default)s)")
+    check.add_argument("--no-drive", action="store_true",
+                       help="skip the kinematic drive that measures the implement error")
+    check.add_argument("--json", metavar="FILE",
+                       help='write {"checks": [{"path", "feasible", "stretches": [...]}, ...]}')
+
+
+def _check(options: argparse.Namespace) -> int:
+    from hitchtrack.experiments.feasibility import check_path
+    from hitchtrack.io.paths import resolve_paths
+    from hitchtrack.io.results import write_json_atomic
+    from hitchtrack.params import ImplementPoint, mount
+
+    implement = mount(options.mount) if options.mount else ImplementPoint(*options.implement)
+    paths = resolve_paths(options.path)
+    reports = [check_path(path, implement, options.speed, path_name=name,
+                          max_steering_rate=options.max_steering_rate,
+                          drive=not options.no_drive) for name, path in paths.items()]
+    for report in reports:
+        print(report.format())
+    if options.json:
+        write_json_atomic({"checks": [report.to_json() for report in reports]}, options.json)
+        print(f"wrote {options.json}")
+    return 0 if all(report.feasible for report in reports) else 1
 
 
 # --------------------------------------------------------------------------- hitchtrack sweep
