@@ -304,7 +304,10 @@ def _simulate(options: argparse.Namespace) -> int:
 
     implement = mount(options.mount) if options.mount else ImplementPoint(*options.implement)
     path = read_path_csv(options.path) if options.path else validation_path()
-    params = parameter_set_params(options.controller, implement, options.params)
+    # Without --horizon the simulation set's predictive law takes s_h*(v, I_s) fitted to the
+    # horizon study (hitchtrack.experiments.horizon_fit).
+    params = parameter_set_params(options.controller, implement, options.params,
+                                  speed=options.speed if options.horizon is None else None)
     if options.horizon is not None:
         if not hasattr(params, "horizon_length"):
             raise ValueError(f"--horizon applies to the predictive law, not {options.controller}")

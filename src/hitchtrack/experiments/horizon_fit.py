@@ -1,0 +1,113 @@
+"""No hand-tuned horizon: s_h*(v, I_s) fitted to the ``horizon`` study.
+
+The ``horizon`` study (``hitchtrack compare --study horizon``, ``docs/studies.md``) grid-searches
+the predictive law's horizon for the four mounts at eight speeds on the training paths, in the
+paper's simulation conditions (wet soil, observer, λ = 0.15, k_ψ = 0.6, n_h = 10). Its optima
+are :data:`HORIZON_OPTIMA` (the wider 0.1–6 m search where the paper's [0.5, 3] m interval
+stopped at its edge). :func:`fit_horizon` fits
+
+    s_h* ≈ a + b v + c v² + d I_s + e v I_s,
+
+(I_y does not enter: FL/FR and RL/RR differ by less than the grid's resolution), and
+:func:`fitted_horizon` evaluates the shipped fit, clipped to [0.5, 6] m. It is the
+predictive law's horizon of the ``"simulation"`` parameter set whenever the speed of the run is
+known (:func:`hitchtrack.experiments.parameter_sets.parameter_set_params` with ``speed=``), and
+``docs/choices.md`` gives the fit and its error against the grid optimum.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+
+__all__ = ["HORIZON_OPTIMA", "HorizonFit", "fit_horizon", "fitted_horizon"]
+
+#: (mount I_s [m], speed [m/s], s_h* [m]) measured by the full ``horizon`` study
+#: (``docs/studies.md``, table "horizon"; ⇥ entries replaced by the wider search's optimum).
+HORIZON_OPTIMA: tuple[tuple[float, float, float], ...] = tuple(
+    (forward, speed, optimum)
+    for forward, optima in (
+        (2.0, (2.60, 2.77, 2.98, 2.99, 3.3, 3.5, 3.6, 3.8)),     # FL
+        (2.0, (2.52, 2.74, 2.86, 2.98, 2.99, 3.5, 3.6, 3.8)),    # FR
+        (-2.0, (2.36, 2.62, 2.86, 2.99, 3.3, 3.5, 3.8, 4.1)),    # RL
+        (-2.0, (2.27, 2.51, 2.75, 2.99, 3.2, 3.4, 3.7, 4.0)),    # RR
+    )
+    for speed, optimum in zip((0.25, 0.5, 0.75, 1.0, 1.25, 1.5, 1.75, 2.0), optima)
+)
+#: Range the fitted horizon is clipped to [m] (the wider search's, 0.5 m at the low end).
+HORIZON_RANGE = (0.5, 6.0)
+
+
+@dataclass(frozen=True)
+class HorizonFit:
+    """s_h* ≈ a + b v + c v² + d I_s + e v I_s, with its error against the fitted optima.
+
+    Attributes
+    ----------
+    intercept, speed_slope, speed_curvature, forward_slope, cross_slope : float
+        a [m], b [s], c [s²/m], d [−], e [s/m].
+    rms_error, max_error : float
+        RMS and largest |fit − grid optimum| over the fitted points [m].
+    points : int
+        Number of optima fitted.
+    """
+
+    intercept: float
+    speed_slope: float
+    speed_curvature: float
+    forward_slope: float
+    cross_slope: float
+    rms_error: float
+    max_error: float
+    points: int
+
+    def __call__(self, speed: float, implement_forward: float) -> float:
+        """s_h [m] for speed v [m/s] and I_s [m], clipped to :data:`HORIZON_RANGE`."""
+        value = (self.intercept + self.speed_slope * speed
+                 + self.speed_curvature * speed * speed + self.forward_slope
+                 * implement_forward + self.cross_slope * speed * implement_forward)
+        return float(min(max(value, HORIZON_RANGE[0]), HORIZON_RANGE[1]))
+
+
+def fit_horizon(optima: Sequence[tuple[float, float, float]] = HORIZON_OPTIMA) -> HorizonFit:
+    """Least-squares fit of s_h*(v, I_s) to ``(I_s [m], v [m/s], s_h* [m])`` triples.
+
+    Raises
+    ------
+    ValueError
+        With fewer than 5 points or non-finite values.
+    """
+    data = np.asarray(optima, dtype=float)
+    if data.ndim != 2 or data.shape[1] != 3 or data.shape[0] < 5 or \
+            not np.all(np.isfinite(data)):
+        raise ValueError("fit_horizon needs at least 5 finite (I_s, v, s_h*) triples")
+    forward, speed, optimum = data.T
+    design = np.column_stack((np.ones_like(speed), speed, speed**2, forward, speed * forward))
+    coefficients, *_ = np.linalg.lstsq(design, optimum, rcond=None)
+    residual = design @ coefficients - optimum
+    return HorizonFit(*(float(value) for value in coefficients),
+                      rms_error=float(math.sqrt(np.mean(residual**2))),
+                      max_error=float(np.max(np.abs(residual))), points=int(data.shape[0]))
+
+
+@lru_cache(maxsize=1)
+def _shipped() -> HorizonFit:
+    return fit_horizon()
+
+
+def fitted_horizon(speed: float, implement_forward: float) -> float:
+    """The predictive law's horizon s_h [m] for speed v [m/s] and I_s [m] (the shipped fit).
+
+    Examples
+    --------
+    >>> round(fitted_horizon(1.0, 2.0), 2), round(fitted_horizon(2.0, -2.0), 2)
+    (3.04, 4.03)
+    """
+    if not (math.isfinite(speed) and math.isfinite(implement_forward)):
+        raise ValueError(f"speed and implement_forward must be finite, got {speed!r}, "
+                         f"{implement_forward!r}")
+    return _shipped()(abs(speed), implement_forward)
