@@ -62,10 +62,13 @@ def build_parser() -> argparse.ArgumentParser:
     compare.add_argument("--no-figure", action="store_true", help="skip the figure")
     compare.add_argument("--quiet", action="store_true", help="no progress bar")
     compare.add_argument(
-        "--study", choices=sorted({*STUDIES, *SIMULATION_STUDIES}),
+        "--study", choices=sorted({*STUDIES, *SIMULATION_STUDIES, "limit"}),
         help="run one of the paper's studies instead: " + "; ".join(
             f"{name}: {spec.description}" for name, spec in STUDIES.items()) + "; " + "; ".join(
-            f"{name}: {text}" for name, text in SIMULATION_STUDIES.items()))
+            f"{name}: {text}" for name, text in SIMULATION_STUDIES.items())
+        + "; limit: the preview controller, the predictive law, the lag-aware MPC, "
+        "backstepping and Stanley beside the optimal-control limit (validation and evaluation "
+        "paths, four mounts; --quick: 3 evaluation paths)")
     compare.add_argument("--observer", choices=SIDESLIP_SOURCES,
                          help="with --study: sideslip source of the cases that use one "
                          "(default: observer)")
@@ -211,6 +214,8 @@ def _study(options: argparse.Namespace) -> int:
 
     if options.study in SIMULATION_STUDIES:
         return _simulation_study(options)
+    if options.study == "limit":
+        return _limit_study(options)
     from hitchtrack.experiments.parallel import default_workers
     from hitchtrack.experiments.studies import run_study
     from hitchtrack.io.results import format_study_table, write_json_atomic
@@ -238,6 +243,36 @@ def _study(options: argparse.Namespace) -> int:
         write_json_atomic(study.to_json(), options.json)
         written.append(options.json)
     print(f"\n{len(study.records)} runs in {elapsed:.1f} s; wrote " + ", ".join(written))
+    return 0
+
+
+def _limit_study(options: argparse.Namespace) -> int:
+    from hitchtrack.experiments.limit_study import format_limit_table, run_limit_study
+    from hitchtrack.experiments.parallel import default_workers
+    from hitchtrack.io.results import write_json_atomic
+
+    started = time.perf_counter()
+    os.makedirs(options.out, exist_ok=True)
+    stem = os.path.join(options.out, "study_limit")
+    study = run_limit_study(quick=options.quick, workers=options.workers or default_workers(),
+                            progress=not options.quiet and sys.stderr.isatty(),
+                            checkpoint=stem + "_checkpoint.jsonl")
+    elapsed = time.perf_counter() - started
+    table = format_limit_table(study)
+    print(table)
+    with open(stem + "_table.txt", "w", encoding="utf-8") as stream:
+        stream.write(table + "\n")
+    written = [stem + "_table.txt"]
+    if not options.no_figure:
+        from hitchtrack.plots import plot_limit_study
+
+        plot_limit_study(study, title="limit study: worst transition peak, validation path, "
+                         "1 m/s").save(stem + ".png")
+        written.append(stem + ".png")
+    if options.json:
+        write_json_atomic(study.to_json(), options.json)
+        written.append(options.json)
+    print(f"\n{len(study.rows)} rows in {elapsed:.1f} s; wrote " + ", ".join(written))
     return 0
 
 

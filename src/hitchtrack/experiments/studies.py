@@ -274,7 +274,7 @@ def _field(observer: str | None, ground: str | None) -> list[Case]:
     return [Case(name, mount("RR"), observer or "observer", ground or "tilled-soil", implement,
                  "field", column=CONTROLLER_LABELS[name], group=implement)
             for implement in ("weeder", "cultivator")
-            for name in ("lateral-servoing", "backstepping", "predictive")]
+            for name in ("lateral-servoing", "backstepping", "predictive", "preview")]
 
 
 #: The studies by CLI name.
