@@ -1,4 +1,4 @@
-"""The ``hitchtrack [compare|simulate|tune|sweep|paths|reproduce] …`` command.
+"""The ``hitchtrack [compare|simulate|tune|sweep|paths|reproduce|bound] …`` command.
 
 It parses arguments and calls the library.
 
@@ -166,6 +166,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_paths_parser(commands)
     _add_sweep_parser(commands)
     _add_reproduce_parser(commands)
+    _add_bound_parser(commands)
     return parser
 
 
@@ -189,6 +190,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _sweep(options)
         if options.command == "reproduce":
             return _reproduce(options)
+        if options.command == "bound":
+            return _bound(options)
         return _compare(options)
     except (ValueError, TypeError, OSError, ImportError) as error:
         print(f"hitchtrack: error: {error}", file=sys.stderr)
@@ -733,6 +736,96 @@ def _reproduce(options: argparse.Namespace) -> int:
                        log=lambda line: print(line, flush=True))
     print(f"\n{len(result.studies)} studies in {result.seconds:.1f} s "
           f"({result.grid.name} grid); wrote {result.report}")
+    return 0
+
+
+# --------------------------------------------------------------------------- hitchtrack bound
+
+
+def _add_bound_parser(commands: argparse._SubParsersAction) -> None:
+    from hitchtrack.experiments.bound import OBJECTIVES
+    from hitchtrack.experiments.compare import MOUNT_NAMES
+    from hitchtrack.paths import PATH_SETS
+
+    bound = commands.add_parser(
+        "bound",
+        help="the best tracking any steering can reach on a path (offline optimal control)",
+        description="Solve an optimal-control problem over the whole path (CasADi/IPOPT, the "
+        "'mpc' extra): the kinematic bicycle with the 1 s steering lag and the steering angle "
+        "and rate limits, the implement's true distance to the path as the error; replay the "
+        "optimal steering open-loop on the simulator's kinematic plant; print the solve's and "
+        "the replay's errors (docs/bound.md).",
+    )
+    bound.add_argument("--path", dest="items", nargs="+", default=["validation"],
+                       metavar="SET_OR_CSV",
+                       help=f"path sets ({', '.join(PATH_SETS)}) and/or CSV files (header "
+                       "'x,y', metres); default: validation")
+    where = bound.add_mutually_exclusive_group(required=True)
+    where.add_argument("--mount", type=str.upper, choices=MOUNT_NAMES,
+                       help="one of the paper's mounts")
+    where.add_argument("--implement", nargs=2, type=float, metavar=("I_S", "I_Y"),
+                       help="implement point [m]: forward (+ front), left (+ left)")
+    bound.add_argument("--speed", type=float, default=1.0, help="forward speed [m/s]")
+    bound.add_argument("--objective", choices=OBJECTIVES, default="rmse",
+                       help="minimise the implement error's integral of squares (rmse, "
+                       "default) or its largest magnitude (peak)")
+    bound.add_argument("--free-rate", action="store_true",
+                       help="no steering rate limit (the paper's simulated actuator); "
+                       "default: the Alpo robot's 0.2433 rad/s")
+    bound.add_argument("--node-spacing", type=float, default=0.1, metavar="DT",
+                       help="time between nodes, over which each command is held [s] "
+                       "(default: 0.1, the controller period)")
+    bound.add_argument("--json", metavar="FILE",
+                       help='write {"bounds": [{"path", ...}, ...]} (docs/bound.md)')
+    bound.add_argument("--plot", metavar="FILE", help="write a figure (one path only)")
+    bound.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def _bound(options: argparse.Namespace) -> int:
+    from hitchtrack.experiments.bound import (
+        BoundSettings,
+        format_bound_table,
+        tracking_bounds,
+    )
+    from hitchtrack.io.paths import resolve_paths
+    from hitchtrack.io.results import write_json_atomic
+    from hitchtrack.params import ALPO_ACTUATOR, FIRST_ORDER_1S, ImplementPoint, mount
+
+    implement = mount(options.mount) if options.mount else ImplementPoint(*options.implement)
+    paths = resolve_paths(options.items)
+    if options.plot and len(paths) != 1:
+        raise ValueError(f"--plot draws one path; {len(paths)} were given")
+    actuator = FIRST_ORDER_1S if options.free_rate else ALPO_ACTUATOR
+    started = time.perf_counter()
+    results = tracking_bounds(paths, implement, options.speed, actuator=actuator,
+                              objective=options.objective,
+                              settings=BoundSettings(node_spacing=options.node_spacing),
+                              progress=not options.quiet and sys.stderr.isatty())
+    elapsed = time.perf_counter() - started
+    rate = ("no rate limit" if actuator.max_rate is None
+            else f"rate <= {actuator.max_rate:g} rad/s")
+    title = (f"hitchtrack bound ({options.objective}): implement {implement.label()}, "
+             f"{options.speed:g} m/s, kinematic plant, {actuator.time_constant:g} s lag, "
+             f"|delta| <= {actuator.max_angle:g} rad, {rate}")
+    print(format_bound_table(results, title=title))
+    written = []
+    if options.json:
+        write_json_atomic({"bounds": [{"path": name, **result.to_json()}
+                                      for name, result in results.items()]}, options.json)
+        written.append(options.json)
+    if options.plot:
+        from hitchtrack.plots import plot_bound
+
+        (name, result), = results.items()
+        plot_bound(paths[name], result).save(options.plot)
+        written.append(options.plot)
+    failed = [name for name, result in results.items() if not result.solver.success]
+    print(f"\n{len(results)} paths in {elapsed:.1f} s"
+          + (f"; wrote {', '.join(written)}" if written else ""))
+    if failed:
+        print("hitchtrack: the solver did not converge on: " + ", ".join(failed),
+              file=sys.stderr)
+        return 1
     return 0
 
 

@@ -21,6 +21,7 @@ T = TypeVar("T")
 
 __all__ = [
     "ALPO",
+    "ALPO_ACTUATOR",
     "FIRST_ORDER_1S",
     "MOUNTS",
     "NO_TOOL",
@@ -163,6 +164,9 @@ class SteeringActuatorParams:
 
 #: The paper's simulated actuator: 1 s first-order lag, 0.73 rad saturation, no rate limit.
 FIRST_ORDER_1S = SteeringActuatorParams()
+#: The Alpo robot's actuator (theory notes §6a): the same 1 s lag and 0.73 rad saturation, and
+#: its steering rate limit of 0.2433 rad/s (≈ 14°/s). The default of ``hitchtrack bound``.
+ALPO_ACTUATOR = SteeringActuatorParams(max_rate=0.2433)
 
 
 @dataclass(frozen=True)

@@ -47,6 +47,7 @@ __all__ = [
     "REFERENCE_SPEEDS",
     "STEERING_REFERENCES",
     "MPCParams",
+    "no_slip_pose_rates",
 ]
 
 #: How many solve times ``MPC.solve_seconds`` keeps (the latest ones): 2.8 h at 10 Hz, so that
@@ -78,6 +79,37 @@ def _import_casadi() -> Any:
     except ImportError as error:  # pragma: no cover - depends on the environment
         raise ImportError(_INSTALL_HINT) from error
     return casadi
+
+
+def no_slip_pose_rates(casadi: Any, heading: Any, steering: Any, *, speed: Any,
+                       wheelbase: float) -> tuple[Any, Any, Any]:
+    """Rates of the rear-axle pose of the no-slip kinematic bicycle, for CasADi models.
+
+    ``(v cos ψ, v sin ψ, v tan δ / L)``: ẋ_O, ẏ_O [m/s] and ψ̇ [rad/s], the kinematic plant
+    (:class:`hitchtrack.models.KinematicBicycle`) with β_R = β_F = 0. The one copy of the
+    bicycle in the CasADi models (this MPC and
+    :func:`hitchtrack.experiments.bound.tracking_bound`).
+
+    Parameters
+    ----------
+    casadi : module
+        The ``casadi`` module (its ``cos``, ``sin``, ``tan`` also take floats).
+    heading : SX, MX or float
+        ψ [rad].
+    steering : SX, MX or float
+        Front wheel angle δ acting over the step [rad].
+    speed : SX, MX or float
+        v, speed of O [m/s].
+    wheelbase : float
+        L [m].
+
+    Returns
+    -------
+    tuple
+        (ẋ_O [m/s], ẏ_O [m/s], ψ̇ [rad/s]).
+    """
+    return (speed * casadi.cos(heading), speed * casadi.sin(heading),
+            speed * casadi.tan(steering) / wheelbase)
 
 
 def _check_choice(owner: str, name: str, value: str, choices: tuple[str, ...]) -> None:
@@ -334,9 +366,11 @@ class MPC:
                 steering = command + (steering - command) * decay
             else:
                 acting = command
-            x = x + dt * speed * ca.cos(heading)
-            y = y + dt * speed * ca.sin(heading)
-            heading = heading + dt * speed * ca.tan(acting) / wheelbase
+            rate_x, rate_y, rate_heading = no_slip_pose_rates(
+                ca, heading, acting, speed=speed, wheelbase=wheelbase)
+            x = x + dt * rate_x
+            y = y + dt * rate_y
+            heading = heading + dt * rate_heading
             implement_x, implement_y = body_point(x, y, ca.cos(heading), ca.sin(heading), i_s,
                                                   i_y)
             ref_x = reference[3 * k]

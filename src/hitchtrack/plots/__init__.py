@@ -1,11 +1,13 @@
 """Figures (the only hitchtrack package that imports matplotlib)."""
 
+from hitchtrack.plots.bound import plot_bound
 from hitchtrack.plots.compare import FigureHandle, colour_of, plot_comparison, plot_run
 from hitchtrack.plots.paths import plot_path_set
 from hitchtrack.plots.tuning import plot_tuning
 
 __all__ = [
     "FigureHandle",
+    "plot_bound",
     "colour_of",
     "plot_comparison",
     "plot_path_set",
