@@ -390,7 +390,7 @@ class SteeringReplay:
 
     Parameters
     ----------
-    commands : sequence of float
+    commands : sequence of float or ndarray
         Commanded steering angles, one per controller tick [rad]; after the last one it is
         held.
     implement : ImplementPoint
@@ -406,7 +406,7 @@ class SteeringReplay:
 
     preview_distance: float = 0.0
 
-    def __init__(self, commands: Sequence[float], *, implement: ImplementPoint,
+    def __init__(self, commands: Sequence[float] | np.ndarray, *, implement: ImplementPoint,
                  vehicle: VehicleParams = ALPO) -> None:
         values = np.asarray(commands, dtype=float)
         if values.ndim != 1 or values.size == 0 or not np.all(np.isfinite(values)):
@@ -435,7 +435,7 @@ def replay_steering(
     path: Path,
     implement: ImplementPoint,
     speed: float,
-    commands: Sequence[float],
+    commands: Sequence[float] | np.ndarray,
     *,
     vehicle: VehicleParams = ALPO,
     actuator: SteeringActuatorParams = ALPO_ACTUATOR,
@@ -454,7 +454,7 @@ def replay_steering(
         The implement point.
     speed : float
         v [m/s].
-    commands : sequence of float
+    commands : sequence of float or ndarray
         One commanded angle per controller tick [rad]; the last is held if the run needs more.
     vehicle : VehicleParams
         The robot.

@@ -7,8 +7,8 @@ from hitchtrack.plots.tuning import plot_tuning
 
 __all__ = [
     "FigureHandle",
-    "plot_bound",
     "colour_of",
+    "plot_bound",
     "plot_comparison",
     "plot_path_set",
     "plot_run",
