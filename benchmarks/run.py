@@ -11,7 +11,8 @@ Targets (checked here, printed as OK / SLOW, never asserted in the unit tests):
   per worker for a closed-form controller (the full ``hitchtrack tune`` is 8 250 runs).
 
 Path projection timings come from ``benchmarks/bench_paths.py``, the batch engine's from
-``benchmarks/bench_batch.py``.
+``benchmarks/bench_batch.py``, the tracking bound's (``hitchtrack bound``) from
+``benchmarks/bench_bound.py``.
 """
 
 from __future__ import annotations
@@ -27,6 +28,7 @@ import numpy as np
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
 import bench_batch
+import bench_bound
 import bench_paths
 
 from hitchtrack.controllers import (
@@ -173,6 +175,8 @@ def main() -> None:
     bench_paths.main()
     print()
     bench_batch.main([])
+    print()
+    bench_bound.main([])
 
 
 if __name__ == "__main__":

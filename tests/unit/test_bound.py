@@ -11,6 +11,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from hitchtrack.experiments import summarize
 from hitchtrack.experiments.bound import (
     BoundSettings,
     SteeringReplay,
@@ -217,8 +218,6 @@ def test_bound_is_below_every_controllers_replayed_rmse(validation_bounds, contr
         scenario = Scenario(path=path, implement=implement, speed=1.0, plant="kinematic",
                             actuator=ALPO_ACTUATOR)
         run = simulate(scenario, make_controller(controller, implement))
-        from hitchtrack.experiments import summarize
-
         closed_loop = summarize(run, path)
         assert run.completed, (name, run.status)
         assert result.replay_summary.rmse <= closed_loop.rmse, (name, controller)
@@ -231,8 +230,6 @@ def test_replay_on_the_dynamic_plant_drifts_from_the_kinematic_optimum(validatio
     result = bounds["FL"]
     slipping = replay_steering(path, mount("FL"), 1.0, result.steering_command,
                                plant="dynamic")
-    from hitchtrack.experiments import summarize
-
     assert summarize(slipping, path).max > 10.0 * result.replay_summary.max
 
 
