@@ -1,5 +1,6 @@
 """Figures (the only hitchtrack package that imports matplotlib)."""
 
+from hitchtrack.plots.bound import plot_bound
 from hitchtrack.plots.compare import FigureHandle, colour_of, plot_comparison, plot_run
 from hitchtrack.plots.limit import plot_limit_study
 from hitchtrack.plots.paths import plot_path_set
@@ -8,6 +9,7 @@ from hitchtrack.plots.tuning import plot_tuning
 __all__ = [
     "FigureHandle",
     "colour_of",
+    "plot_bound",
     "plot_comparison",
     "plot_limit_study",
     "plot_path_set",
