@@ -89,7 +89,8 @@ def fit_horizon(optima: Sequence[tuple[float, float, float]] = HORIZON_OPTIMA) -
     design = np.column_stack((np.ones_like(speed), speed, speed**2, forward, speed * forward))
     coefficients, *_ = np.linalg.lstsq(design, optimum, rcond=None)
     residual = design @ coefficients - optimum
-    return HorizonFit(*(float(value) for value in coefficients),
+    a, b, c, d, e = (float(value) for value in coefficients)
+    return HorizonFit(a, b, c, d, e,
                       rms_error=float(math.sqrt(np.mean(residual**2))),
                       max_error=float(np.max(np.abs(residual))), points=int(data.shape[0]))
 

@@ -151,7 +151,8 @@ def run_limit_study(
     progress : bool
         Progress bars.
     bound_function : callable, optional
-        ``(path, implement, speed) -> result`` with ``replayed_metrics`` (for tests); the
+        ``(path, implement, speed) -> result`` with ``replay_summary`` and ``solver.status``
+        (for tests); the
         default is :func:`hitchtrack.experiments.bound.tracking_bound`.
     checkpoint : str, optional
         JSON-lines file of finished runs (an interrupted study resumes from it).
@@ -234,10 +235,11 @@ def _bounds(paths: dict[str, Path], quick: bool, notes: list[str],
         for path_name, path in chosen.items():
             for mount_name, implement in MOUNTS.items():
                 result = bound_function(path, implement, 1.0)
-                metrics = result.replayed_metrics
+                metrics = result.replay_summary
                 peaks = [value for value in metrics.transition_max if not math.isnan(value)]
                 rows.append(LimitRow("paper", path_name, "limit", mount_name, 1.0,
-                                     str(result.status), max(peaks) if peaks else math.nan,
+                                     str(result.solver.status),
+                                     max(peaks) if peaks else math.nan,
                                      float(metrics.rmse), float(metrics.max)))
                 bar.update(1)
     return rows
@@ -322,8 +324,8 @@ def format_limit_table(study: LimitStudy) -> str:
                         cells.append(f"{'—':>18}")
                         continue
                     row = found[0]
-                    text = f"{row.worst_transition:.3f} / {row.rmse:.3f}"
-                    if row.status not in ("completed", "optimal", "Solve_Succeeded"):
+                    text = f"{row.worst_transition:.4f} / {row.rmse:.4f}"
+                    if row.status not in ("completed", "Solve_Succeeded"):
                         text = f"{row.status[:9]} {text}"
                     cells.append(f"{text:>18}")
                 if any(cell.strip() != "—" for cell in cells):
