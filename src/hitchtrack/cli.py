@@ -89,7 +89,7 @@ def build_parser() -> argparse.ArgumentParser:
         "simulate",
         help="run one controller with one implement",
         description="Simulate one controller with one implement point on the validation path "
-        "or on a CSV path (header 'x,y', metres).",
+        "or on the path of --path (a CSV, GeoJSON or KML file, or an AB-line spec).",
     )
     simulate.add_argument("--controller", required=True, choices=sorted(CONTROLLERS))
     where = simulate.add_mutually_exclusive_group(required=True)
@@ -99,8 +99,10 @@ def build_parser() -> argparse.ArgumentParser:
                        help="implement point [m]: forward (+ front), left (+ left)")
     simulate.add_argument("--speed", type=float, default=1.0,
                           help="forward speed [m/s], 0.1 to 10 (default: 1)")
-    simulate.add_argument("--path", metavar="FILE.csv",
-                          help="reference path as CSV with header 'x,y' [m]")
+    simulate.add_argument("--path", metavar="FILE_OR_SPEC",
+                          help="reference path: a path file (CSV with header 'x,y' [m] or "
+                          "'lat,lon' [deg], GeoJSON, KML), a guidance-line spec such as "
+                          "'ab:LAT,LON;LAT,LON' or a set of one path (docs/geo.md)")
     simulate.add_argument("--horizon", type=float, metavar="S_H",
                           help="prediction horizon s_h of the predictive law [m]")
     simulate.add_argument("--params", choices=PARAMETER_SETS, default="simulation",
@@ -292,7 +294,7 @@ def _simulate(options: argparse.Namespace) -> int:
 
     from hitchtrack.experiments.compare import run_case
     from hitchtrack.experiments.parameter_sets import parameter_set_params
-    from hitchtrack.io.paths import read_path_csv
+    from hitchtrack.io.paths import resolve_path
     from hitchtrack.io.results import write_json_atomic
     from hitchtrack.observers import make_sideslip
     from hitchtrack.params import ImplementPoint, mount, terrain, tool
@@ -300,7 +302,7 @@ def _simulate(options: argparse.Namespace) -> int:
     from hitchtrack.simulation import PoseSensor
 
     implement = mount(options.mount) if options.mount else ImplementPoint(*options.implement)
-    path = read_path_csv(options.path) if options.path else validation_path()
+    path = resolve_path(options.path) if options.path else validation_path()
     params = parameter_set_params(options.controller, implement, options.params)
     if options.horizon is not None:
         if not hasattr(params, "horizon_length"):
@@ -386,13 +388,19 @@ def _add_paths_parser(commands: argparse._SubParsersAction[argparse.ArgumentPars
         help="list a set of reference paths (lengths, radii, transitions), plot them",
         description="Print a table of a path set (name, length, smallest radius, number of "
         "curvature transitions); optionally write a figure of the paths and a JSON "
-        "description. Sets: " + ", ".join(PATH_SETS) + "; CSV files (header 'x,y', metres) "
-        "may be given as well.",
+        "description. Sets: " + ", ".join(PATH_SETS) + "; path files (CSV 'x,y' or "
+        "'lat,lon', GeoJSON, KML) and guidance-line specs ('ab:LAT,LON;LAT,LON;rows=4;"
+        "spacing=6', docs/geo.md) may be given as well.",
     )
     paths.add_argument("--set", dest="items", nargs="+", default=["evaluation"],
-                       metavar="SET_OR_CSV",
-                       help=f"path sets ({', '.join(PATH_SETS)}) and/or CSV files "
+                       metavar="SET_FILE_OR_SPEC",
+                       help=f"path sets ({', '.join(PATH_SETS)}), path files and/or specs "
                        "(default: evaluation)")
+    paths.add_argument("--geojson", metavar="FILE",
+                       help="write the paths as GeoJSON LineStrings (WGS84 lon, lat)")
+    paths.add_argument("--origin", nargs=2, type=float, metavar=("LAT", "LON"),
+                       help="WGS84 origin [deg] of metric paths for --geojson (paths read "
+                       "from lat/lon files keep their own frame)")
     paths.add_argument("--plot", metavar="FILE", help="write a figure of the paths")
     paths.add_argument("--json", metavar="FILE",
                        help='write {"paths": [{"name", "length", "min_radius", '
@@ -416,6 +424,19 @@ def _paths(options: argparse.Namespace) -> int:
     if options.json:
         write_json_atomic(path_set_json(paths), options.json)
         written.append(options.json)
+    if options.geojson:
+        from hitchtrack.geodesy import LocalFrame
+        from hitchtrack.io.geojson import write_path_geojson
+
+        origin = LocalFrame(*options.origin) if options.origin else None
+        metric = [name for name, path in paths.items() if path.frame is None]
+        if metric and origin is None:
+            raise ValueError(f"--geojson: {len(metric)} path(s) ({metric[0]!r} …) are metric "
+                             "x, y without a geodetic frame; give --origin LAT LON")
+        write_path_geojson({name: path if path.frame or origin is None else
+                            path.with_frame(origin) for name, path in paths.items()},
+                           options.geojson)
+        written.append(options.geojson)
     if written:
         print("\nwrote " + ", ".join(written))
     return 0
@@ -443,8 +464,9 @@ def _add_sweep_parser(commands: argparse._SubParsersAction) -> None:
     )
     sweep.add_argument("--controller", required=True, choices=sorted(CONTROLLERS))
     sweep.add_argument("--paths", nargs="+", default=["evaluation"], metavar="SET_OR_FILE",
-                       help=f"path sets ({', '.join(PATH_SETS)}) or CSV files (header 'x,y', "
-                       "metres); default: evaluation")
+                       help=f"path sets ({', '.join(PATH_SETS)}), path files (CSV 'x,y' or "
+                       "'lat,lon', GeoJSON, KML) or specs ('ab:…', docs/geo.md); default: "
+                       "evaluation")
     where = sweep.add_mutually_exclusive_group()
     where.add_argument("--implements", nargs=2, metavar=("IS_RANGE", "IY_RANGE"),
                        help="grid of implement points: I_s range and I_y range [m], "

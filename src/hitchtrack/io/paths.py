@@ -1,38 +1,26 @@
-"""Reading and writing reference paths as CSV files of x, y samples [m]; path sets by name.
+"""Reference paths by name: path sets, path files and guidance-line specs; path summaries.
 
-:func:`resolve_paths` turns command-line items (set names or CSV files) into named paths;
-:func:`summarize_paths`, :func:`format_path_table` and :func:`path_set_json` describe them.
-
-Format
-------
-* Plain text, comma separated, one point per line, in the direction of travel.
-* The first line that is neither blank nor a comment is the header. It names the columns and
-  must contain ``x`` and ``y`` (case and surrounding whitespace ignored), e.g. ``x,y`` or
-  ``x, y, speed``. Extra columns are allowed and ignored; ``x`` and ``y`` may be in any
-  position.
-* Every following line has as many cells as the header; ``x`` and ``y`` are numbers in metres
-  (whitespace around cells is ignored).
-* Blank lines and lines starting with ``#`` (after optional whitespace) are skipped anywhere.
-* Files are read as UTF-8; a leading byte-order mark (as spreadsheet programs write) is
-  ignored. A file that is not UTF-8 is refused with its name and the line of the first bad
-  byte.
-
-Errors name the file and the 1-based line number.
+:func:`resolve_paths` turns command-line items (set names, path files of any format, ``ab:``
+specs) into named paths; :func:`summarize_paths`, :func:`format_path_table` and
+:func:`path_set_json` describe them. The file formats are read by
+:func:`hitchtrack.io.path_files.read_paths` (CSV in :mod:`hitchtrack.io.path_csv`, GeoJSON in
+:mod:`hitchtrack.io.geojson`, KML in :mod:`hitchtrack.io.kml`); :func:`read_path_csv` and
+:func:`write_path_csv` are re-exported here.
 """
 
 from __future__ import annotations
 
-import io
 import math
 import os
-from collections.abc import Iterable, Iterator, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import IO, Any
+from typing import Any, Literal
 
-import numpy as np
-
-from hitchtrack.paths import PATH_SETS, Path, PathError, path_set
-from hitchtrack.paths.sampled import validate_points
+from hitchtrack.geodesy import LocalFrame
+from hitchtrack.io.path_csv import read_path_csv, write_path_csv
+from hitchtrack.io.path_files import read_paths
+from hitchtrack.io.path_specs import is_path_spec, parse_path_spec
+from hitchtrack.paths import PATH_SETS, Path, path_set
 
 __all__ = [
     "PathSummary",
@@ -40,220 +28,134 @@ __all__ = [
     "format_path_table",
     "path_set_json",
     "read_path_csv",
+    "resolve_path",
     "resolve_paths",
     "summarize_paths",
     "write_path_csv",
 ]
-
-#: Column names required in the header.
-REQUIRED_COLUMNS = ("x", "y")
-
-
-def _source_name(file: str | os.PathLike[str] | IO[str]) -> str:
-    if isinstance(file, (str, os.PathLike)):
-        return os.fspath(file)
-    return str(getattr(file, "name", "<stream>"))
-
-
-def _content_lines(lines: Iterable[str]) -> Iterator[tuple[int, str]]:
-    for number, raw in enumerate(lines, start=1):
-        text = raw.strip()
-        if number == 1:
-            text = text.lstrip("\ufeff").strip()
-        if text and not text.startswith("#"):
-            yield number, text
-
-
-def _parse(lines: Iterable[str], source: str) -> tuple[np.ndarray, list[int]]:
-    content = _content_lines(lines)
-    first = next(content, None)
-    expected = "a header line naming the columns, containing 'x' and 'y' (e.g. 'x,y')"
-    if first is None:
-        raise PathError(f"{source}: the file is empty; expected {expected}")
-    header_line, header_text = first
-    names = [cell.strip().lower() for cell in header_text.split(",")]
-    missing = [name for name in REQUIRED_COLUMNS if name not in names]
-    if missing:
-        raise PathError(
-            f"{source}: line {header_line}: expected {expected}, found {header_text!r} "
-            f"(missing column(s) {', '.join(repr(m) for m in missing)})"
-        )
-    for name in REQUIRED_COLUMNS:
-        if names.count(name) > 1:
-            raise PathError(
-                f"{source}: line {header_line}: the header {header_text!r} names column "
-                f"{name!r} more than once"
-            )
-    columns = [names.index(name) for name in REQUIRED_COLUMNS]
-    rows: list[tuple[float, float]] = []
-    line_numbers: list[int] = []
-    for number, text in content:
-        cells = [cell.strip() for cell in text.split(",")]
-        if len(cells) != len(names):
-            raise PathError(
-                f"{source}: line {number}: expected {len(names)} cells as in the header "
-                f"{header_text!r}, found {len(cells)} in {text!r}"
-            )
-        values = []
-        for name, column in zip(REQUIRED_COLUMNS, columns, strict=True):
-            try:
-                values.append(float(cells[column]))
-            except ValueError:
-                raise PathError(
-                    f"{source}: line {number}: {name} = {cells[column]!r} is not a number"
-                ) from None
-        rows.append((values[0], values[1]))
-        line_numbers.append(number)
-    return np.array(rows, dtype=float).reshape(-1, 2), line_numbers
-
-
-def read_path_csv(
-    file: str | os.PathLike[str] | IO[str],
-    *,
-    smoothing: float = 0.5,
-    max_curvature: float | None = None,
-) -> Path:
-    """Read a path from a CSV file of x, y samples (format in the module docstring).
-
-    Parameters
-    ----------
-    file : str, os.PathLike or text file object
-        The file to read.
-    smoothing : float
-        Smoothing length ℓ [m] of :meth:`hitchtrack.paths.Path.from_points`; use 0 to
-        interpolate the points exactly (e.g. for samples written by :func:`write_path_csv`).
-    max_curvature : float or None
-        Largest allowed |curvature| of the fitted path [1/m], or ``None``.
-
-    Returns
-    -------
-    Path
-        A path with one ``"sampled"`` segment.
-
-    Raises
-    ------
-    PathError
-        If the file is not UTF-8 text, the header is missing or lacks ``x``/``y`` (the message
-        gives the expected header and what was found), a line has the wrong number of cells
-        or a non-numeric, NaN or infinite x/y (the message gives the line number),
-        consecutive points repeat, or the fit fails (see
-        :meth:`~hitchtrack.paths.Path.from_points`).
-    """
-    source = _source_name(file)
-    if isinstance(file, (str, os.PathLike)):
-        with open(file, "rb") as binary:
-            data = binary.read()
-        try:
-            text = data.decode("utf-8-sig")
-        except UnicodeDecodeError as error:
-            line = data.count(b"\n", 0, error.start) + 1
-            raise PathError(
-                f"{source}: line {line}: the file is not UTF-8 text (byte "
-                f"{data[error.start:error.start + 1]!r} at offset {error.start}); save it as "
-                "UTF-8 (or plain ASCII) CSV"
-            ) from None
-        points, line_numbers = _parse(io.StringIO(text, newline=""), source)
-    else:
-        points, line_numbers = _parse(file, source)
-    validate_points(points, label=lambda i: f"line {line_numbers[i]}", what=source)
-    try:
-        return Path.from_points(points, smoothing=smoothing, max_curvature=max_curvature)
-    except PathError as error:
-        raise PathError(f"{source}: {error}") from error
-
-
-def write_path_csv(
-    path: Path, file: str | os.PathLike[str] | IO[str], *, spacing: float = 0.1
-) -> None:
-    """Write regular x, y samples of a path as CSV (header ``x,y``).
-
-    Parameters
-    ----------
-    path : Path
-        The path to write.
-    file : str, os.PathLike or text file object
-        Destination (overwritten if it is a file name).
-    spacing : float
-        Largest distance between consecutive samples [m], > 0; both ends are written.
-
-    Notes
-    -----
-    Values are written with the shortest decimal representation that reads back to the same
-    float. Reading the file back with ``smoothing=0`` reproduces the path to the accuracy of
-    cubic interpolation at this spacing: at 0.1 m, micrometres along smooth parts and a few
-    hundredths of a millimetre where the curvature jumps (line → arc).
-    """
-    samples = path.sample(spacing)
-    text = "x,y\n" + "".join(
-        f"{x!r},{y!r}\n" for x, y in zip(samples.x.tolist(), samples.y.tolist(), strict=True)
-    )
-    if isinstance(file, (str, os.PathLike)):
-        with open(file, "w", encoding="utf-8", newline="\n") as stream:
-            stream.write(text)
-    else:
-        file.write(text)
-
 
 # ----------------------------------------------------------------------------------------------
 # Path sets by name, and their description
 # ----------------------------------------------------------------------------------------------
 
 
-def resolve_paths(items: Sequence[str], *, smoothing: float = 0.5) -> dict[str, Path]:
-    """Named paths from a list of path-set names and CSV files.
+def resolve_paths(
+    items: Sequence[str],
+    *,
+    smoothing: float = 0.5,
+    frame: LocalFrame | None = None,
+    multi: Literal["parts", "join"] = "parts",
+    allow_crossings: bool = False,
+) -> dict[str, Path]:
+    """Named paths from a list of path-set names, path files and guidance-line specs.
 
     Parameters
     ----------
     items : sequence of str
-        Each item is either the name of a set of :data:`hitchtrack.paths.PATH_SETS`
-        (``"evaluation"``, ``"training"``, ``"validation"``, ``"field"``) or the name of a CSV
-        file of x, y samples (format in the module docstring). Set names win over files of
-        the same name.
+        Each item is one of
+
+        * the name of a set of :data:`hitchtrack.paths.PATH_SETS` (``"evaluation"``,
+          ``"training"``, ``"validation"``, ``"field"``);
+        * a guidance-line spec such as ``"ab:45.0,3.0;45.001,3.0;rows=4;spacing=6"``
+          (:mod:`hitchtrack.io.path_specs`);
+        * a path file: CSV (``x,y`` or ``lat,lon``), GeoJSON or KML
+          (:func:`hitchtrack.io.path_files.read_paths`).
+
+        Set names win over files of the same name, specs over files named like a spec.
     smoothing : float
-        Smoothing length ℓ [m] used for the CSV files (:func:`read_path_csv`).
+        Smoothing length ℓ [m] used for the files (:meth:`hitchtrack.paths.Path.from_points`).
+    frame : LocalFrame or None
+        Local frame of every latitude/longitude item. ``None`` takes the frame of the first
+        such item (its first point, or the frame a GeoJSON file records) for all of them, so
+        that the paths of one command share one frame.
+    multi : {"parts", "join"}
+        What a multi-part line becomes (see :func:`~hitchtrack.io.path_files.read_paths`).
+    allow_crossings : bool
+        Accept file paths that cross themselves at a point (loops).
 
     Returns
     -------
     dict of str to Path
-        The paths in the order given: a set's paths under their names, a CSV file's path
-        under the file name without folder and extension (``rows/east.csv`` → ``"east"``).
+        The paths in the order given: a set's paths under their names, a file's path under
+        the file name without folder and extension (``rows/east.csv`` → ``"east"``; a file of
+        several lines gives ``"east-<line name>"``), a spec's under its ``name=`` (default
+        ``ab`` / ``aplus``, rows ``ab-1`` …).
 
     Raises
     ------
     ValueError
-        If ``items`` is empty or a plain string, an item is neither a set name nor an
+        If ``items`` is empty or a plain string, an item is neither a set name, a spec nor an
         existing file (the message lists the sets), or two items give paths of the same name
         (the message names both items).
     PathError
-        If a CSV file cannot be read (a ``ValueError`` too; the message names the file and
-        line).
+        If a file or spec cannot be read (a ``ValueError`` too; the message names the file
+        and line or feature).
     """
     if isinstance(items, str):
-        raise ValueError(f"items must be a sequence of set names or CSV files, not the "
+        raise ValueError(f"items must be a sequence of set names or path files, not the "
                          f"string {items!r}; use [{items!r}]")
     if not items:
         choices = ", ".join(PATH_SETS)
-        raise ValueError(f"no paths asked for: give set names ({choices}) or CSV files")
+        raise ValueError(f"no paths asked for: give set names ({choices}) or path files")
     paths: dict[str, Path] = {}
     origin: dict[str, str] = {}
+    shared = frame
     for item in items:
         if item in PATH_SETS:
             found = path_set(item)
+        elif is_path_spec(item):
+            found = parse_path_spec(item, frame=shared)
         elif os.path.isfile(item):
-            stem = os.path.splitext(os.path.basename(item))[0]
-            found = {stem: read_path_csv(item, smoothing=smoothing)}
+            found = read_paths(item, frame=shared, smoothing=smoothing, multi=multi,
+                               allow_crossings=allow_crossings)
         else:
             what = "no such file" if not os.path.exists(item) else "not a file"
             choices = ", ".join(repr(choice) for choice in PATH_SETS)
-            raise ValueError(f"{item!r} is neither a path set ({choices}) nor a CSV file "
-                             f"({what})")
+            raise ValueError(f"{item!r} is neither a path set ({choices}), a guidance-line "
+                             f"spec (ab:…, aplus:…) nor a path file ({what})")
         for name, path in found.items():
             if name in paths:
                 raise ValueError(f"two paths are called {name!r}: one from {origin[name]!r}, "
-                                 f"one from {item!r}; rename the CSV file or drop an item")
+                                 f"one from {item!r}; rename the file or drop an item")
+            if shared is None and path.frame is not None:
+                shared = path.frame
             paths[name] = path
             origin[name] = item
     return paths
+
+
+def resolve_path(item: str, *, smoothing: float = 0.5, frame: LocalFrame | None = None,
+                 multi: Literal["parts", "join"] = "parts",
+                 allow_crossings: bool = False) -> Path:
+    """The one path an item names: a set of one path, a spec of one line, a file of one line.
+
+    Parameters
+    ----------
+    item : str
+        As an item of :func:`resolve_paths` (e.g. ``"validation"``, ``"field.geojson"``,
+        ``"ab:45.0,3.0;45.001,3.0"``).
+    smoothing, frame, multi, allow_crossings
+        As :func:`resolve_paths`.
+
+    Returns
+    -------
+    Path
+        The path.
+
+    Raises
+    ------
+    ValueError
+        As :func:`resolve_paths`, and if the item gives more than one path (the message
+        names them).
+    """
+    found = resolve_paths([item], smoothing=smoothing, frame=frame, multi=multi,
+                          allow_crossings=allow_crossings)
+    if len(found) != 1:
+        names = ", ".join(repr(name) for name in list(found)[:5])
+        raise ValueError(f"{item!r} gives {len(found)} paths ({names}{' …' * (len(found) > 5)})"
+                         "; expected one: pick a single path, or join a multi-part line with "
+                         "multi='join'")
+    return next(iter(found.values()))
 
 
 @dataclass(frozen=True)

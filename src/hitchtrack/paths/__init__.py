@@ -6,9 +6,12 @@ project world points onto it (``project``, ``project_many``) to get Frenet coord
 (s [m], d [m], + left). See ``docs/conventions.md`` for frames and signs.
 
 Named paths and sets: :func:`validation_path`, :func:`field_path`, :func:`training_paths`,
-:func:`evaluation_paths`, and :func:`path_set` by set name (``docs/paths.md``).
+:func:`evaluation_paths`, and :func:`path_set` by set name (``docs/paths.md``). Guidance
+lines as autosteer terminals define them: :func:`ab_line`, :func:`a_plus_line` and their
+parallel :func:`rows` (:mod:`hitchtrack.paths.ablines`, ``docs/geo.md``).
 """
 
+from hitchtrack.paths.ablines import LatLon, a_plus_line, ab_line, rows
 from hitchtrack.paths.library import (
     PATH_SETS,
     evaluation_paths,
@@ -25,15 +28,19 @@ __all__ = [
     "Arc",
     "Clothoid",
     "FrenetPoint",
+    "LatLon",
     "Path",
     "PathError",
     "PathSamples",
     "Segment",
     "SegmentSpan",
     "Straight",
+    "a_plus_line",
+    "ab_line",
     "evaluation_paths",
     "field_path",
     "path_set",
+    "rows",
     "training_paths",
     "validation_path",
 ]
