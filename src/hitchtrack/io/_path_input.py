@@ -30,6 +30,8 @@ MAX_FIELD_EXTENT = 50_000.0
 #: What a multi-part line (GeoJSON MultiLineString, KML MultiGeometry) becomes: one path per
 #: part, or one path through all parts in order.
 MULTI_LINE_MODES = ("parts", "join")
+#: A turn at a point sharper than this is the path doubling back on itself [deg].
+MAX_TURN_DEG = 179.0
 #: How many offending points or segment pairs an error message lists.
 SHOWN = 3
 
@@ -178,6 +180,17 @@ def check_simple(points: np.ndarray, *, label: Label, source: str,
     path retraces itself, or doubles back on its last segment) are an overlap; segments that
     meet at a point only are a crossing.
     """
+    steps = np.diff(points, axis=0)
+    norms = np.hypot(steps[:, 0], steps[:, 1])
+    turn_cosine = np.einsum("ij,ij->i", steps[:-1], steps[1:]) / (norms[:-1] * norms[1:])
+    back = np.flatnonzero(turn_cosine < math.cos(math.radians(MAX_TURN_DEG)))
+    if back.size:
+        shown = ", ".join(
+            f"{label(int(i) + 1)} (a turn of "
+            f"{math.degrees(math.acos(max(-1.0, float(turn_cosine[i])))):.2f}°)"
+            for i in back[:SHOWN])
+        raise PathError(f"{source}: the path doubles back on itself (self-overlapping) at "
+                        f"{shown}; a path must not retrace itself")
     try:
         import shapely
     except ImportError:  # pragma: no cover - the geo extra is installed in CI
