@@ -61,7 +61,8 @@ def test_an_a_plus_line_follows_its_heading() -> None:
 
 @pytest.mark.parametrize(("call", "message"), [
     (lambda: ab_line((0.0, 0.0), (0.0, 0.0)), r"0 m apart"),
-    (lambda: ab_line((0.0, 0.0), LatLon(45.0, 3.0)), r"must both be \(x, y\) metres or both LatLon"),
+    (lambda: ab_line((0.0, 0.0), LatLon(45.0, 3.0)),
+     r"must both be \(x, y\) metres or both LatLon"),
     (lambda: ab_line((0.0, math.nan), (1.0, 0.0)), r"a\[1\] must be finite"),
     (lambda: ab_line((0.0, 0.0, 0.0), (1.0, 0.0)), r"a must be \(x, y\)"),
     (lambda: ab_line(LatLon(95.0, 3.0), LatLon(45.0, 3.0)), r"not a WGS84 point .*swapped"),

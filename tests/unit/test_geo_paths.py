@@ -441,10 +441,11 @@ def test_a_lat_lon_path_runs_as_its_metric_twin(tmp_path) -> None:
     points = _field_points()
     lat, lon = frame.to_geodetic(*points.T)
     geo = tmp_path / "geo.csv"
-    geo.write_text("lat,lon\n" + "".join(f"{a!r},{b!r}\n" for a, b in zip(lat.tolist(), lon.tolist())),
-                   encoding="utf-8")
+    rows = zip(lat.tolist(), lon.tolist(), strict=True)
+    geo.write_text("lat,lon\n" + "".join(f"{a!r},{b!r}\n" for a, b in rows), encoding="utf-8")
     metric = tmp_path / "metric.csv"
-    metric.write_text("x,y\n" + "".join(f"{x!r},{y!r}\n" for x, y in points.tolist()), encoding="utf-8")
+    metric.write_text("x,y\n" + "".join(f"{x!r},{y!r}\n" for x, y in points.tolist()),
+                      encoding="utf-8")
     a, b = read_path(geo, frame=frame), read_path(metric)
     s = np.linspace(0.0, a.length, 50)
     np.testing.assert_allclose(a.curvature_at(s), b.curvature_at(s), atol=DISCRETE)

@@ -32,6 +32,10 @@ MAX_FIELD_EXTENT = 50_000.0
 MULTI_LINE_MODES = ("parts", "join")
 #: A turn at a point sharper than this is the path doubling back on itself [deg].
 MAX_TURN_DEG = 179.0
+#: Longest path a file may hold, as the summed distance of its points [m] (100 km, a few hours
+#: of driving; fitting it takes a few seconds). Longer point sets are usually unit errors or
+#: outliers; :meth:`Path.from_points` builds longer paths from arrays.
+MAX_PATH_LENGTH = 100_000.0
 #: How many offending points or segment pairs an error message lists.
 SHOWN = 3
 
@@ -149,7 +153,8 @@ def local_points(
     except GeodesyUnavailable as error:
         raise PathError(f"{source}: {error}") from None
     points = np.column_stack((np.asarray(east, dtype=float), np.asarray(north, dtype=float)))
-    extent = math.hypot(float(np.ptp(points[:, 0])), float(np.ptp(points[:, 1])))
+    with np.errstate(over="ignore", invalid="ignore"):
+        extent = math.hypot(float(np.ptp(points[:, 0])), float(np.ptp(points[:, 1])))
     if not extent <= MAX_FIELD_EXTENT:
         raise PathError(
             f"{source}: the points span {extent / 1000.0:.1f} km, more than a field "
@@ -249,9 +254,21 @@ def fit_path(
     ------
     PathError
         As :func:`hitchtrack.paths.sampled.validate_points`, :func:`check_simple` and
-        :meth:`Path.from_points`, the message starting with ``source``.
+        :meth:`Path.from_points`, and for points running more than :data:`MAX_PATH_LENGTH`;
+        the message starts with ``source``.
     """
     checked = validate_points(points, label=label, what=source)
+    with np.errstate(over="ignore", invalid="ignore"):
+        gaps = np.hypot(*np.diff(checked, axis=0).T)
+        total = float(np.sum(gaps))
+    if not total <= MAX_PATH_LENGTH:
+        worst = int(np.argmax(gaps))
+        raise PathError(
+            f"{source}: the points run {total / 1000.0:.4g} km, more than the "
+            f"{MAX_PATH_LENGTH / 1000.0:g} km a path file may hold (the longest step is "
+            f"{float(gaps[worst]) / 1000.0:.4g} km, from {label(worst)} to {label(worst + 1)}): "
+            "check the units and that point; build longer paths with Path.from_points"
+        )
     check_simple(checked, label=label, source=source, allow_crossings=allow_crossings)
     try:
         path = Path.from_points(checked, smoothing=smoothing, max_curvature=max_curvature)
