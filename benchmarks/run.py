@@ -11,7 +11,9 @@ Targets (checked here, printed as OK / SLOW, never asserted in the unit tests):
   per worker for a closed-form controller (the full ``hitchtrack tune`` is 8 250 runs).
 
 Path projection timings come from ``benchmarks/bench_paths.py``, the batch engine's from
-``benchmarks/bench_batch.py``.
+``benchmarks/bench_batch.py``. Last, ``benchmarks/fuzz_paths.py`` reads 10⁴ fuzzed path files
+per format (CSV, GeoJSON, KML): only clear errors, no crash or hang (the exit status is 1
+otherwise).
 """
 
 from __future__ import annotations
@@ -28,6 +30,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
 import bench_batch
 import bench_paths
+import fuzz_paths
 
 from hitchtrack.controllers import (
     PREDICTIVE_PRESETS,
@@ -173,6 +176,9 @@ def main() -> None:
     bench_paths.main()
     print()
     bench_batch.main([])
+    print()
+    if fuzz_paths.main(["--quiet"]):
+        sys.exit(1)
 
 
 if __name__ == "__main__":

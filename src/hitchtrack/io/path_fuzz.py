@@ -120,7 +120,8 @@ def seed_file(format: str, rng: random.Random) -> bytes:
         if layout == 0:
             document: dict[str, object] = geometry
         else:
-            feature = {"type": "Feature", "properties": {"name": "row"}, "geometry": geometry}
+            feature: dict[str, object] = {"type": "Feature", "properties": {"name": "row"},
+                                          "geometry": geometry}
             document = feature if layout == 1 else {"type": "FeatureCollection",
                                                     "features": [feature]}
         return json.dumps(document, indent=rng.choice([None, 1])).encode()
