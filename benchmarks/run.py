@@ -12,7 +12,9 @@ Targets (checked here, printed as OK / SLOW, never asserted in the unit tests):
 
 Path projection timings come from ``benchmarks/bench_paths.py``, the batch engine's from
 ``benchmarks/bench_batch.py``, the tracking bound's (``hitchtrack bound``) from
-``benchmarks/bench_bound.py``.
+``benchmarks/bench_bound.py``. Last, ``benchmarks/fuzz_paths.py`` reads 10⁴ fuzzed path files
+per format (CSV, GeoJSON, KML): only clear errors, no crash or hang (the exit status is 1
+otherwise).
 """
 
 from __future__ import annotations
@@ -30,6 +32,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import bench_batch
 import bench_bound
 import bench_paths
+import fuzz_paths
 
 from hitchtrack.controllers import (
     PREDICTIVE_PRESETS,
@@ -177,6 +180,8 @@ def main() -> None:
     bench_batch.main([])
     print()
     bench_bound.main([])
+    if fuzz_paths.main(["--quiet"]):
+        sys.exit(1)
 
 
 if __name__ == "__main__":
