@@ -1,4 +1,4 @@
-"""The ``hitchtrack [compare|simulate|tune|sweep|paths|reproduce] …`` command.
+"""The ``hitchtrack [compare|simulate|tune|sweep|paths|reproduce|evaluate] …`` command.
 
 It parses arguments and calls the library.
 
@@ -166,6 +166,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_paths_parser(commands)
     _add_sweep_parser(commands)
     _add_reproduce_parser(commands)
+    _add_evaluate_parser(commands)
     return parser
 
 
@@ -189,6 +190,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _sweep(options)
         if options.command == "reproduce":
             return _reproduce(options)
+        if options.command == "evaluate":
+            return _evaluate(options)
         return _compare(options)
     except (ValueError, TypeError, OSError, ImportError) as error:
         print(f"hitchtrack: error: {error}", file=sys.stderr)
@@ -733,6 +736,149 @@ def _reproduce(options: argparse.Namespace) -> int:
                        log=lambda line: print(line, flush=True))
     print(f"\n{len(result.studies)} studies in {result.seconds:.1f} s "
           f"({result.grid.name} grid); wrote {result.report}")
+    return 0
+
+
+# --------------------------------------------------------------------------- hitchtrack evaluate
+
+
+def _add_evaluate_parser(commands: argparse._SubParsersAction) -> None:
+    from hitchtrack.experiments.compare import MOUNT_NAMES
+    from hitchtrack.io.logs import HEADING_CONVENTIONS, MAX_HEADING_GAP
+    from hitchtrack.io.rosbag import STORAGES, TIME_SOURCES
+
+    evaluate = commands.add_parser(
+        "evaluate",
+        help="the implement error of a recorded run (CSV or ROS 2 bag of poses)",
+        description="Compute the implement error of a real run from its recorded poses: a CSV "
+        "file (t,x,y,heading in metres and radians CCW from east, or t,lat,lon,heading in "
+        "degrees, heading clockwise from north) or a ROS 2 bag (sqlite3 or mcap; "
+        "nav_msgs/Odometry, geometry_msgs/PoseStamped or sensor_msgs/NavSatFix plus a heading "
+        "topic). Prints the table of 'compare' and segment medians, writes it and a figure to "
+        "--out. See docs/evaluate.md.",
+    )
+    evaluate.add_argument("log", nargs="?", metavar="LOG",
+                          help="CSV file, or ROS 2 bag folder (or its .mcap/.db3 file)")
+    evaluate.add_argument("--path", metavar="PATH",
+                          help="reference path: a CSV file of x,y [m] or a one-path set name "
+                          "(validation)")
+    where = evaluate.add_mutually_exclusive_group()
+    where.add_argument("--mount", type=str.upper, choices=MOUNT_NAMES,
+                       help="one of the paper's mounts")
+    where.add_argument("--implement", nargs=2, type=float, metavar=("I_S", "I_Y"),
+                       help="implement point [m]: forward (+ front), left (+ left)")
+    evaluate.add_argument("--pose-point", nargs=2, type=float, metavar=("FORWARD", "LEFT"),
+                          default=(0.0, 0.0),
+                          help="where the logged point (GNSS antenna, base_link) is on the "
+                          "robot, from the rear-axle centre [m] (default: 0 0, the rear axle)")
+    evaluate.add_argument("--origin", nargs=2, type=float, metavar=("LAT", "LON"),
+                          help="latitude and longitude [deg] of the path's x,y origin, for a "
+                          "lat/lon log and a path in metres without a geodetic frame")
+    evaluate.add_argument("--heading-convention", choices=HEADING_CONVENTIONS,
+                          help="how CSV and std_msgs headings are written (default: "
+                          "east-ccw-rad with x,y, north-cw-deg with lat,lon or NavSatFix)")
+    evaluate.add_argument("--pose-topic", metavar="TOPIC",
+                          help="bag topic of the poses (default: the only Odometry, "
+                          "PoseStamped, PoseWithCovarianceStamped or NavSatFix topic)")
+    evaluate.add_argument("--heading-topic", metavar="TOPIC",
+                          help="bag topic of the headings of NavSatFix poses (default: the "
+                          "only Imu, QuaternionStamped, Float64 or Float32 topic)")
+    evaluate.add_argument("--max-heading-gap", type=float, default=MAX_HEADING_GAP,
+                          metavar="SECONDS",
+                          help="largest time between a fix and its heading [s] (default: "
+                          f"{MAX_HEADING_GAP:g})")
+    evaluate.add_argument("--time-source", choices=TIME_SOURCES, default="auto",
+                          help="bag stamps: header.stamp, recording time, or auto (header "
+                          "when every used topic has one)")
+    evaluate.add_argument("--out", default=DEFAULT_OUT,
+                          help=f"output folder of the table and figure (default: {DEFAULT_OUT})")
+    evaluate.add_argument("--json", metavar="FILE", help="also write the results as JSON")
+    evaluate.add_argument("--plot", metavar="FILE",
+                          help="write the figure here (default: OUT/evaluate.png)")
+    evaluate.add_argument("--no-figure", action="store_true", help="skip the figure")
+    evaluate.add_argument("--quiet", action="store_true", help="no progress bar")
+    evaluate.add_argument("--example-bag", metavar="FOLDER",
+                          help="instead: write a ROS 2 bag of a simulated run (predictive, "
+                          "RR mount, validation path) to FOLDER, to try this command")
+    evaluate.add_argument("--storage", choices=STORAGES, default="mcap",
+                          help="with --example-bag: the bag's storage (default: mcap)")
+
+
+def _evaluate(options: argparse.Namespace) -> int:
+    from hitchtrack.experiments.evaluate import PosePoint, evaluate_log
+    from hitchtrack.geodesy import LocalFrame
+    from hitchtrack.io.logs import read_pose_log
+    from hitchtrack.io.paths import resolve_paths
+    from hitchtrack.io.results import format_evaluation_table, write_json_atomic
+    from hitchtrack.params import ImplementPoint, mount
+
+    if options.example_bag:
+        from hitchtrack.io.rosbag import write_example_bag
+
+        if options.log:
+            raise ValueError("--example-bag writes a bag; give no LOG with it")
+        bag = write_example_bag(options.example_bag, storage=options.storage)
+        latitude, longitude = bag.origin
+        print(f"wrote {bag.directory} ({bag.storage}): {bag.fixes} fixes on {bag.pose_topic} "
+              f"({bag.no_fix} without a fix), headings on {bag.heading_topic}, of a simulated "
+              f"run of the predictive law with mount {bag.mount} on the validation path.\n"
+              f"Evaluate it: hitchtrack evaluate {bag.directory} --path validation --mount "
+              f"{bag.mount} --origin {latitude:g} {longitude:g}")
+        return 0
+    missing = [name for name, value in (("LOG", options.log), ("--path", options.path))
+               if not value]
+    if missing:
+        raise ValueError(f"evaluate needs {' and '.join(missing)} (or --example-bag FOLDER)")
+    if not options.mount and not options.implement:
+        raise ValueError("evaluate needs the implement: --mount M or --implement I_S I_Y")
+    implement = mount(options.mount) if options.mount else ImplementPoint(*options.implement)
+    paths = resolve_paths([options.path])
+    if len(paths) != 1:
+        raise ValueError(f"--path {options.path!r} gives {len(paths)} paths "
+                         f"({', '.join(paths)}); give one path")
+    (path_name, path), = paths.items()
+    frame = path.frame
+    if options.origin:
+        given = LocalFrame(*options.origin)
+        if frame is not None and (frame.latitude, frame.longitude) != (given.latitude,
+                                                                      given.longitude):
+            raise ValueError(f"--origin {given.latitude:g} {given.longitude:g} differs from "
+                             f"the geodetic origin of the path {options.path!r} "
+                             f"({frame.latitude:g} {frame.longitude:g}); drop --origin")
+        frame = frame or given
+    log = read_pose_log(options.log, frame=frame, heading_convention=options.heading_convention,
+                        pose_topic=options.pose_topic, heading_topic=options.heading_topic,
+                        max_heading_gap=options.max_heading_gap,
+                        time_source=options.time_source)
+    if options.origin and not log.geodetic:
+        raise ValueError(f"--origin applies to latitude/longitude logs; {options.log} gives "
+                         "x, y in metres")
+    evaluation = evaluate_log(log, path, implement, pose_point=PosePoint(*options.pose_point),
+                              path_name=path_name,
+                              progress=not options.quiet and sys.stderr.isatty())
+    source = log.source + (f" ({log.pose_topic}" + (f" + {log.heading_topic}"
+                                                     if log.heading_topic else "") + ")"
+                           if log.pose_topic else "")
+    title = (f"hitchtrack evaluate: {source} on {path_name} ({path.length:.1f} m), "
+             f"{log.duration:.1f} s, mean speed {evaluation.record.speed:.2f} m/s, "
+             f"pose point ({evaluation.pose_point.forward:g}, {evaluation.pose_point.left:g}) m")
+    table = format_evaluation_table(evaluation, title=title)
+    print(table)
+    os.makedirs(options.out, exist_ok=True)
+    table_file = os.path.join(options.out, "evaluate_table.txt")
+    with open(table_file, "w", encoding="utf-8") as stream:
+        stream.write(table + "\n")
+    written = [table_file]
+    if not options.no_figure:
+        from hitchtrack.plots import plot_evaluation
+
+        figure_file = options.plot or os.path.join(options.out, "evaluate.png")
+        plot_evaluation(evaluation, title=title).save(figure_file)
+        written.append(figure_file)
+    if options.json:
+        write_json_atomic(evaluation.to_json(), options.json)
+        written.append(options.json)
+    print("\nwrote " + ", ".join(written))
     return 0
 
 

@@ -21,6 +21,7 @@ __all__ = [
     "error_statistics",
     "segment_medians",
     "summarize",
+    "summarize_errors",
     "transition_labels",
     "transition_maxima",
 ]
@@ -141,10 +142,36 @@ def summarize(result: SimResult, path: Path, *, window: float = TRANSITION_WINDO
     Returns
     -------
     ErrorSummary
-        The paper's statistics plus RMSE and per-segment medians.
+        The paper's statistics plus RMSE and per-segment medians
+        (:func:`summarize_errors` of the run's implement trace).
     """
-    s = result.trace.implement_s
-    errors = result.trace.implement_error
+    return summarize_errors(result.trace.implement_s, result.trace.implement_error, path,
+                            window=window)
+
+
+def summarize_errors(
+    abscissa: np.ndarray, errors: np.ndarray, path: Path, *, window: float = TRANSITION_WINDOW
+) -> ErrorSummary:
+    """Summarise implement errors given as arrays (a simulated run's trace or a recorded log).
+
+    Parameters
+    ----------
+    abscissa : ndarray
+        Abscissa of the implement's closest path point at each sample [m].
+    errors : ndarray
+        Signed implement error at each sample [m], + left.
+    path : Path
+        The reference path (its transitions and segments define the windows).
+    window : float
+        Half-width of the transition windows [m].
+
+    Returns
+    -------
+    ErrorSummary
+        Statistics over the samples whose abscissa lies on the path (0 ≤ s ≤ length).
+    """
+    s = np.asarray(abscissa, dtype=float)
+    errors = np.asarray(errors, dtype=float)
     on_path = (s >= 0.0) & (s <= path.length)
     s = s[on_path]
     errors = errors[on_path]

@@ -11,12 +11,14 @@ from typing import Any
 
 from hitchtrack.experiments.compare import Comparison, RunRecord
 from hitchtrack.experiments.equal_tuning import TuningRun
+from hitchtrack.experiments.evaluate import RunEvaluation
 from hitchtrack.experiments.grid_search import axis_value
 from hitchtrack.experiments.metrics import transition_labels
 from hitchtrack.experiments.studies import STUDIES, StudyResult
 
 __all__ = [
     "format_comparison_table",
+    "format_evaluation_table",
     "format_study_table",
     "format_tuning_table",
     "ordinal",
@@ -41,7 +43,8 @@ def _short(controller: str) -> str:
     return {"backstepping": "Backst.", "predictive": "Predict."}.get(controller, controller[:8])
 
 
-def format_comparison_table(comparison: Comparison, *, title: str | None = None) -> str:
+def format_comparison_table(comparison: Comparison | RunEvaluation, *,
+                            title: str | None = None) -> str:
     """The comparison as a text table in the paper's layout (metrics as rows) [m].
 
     Rows: median, IQR, RMSE and max of |implement error|, then the max within ±10 m of each
@@ -50,8 +53,9 @@ def format_comparison_table(comparison: Comparison, *, title: str | None = None)
 
     Parameters
     ----------
-    comparison : Comparison
-        The runs.
+    comparison : Comparison or RunEvaluation
+        The runs (a recorded run evaluated by :func:`hitchtrack.experiments.evaluate.
+        evaluate_log` is one column).
     title : str, optional
         A heading line.
 
@@ -274,4 +278,36 @@ def format_tuning_table(run: TuningRun) -> str:
             lines.append(f"on an edge: {key} {axis}: {why}")
     for key, why in run.skipped.items():
         lines.append(f"not tuned: {key} ({why})")
+    return "\n".join(lines)
+
+
+def format_evaluation_table(evaluation: RunEvaluation, *, title: str | None = None) -> str:
+    """A recorded run's statistics: the comparison table, then its segment medians [m].
+
+    Parameters
+    ----------
+    evaluation : RunEvaluation
+        The evaluated log.
+    title : str, optional
+        A heading line.
+
+    Returns
+    -------
+    str
+        The table, ready to print.
+    """
+    summary = evaluation.summary
+    lines = [format_comparison_table(evaluation, title=title)]
+    names = list(summary.segment_median)
+    width = max([len("Segment"), *(len(name) for name in names)]) + 2
+    lines.append("")
+    lines.append(f"{'Segment':<{width}}{'median':>9}{'max':>9}")
+    for name in names:
+        lines.append(f"{name:<{width}}{_cell(summary.segment_median[name]):>9}"
+                     f"{_cell(summary.segment_max[name]):>9}")
+    log = evaluation.log
+    skipped = ", ".join(f"{count} {reason.replace('_', ' ')}"
+                        for reason, count in log.skipped.items() if count)
+    lines.append(f"{summary.samples} of {log.samples} poses on the path, "
+                 f"{log.duration:.1f} s" + (f"; skipped: {skipped}" if skipped else ""))
     return "\n".join(lines)

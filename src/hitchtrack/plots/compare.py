@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 from matplotlib.axes import Axes
@@ -124,7 +125,35 @@ def _worst_transitions(records: Sequence[RunRecord], count: int) -> list[int]:
     return sorted(order[:count])
 
 
-def _zoom(ax: Axes, path: Path, runs: Sequence[tuple[RunRecord, SimResult, str]],
+class ImplementTrace(Protocol):
+    """What a zoom draws of a run: the implement's positions, abscissae and errors [m]."""
+
+    @property
+    def implement_x(self) -> np.ndarray:
+        """World x of the implement point at each sample [m]."""
+
+    @property
+    def implement_y(self) -> np.ndarray:
+        """World y of the implement point at each sample [m]."""
+
+    @property
+    def implement_s(self) -> np.ndarray:
+        """Abscissa of its closest path point [m]."""
+
+    @property
+    def implement_error(self) -> np.ndarray:
+        """Its signed distance to the path [m], + left."""
+
+
+class TracedRun(Protocol):
+    """A run with an implement trace (a :class:`SimResult`, or a recorded run's view)."""
+
+    @property
+    def trace(self) -> ImplementTrace:
+        """The run's implement trace."""
+
+
+def _zoom(ax: Axes, path: Path, runs: Sequence[tuple[RunRecord, TracedRun, str]],
           where: float, title: str, half_width: float = 3.0) -> None:
     """Draw the reference and the implement traces around the peak error near ``where``.
 

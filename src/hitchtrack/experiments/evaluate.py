@@ -1,0 +1,379 @@
+"""The implement error of a recorded run, from its logged poses.
+
+A :class:`PoseLog` holds the poses of one point of the robot (the rear-axle centre, a GNSS
+antenna, ``base_link``…) in the path's planar frame; :mod:`hitchtrack.io.logs` reads them from
+CSV files and ROS 2 bags. :func:`evaluate_log` moves each pose to the rear-axle centre O and
+then to the implement point I (both with :func:`hitchtrack.models.frames.body_point`),
+projects I on the path with a warm start (:meth:`hitchtrack.paths.Path.project`) and
+summarises the signed distances with the statistics of ``hitchtrack compare``
+(:func:`hitchtrack.experiments.metrics.summarize_errors`).
+
+The error is that of the logged poses: a noisy or biased pose gives a noisy or biased implement
+error, and the implement is taken to sit exactly at its nominal offset (no play in the hitch).
+``docs/evaluate.md`` describes the whole procedure.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from tqdm.auto import tqdm
+
+from hitchtrack._validation import require_range
+from hitchtrack.experiments.compare import RunRecord
+from hitchtrack.experiments.metrics import (
+    TRANSITION_WINDOW,
+    ErrorSummary,
+    summarize_errors,
+    transition_labels,
+)
+from hitchtrack.geodesy import LocalFrame
+from hitchtrack.models.frames import body_point
+from hitchtrack.params import ImplementPoint
+from hitchtrack.paths import Path
+from hitchtrack.simulation import MATCH_WINDOW
+
+__all__ = [
+    "LOG_CONTROLLER",
+    "LOG_STATUSES",
+    "PoseLog",
+    "PosePoint",
+    "RunEvaluation",
+    "evaluate_log",
+    "project_track",
+]
+
+#: The ``controller`` field of a recorded run's row (the log does not say which law drove).
+LOG_CONTROLLER = "recorded"
+
+#: Status of an evaluated log: the implement reached the end of the path, or the log stops
+#: (or the robot turns away) before it.
+LOG_STATUSES = ("completed", "partial")
+
+#: Logs longer than this show a progress bar while they are projected (when asked) [samples].
+_PROGRESS_SAMPLES = 20_000
+
+
+@dataclass(frozen=True)
+class PosePoint:
+    """The point of the robot whose poses a log records, in the robot frame.
+
+    GNSS receivers log their antenna, ROS odometry logs ``base_link``; hitchtrack's robot frame
+    has its origin at the rear-axle centre O (``docs/conventions.md``).
+
+    Parameters
+    ----------
+    forward : float
+        Offset of the logged point ahead of O [m] (negative behind it).
+    left : float
+        Offset of the logged point to the left of O [m].
+
+    Examples
+    --------
+    >>> PosePoint()                       # the rear-axle centre itself
+    PosePoint(forward=0.0, left=0.0)
+    """
+
+    forward: float = 0.0
+    left: float = 0.0
+
+    def __post_init__(self) -> None:
+        require_range("PosePoint", "forward", self.forward, low=-50.0, high=50.0, unit="m")
+        require_range("PosePoint", "left", self.left, low=-50.0, high=50.0, unit="m")
+
+
+@dataclass(frozen=True)
+class PoseLog:
+    """Poses of one point of a robot over a run, in the path's planar frame.
+
+    Parameters
+    ----------
+    time : ndarray, shape (N,)
+        Time since the first pose [s], strictly increasing.
+    x, y : ndarray, shape (N,)
+        Position of the logged point [m] (x east, y north).
+    heading : ndarray, shape (N,)
+        Heading of the robot [rad], counter-clockwise from the x axis.
+    source : str
+        Where the poses come from (file or bag name), for messages and results.
+    geodetic : bool
+        Whether the log held latitude/longitude fixes, converted with ``frame``.
+    frame : LocalFrame or None
+        The local frame the fixes were converted into (``None`` for a metric log).
+    pose_topic, heading_topic : str or None
+        The bag topics of the positions and of the headings (``None`` for a CSV log, or when
+        the headings come with the positions).
+    skipped : mapping of str to int
+        Messages or rows left out, by reason (``"no_fix"``, ``"no_heading"``, …).
+    start_time : float
+        Absolute time of the first pose [s] (the log's own clock, e.g. seconds since the Unix
+        epoch in a ROS bag; 0 when the log gives relative times).
+
+    Raises
+    ------
+    ValueError
+        If the arrays are not one-dimensional of one length ≥ 2, hold NaN or infinity, or the
+        times do not increase strictly (the message gives the first bad sample).
+    """
+
+    time: np.ndarray
+    x: np.ndarray
+    y: np.ndarray
+    heading: np.ndarray
+    source: str = "<log>"
+    geodetic: bool = False
+    frame: LocalFrame | None = None
+    pose_topic: str | None = None
+    heading_topic: str | None = None
+    skipped: Mapping[str, int] = field(default_factory=dict)
+    start_time: float = 0.0
+
+    def __post_init__(self) -> None:
+        arrays = {}
+        for name in ("time", "x", "y", "heading"):
+            array = np.asarray(getattr(self, name), dtype=float)
+            if array.ndim != 1:
+                raise ValueError(f"{self.source}: PoseLog.{name} must be one-dimensional, got "
+                                 f"shape {array.shape}")
+            bad = np.flatnonzero(~np.isfinite(array))
+            if bad.size:
+                raise ValueError(f"{self.source}: pose {int(bad[0])}: {name} = "
+                                 f"{array[bad[0]]!r} is not finite")
+            array.setflags(write=False)
+            object.__setattr__(self, name, array)
+            arrays[name] = array
+        lengths = {name: array.size for name, array in arrays.items()}
+        if len(set(lengths.values())) != 1:
+            raise ValueError(f"{self.source}: PoseLog arrays differ in length: {lengths}")
+        if lengths["time"] < 2:
+            raise ValueError(f"{self.source}: a log needs at least 2 poses, got "
+                             f"{lengths['time']}")
+        steps = np.diff(arrays["time"])
+        bad = np.flatnonzero(~(steps > 0.0))
+        if bad.size:
+            index = int(bad[0]) + 1
+            raise ValueError(f"{self.source}: pose {index}: time {arrays['time'][index]!r} s "
+                             f"does not follow {arrays['time'][index - 1]!r} s (times must "
+                             "increase strictly)")
+        if self.geodetic and self.frame is None:
+            raise ValueError(f"{self.source}: a geodetic log must name its frame")
+        object.__setattr__(self, "skipped", dict(self.skipped))
+
+    @property
+    def samples(self) -> int:
+        """Number of poses."""
+        return int(self.time.size)
+
+    @property
+    def duration(self) -> float:
+        """Time from the first to the last pose [s]."""
+        return float(self.time[-1] - self.time[0])
+
+
+def project_track(path: Path, x: np.ndarray, y: np.ndarray, *, window: float = MATCH_WINDOW,
+                  progress: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """Frenet coordinates of a sequence of points, each match warm-started from the last one.
+
+    The first point is matched by a global search; each next one within ``window`` plus the
+    distance the point moved since the previous one, around the previous match. So a gap in
+    the log, where the robot moved far between two poses, is still followed along the path,
+    and a path that passes close to itself never snaps to the wrong branch.
+
+    Parameters
+    ----------
+    path : Path
+        Reference path.
+    x, y : ndarray, shape (N,)
+        Points in the path's frame [m].
+    window : float
+        Half-width of the search interval around the previous match [m], > 0 (default: the
+        simulator's :data:`~hitchtrack.simulation.MATCH_WINDOW`).
+    progress : bool
+        Show a progress bar on long sequences.
+
+    Returns
+    -------
+    s, d : ndarray, shape (N,)
+        Abscissa [m] and signed lateral offset [m], + left, of each point.
+    """
+    xs = np.asarray(x, dtype=float)
+    ys = np.asarray(y, dtype=float)
+    count = xs.size
+    s = np.empty(count)
+    d = np.empty(count)
+    moved = np.hypot(np.diff(xs, prepend=xs[:1]), np.diff(ys, prepend=ys[:1]))
+    hint: float | None = None
+    indices = tqdm(range(count), desc="project", unit="pose", leave=False,
+                   disable=not progress or count < _PROGRESS_SAMPLES)
+    for index in indices:
+        if hint is None:
+            matched = path.project((xs[index], ys[index]))
+        else:
+            matched = path.project((xs[index], ys[index]), s_hint=hint,
+                                   window=window + float(moved[index]))
+        hint = matched.s
+        s[index] = matched.s
+        d[index] = matched.d
+    return s, d
+
+
+@dataclass(frozen=True)
+class RunEvaluation:
+    """The implement error along a recorded run, and its statistics.
+
+    Attributes
+    ----------
+    path : Path
+        The reference path.
+    path_name : str
+        Its name (as given on the command line), for results.
+    log : PoseLog
+        The poses evaluated.
+    implement : ImplementPoint
+        The implement point I.
+    pose_point : PosePoint
+        Which point of the robot the log's poses are.
+    rear_x, rear_y : ndarray
+        Position of the rear-axle centre O at each pose [m].
+    implement_x, implement_y : ndarray
+        Position of I at each pose [m].
+    implement_s : ndarray
+        Abscissa of I's closest path point [m].
+    implement_error : ndarray
+        Signed distance from I to the path [m], + left.
+    record : RunRecord
+        The statistics as a row of ``hitchtrack compare`` (controller ``"recorded"``).
+    """
+
+    path: Path
+    path_name: str
+    log: PoseLog
+    implement: ImplementPoint
+    pose_point: PosePoint
+    rear_x: np.ndarray
+    rear_y: np.ndarray
+    implement_x: np.ndarray
+    implement_y: np.ndarray
+    implement_s: np.ndarray
+    implement_error: np.ndarray
+    record: RunRecord
+
+    @property
+    def summary(self) -> ErrorSummary:
+        """Statistics of |implement error| over the samples on the path [m]."""
+        return self.record.summary
+
+    @property
+    def records(self) -> tuple[RunRecord, ...]:
+        """The one record, so the comparison table formats an evaluation too."""
+        return (self.record,)
+
+    def to_json(self) -> dict[str, Any]:
+        """The ``--json`` document (schema in ``docs/evaluate.md``; metres, seconds)."""
+        log = self.log
+        return {
+            "log": log.source,
+            "pose_topic": log.pose_topic,
+            "heading_topic": log.heading_topic,
+            "frame": log.frame.to_json() if log.frame is not None else None,
+            "pose_point": {"forward": self.pose_point.forward, "left": self.pose_point.left},
+            "samples": log.samples,
+            "duration": log.duration,
+            "skipped": dict(log.skipped),
+            "path": {"name": self.path_name, "length": self.path.length},
+            "transitions": [{"s": where, "label": label} for where, label
+                            in zip(self.path.transitions, transition_labels(self.path))],
+            "runs": [self.record.to_json_row()],
+        }
+
+
+def evaluate_log(
+    log: PoseLog,
+    path: Path,
+    implement: ImplementPoint,
+    *,
+    pose_point: PosePoint | None = None,
+    path_name: str = "path",
+    window: float = TRANSITION_WINDOW,
+    progress: bool = False,
+) -> RunEvaluation:
+    """The implement error of a recorded run and the statistics of ``hitchtrack compare``.
+
+    Parameters
+    ----------
+    log : PoseLog
+        The recorded poses, in the path's frame.
+    path : Path
+        The reference path the run followed.
+    implement : ImplementPoint
+        The implement point I in the robot frame.
+    pose_point : PosePoint, optional
+        Which point of the robot the poses are (the rear-axle centre by default).
+    path_name : str
+        Name of the path, for results.
+    window : float
+        Half-width of the transition windows of the t.p. max [m].
+    progress : bool
+        Show a progress bar while a long log is projected.
+
+    Returns
+    -------
+    RunEvaluation
+        Traces and statistics. Only the samples whose implement abscissa lies on the path
+        (0 ≤ s ≤ length) enter the statistics; the status is ``"completed"`` when the
+        implement reached the end of the path, ``"partial"`` otherwise.
+
+    Examples
+    --------
+    A robot driving 0.1 m left of a straight path: its rear implement is 0.1 m left of it.
+
+    >>> import numpy as np
+    >>> from hitchtrack.paths import Straight
+    >>> path = Path.from_segments([Straight(20.0)])
+    >>> t = np.linspace(0.0, 24.0, 241)
+    >>> log = PoseLog(t, t - 2.0, np.full_like(t, 0.1), np.zeros_like(t))
+    >>> run = evaluate_log(log, path, ImplementPoint(-2.0, 0.0))
+    >>> round(run.summary.median, 6), run.record.status
+    (0.1, 'completed')
+    """
+    point = pose_point if pose_point is not None else PosePoint()
+    cos_heading = np.cos(log.heading)
+    sin_heading = np.sin(log.heading)
+    rear_x, rear_y = body_point(log.x, log.y, cos_heading, sin_heading, -point.forward,
+                                -point.left)
+    implement_x, implement_y = body_point(rear_x, rear_y, cos_heading, sin_heading,
+                                          implement.forward, implement.left)
+    s, d = project_track(path, implement_x, implement_y, progress=progress)
+    summary = summarize_errors(s, d, path, window=window)
+    # Progress along the path per second: unlike the length of the logged track, it does not
+    # grow with the pose noise.
+    speed = float(s[-1] - s[0]) / log.duration
+    record = RunRecord(
+        controller=LOG_CONTROLLER,
+        mount=implement.name or f"({implement.forward:g},{implement.left:g})",
+        implement_forward=implement.forward,
+        implement_left=implement.left,
+        speed=speed,
+        summary=summary,
+        status="completed" if float(np.max(s)) >= path.length else "partial",
+        extra={
+            "samples": summary.samples,
+            "segment_median": dict(summary.segment_median),
+            "segment_max": dict(summary.segment_max),
+            "implement_reached": _clip_reached(float(np.max(s)), path.length),
+        },
+    )
+    return RunEvaluation(path=path, path_name=path_name, log=log, implement=implement,
+                         pose_point=point, rear_x=np.asarray(rear_x),
+                         rear_y=np.asarray(rear_y), implement_x=np.asarray(implement_x),
+                         implement_y=np.asarray(implement_y), implement_s=s,
+                         implement_error=d, record=record)
+
+
+def _clip_reached(s: float, length: float) -> float:
+    """The farthest implement abscissa, within [0, length] [m]."""
+    return float(min(max(s, 0.0), length)) if math.isfinite(s) else 0.0

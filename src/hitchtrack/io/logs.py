@@ -1,0 +1,387 @@
+"""Reading recorded robot poses (CSV files and ROS 2 bags) into a :class:`PoseLog`.
+
+:func:`read_pose_log` reads a CSV file (this module) or a ROS 2 bag
+(:mod:`hitchtrack.io.rosbag`, with the ``ros`` extra) and returns the poses in the path's
+planar frame [m, rad]. Latitude/longitude fixes are converted into a
+:class:`~hitchtrack.geodesy.LocalFrame` (the path's frame, or the one given with
+``--origin``).
+
+CSV format
+----------
+* Plain UTF-8 text, comma separated, one pose per line, in time order; blank lines and lines
+  starting with ``#`` are skipped.
+* The first other line is the header. It names a time column ``t`` (or ``time``) [s], a
+  ``heading`` column, and either ``x`` and ``y`` [m] (a *metric* log, in the path's
+  coordinates) or ``lat`` and ``lon`` (or ``latitude`` and ``longitude``) [deg, WGS84] (a
+  *geodetic* log). Extra columns are ignored; case and surrounding whitespace are ignored.
+* Headings: radians counter-clockwise from east (``east-ccw-rad``) in a metric log, degrees
+  clockwise from north (``north-cw-deg``, as GNSS receivers give them) in a geodetic one; any
+  of :data:`HEADING_CONVENTIONS` can be chosen instead.
+* Times must increase strictly.
+
+Errors are :class:`LogError` (a ``ValueError``) naming the file and line, or the bag and topic.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+import os
+from collections.abc import Sequence
+from typing import IO
+
+import numpy as np
+
+from hitchtrack.experiments.evaluate import PoseLog
+from hitchtrack.geodesy import LocalFrame
+
+__all__ = [
+    "HEADING_CONVENTIONS",
+    "MAX_HEADING_GAP",
+    "LogError",
+    "align_headings",
+    "east_ccw_heading",
+    "frame_heading",
+    "is_bag",
+    "read_pose_csv",
+    "read_pose_log",
+]
+
+#: How a log's headings are written: the axis they start from, the turning sense and the unit.
+#: ``east-ccw-*`` is hitchtrack's (and ROS REP 103's) heading, ``north-cw-*`` a compass or GNSS
+#: heading.
+HEADING_CONVENTIONS = ("east-ccw-rad", "east-ccw-deg", "north-cw-deg", "north-cw-rad")
+
+#: Default largest time between a position and the heading it is given [s].
+MAX_HEADING_GAP = 0.5
+
+_TIME = ("t", "time")
+_METRIC = (("x",), ("y",))
+_GEODETIC = (("lat", "latitude"), ("lon", "longitude"))
+
+
+class LogError(ValueError):
+    """A pose log that cannot be read: the message names the file and line, or the topic."""
+
+
+def east_ccw_heading(values: np.ndarray, convention: str) -> np.ndarray:
+    """Headings in radians counter-clockwise from east, from any of the conventions.
+
+    Parameters
+    ----------
+    values : ndarray
+        Headings as logged [rad or deg].
+    convention : str
+        One of :data:`HEADING_CONVENTIONS`.
+
+    Returns
+    -------
+    ndarray
+        Headings [rad] counter-clockwise from east (not wrapped).
+
+    Examples
+    --------
+    >>> east_ccw_heading(np.array([0.0, 90.0]), "north-cw-deg").round(6).tolist()
+    [1.570796, 0.0]
+    """
+    values = np.asarray(values, dtype=float)
+    if convention == "east-ccw-rad":
+        return values
+    if convention == "east-ccw-deg":
+        return np.radians(values)
+    if convention == "north-cw-deg":
+        return 0.5 * np.pi - np.radians(values)
+    if convention == "north-cw-rad":
+        return 0.5 * np.pi - values
+    raise ValueError(f"unknown heading convention {convention!r}; choose one of "
+                     f"{', '.join(HEADING_CONVENTIONS)}")
+
+
+def frame_heading(frame: LocalFrame, latitude: np.ndarray, longitude: np.ndarray,
+                  east_ccw: np.ndarray) -> np.ndarray:
+    """Headings measured at fixes (from the local east there) in a frame's axes [rad].
+
+    Parameters
+    ----------
+    frame : LocalFrame
+        The frame of the path.
+    latitude, longitude : ndarray
+        Where each heading was measured [deg].
+    east_ccw : ndarray
+        Headings counter-clockwise from the local east at each fix [rad].
+
+    Returns
+    -------
+    ndarray
+        Headings counter-clockwise from the frame's x axis [rad], wrapped to (−π, π]
+        (:meth:`hitchtrack.geodesy.LocalFrame.heading_from_north`).
+    """
+    return np.array([
+        frame.heading_from_north(float(lat), float(lon), 90.0 - math.degrees(float(angle)))
+        for lat, lon, angle in zip(latitude, longitude, east_ccw)
+    ])
+
+
+def align_headings(times: np.ndarray, heading_times: np.ndarray, headings: np.ndarray,
+                   max_gap: float = MAX_HEADING_GAP) -> np.ndarray:
+    """The heading at each position time, from a separate stream of headings.
+
+    A heading is interpolated linearly (on the unwrapped angle) between the two heading
+    samples around a time when both are within ``max_gap`` of it; otherwise the nearest one
+    within ``max_gap`` is taken; otherwise the result is NaN.
+
+    Parameters
+    ----------
+    times : ndarray, shape (N,)
+        Times of the positions [s].
+    heading_times : ndarray, shape (M,)
+        Times of the heading samples [s], increasing.
+    headings : ndarray, shape (M,)
+        Heading samples [rad].
+    max_gap : float
+        Largest time between a position and a heading sample used for it [s], > 0.
+
+    Returns
+    -------
+    ndarray, shape (N,)
+        Headings [rad] (not wrapped), NaN where no sample is close enough.
+
+    Examples
+    --------
+    >>> align_headings(np.array([0.5, 1.0, 9.0]), np.array([0.0, 1.0]),
+    ...                np.array([0.0, 0.2])).tolist()
+    [0.1, 0.2, nan]
+    """
+    if not max_gap > 0.0:
+        raise ValueError(f"max_gap must be > 0 [s], got {max_gap!r}")
+    t = np.asarray(times, dtype=float)
+    sample_t = np.asarray(heading_times, dtype=float)
+    unwrapped = np.unwrap(np.asarray(headings, dtype=float))
+    result = np.full(t.shape, np.nan)
+    if sample_t.size == 0:
+        return result
+    after = np.searchsorted(sample_t, t, side="left")
+    before = after - 1
+    has_before = before >= 0
+    has_after = after < sample_t.size
+    gap_before = np.where(has_before, t - sample_t[np.clip(before, 0, None)], np.inf)
+    gap_after = np.where(has_after, sample_t[np.clip(after, None, sample_t.size - 1)] - t,
+                         np.inf)
+    close_before = gap_before <= max_gap
+    close_after = gap_after <= max_gap
+    both = close_before & close_after
+    lo = np.clip(before, 0, None)
+    hi = np.clip(after, None, sample_t.size - 1)
+    span = sample_t[hi] - sample_t[lo]
+    fraction = np.divide(gap_before, span, out=np.zeros_like(t), where=both & (span > 0.0))
+    result[both] = (unwrapped[lo] + fraction * (unwrapped[hi] - unwrapped[lo]))[both]
+    only_before = close_before & ~both & ((gap_before <= gap_after) | ~close_after)
+    only_after = close_after & ~both & ~only_before
+    result[only_before] = unwrapped[lo][only_before]
+    result[only_after] = unwrapped[hi][only_after]
+    return result
+
+
+def _column(names: list[str], choices: Sequence[str]) -> int | None:
+    found = [names.index(name) for name in choices if name in names]
+    return found[0] if found else None
+
+
+def _read_text(file: str | os.PathLike[str] | IO[str], source: str) -> str:
+    if not isinstance(file, (str, os.PathLike)):
+        return file.read()
+    try:
+        with open(file, "rb") as binary:
+            data = binary.read()
+    except OSError as error:
+        raise LogError(f"{source}: cannot read the log: {error.strerror or error}") from None
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError as error:
+        line = data.count(b"\n", 0, error.start) + 1
+        raise LogError(f"{source}: line {line}: the file is not UTF-8 text (byte "
+                       f"{data[error.start:error.start + 1]!r} at offset {error.start})"
+                       ) from None
+
+
+def read_pose_csv(
+    file: str | os.PathLike[str] | IO[str],
+    *,
+    frame: LocalFrame | None = None,
+    heading_convention: str | None = None,
+) -> PoseLog:
+    """Read a CSV pose log (format in the module docstring).
+
+    Parameters
+    ----------
+    file : str, os.PathLike or text file object
+        The log.
+    frame : LocalFrame, optional
+        The frame latitude/longitude fixes are converted into; required for a geodetic log,
+        unused by a metric one.
+    heading_convention : str, optional
+        One of :data:`HEADING_CONVENTIONS`; ``east-ccw-rad`` for a metric log and
+        ``north-cw-deg`` for a geodetic one by default.
+
+    Returns
+    -------
+    PoseLog
+        The poses, times relative to the first row.
+
+    Raises
+    ------
+    LogError
+        If the file cannot be read or is not UTF-8, the header lacks a column (the message
+        shows the expected header and what was found), a row has the wrong number of cells,
+        a value is not a finite number, times do not increase, a geodetic log comes without
+        a frame, or there are fewer than 2 rows. Messages give the file and line.
+    """
+    source = os.fspath(file) if isinstance(file, (str, os.PathLike)) else str(
+        getattr(file, "name", "<stream>"))
+    if heading_convention is not None and heading_convention not in HEADING_CONVENTIONS:
+        raise LogError(f"{source}: unknown heading convention {heading_convention!r}; choose "
+                       f"one of {', '.join(HEADING_CONVENTIONS)}")
+    text = _read_text(file, source)
+    reader = csv.reader(io.StringIO(text, newline=""))
+    expected = "'t,x,y,heading' (metres, radians) or 't,lat,lon,heading' (degrees)"
+    header: list[str] | None = None
+    header_line = 0
+    columns: list[int] = []
+    geodetic = False
+    rows: list[list[float]] = []
+    lines: list[int] = []
+    for cells in reader:
+        number = reader.line_num
+        stripped = [cell.strip() for cell in cells]
+        if not any(stripped) or stripped[0].startswith("#"):
+            continue
+        if header is None:
+            header = [cell.lower() for cell in stripped]
+            header_line = number
+            time_column = _column(header, _TIME)
+            heading_column = _column(header, ("heading",))
+            metric = [_column(header, names) for names in _METRIC]
+            geographic = [_column(header, names) for names in _GEODETIC]
+            has_metric = all(column is not None for column in metric)
+            has_geodetic = all(column is not None for column in geographic)
+            if time_column is None or heading_column is None or has_metric == has_geodetic:
+                what = ("both x, y and lat, lon" if has_metric and has_geodetic
+                        else "missing t, heading, x/y or lat/lon")
+                raise LogError(f"{source}: line {number}: expected a header {expected}, found "
+                               f"{', '.join(stripped)!r} ({what})")
+            geodetic = has_geodetic
+            position = geographic if geodetic else metric
+            columns = [time_column, *(int(c) for c in position if c is not None),
+                       heading_column]
+            continue
+        if len(stripped) != len(header):
+            raise LogError(f"{source}: line {number}: expected {len(header)} cells as in the "
+                           f"header (line {header_line}), found {len(stripped)}")
+        values = []
+        for column in columns:
+            try:
+                value = float(stripped[column])
+            except ValueError:
+                raise LogError(f"{source}: line {number}: {header[column]} = "
+                               f"{stripped[column]!r} is not a number") from None
+            if not math.isfinite(value):
+                raise LogError(f"{source}: line {number}: {header[column]} = "
+                               f"{stripped[column]!r} is not finite")
+            values.append(value)
+        if rows and values[0] <= rows[-1][0]:
+            raise LogError(f"{source}: line {number}: t = {values[0]!r} s does not follow "
+                           f"t = {rows[-1][0]!r} s of line {lines[-1]} (times must increase)")
+        rows.append(values)
+        lines.append(number)
+    if header is None:
+        raise LogError(f"{source}: the file is empty; expected a header {expected}")
+    if len(rows) < 2:
+        raise LogError(f"{source}: a log needs at least 2 poses, found {len(rows)}")
+    data = np.array(rows, dtype=float)
+    convention = heading_convention or ("north-cw-deg" if geodetic else "east-ccw-rad")
+    east_ccw = east_ccw_heading(data[:, 3], convention)
+    if geodetic:
+        for number, lat, lon in zip(lines, data[:, 1], data[:, 2]):
+            if not (-90.0 <= lat <= 90.0 and -180.0 <= lon <= 180.0):
+                raise LogError(f"{source}: line {number}: lat, lon = {lat!r}, {lon!r} is not "
+                               "a WGS84 position in degrees")
+        if frame is None:
+            raise LogError(f"{source}: the log gives latitude/longitude but no frame was given "
+                           "to convert them into metres: the path has no geodetic origin; "
+                           "give it (--origin LAT LON)")
+        x, y = frame.to_local(data[:, 1], data[:, 2])
+        heading = frame_heading(frame, data[:, 1], data[:, 2], east_ccw)
+    else:
+        x, y = data[:, 1], data[:, 2]
+        heading = np.remainder(east_ccw + np.pi, 2.0 * np.pi) - np.pi
+    return PoseLog(time=data[:, 0] - data[0, 0], x=np.atleast_1d(x), y=np.atleast_1d(y),
+                   heading=heading, source=source, geodetic=geodetic,
+                   frame=frame if geodetic else None, start_time=float(data[0, 0]))
+
+
+def is_bag(source: str | os.PathLike[str]) -> bool:
+    """Whether ``source`` is a ROS 2 bag: a folder, or a ``.mcap``/``.db3`` file."""
+    name = os.fspath(source)
+    return os.path.isdir(name) or name.lower().endswith((".mcap", ".db3"))
+
+
+def read_pose_log(
+    source: str | os.PathLike[str],
+    *,
+    frame: LocalFrame | None = None,
+    heading_convention: str | None = None,
+    pose_topic: str | None = None,
+    heading_topic: str | None = None,
+    max_heading_gap: float = MAX_HEADING_GAP,
+    time_source: str = "auto",
+) -> PoseLog:
+    """Read a pose log: a CSV file or a ROS 2 bag (sqlite3 or mcap).
+
+    Parameters
+    ----------
+    source : str or os.PathLike
+        A CSV file, or a ROS 2 bag: its folder (with ``metadata.yaml``) or a storage file in
+        it (``.mcap``, ``.db3``).
+    frame : LocalFrame, optional
+        The frame latitude/longitude fixes are converted into (the path's); required for
+        geodetic logs (CSV with lat/lon, ``NavSatFix`` topics), unused by metric ones.
+    heading_convention : str, optional
+        Convention of scalar headings (CSV columns, ``std_msgs`` topics), one of
+        :data:`HEADING_CONVENTIONS`; by default radians CCW from east with x, y positions and
+        degrees clockwise from north with latitude/longitude.
+    pose_topic, heading_topic : str, optional
+        Bag topics of the poses and of the headings (see :func:`hitchtrack.io.rosbag.
+        read_pose_bag`); found automatically when only one topic fits.
+    max_heading_gap : float
+        Largest time between a fix and the heading it is given [s] (bags with a separate
+        heading topic).
+    time_source : {"auto", "header", "bag"}
+        Bag time stamps: the messages' ``header.stamp``, the recording time, or the header
+        when every used topic has one (the default).
+
+    Returns
+    -------
+    PoseLog
+        The poses in the frame's (or the log's metric) coordinates.
+
+    Raises
+    ------
+    LogError
+        For a missing or unreadable log (the message names the file and line, or the topic).
+    ImportError
+        For a bag when the ``ros`` extra (rosbags) is not installed.
+    """
+    name = os.fspath(source)
+    if is_bag(name):
+        from hitchtrack.io.rosbag import read_pose_bag
+
+        return read_pose_bag(name, frame=frame, heading_convention=heading_convention,
+                             pose_topic=pose_topic, heading_topic=heading_topic,
+                             max_heading_gap=max_heading_gap, time_source=time_source)
+    if not os.path.exists(name):
+        raise LogError(f"{name}: no such log (a CSV file or a ROS 2 bag folder)")
+    for option, value in (("pose_topic", pose_topic), ("heading_topic", heading_topic)):
+        if value is not None:
+            raise LogError(f"{name}: {option} applies to ROS 2 bags, not to a CSV log")
+    return read_pose_csv(name, frame=frame, heading_convention=heading_convention)
