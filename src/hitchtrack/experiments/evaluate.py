@@ -178,10 +178,10 @@ def project_track(path: Path, x: np.ndarray, y: np.ndarray, *, window: float = M
                   progress: bool = False) -> tuple[np.ndarray, np.ndarray]:
     """Frenet coordinates of a sequence of points, each match warm-started from the last one.
 
-    The first point is matched by a global search; each next one within ``window`` plus the
-    distance the point moved since the previous one, around the previous match. So a gap in
-    the log, where the robot moved far between two poses, is still followed along the path,
-    and a path that passes close to itself never snaps to the wrong branch.
+    The first point is matched by a global search; each next one within ``window`` of the
+    previous match, so that a path passing close to itself (a U-turn, neighbouring rows) never
+    snaps to the wrong branch. After a gap in the log, where the point moved farther than
+    ``window`` since the previous one, the search is global again (the closest branch).
 
     Parameters
     ----------
@@ -210,11 +210,10 @@ def project_track(path: Path, x: np.ndarray, y: np.ndarray, *, window: float = M
     indices = tqdm(range(count), desc="project", unit="pose", leave=False,
                    disable=not progress or count < _PROGRESS_SAMPLES)
     for index in indices:
-        if hint is None:
+        if hint is None or moved[index] > window:
             matched = path.project((xs[index], ys[index]))
         else:
-            matched = path.project((xs[index], ys[index]), s_hint=hint,
-                                   window=window + float(moved[index]))
+            matched = path.project((xs[index], ys[index]), s_hint=hint, window=window)
         hint = matched.s
         s[index] = matched.s
         d[index] = matched.d

@@ -46,6 +46,7 @@ __all__ = [
     "is_bag",
     "read_pose_csv",
     "read_pose_log",
+    "write_pose_csv",
 ]
 
 #: How a log's headings are written: the axis they start from, the turning sense and the unit.
@@ -318,6 +319,49 @@ def read_pose_csv(
     return PoseLog(time=data[:, 0] - data[0, 0], x=np.atleast_1d(x), y=np.atleast_1d(y),
                    heading=heading, source=source, geodetic=geodetic,
                    frame=frame if geodetic else None, start_time=float(data[0, 0]))
+
+
+def write_pose_csv(log: PoseLog, file: str | os.PathLike[str] | IO[str], *,
+                   frame: LocalFrame | None = None) -> None:
+    """Write a pose log as CSV (the inverse of :func:`read_pose_csv`).
+
+    Parameters
+    ----------
+    log : PoseLog
+        The poses (times relative to the first, as stored).
+    file : str, os.PathLike or text file object
+        Destination (overwritten if it is a file name).
+    frame : LocalFrame, optional
+        Without a frame: ``t,x,y,heading`` [s, m, m, rad CCW from east]. With one: the poses
+        as ``t,lat,lon,heading`` [s, deg, deg, deg clockwise from true north] in that frame.
+
+    Notes
+    -----
+    Values are written with the shortest decimal representation that reads back to the same
+    float.
+    """
+    if frame is None:
+        rows = zip(log.time.tolist(), log.x.tolist(), log.y.tolist(), log.heading.tolist())
+        text = "t,x,y,heading\n"
+    else:
+        latitude, longitude = frame.to_geodetic(log.x, log.y)
+        latitude = np.atleast_1d(latitude).tolist()
+        longitude = np.atleast_1d(longitude).tolist()
+        # Inverse of LocalFrame.heading_from_north: true north at the fix is at angle
+        # north_in_frame, so the compass heading is north_in_frame − ψ.
+        compass = [
+            math.degrees(math.remainder(frame.heading_from_north(lat, lon, 0.0) - heading,
+                                        2.0 * math.pi)) % 360.0
+            for lat, lon, heading in zip(latitude, longitude, log.heading.tolist())
+        ]
+        rows = zip(log.time.tolist(), latitude, longitude, compass)
+        text = "t,lat,lon,heading\n"
+    text += "".join(",".join(repr(float(value)) for value in row) + "\n" for row in rows)
+    if isinstance(file, (str, os.PathLike)):
+        with open(file, "w", encoding="utf-8", newline="\n") as stream:
+            stream.write(text)
+    else:
+        file.write(text)
 
 
 def is_bag(source: str | os.PathLike[str]) -> bool:
