@@ -1,4 +1,4 @@
-"""The implement error of recorded runs: closed-form logs, lat/lon against metres, simulated runs."""
+"""The implement error of recorded runs: closed-form logs, lat/lon vs metres, simulated runs."""
 
 from __future__ import annotations
 
@@ -9,6 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from conftest import EXACT
 from hitchtrack.experiments.evaluate import PoseLog, PosePoint, evaluate_log, project_track
 from hitchtrack.experiments.metrics import summarize, summarize_errors
 from hitchtrack.geodesy import LocalFrame
@@ -16,8 +17,6 @@ from hitchtrack.io.logs import read_pose_csv, write_pose_csv
 from hitchtrack.models.frames import body_point
 from hitchtrack.params import ImplementPoint, mount
 from hitchtrack.paths import Arc, Path, Straight
-
-from conftest import EXACT
 
 #: Projection of a point lying on the path: Newton's iterations stop at round-off [m].
 ON_PATH = 1e-7
@@ -236,7 +235,7 @@ def test_a_pose_log_checks_its_arrays(arrays, message):
 
 
 def test_a_pose_point_has_bounded_offsets():
-    with pytest.raises(ValueError, match="PosePoint.forward"):
+    with pytest.raises(ValueError, match=r"PosePoint\.forward"):
         PosePoint(80.0, 0.0)
 
 
@@ -247,6 +246,6 @@ def test_the_warm_start_keeps_a_drifting_implement_on_its_own_row():
     s = np.arange(0.0, 25.0, 0.1)
     offset = np.minimum(s / 10.0, 1.6)
     points = path.position(s, offset)
-    found_s, found_d = project_track(path, points[:, 0], points[:, 1])
+    _, found_d = project_track(path, points[:, 0], points[:, 1])
     np.testing.assert_allclose(found_d, offset, atol=ON_PATH)
     assert path.project(points[-1]).s > 35.0  # a global search takes the return row

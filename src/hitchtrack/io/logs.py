@@ -303,7 +303,7 @@ def read_pose_csv(
     convention = heading_convention or ("north-cw-deg" if geodetic else "east-ccw-rad")
     east_ccw = east_ccw_heading(data[:, 3], convention)
     if geodetic:
-        for number, lat, lon in zip(lines, data[:, 1], data[:, 2]):
+        for number, lat, lon in zip(lines, data[:, 1].tolist(), data[:, 2].tolist()):
             if not (-90.0 <= lat <= 90.0 and -180.0 <= lon <= 180.0):
                 raise LogError(f"{source}: line {number}: lat, lon = {lat!r}, {lon!r} is not "
                                "a WGS84 position in degrees")
