@@ -38,6 +38,7 @@ from hitchtrack.paths import Path
 from hitchtrack.simulation import MATCH_WINDOW
 
 __all__ = [
+    "END_TOLERANCE",
     "LOG_CONTROLLER",
     "LOG_STATUSES",
     "PoseLog",
@@ -50,9 +51,13 @@ __all__ = [
 #: The ``controller`` field of a recorded run's row (the log does not say which law drove).
 LOG_CONTROLLER = "recorded"
 
-#: Status of an evaluated log: the implement reached the end of the path, or the log stops
-#: (or the robot turns away) before it.
+#: Status of an evaluated log: the implement reached the end of the path (within
+#: :data:`END_TOLERANCE`), or the log stops (or the robot turns away) before it.
 LOG_STATUSES = ("completed", "partial")
+
+#: A log whose implement came this close to the end of the path has completed it: the last
+#: pose of a 10 Hz log at up to 5 m/s is at most this far from the end [m].
+END_TOLERANCE = 0.5
 
 #: Logs longer than this show a progress bar while they are projected (when asked) [samples].
 _PROGRESS_SAMPLES = 20_000
@@ -324,7 +329,8 @@ def evaluate_log(
     RunEvaluation
         Traces and statistics. Only the samples whose implement abscissa lies on the path
         (0 ≤ s ≤ length) enter the statistics; the status is ``"completed"`` when the
-        implement reached the end of the path, ``"partial"`` otherwise.
+        implement came within :data:`END_TOLERANCE` of the end of the path, ``"partial"``
+        otherwise.
 
     Examples
     --------
@@ -358,7 +364,7 @@ def evaluate_log(
         implement_left=implement.left,
         speed=speed,
         summary=summary,
-        status="completed" if float(np.max(s)) >= path.length else "partial",
+        status="completed" if float(np.max(s)) >= path.length - END_TOLERANCE else "partial",
         extra={
             "samples": summary.samples,
             "segment_median": dict(summary.segment_median),
