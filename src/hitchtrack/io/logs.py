@@ -423,6 +423,9 @@ def read_pose_log(
         return read_pose_bag(name, frame=frame, heading_convention=heading_convention,
                              pose_topic=pose_topic, heading_topic=heading_topic,
                              max_heading_gap=max_heading_gap, time_source=time_source)
+    if name.lower().endswith(".bag"):
+        raise LogError(f"{name}: a ROS 1 bag; hitchtrack reads ROS 2 bags (convert it with "
+                       "rosbags-convert, which comes with rosbags)")
     if not os.path.exists(name):
         raise LogError(f"{name}: no such log (a CSV file or a ROS 2 bag folder)")
     for option, value in (("pose_topic", pose_topic), ("heading_topic", heading_topic)):

@@ -297,7 +297,9 @@ def format_evaluation_table(evaluation: RunEvaluation, *, title: str | None = No
         The table, ready to print.
     """
     summary = evaluation.summary
-    lines = [format_comparison_table(evaluation, title=title)]
+    lines = format_comparison_table(evaluation, title=title).splitlines()
+    # One column: no "best of the row" to mark, only the t.p. footnote.
+    lines[-1] = lines[-1].replace("* best of the row within the mount. ", "")
     names = list(summary.segment_median)
     width = max([len("Segment"), *(len(name) for name in names)]) + 2
     lines.append("")
