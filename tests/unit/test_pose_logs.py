@@ -385,7 +385,7 @@ def test_non_utf8_missing_files_and_bag_options_on_csv_are_errors(tmp_path):
         read_pose_log(file)
     with pytest.raises(LogError, match="no such log"):
         read_pose_log(tmp_path / "gone.csv")
-    with pytest.raises(LogError, match="a ROS 1 bag; .*rosbags-convert"):
+    with pytest.raises(LogError, match=r"a ROS 1 bag; .*rosbags-convert"):
         read_pose_log(tmp_path / "old.bag")
     file.write_text("t,x,y,heading\n0,0,0,0\n1,0,0,0\n", encoding="utf-8")
     with pytest.raises(LogError, match="pose_topic applies to ROS 2 bags"):
