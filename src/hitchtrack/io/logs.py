@@ -395,8 +395,9 @@ def read_pose_log(
         :data:`HEADING_CONVENTIONS`; by default radians CCW from east with x, y positions and
         degrees clockwise from north with latitude/longitude.
     pose_topic, heading_topic : str, optional
-        Bag topics of the poses and of the headings (see :func:`hitchtrack.io.rosbag.
-        read_pose_bag`); found automatically when only one topic fits.
+        Bag topics of the poses and of the headings
+        (:func:`~hitchtrack.io.rosbag.read_pose_bag`); found automatically when only one
+        topic fits.
     max_heading_gap : float
         Largest time between a fix and the heading it is given [s] (bags with a separate
         heading topic).
