@@ -2,6 +2,7 @@
 
 from hitchtrack.plots.bound import plot_bound
 from hitchtrack.plots.compare import FigureHandle, colour_of, plot_comparison, plot_run
+from hitchtrack.plots.evaluate import plot_evaluation
 from hitchtrack.plots.limit import plot_limit_study
 from hitchtrack.plots.paths import plot_path_set
 from hitchtrack.plots.tuning import plot_tuning
@@ -11,6 +12,7 @@ __all__ = [
     "colour_of",
     "plot_bound",
     "plot_comparison",
+    "plot_evaluation",
     "plot_limit_study",
     "plot_path_set",
     "plot_run",
