@@ -1,0 +1,136 @@
+"""Where the robot and its implement are on the path: one compiled call per tracker tick.
+
+:func:`localise` projects the rear-axle centre O and the implement point I on the path
+(warm-started around their previous matches) and reads the path's heading under O and its
+curvature under O and at the controller's preview distance, in one compiled call. It chains the
+path's own kernels (:func:`hitchtrack.paths.projection.project_point` and
+:func:`~hitchtrack.paths.projection.evaluate_path`, the engine behind :meth:`Path.project`),
+so the numbers are those of ``Path.project``, ``heading_at`` and ``curvature_at``.
+"""
+
+from __future__ import annotations
+
+from typing import Any, NamedTuple
+
+from hitchtrack.paths import Path
+from hitchtrack.paths.projection import evaluate_path, project_point
+
+__all__ = ["Localisation", "localise"]
+
+
+class Localisation(NamedTuple):
+    """O and I on the path at one tick.
+
+    Attributes
+    ----------
+    rear_abscissa : float
+        s_R, abscissa of O's matched point [m].
+    lateral_error : float
+        y, signed distance of O from the path along n(s_R) [m], + left.
+    path_heading : float
+        Heading of the tangent at s_R [rad] (unwrapped: subtract it and wrap).
+    curvature : float
+        c(s_R) [1/m].
+    curvature_ahead : float
+        c(s_R + preview) [1/m].
+    implement_abscissa : float
+        Abscissa of I's matched point [m].
+    implement_error : float
+        Signed distance of I from the path [m], + left.
+    rear_on_bound : bool
+        Whether O's warm-started match sits on a bound of its search window (the warm start
+        failed: the robot left the window, re-localise globally).
+    """
+
+    rear_abscissa: float
+    lateral_error: float
+    path_heading: float
+    curvature: float
+    curvature_ahead: float
+    implement_abscissa: float
+    implement_error: float
+    rear_on_bound: bool
+
+
+def _localise(pieces: Any, poses: Any, table: Any, length: float, table_step: float,
+              nodes: Any, weights: Any, rear_x: float, rear_y: float, rear_hint: float,
+              implement_x: float, implement_y: float, implement_hint: float, has_hint: bool,
+              window: float, preview: float
+              ) -> tuple[float, float, float, float, float, float, float, bool]:
+    """Kernel of :func:`localise` (compiled by numba when it is installed)."""
+    rear_s, rear_d = project_point(pieces, poses, table, length, table_step, nodes, weights,
+                                   rear_x, rear_y, rear_hint, has_hint, window)
+    on_bound = has_hint and abs(rear_s - rear_hint) >= window * (1.0 - 1e-9)
+    if not has_hint:
+        implement_hint = 0.0
+    implement_s, implement_d = project_point(pieces, poses, table, length, table_step, nodes,
+                                             weights, implement_x, implement_y, implement_hint,
+                                             has_hint, window)
+    _, _, heading, curvature = evaluate_path(pieces, poses, length, nodes, weights, rear_s)
+    _, _, _, curvature_ahead = evaluate_path(pieces, poses, length, nodes, weights,
+                                             rear_s + preview)
+    return (rear_s, rear_d, heading, curvature, curvature_ahead, implement_s, implement_d,
+            on_bound)
+
+
+try:
+    import numba as _numba
+except ImportError:  # pragma: no cover - exercised only without numba
+    _compiled = _localise
+else:
+    import sys as _sys
+
+    from hitchtrack.laws import _numeric
+    from hitchtrack.paths import projection as _projection
+    from hitchtrack.paths import segments as _segments
+
+    _TAG = _numeric.source_tag(_sys.modules[__name__], _projection, _segments, _numeric)
+    _compiled = _numba.njit(cache=True)(_numeric.tagged_copy(_localise, _TAG))
+
+
+def localise(path: Path, rear_x: float, rear_y: float, implement_x: float, implement_y: float,
+             *, rear_hint: float | None, implement_hint: float | None, window: float,
+             preview: float) -> Localisation:
+    """Project O and I on ``path`` and read the path under O and ahead of it.
+
+    Parameters
+    ----------
+    path : Path
+        The reference path.
+    rear_x, rear_y : float
+        World position of the rear-axle centre O [m], finite, within
+        :data:`hitchtrack.paths.path.MAX_COORDINATE`.
+    implement_x, implement_y : float
+        World position of the implement point I [m].
+    rear_hint, implement_hint : float or None
+        Previous matches of O and I [m]. Both ``None``: global search of the whole path (and
+        its straight extensions) for both points. When only ``implement_hint`` is ``None``,
+        I's search is centred on ``rear_hint``.
+    window : float
+        Half-width of the warm-started search interval [m], > 0.
+    preview : float
+        Distance ahead of O's match where ``curvature_ahead`` is read [m].
+
+    Returns
+    -------
+    Localisation
+        The matches, the tangent heading and the two curvatures.
+
+    Examples
+    --------
+    >>> from hitchtrack.paths import Path, Straight
+    >>> line = Path.from_segments([Straight(10.0)])
+    >>> found = localise(line, 2.0, 0.5, 4.0, 0.0, rear_hint=None, implement_hint=None,
+    ...                  window=3.0, preview=1.0)
+    >>> found.rear_abscissa, found.lateral_error, found.implement_abscissa
+    (2.0, 0.5, 4.0)
+    """
+    geometry = path.geometry
+    has_hint = rear_hint is not None
+    hint = 0.0 if rear_hint is None else rear_hint
+    other = hint if implement_hint is None else implement_hint
+    found = _compiled(geometry.pieces, geometry.poses, geometry.table, geometry.length,
+                      geometry.table_step, geometry.nodes, geometry.weights, rear_x, rear_y,
+                      hint, implement_x, implement_y, other, has_hint, window, preview)
+    return Localisation(*found)
+

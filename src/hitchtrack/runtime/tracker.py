@@ -1,0 +1,591 @@
+"""The pose-in tracker: a GNSS pose in, a supervised steering command out, every tick.
+
+:class:`Tracker` does what a robot integrator would otherwise write around
+``controller.step``: it turns the measured pose of the rear-axle centre O into the controller's
+Frenet observation (projection on the path, warm-started, with a global re-localisation when
+the warm start fails or the robot jumps; curvature under O and at the controller's preview
+distance), updates the sideslip observer with the measured time step, runs the law, reports
+where the implement is, and lets the :class:`~hitchtrack.runtime.supervisor.Supervisor` decide
+the status and shape the steering. It never raises inside :meth:`Tracker.step` and never
+returns NaN.
+"""
+
+from __future__ import annotations
+
+import bisect
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from hitchtrack._angles import wrap_angle
+from hitchtrack.controllers import Controller
+from hitchtrack.geodesy import LocalFrame
+from hitchtrack.laws import H5Error, h5_holds
+from hitchtrack.laws.offset import h5_ratio, heading_rate_ratio_kernel
+from hitchtrack.models import body_point
+from hitchtrack.observers import SideslipEstimator, SideslipObserver
+from hitchtrack.params import ImplementPoint, VehicleParams
+from hitchtrack.paths import Path
+from hitchtrack.paths.path import MAX_COORDINATE
+from hitchtrack.runtime.localisation import localise
+from hitchtrack.runtime.supervisor import GnssFix, Supervisor, SupervisorParams, status_of
+from hitchtrack.types import Observation
+
+__all__ = ["H5_SAMPLE_SPACING", "MATCH_WINDOW", "Tracker", "TrackerCommand"]
+
+#: Half-width of the warm-started projection window around the previous match [m] (as the
+#: simulator's :data:`hitchtrack.simulation.MATCH_WINDOW`). A match on its bound means the
+#: robot left it: the tracker then searches the whole path.
+MATCH_WINDOW = 3.0
+#: Spacing of the samples where H5 is checked along the path at construction [m].
+H5_SAMPLE_SPACING = 0.05
+_ZERO_SLIP = (0.0, 0.0)
+
+
+class TrackerCommand(NamedTuple):
+    """The tracker's output for one tick.
+
+    An immutable named tuple (cheap to build at every tick).
+
+    Attributes
+    ----------
+    steering : float
+        Front steering angle to send to the actuator [rad], within ±max_steering, never NaN.
+    status : str
+        ``"ok"``, ``"degraded"`` or ``"stop"`` (:data:`~hitchtrack.runtime.TRACKER_STATUSES`).
+    reason : str
+        The most severe of ``reasons``; ``""`` when the status is ``"ok"``.
+    reasons : tuple of str
+        Every reason of this tick, most severe first (:data:`~hitchtrack.runtime.REASONS`).
+    stop_requested : bool
+        Whether the robot should stop (status ``"stop"``).
+    law_status : str
+        The law's ``Command.status`` (``"ok"``, ``"saturated"``, ``"singular"``,
+        ``"non-finite"``), or ``"not-run"`` when the law did not run this tick.
+    localised : bool
+        Whether the tracker knows where the robot is (from a fix or by dead reckoning). When
+        False, the abscissae and errors below are the last known ones (0 before any).
+    rear_abscissa : float
+        s_R, abscissa of the rear-axle centre's matched point [m].
+    lateral_error : float
+        y, signed distance of O from the path [m], + left.
+    heading_error : float
+        ψ̃, heading minus path tangent at s_R [rad].
+    implement_abscissa : float
+        Abscissa of the implement point's matched point [m].
+    implement_error : float
+        Signed distance of the implement point from the path [m], + left (from the pose the
+        tracker used: measured, or dead-reckoned).
+    sideslip_rear, sideslip_front : float
+        The sideslip estimates given to the law [rad].
+    """
+
+    steering: float
+    status: str
+    reason: str
+    reasons: tuple[str, ...]
+    stop_requested: bool
+    law_status: str
+    localised: bool
+    rear_abscissa: float
+    lateral_error: float
+    heading_error: float
+    implement_abscissa: float
+    implement_error: float
+    sideslip_rear: float
+    sideslip_front: float
+
+
+def _number(value: object) -> float:
+    """``value`` as a float, NaN when it is not a real number (never raises)."""
+    if type(value) is float:
+        return value  # type: ignore[return-value]
+    if isinstance(value, bool):
+        return math.nan
+    try:
+        return float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError, OverflowError):
+        return math.nan
+
+
+class Tracker:
+    """Steer the implement along ``path`` from measured poses: ``step(pose...) -> TrackerCommand``.
+
+    The pose point is the **rear-axle centre O** (``docs/conventions.md``): ``step`` takes its
+    world position and the robot heading, in the path's frame. A GNSS antenna mounted
+    elsewhere is given by ``antenna`` (its position in the robot frame); the tracker then
+    moves the measured position back to O.
+
+    Parameters
+    ----------
+    path : Path
+        The reference path of the implement.
+    controller : Controller
+        Any hitchtrack controller (``reset()``, ``step(Observation)``, ``preview_distance``).
+    implement : ImplementPoint, optional
+        The implement point; by default the controller's. If given, it must equal it.
+    vehicle : VehicleParams, optional
+        The robot; by default the controller's (its steering range bounds the output).
+    sideslip : SideslipEstimator, optional
+        Source of the sideslip estimates, updated every tick with the measured time step;
+        by default a :class:`~hitchtrack.observers.SideslipObserver` of ``vehicle``. Pass
+        :class:`~hitchtrack.observers.NoSideslip` to run without.
+    supervisor : SupervisorParams, optional
+        Thresholds of the supervisor (defaults in ``docs/runtime.md``).
+    antenna : tuple of float
+        Position of the GNSS antenna in the robot frame (forward, left) [m]; (0, 0) when the
+        pose given to ``step`` is already that of O.
+    frame : LocalFrame, optional
+        Geodetic frame of the path for :meth:`from_geo`; by default ``path.frame``.
+    match_window : float
+        Half-width of the warm-started projection window [m], > 0.
+
+    Examples
+    --------
+    >>> from hitchtrack.controllers import Predictive
+    >>> from hitchtrack.params import mount
+    >>> from hitchtrack.paths import Path, Straight
+    >>> from hitchtrack.runtime import Tracker
+    >>> tracker = Tracker(Path.from_segments([Straight(50.0)]), Predictive(implement=mount("RR")))
+    >>> command = tracker.step(x=5.0, y=0.3, heading=0.0, speed=1.0, steering=0.0, t=0.0)
+    >>> command.status, round(command.implement_error, 6), round(command.implement_abscissa, 6)
+    ('ok', -0.2, 3.0)
+    """
+
+    def __init__(
+        self,
+        path: Path,
+        controller: Controller,
+        implement: ImplementPoint | None = None,
+        vehicle: VehicleParams | None = None,
+        *,
+        sideslip: SideslipEstimator | None = None,
+        supervisor: SupervisorParams | None = None,
+        antenna: tuple[float, float] = (0.0, 0.0),
+        frame: LocalFrame | None = None,
+        match_window: float = MATCH_WINDOW,
+    ) -> None:
+        if not isinstance(path, Path):
+            raise TypeError(f"path must be a hitchtrack.paths.Path, got {path!r}")
+        for member in ("step", "reset", "preview_distance", "implement", "vehicle"):
+            if not hasattr(controller, member):
+                raise TypeError(f"controller must follow the Controller contract: it has no "
+                                f"{member!r}")
+        if implement is None:
+            implement = controller.implement
+        if not isinstance(implement, ImplementPoint):
+            raise TypeError(f"implement must be an ImplementPoint, got {implement!r}")
+        if implement != controller.implement:
+            raise ValueError(f"implement {implement} differs from the controller's "
+                             f"{controller.implement}")
+        if vehicle is None:
+            vehicle = controller.vehicle
+        if not isinstance(vehicle, VehicleParams):
+            raise TypeError(f"vehicle must be a VehicleParams, got {vehicle!r}")
+        if sideslip is None:
+            sideslip = SideslipObserver(vehicle=vehicle)
+        if not isinstance(sideslip, SideslipEstimator):
+            raise TypeError(f"sideslip must be a SideslipEstimator, got {sideslip!r}")
+        params = supervisor if supervisor is not None else SupervisorParams()
+        if len(antenna) != 2 or not all(isinstance(v, (int, float)) and math.isfinite(v)
+                                        for v in antenna):
+            raise ValueError(f"antenna must be (forward, left) finite numbers [m], "
+                             f"got {antenna!r}")
+        if frame is not None and not isinstance(frame, LocalFrame):
+            raise TypeError(f"frame must be a LocalFrame, got {frame!r}")
+        if not (isinstance(match_window, (int, float)) and 0.0 < match_window < 1e6):
+            raise ValueError(f"match_window must be > 0 [m], got {match_window!r}")
+        self.path = path
+        self.controller = controller
+        self.implement = implement
+        self.vehicle = vehicle
+        self.sideslip = sideslip
+        self.supervisor = Supervisor(params, vehicle.max_steering)
+        self.antenna = (float(antenna[0]), float(antenna[1]))
+        self.frame = frame if frame is not None else path.frame
+        self.match_window = float(match_window)
+        self._h5_breaks = self._h5_intervals()
+        self.reset()
+
+    # -- construction helpers --------------------------------------------------------------
+
+    def _h5_intervals(self) -> tuple[list[float], list[float]]:
+        """Starts and ends [m] of the stretches of the path where H5 fails for the implement."""
+        samples = self.path.sample(H5_SAMPLE_SPACING)
+        holds = np.asarray(h5_holds(curvature=samples.curvature,
+                                    implement_forward=self.implement.forward,
+                                    implement_left=self.implement.left), dtype=bool)
+        starts: list[float] = []
+        ends: list[float] = []
+        broken = np.flatnonzero(~holds)
+        if broken.size:
+            cuts = np.flatnonzero(np.diff(broken) > 1)
+            first = np.concatenate(([0], cuts + 1))
+            last = np.concatenate((cuts, [broken.size - 1]))
+            step = samples.s[1] - samples.s[0] if samples.s.size > 1 else 0.0
+            for a, b in zip(first, last):
+                starts.append(max(0.0, float(samples.s[broken[a]]) - step))
+                ends.append(float(samples.s[broken[b]]) + step)
+        return starts, ends
+
+    def _h5_breaks_within(self, start: float, stop: float) -> bool:
+        starts, ends = self._h5_breaks
+        if not starts:
+            return False
+        index = bisect.bisect_right(starts, stop) - 1
+        return index >= 0 and ends[index] >= start
+
+    # -- state -----------------------------------------------------------------------------
+
+    def reset(self) -> None:
+        """Forget everything (controller, observer, supervisor, matches, timers)."""
+        self.controller.reset()
+        self.sideslip.reset()
+        self.supervisor.reset()
+        self._last_time = math.nan
+        self._observer_time = math.nan
+        self._speed = 0.0
+        # Pose estimate of O (x, y, heading) and how long it has been dead-reckoned.
+        self._has_pose = False
+        self._x = self._y = self._heading = 0.0
+        self._since_fix = 0.0
+        self._travelled = 0.0
+        self._rear_hint: float | None = None
+        self._implement_hint: float | None = None
+        self._jumps = 0
+        self._jump_x = self._jump_y = 0.0
+        self._beta = _ZERO_SLIP
+        self._report = (0.0, 0.0, 0.0, 0.0, 0.0)
+        self._ended = False
+
+    # -- the loop --------------------------------------------------------------------------
+
+    def step(
+        self,
+        x: float,
+        y: float,
+        heading: float,
+        speed: float,
+        steering: float,
+        t: float,
+        yaw_rate: float | None = None,
+        fix: object = None,
+    ) -> TrackerCommand:
+        """One tick: the measured pose in, the supervised command out. Never raises.
+
+        Parameters
+        ----------
+        x, y : float
+            Measured position of the rear-axle centre O (or of the antenna, see ``antenna``)
+            in the path's frame [m].
+        heading : float
+            Robot heading, counter-clockwise from the x axis [rad].
+        speed : float
+            Forward speed of O [m/s].
+        steering : float
+            Measured front steering angle [rad], + left.
+        t : float
+            Time of this tick [s], increasing (the time step given to the observer is the
+            difference with the previous tick).
+        yaw_rate : float, optional
+            Gyro yaw rate [rad/s], for the controllers that use it and for dead reckoning.
+        fix : GnssFix, optional
+            Age and quality of the position (:class:`~hitchtrack.runtime.GnssFix`); without
+            it, every finite pose is taken as a fresh, good fix.
+
+        Returns
+        -------
+        TrackerCommand
+            Steering [rad] (never NaN), status, reasons, where the implement is.
+        """
+        try:
+            return self._step(_number(x), _number(y), _number(heading), _number(speed),
+                              _number(steering), _number(t), yaw_rate, fix)
+        except Exception:  # the loop must go on; the status says it
+            return self._fallback()
+
+    def from_geo(
+        self,
+        latitude: float,
+        longitude: float,
+        heading: float,
+        speed: float,
+        steering: float,
+        t: float,
+        yaw_rate: float | None = None,
+        fix: object = None,
+    ) -> TrackerCommand:
+        """:meth:`step` with a WGS84 fix: latitude, longitude and heading from north.
+
+        The position is converted to the path's local frame (``frame``, by default
+        ``path.frame``, :class:`~hitchtrack.geodesy.LocalFrame`), the heading from degrees
+        clockwise from true north to radians counter-clockwise from east. Never raises once
+        the tracker has a frame.
+
+        Parameters
+        ----------
+        latitude, longitude : float
+            Position of O (or of the antenna) [deg].
+        heading : float
+            Heading, clockwise from true north [deg].
+        speed, steering, t, yaw_rate, fix
+            As in :meth:`step` ([m/s], [rad], [s], [rad/s]).
+
+        Raises
+        ------
+        ValueError
+            When the tracker has no geodetic frame (a path read from metric coordinates,
+            and no ``frame`` given): a configuration error, raised on the first call.
+        """
+        frame = self.frame
+        if frame is None:
+            raise ValueError("Tracker.from_geo needs the path's geodetic frame: read the path "
+                             "from a lat/lon file or pass frame=LocalFrame(...)")
+        try:
+            lat = _number(latitude)
+            lon = _number(longitude)
+            if math.isfinite(lat) and math.isfinite(lon) and abs(lat) <= 90.0:
+                east, north = frame.to_local(lat, lon)
+                local_heading = frame.heading_from_north(lat, lon, _number(heading))
+            else:
+                east = north = local_heading = math.nan
+        except Exception:  # a bad fix is the supervisor's business
+            east = north = local_heading = math.nan
+        return self.step(east, north, local_heading, speed, steering, t, yaw_rate, fix)
+
+    def _fallback(self) -> TrackerCommand:
+        """The command of a tick that failed unexpectedly: stop, ramping the steering to 0."""
+        supervisor = self.supervisor
+        try:
+            steering = supervisor.shape(None, "stop", supervisor.params.nominal_period)
+        except Exception:  # pragma: no cover - shape is arithmetic only
+            steering = 0.0
+        s_rear, lateral, heading_error, s_implement, error = self._report
+        return TrackerCommand(steering, "stop", "internal-error", ("internal-error",), True,
+                              "not-run", False, s_rear, lateral, heading_error, s_implement,
+                              error, self._beta[0], self._beta[1])
+
+    def _step(self, x: float, y: float, heading: float, speed: float, steering: float,
+              t: float, yaw_rate: object, fix: object) -> TrackerCommand:
+        supervisor = self.supervisor
+        params = supervisor.params
+        reasons: list[str] = []
+
+        # 1. Time.
+        dt = t - self._last_time
+        observer_restart = False
+        if not math.isfinite(t):
+            reasons.append("time-invalid")
+            dt = params.nominal_period
+            fresh_time = False
+        elif not math.isfinite(self._last_time):  # first tick
+            dt = params.nominal_period
+            fresh_time = True
+            observer_restart = True
+        elif not dt > 0.0:
+            reasons.append("time-invalid")
+            dt = params.nominal_period
+            fresh_time = False
+        else:
+            fresh_time = True
+            if dt > params.max_time_gap:
+                reasons.append("time-gap")
+                observer_restart = True
+        if fresh_time:
+            self._last_time = t
+
+        # 2. Speed, steering, yaw rate.
+        if math.isfinite(speed) and abs(speed) <= params.max_speed:
+            self._speed = speed
+        else:
+            reasons.append("speed-invalid")
+            speed = self._speed
+        steering = supervisor.steering_angle(steering, dt, reasons)
+        gyro: float | None = None
+        if yaw_rate is not None:
+            gyro = _number(yaw_rate)
+            if not math.isfinite(gyro):
+                reasons.append("yaw-rate-invalid")
+                gyro = None
+
+        # 3. Pose: measured, or dead-reckoned.
+        predicted = self._dead_reckoned(speed, steering, gyro, dt)
+        jump_test = (fresh_time and "time-gap" not in reasons
+                     and self._since_fix <= params.dead_reckoning_time)
+        accepted, relocalise = self._measured_pose(x, y, heading, speed, steering, t, gyro,
+                                                   fix, predicted, reasons, jump_test)
+        if accepted:
+            self._since_fix = 0.0
+            self._travelled = 0.0
+        elif predicted is not None:
+            self._x, self._y, self._heading = predicted
+            self._since_fix += dt
+            self._travelled += abs(speed) * dt
+        localised = self._has_pose and self._since_fix <= params.dead_reckoning_time
+        if not self._has_pose:
+            reasons.append("no-pose")
+        elif not localised:
+            reasons.append("localisation-lost")
+
+        # 4. Where O and I are on the path.
+        law_steering: float | None = None
+        law_status = "not-run"
+        if self._has_pose:
+            found = self._localise(relocalise)
+            rear_s = found.rear_abscissa
+            heading_error = wrap_angle(self._heading - found.path_heading)
+            self._report = (rear_s, found.lateral_error, heading_error,
+                            found.implement_abscissa, found.implement_error)
+            # 5. Sideslip observer, with the real time step (not on dead-reckoned poses).
+            raw = Observation(found.lateral_error, heading_error, found.curvature, speed,
+                              steering, found.curvature_ahead, 0.0, 0.0, gyro, rear_s)
+            if accepted and fresh_time:
+                self._update_observer(raw, t, observer_restart)
+            beta_rear, beta_front = self._beta
+            # 6. Checks on the path: H5 here and ahead, end of path, implement error.
+            implement = self.implement
+            if h5_ratio(found.curvature, implement.forward, implement.left) >= 1.0:
+                reasons.append("h5")
+            elif self._h5_breaks_within(rear_s, rear_s + params.h5_lookahead):
+                reasons.append("h5-ahead")
+            if found.implement_abscissa >= self.path.length:
+                self._ended = True
+            if self._ended:
+                reasons.append("end-of-path")
+            if localised:
+                supervisor.implement_error_check(found.implement_error, dt, reasons)
+            # 7. The law.
+            if localised and "h5" not in reasons:
+                observation = Observation(found.lateral_error, heading_error, found.curvature,
+                                          speed, steering, found.curvature_ahead, beta_rear,
+                                          beta_front, gyro, rear_s)
+                try:
+                    command = self.controller.step(observation)
+                except H5Error:
+                    reasons.append("h5")
+                except Exception:  # hold the last command
+                    reasons.append("law-error")
+                else:
+                    law_status = command.status
+                    if law_status == "non-finite" or not math.isfinite(command.steering):
+                        reasons.append("law-non-finite")
+                    else:
+                        if law_status == "singular":
+                            reasons.append("law-singular")
+                        law_steering = command.steering
+
+        # 8. Status and steering.
+        status, reason, ordered = status_of(reasons)
+        output = supervisor.shape(law_steering, status, dt)
+        s_rear, lateral, heading_error, s_implement, error = self._report
+        return TrackerCommand(output, status, reason, ordered, status == "stop", law_status,
+                              localised, s_rear, lateral, heading_error, s_implement, error,
+                              self._beta[0], self._beta[1])
+
+    def _turn(self, speed: float, steering: float, gyro: float | None,
+              duration: float) -> float:
+        """Heading change over ``duration`` [s]: gyro, or the kinematic model with sideslip."""
+        if gyro is not None:
+            return gyro * duration
+        beta_rear, beta_front = self._beta
+        return speed * duration * heading_rate_ratio_kernel(
+            steering, beta_rear, beta_front, self.vehicle.wheelbase, 0.0, 0.0, 0.0)
+
+    def _dead_reckoned(self, speed: float, steering: float, gyro: float | None,
+                       dt: float) -> tuple[float, float, float] | None:
+        """The pose of O predicted ``dt`` [s] after the last estimate (None before any)."""
+        if not self._has_pose:
+            return None
+        turn = self._turn(speed, steering, gyro, dt)
+        course = self._heading + self._beta[0] + 0.5 * turn
+        distance = speed * dt
+        return (self._x + distance * math.cos(course), self._y + distance * math.sin(course),
+                self._heading + turn)
+
+    def _measured_pose(self, x: float, y: float, heading: float, speed: float,
+                       steering: float, t: float, gyro: float | None, fix: object,
+                       predicted: tuple[float, float, float] | None, reasons: list[str],
+                       jump_test: bool) -> tuple[bool, bool]:
+        """Take the measured pose if it is usable; return (accepted, re-localise globally)."""
+        supervisor = self.supervisor
+        params = supervisor.params
+        if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(heading)
+                and abs(x) <= MAX_COORDINATE and abs(y) <= MAX_COORDINATE):
+            reasons.append("pose-invalid")
+            return False, False
+        fault = supervisor.fix_fault(fix, t)
+        if fault is not None:
+            reasons.append(fault)
+            return False, False
+        if params.compensate_latency and isinstance(fix, GnssFix) and t > fix.time:
+            age = t - fix.time
+            turn = self._turn(speed, steering, gyro, age)
+            course = heading + self._beta[0] + 0.5 * turn
+            x += speed * age * math.cos(course)
+            y += speed * age * math.sin(course)
+            heading += turn
+        a_forward, a_left = self.antenna
+        if a_forward != 0.0 or a_left != 0.0:
+            x, y = body_point(x, y, math.cos(heading), math.sin(heading), -a_forward, -a_left)
+        relocalise = predicted is None
+        if predicted is not None and jump_test:
+            limit = params.max_jump + params.dead_reckoning_drift * self._travelled
+            if math.hypot(x - predicted[0], y - predicted[1]) > limit:
+                # An outlier, unless the last few fixes jumped to the same place.
+                shift_x = predicted[0] - self._x
+                shift_y = predicted[1] - self._y
+                if self._jumps and math.hypot(x - self._jump_x - shift_x,
+                                              y - self._jump_y - shift_y) <= params.max_jump:
+                    self._jumps += 1
+                else:
+                    self._jumps = 1
+                self._jump_x, self._jump_y = x, y
+                if self._jumps < params.jump_confirmations:
+                    reasons.append("position-jump")
+                    return False, False
+                reasons.append("relocalised")
+                relocalise = True
+        self._jumps = 0
+        self._x, self._y, self._heading = x, y, heading
+        self._has_pose = True
+        return True, relocalise
+
+    def _localise(self, relocalise: bool):  # type: ignore[no-untyped-def]
+        """O and I on the path: warm-started, globally when asked or when the warm start fails."""
+        cos_h = math.cos(self._heading)
+        sin_h = math.sin(self._heading)
+        implement = self.implement
+        implement_x, implement_y = body_point(self._x, self._y, cos_h, sin_h,
+                                              implement.forward, implement.left)
+        preview = float(self.controller.preview_distance)
+        found = None
+        if not relocalise and self._rear_hint is not None:
+            found = localise(self.path, self._x, self._y, implement_x, implement_y,
+                             rear_hint=self._rear_hint, implement_hint=self._implement_hint,
+                             window=self.match_window, preview=preview)
+            if found.rear_on_bound:
+                found = None
+        if found is None:
+            found = localise(self.path, self._x, self._y, implement_x, implement_y,
+                             rear_hint=None, implement_hint=None, window=self.match_window,
+                             preview=preview)
+        self._rear_hint = found.rear_abscissa
+        self._implement_hint = found.implement_abscissa
+        return found
+
+    def _update_observer(self, raw: Observation, t: float, restart: bool) -> None:
+        """Feed the sideslip estimator with the time since its last update."""
+        params = self.supervisor.params
+        dt = t - self._observer_time
+        if restart or not (0.0 < dt <= params.max_time_gap):
+            self.sideslip.reset()
+            dt = params.nominal_period
+        try:
+            beta = self.sideslip.update(raw, dt, _ZERO_SLIP)
+            if math.isfinite(beta[0]) and math.isfinite(beta[1]):
+                self._beta = (float(beta[0]), float(beta[1]))
+        except Exception:  # keep the last estimates
+            self.sideslip.reset()
+        self._observer_time = t
+
