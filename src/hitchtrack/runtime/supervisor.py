@@ -97,6 +97,10 @@ _QUALITY_RANK = {name: index for index, name in enumerate(FIX_QUALITIES)}
 NMEA_FIX_QUALITIES = {0: "none", 1: "single", 2: "dgps", 3: "single", 4: "rtk-fixed",
                       5: "rtk-float", 6: "none", 7: "none", 8: "none"}
 
+#: Slack on the timer comparisons, so that summed tick periods (0.1 + 0.1 + …) do not move a
+#: threshold by one tick [s].
+TIME_SLACK = 1e-9
+
 
 @dataclass(frozen=True, slots=True)
 class GnssFix:
@@ -367,7 +371,7 @@ class Supervisor:
         else:
             self._stuck_time = 0.0
         self._last_measured_steering = measured
-        if self._stuck_time >= params.stuck_time:
+        if self._stuck_time >= params.stuck_time - TIME_SLACK:
             reasons.append("steering-stuck")
             return self._steering_model
         self._steering_model = measured
@@ -378,8 +382,8 @@ class Supervisor:
         """Time |``error``| [m] above the limit; append the matching reason."""
         if abs(error) > self.params.max_implement_error:
             self._error_time += dt
-            reasons.append("implement-error" if self._error_time >= self.params.
-                           implement_error_time else "implement-error-high")
+            lasted = self._error_time >= self.params.implement_error_time - TIME_SLACK
+            reasons.append("implement-error" if lasted else "implement-error-high")
         else:
             self._error_time = 0.0
 

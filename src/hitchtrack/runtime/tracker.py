@@ -29,7 +29,13 @@ from hitchtrack.params import ImplementPoint, VehicleParams
 from hitchtrack.paths import Path
 from hitchtrack.paths.path import MAX_COORDINATE
 from hitchtrack.runtime.localisation import localise
-from hitchtrack.runtime.supervisor import GnssFix, Supervisor, SupervisorParams, status_of
+from hitchtrack.runtime.supervisor import (
+    TIME_SLACK,
+    GnssFix,
+    Supervisor,
+    SupervisorParams,
+    status_of,
+)
 from hitchtrack.types import Observation
 
 __all__ = ["H5_SAMPLE_SPACING", "MATCH_WINDOW", "Tracker", "TrackerCommand"]
@@ -412,7 +418,7 @@ class Tracker:
         # 3. Pose: measured, or dead-reckoned.
         predicted = self._dead_reckoned(speed, steering, gyro, dt)
         jump_test = (fresh_time and "time-gap" not in reasons
-                     and self._since_fix <= params.dead_reckoning_time)
+                     and self._since_fix <= params.dead_reckoning_time + TIME_SLACK)
         accepted, relocalise = self._measured_pose(x, y, heading, speed, steering, t, gyro,
                                                    fix, predicted, reasons, jump_test)
         if accepted:
@@ -422,7 +428,7 @@ class Tracker:
             self._x, self._y, self._heading = predicted
             self._since_fix += dt
             self._travelled += abs(speed) * dt
-        localised = self._has_pose and self._since_fix <= params.dead_reckoning_time
+        localised = self._has_pose and self._since_fix <= params.dead_reckoning_time + TIME_SLACK
         if not self._has_pose:
             reasons.append("no-pose")
         elif not localised:
