@@ -11,7 +11,8 @@ Targets (checked here, printed as OK / SLOW, never asserted in the unit tests):
   per worker for a closed-form controller (the full ``hitchtrack tune`` is 8 250 runs).
 
 Path projection timings come from ``benchmarks/bench_paths.py``, the batch engine's from
-``benchmarks/bench_batch.py``.
+``benchmarks/bench_batch.py``, the tracker's (step cost, memory over 10⁶ steps, fuzz run) from
+``benchmarks/bench_tracker.py``.
 """
 
 from __future__ import annotations
@@ -28,6 +29,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
 import bench_batch
 import bench_paths
+import bench_tracker
 
 from hitchtrack.controllers import (
     PREDICTIVE_PRESETS,
@@ -173,6 +175,8 @@ def main() -> None:
     bench_paths.main()
     print()
     bench_batch.main([])
+    print()
+    bench_tracker.main([])
 
 
 if __name__ == "__main__":

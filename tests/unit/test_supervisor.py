@@ -127,6 +127,7 @@ def test_an_outlier_is_rejected_and_the_next_good_fix_is_taken():
     ({"steering": math.inf}, "steering-invalid"),
     ({"steering": 1.2}, "steering-invalid"),
     ({"yaw_rate": math.nan}, "yaw-rate-invalid"),
+    ({"yaw_rate": -1e300}, "yaw-rate-invalid"),
     ({"t": math.nan}, "time-invalid"),
 ])
 def test_a_bad_secondary_measurement_degrades_and_recovers(changes, reason):
@@ -144,6 +145,9 @@ def test_time_that_does_not_increase_and_a_long_gap_are_reported():
     driver.ticks(3)
     assert driver.tick(t=driver.t - 1.0).reason == "time-invalid"
     driver.t += 5.0
+    assert "time-gap" in driver.tick().reasons
+    assert driver.tick().status == "ok"
+    driver.t -= 100.0  # the clock was reset: a new timeline, not 1000 invalid ticks
     assert "time-gap" in driver.tick().reasons
     assert driver.tick().status == "ok"
 

@@ -184,6 +184,8 @@ class SupervisorParams:
         for a stop (``"localisation-lost"``) [s], ≥ 0. Default 3 s.
     max_speed : float
         Largest |speed| accepted as a measurement [m/s], > 0. Default 10 m/s.
+    max_yaw_rate : float
+        Largest |yaw rate| accepted as a measurement [rad/s], > 0. Default 3 rad/s.
     steering_tolerance : float
         A measured steering angle beyond the vehicle's ``max_steering`` by more than this is
         ``"steering-invalid"`` [rad], ≥ 0. Default 0.05 rad.
@@ -227,6 +229,7 @@ class SupervisorParams:
     dead_reckoning_drift: float = 0.1
     dead_reckoning_time: float = 3.0
     max_speed: float = 10.0
+    max_yaw_rate: float = 3.0
     steering_tolerance: float = 0.05
     steering_time_constant: float = 1.0
     stuck_time: float = 1.0
@@ -243,7 +246,8 @@ class SupervisorParams:
     def __post_init__(self) -> None:
         owner = type(self).__name__
         positive = {"max_fix_age": "s", "max_fix_accuracy": "m", "max_jump": "m",
-                    "max_speed": "m/s", "steering_time_constant": "s", "stuck_time": "s",
+                    "max_speed": "m/s", "max_yaw_rate": "rad/s",
+                    "steering_time_constant": "s", "stuck_time": "s",
                     "stuck_disagreement": "rad", "max_implement_error": "m",
                     "steering_rate": "rad/s", "max_time_gap": "s", "nominal_period": "s"}
         for name, unit in positive.items():

@@ -38,12 +38,14 @@ from hitchtrack.runtime.supervisor import (
 )
 from hitchtrack.types import Observation
 
-__all__ = ["H5_SAMPLE_SPACING", "MATCH_WINDOW", "Tracker", "TrackerCommand"]
+__all__ = ["H5_SAMPLE_SPACING", "MATCH_WINDOW", "MAX_HEADING", "Tracker", "TrackerCommand"]
 
 #: Half-width of the warm-started projection window around the previous match [m] (as the
 #: simulator's :data:`hitchtrack.simulation.MATCH_WINDOW`). A match on its bound means the
 #: robot left it: the tracker then searches the whole path.
 MATCH_WINDOW = 3.0
+#: Largest |heading| accepted as a measurement [rad] (headings may come unwrapped).
+MAX_HEADING = 1e4
 #: Spacing of the samples where H5 is checked along the path at construction [m].
 H5_SAMPLE_SPACING = 0.05
 _ZERO_SLIP = (0.0, 0.0)
@@ -211,6 +213,7 @@ class Tracker:
         self.antenna = (float(antenna[0]), float(antenna[1]))
         self.frame = frame if frame is not None else path.frame
         self.match_window = float(match_window)
+        self._preview = float(controller.preview_distance)
         self._h5_breaks = self._h5_intervals()
         self.reset()
 
@@ -263,7 +266,6 @@ class Tracker:
         self._jump_x = self._jump_y = 0.0
         self._beta = _ZERO_SLIP
         self._report = (0.0, 0.0, 0.0, 0.0, 0.0)
-        self._ended = False
 
     # -- the loop --------------------------------------------------------------------------
 
@@ -306,8 +308,19 @@ class Tracker:
             Steering [rad] (never NaN), status, reasons, where the implement is.
         """
         try:
-            return self._step(_number(x), _number(y), _number(heading), _number(speed),
-                              _number(steering), _number(t), yaw_rate, fix)
+            if type(x) is not float:
+                x = _number(x)
+            if type(y) is not float:
+                y = _number(y)
+            if type(heading) is not float:
+                heading = _number(heading)
+            if type(speed) is not float:
+                speed = _number(speed)
+            if type(steering) is not float:
+                steering = _number(steering)
+            if type(t) is not float:
+                t = _number(t)
+            return self._step(x, y, heading, speed, steering, t, yaw_rate, fix)
         except Exception:  # the loop must go on; the status says it
             return self._fallback()
 
@@ -389,6 +402,11 @@ class Tracker:
             dt = params.nominal_period
             fresh_time = True
             observer_restart = True
+        elif dt < -params.max_time_gap:  # the clock was reset: start a new timeline
+            reasons.append("time-gap")
+            dt = params.nominal_period
+            fresh_time = True
+            observer_restart = True
         elif not dt > 0.0:
             reasons.append("time-invalid")
             dt = params.nominal_period
@@ -411,12 +429,12 @@ class Tracker:
         gyro: float | None = None
         if yaw_rate is not None:
             gyro = _number(yaw_rate)
-            if not math.isfinite(gyro):
+            if not abs(gyro) <= params.max_yaw_rate:  # NaN too
                 reasons.append("yaw-rate-invalid")
                 gyro = None
 
         # 3. Pose: measured, or dead-reckoned.
-        predicted = self._dead_reckoned(speed, steering, gyro, dt)
+        predicted = self._dead_reckoned(speed, steering, gyro, min(dt, params.max_time_gap))
         jump_test = (fresh_time and "time-gap" not in reasons
                      and self._since_fix <= params.dead_reckoning_time + TIME_SLACK)
         accepted, relocalise = self._measured_pose(x, y, heading, speed, steering, t, gyro,
@@ -427,7 +445,7 @@ class Tracker:
         elif predicted is not None:
             self._x, self._y, self._heading = predicted
             self._since_fix += dt
-            self._travelled += abs(speed) * dt
+            self._travelled += abs(speed) * min(dt, params.max_time_gap)
         localised = self._has_pose and self._since_fix <= params.dead_reckoning_time + TIME_SLACK
         if not self._has_pose:
             reasons.append("no-pose")
@@ -456,8 +474,6 @@ class Tracker:
             elif self._h5_breaks_within(rear_s, rear_s + params.h5_lookahead):
                 reasons.append("h5-ahead")
             if found.implement_abscissa >= self.path.length:
-                self._ended = True
-            if self._ended:
                 reasons.append("end-of-path")
             if localised:
                 supervisor.implement_error_check(found.implement_error, dt, reasons)
@@ -506,8 +522,13 @@ class Tracker:
         turn = self._turn(speed, steering, gyro, dt)
         course = self._heading + self._beta[0] + 0.5 * turn
         distance = speed * dt
-        return (self._x + distance * math.cos(course), self._y + distance * math.sin(course),
-                self._heading + turn)
+        x = self._x + distance * math.cos(course)
+        y = self._y + distance * math.sin(course)
+        if not (abs(x) <= MAX_COORDINATE and abs(y) <= MAX_COORDINATE
+                and math.isfinite(turn)):  # pragma: no cover - speed, dt and turn are bounded
+            self._has_pose = False
+            return None
+        return x, y, wrap_angle(self._heading + turn)
 
     def _measured_pose(self, x: float, y: float, heading: float, speed: float,
                        steering: float, t: float, gyro: float | None, fix: object,
@@ -516,8 +537,8 @@ class Tracker:
         """Take the measured pose if it is usable; return (accepted, re-localise globally)."""
         supervisor = self.supervisor
         params = supervisor.params
-        if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(heading)
-                and abs(x) <= MAX_COORDINATE and abs(y) <= MAX_COORDINATE):
+        if not (abs(x) <= MAX_COORDINATE and abs(y) <= MAX_COORDINATE
+                and abs(heading) <= MAX_HEADING):  # NaN fails too
             reasons.append("pose-invalid")
             return False, False
         fault = supervisor.fix_fault(fix, t)
@@ -553,7 +574,7 @@ class Tracker:
                 reasons.append("relocalised")
                 relocalise = True
         self._jumps = 0
-        self._x, self._y, self._heading = x, y, heading
+        self._x, self._y, self._heading = x, y, wrap_angle(heading)
         self._has_pose = True
         return True, relocalise
 
@@ -564,7 +585,7 @@ class Tracker:
         implement = self.implement
         implement_x, implement_y = body_point(self._x, self._y, cos_h, sin_h,
                                               implement.forward, implement.left)
-        preview = float(self.controller.preview_distance)
+        preview = self._preview
         found = None
         if not relocalise and self._rear_hint is not None:
             found = localise(self.path, self._x, self._y, implement_x, implement_y,
