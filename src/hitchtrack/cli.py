@@ -62,10 +62,12 @@ def build_parser() -> argparse.ArgumentParser:
     compare.add_argument("--no-figure", action="store_true", help="skip the figure")
     compare.add_argument("--quiet", action="store_true", help="no progress bar")
     compare.add_argument(
-        "--study", choices=sorted({*STUDIES, *SIMULATION_STUDIES}),
+        "--study", choices=sorted({*STUDIES, *SIMULATION_STUDIES, "faults"}),
         help="run one of the paper's studies instead: " + "; ".join(
             f"{name}: {spec.description}" for name, spec in STUDIES.items()) + "; " + "; ".join(
-            f"{name}: {text}" for name, text in SIMULATION_STUDIES.items()))
+            f"{name}: {text}" for name, text in SIMULATION_STUDIES.items())
+        + "; faults: the tracker and its supervisor through GNSS and steering-sensor faults "
+        "on the validation and field paths")
     compare.add_argument("--observer", choices=SIDESLIP_SOURCES,
                          help="with --study: sideslip source of the cases that use one "
                          "(default: observer)")
@@ -120,6 +122,11 @@ def build_parser() -> argparse.ArgumentParser:
     simulate.add_argument("--plot", metavar="FILE", help="write a figure of the run")
     simulate.add_argument("--quiet", action="store_true",
                           help="no progress bar (shown on a terminal otherwise)")
+    simulate.add_argument("--fault", action="append", metavar="NAME[:KEY=VALUE,...]",
+                          help="run the controller behind the pose-in tracker and its "
+                          "supervisor, with this sensor fault (repeatable): dropout, outliers, "
+                          "rate, latency, heading-bias, stuck-steering, e.g. "
+                          "dropout:start=30,duration=2 or latency:delay=0.2 (docs/runtime.md)")
 
     tune = commands.add_parser(
         "tune",
@@ -203,9 +210,38 @@ def _protect_negative_ranges(arguments: list[str]) -> list[str]:
     return [f" {item}" if re.match(r"^-\.?\d[\d.]*:", item) else item for item in arguments]
 
 
+def _fault_study(options: argparse.Namespace) -> int:
+    from hitchtrack.experiments.faults import format_fault_table, run_fault_study
+    from hitchtrack.experiments.parallel import default_workers
+    from hitchtrack.io.results import write_json_atomic
+
+    started = time.perf_counter()
+    study = run_fault_study(seed=options.seed, workers=options.workers or default_workers(),
+                            progress=not options.quiet and sys.stderr.isatty())
+    elapsed = time.perf_counter() - started
+    table = format_fault_table(study)
+    print(table)
+    os.makedirs(options.out, exist_ok=True)
+    stem = os.path.join(options.out, "study_faults")
+    with open(stem + "_table.txt", "w", encoding="utf-8") as stream:
+        stream.write(table + "\n")
+    written = [stem + "_table.txt"]
+    if not options.no_figure:
+        from hitchtrack.plots import plot_fault_study
+
+        plot_fault_study(study, title=table.splitlines()[0]).save(stem + ".png")
+        written.append(stem + ".png")
+    write_json_atomic(study.to_json(), options.json or stem + ".json")
+    written.append(options.json or stem + ".json")
+    print(f"\n{len(study.rows)} runs in {elapsed:.1f} s; wrote " + ", ".join(written))
+    return 0
+
+
 def _study(options: argparse.Namespace) -> int:
     from hitchtrack.experiments.simulation_studies import SIMULATION_STUDIES
 
+    if options.study == "faults":
+        return _fault_study(options)
     if options.study in SIMULATION_STUDIES:
         return _simulation_study(options)
     from hitchtrack.experiments.parallel import default_workers
@@ -310,6 +346,8 @@ def _simulate(options: argparse.Namespace) -> int:
                         "seed": options.seed}
     if options.gnss_noise:
         scenario_options["sensor"] = PoseSensor(*options.gnss_noise)
+    if options.fault:
+        return _simulate_with_faults(options, path, implement, params, scenario_options)
     record, result = run_case(path, options.controller, implement, speed=options.speed,
                               params=params, sideslip=make_sideslip(options.observer),
                               scenario_options=scenario_options,
@@ -329,6 +367,43 @@ def _simulate(options: argparse.Namespace) -> int:
         from hitchtrack.plots import plot_run
 
         plot_run(path, record, result).save(options.plot)
+        print(f"  wrote {options.plot}")
+    return 0
+
+
+def _simulate_with_faults(options: argparse.Namespace, path: Any, implement: Any, params: Any,
+                          scenario_options: dict[str, Any]) -> int:
+    from collections import Counter
+
+    from hitchtrack.experiments.faults import run_tracked_case
+    from hitchtrack.io.results import write_json_atomic
+    from hitchtrack.simulation import parse_fault
+
+    faults = [parse_fault(text) for text in options.fault]
+    record, run = run_tracked_case(path, options.controller, implement, faults,
+                                   speed=options.speed, params=params, sideslip=options.observer,
+                                   scenario_options=scenario_options,
+                                   progress=not options.quiet and sys.stderr.isatty())
+    summary = record.summary
+    print(f"{options.controller} behind the tracker with implement {implement.label()} at "
+          f"{options.speed:g} m/s, faults: " + "; ".join(fault.label() for fault in faults))
+    print(f"  {run.result.status} in {run.result.wall_seconds:.2f} s; median {summary.median:.3f}"
+          f" m, IQR {summary.iqr:.3f} m, RMSE {summary.rmse:.3f} m, max {summary.max:.3f} m")
+    stop = (f"stop requested at {run.stop_time:.1f} s ({run.stop_reason})" if run.stop_reason
+            else "no stop requested")
+    reasons = Counter(reason for reason in run.tracker.reason.tolist() if reason)
+    print(f"  {stop}; ticks: " + ", ".join(
+        f"{status} {int((run.tracker.status == status).sum())}"
+        for status in ("ok", "degraded", "stop")) + (
+        "; reasons: " + ", ".join(f"{name} {count}" for name, count in reasons.most_common())
+        if reasons else "") + f"; NaN commands: {run.non_finite_commands}")
+    if options.json:
+        write_json_atomic({"runs": [record.to_json_row()]}, options.json)
+        print(f"  wrote {options.json}")
+    if options.plot:
+        from hitchtrack.plots import plot_run
+
+        plot_run(path, record, run.result).save(options.plot)
         print(f"  wrote {options.plot}")
     return 0
 

@@ -1,6 +1,7 @@
 """Figures (the only hitchtrack package that imports matplotlib)."""
 
 from hitchtrack.plots.compare import FigureHandle, colour_of, plot_comparison, plot_run
+from hitchtrack.plots.faults import plot_fault_study
 from hitchtrack.plots.paths import plot_path_set
 from hitchtrack.plots.tuning import plot_tuning
 
@@ -8,6 +9,7 @@ __all__ = [
     "FigureHandle",
     "colour_of",
     "plot_comparison",
+    "plot_fault_study",
     "plot_path_set",
     "plot_run",
     "plot_tuning",

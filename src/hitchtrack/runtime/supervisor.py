@@ -201,9 +201,11 @@ class SupervisorParams:
     stuck_disagreement : float
         See ``stuck_time`` [rad], > 0. Default 0.05 rad.
     max_implement_error : float
-        Limit of |implement error| [m], > 0. Default 0.5 m.
+        Limit of |implement error| [m], > 0. Default 0.75 m (above the paper's transition
+        peaks, 0.12–0.66 m, and the 0.58 m of the field path's bypass in the ``faults``
+        study's fault-free run).
     implement_error_time : float
-        Above the limit for this long, the tracker asks for a stop [s], ≥ 0. Default 2 s.
+        Above the limit for this long, the tracker asks for a stop [s], ≥ 0. Default 3 s.
     steering_rate : float
         Rate of the steering ramps (to 0 in ``"stop"``, back to the law's command after a
         hold) [rad/s], > 0. Default 0.25 rad/s (about the Alpo robot's actuator limit).
@@ -235,8 +237,8 @@ class SupervisorParams:
     stuck_time: float = 1.0
     stuck_tolerance: float = 1e-6
     stuck_disagreement: float = 0.05
-    max_implement_error: float = 0.5
-    implement_error_time: float = 2.0
+    max_implement_error: float = 0.75
+    implement_error_time: float = 3.0
     steering_rate: float = 0.25
     h5_lookahead: float = 5.0
     max_time_gap: float = 1.0

@@ -537,13 +537,13 @@ class Tracker:
         """Take the measured pose if it is usable; return (accepted, re-localise globally)."""
         supervisor = self.supervisor
         params = supervisor.params
-        if not (abs(x) <= MAX_COORDINATE and abs(y) <= MAX_COORDINATE
-                and abs(heading) <= MAX_HEADING):  # NaN fails too
-            reasons.append("pose-invalid")
-            return False, False
         fault = supervisor.fix_fault(fix, t)
         if fault is not None:
             reasons.append(fault)
+            return False, False
+        if not (abs(x) <= MAX_COORDINATE and abs(y) <= MAX_COORDINATE
+                and abs(heading) <= MAX_HEADING):  # NaN fails too
+            reasons.append("pose-invalid")
             return False, False
         if params.compensate_latency and isinstance(fix, GnssFix) and t > fix.time:
             age = t - fix.time

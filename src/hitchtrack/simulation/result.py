@@ -9,9 +9,10 @@ import numpy as np
 __all__ = ["STATUSES", "ControlTrace", "PlantTrace", "SimResult"]
 
 #: How a run ended: the implement reached the path end, its error exceeded the scenario's
-#: divergence threshold, the time limit passed first, or the controller's law was undefined
-#: (hypothesis H5 violated at the rear axle's matched point).
-STATUSES = ("completed", "diverged", "timeout", "h5")
+#: divergence threshold, the time limit passed first, the controller's law was undefined
+#: (hypothesis H5 violated at the rear axle's matched point), or (runs through the tracker,
+#: :func:`hitchtrack.simulation.tracked.simulate_tracked`) the tracker asked for a stop.
+STATUSES = ("completed", "diverged", "timeout", "h5", "stopped")
 
 
 @dataclass(frozen=True)

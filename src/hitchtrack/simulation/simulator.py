@@ -28,7 +28,7 @@ from hitchtrack.simulation.result import ControlTrace, PlantTrace, SimResult
 from hitchtrack.simulation.scenario import Scenario
 from hitchtrack.types import Observation
 
-__all__ = ["simulate"]
+__all__ = ["PlantRun", "simulate"]
 
 #: Half-width of the arc-length window searched around the previous match [m]. Wide enough for
 #: anything the robot can travel between two ticks, narrow enough never to reach another branch
@@ -63,6 +63,139 @@ class _ControlLog:
             **{name: np.asarray(value, dtype=bool if name == "saturated" else float)
                for name, value in vars(self).items()}
         )
+
+
+class PlantRun:
+    """The plant side of a closed-loop run: the state, the ground-truth log and the end checks.
+
+    :func:`simulate` and :func:`hitchtrack.simulation.tracked.simulate_tracked` drive it::
+
+        run = PlantRun(scenario, progress)
+        while run.running and run.observe():       # log the truth; False once the run ended
+            if run.is_tick: steering = ...        # the controller's tick
+            run.advance(steering)                 # one plant step dt, command held
+
+    Parameters
+    ----------
+    scenario : Scenario
+        Path, implement, robot, ground, rates.
+    progress : bool
+        Show a progress bar of the implement's abscissa.
+
+    Raises
+    ------
+    ValueError
+        When the run could take more than :data:`~hitchtrack.simulation.scenario.MAX_SUBSTEPS`
+        integration sub-steps.
+    """
+
+    def __init__(self, scenario: Scenario, progress: bool = False) -> None:
+        self.scenario = scenario
+        self.path = scenario.path
+        self.plant = scenario.build_plant()
+        scenario.check_work(self.plant)
+        self.substeps = scenario.substeps(self.plant)
+        self.dt = scenario.dt
+        self.sub_dt = self.dt / self.substeps
+        self.ratio = scenario.control_ratio
+        self.end = self.path.length
+        self.limit = scenario.duration_limit
+        self.start = scenario.start_pose()
+        start = self.start
+        self.x = self.plant.initial_state(start.rear_x, start.rear_y, start.heading,
+                                          start.steering)
+        self.columns: dict[str, list[float]] = {
+            name: [] for name in (
+                "time", "rear_x", "rear_y", "heading", "implement_x", "implement_y",
+                "implement_s", "implement_error", "steering", "sideslip_rear", "sideslip_front",
+            )
+        }
+        self._implement_hint = scenario.start
+        self.status = "timeout"
+        self.step = 0
+        self.t = 0.0
+        self.rear_pose = (start.rear_x, start.rear_y, start.heading)
+        self.true_sideslip = (0.0, 0.0)
+        self._shown = scenario.start
+        self._bar = None
+        if progress:
+            from tqdm.auto import tqdm
+
+            self._bar = tqdm(total=self.end - scenario.start, unit="m",
+                             desc="implement on path", leave=False,
+                             bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} m [{elapsed}<"
+                             "{remaining}]")
+        self.started = wallclock.perf_counter()
+
+    @property
+    def running(self) -> bool:
+        """Whether the time limit has not passed."""
+        return self.t <= self.limit
+
+    @property
+    def is_tick(self) -> bool:
+        """Whether the controller runs at this plant step."""
+        return self.step % self.ratio == 0
+
+    def observe(self) -> bool:
+        """Log the ground truth at the current time; False when the run ends here.
+
+        Sets :attr:`rear_pose` (x [m], y [m], heading [rad] of O) and :attr:`true_sideslip`
+        (β_R, β_F [rad]); the run ends ``"completed"`` when the implement reaches the path end
+        and ``"diverged"`` past the divergence threshold.
+        """
+        plant = self.plant
+        x = self.x
+        implement = self.scenario.implement
+        rear_x, rear_y, heading = plant.rear_axle_pose(x)
+        implement_x, implement_y = body_point(rear_x, rear_y, math.cos(heading),
+                                              math.sin(heading), implement.forward,
+                                              implement.left)
+        matched = self.path.project((implement_x, implement_y), s_hint=self._implement_hint,
+                                    window=MATCH_WINDOW)
+        self._implement_hint = matched.s
+        beta_rear, beta_front = plant.sideslip(x)
+        columns = self.columns
+        for name, value in (
+            ("time", self.t), ("rear_x", rear_x), ("rear_y", rear_y), ("heading", heading),
+            ("implement_x", implement_x), ("implement_y", implement_y),
+            ("implement_s", matched.s), ("implement_error", matched.d),
+            ("steering", plant.steering(x)), ("sideslip_rear", beta_rear),
+            ("sideslip_front", beta_front),
+        ):
+            columns[name].append(value)
+        self.rear_pose = (rear_x, rear_y, heading)
+        self.true_sideslip = (beta_rear, beta_front)
+        if matched.s >= self.end:
+            self.status = "completed"
+            return False
+        if abs(matched.d) > self.scenario.divergence_threshold:
+            self.status = "diverged"
+            return False
+        if self._bar is not None and self.is_tick and matched.s - self._shown >= 0.1:
+            reached = min(matched.s, self.end)
+            self._bar.update(reached - self._shown)
+            self._shown = reached
+        return True
+
+    def advance(self, steering: float) -> None:
+        """Integrate the plant over one step ``dt`` with the steering command held [rad]."""
+        x = self.x
+        derivative = self.plant.derivative
+        t = self.t
+        sub_dt = self.sub_dt
+        for _ in range(self.substeps):
+            x = rk4_step(derivative, t, x, steering, sub_dt)
+        self.x = x
+        self.step += 1
+        self.t = self.step * self.dt
+
+    def finish(self) -> PlantTrace:
+        """Close the progress bar and return the ground truth."""
+        if self._bar is not None:
+            self._bar.close()
+        return PlantTrace(**{name: np.asarray(values, dtype=float)
+                             for name, values in self.columns.items()})
 
 
 def simulate(
@@ -100,83 +233,24 @@ def simulate(
         integration sub-steps (:meth:`Scenario.check_work`).
     """
     estimator = sideslip if sideslip is not None else NoSideslip()
-    path = scenario.path
-    implement = scenario.implement
-    plant = scenario.build_plant()
-    scenario.check_work(plant)
-    substeps = scenario.substeps(plant)
-    dt = scenario.dt
-    sub_dt = dt / substeps
-    ratio = scenario.control_ratio
+    run = PlantRun(scenario, progress)
+    path = run.path
+    plant = run.plant
     control_period = scenario.control_period
-    end = path.length
-    limit = scenario.duration_limit
-    divergence = scenario.divergence_threshold
     sensor = scenario.sensor
     rng = np.random.default_rng(scenario.seed)
-    i_s = implement.forward
-    i_y = implement.left
-
-    start = scenario.start_pose()
-    rear_s_hint = start.rear_hint
-    steering0 = start.steering
-    x = plant.initial_state(start.rear_x, start.rear_y, start.heading, steering0)
+    rear_s_hint = run.start.rear_hint
 
     controller.reset()
     estimator.reset()
     preview = float(controller.preview_distance)
 
-    columns: dict[str, list[float]] = {
-        name: [] for name in (
-            "time", "rear_x", "rear_y", "heading", "implement_x", "implement_y",
-            "implement_s", "implement_error", "steering", "sideslip_rear", "sideslip_front",
-        )
-    }
     log = _ControlLog.empty()
-    implement_hint = scenario.start
-    command_steering = steering0
-    status = "timeout"
-    started = wallclock.perf_counter()
-    bar = None
-    if progress:
-        from tqdm.auto import tqdm
-
-        bar = tqdm(total=end - scenario.start, unit="m", desc="implement on path",
-                   leave=False, bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} m [{elapsed}<"
-                   "{remaining}]")
-    shown = scenario.start
-    step = 0
-    t = 0.0
-    while t <= limit:
-        rear_x, rear_y, heading = plant.rear_axle_pose(x)
-        cos_h = math.cos(heading)
-        sin_h = math.sin(heading)
-        implement_x, implement_y = body_point(rear_x, rear_y, cos_h, sin_h, i_s, i_y)
-        matched = path.project((implement_x, implement_y), s_hint=implement_hint,
-                               window=MATCH_WINDOW)
-        implement_hint = matched.s
-        beta_rear, beta_front = plant.sideslip(x)
-        for name, value in (
-            ("time", t), ("rear_x", rear_x), ("rear_y", rear_y), ("heading", heading),
-            ("implement_x", implement_x), ("implement_y", implement_y),
-            ("implement_s", matched.s), ("implement_error", matched.d),
-            ("steering", plant.steering(x)), ("sideslip_rear", beta_rear),
-            ("sideslip_front", beta_front),
-        ):
-            columns[name].append(value)
-        if matched.s >= end:
-            status = "completed"
-            break
-        if abs(matched.d) > divergence:
-            status = "diverged"
-            break
-
-        if step % ratio == 0:
-            if bar is not None and matched.s - shown >= 0.1:
-                reached = min(matched.s, end)
-                bar.update(reached - shown)
-                shown = reached
-            measured = sensor.measure((rear_x, rear_y, heading), rng)
+    command_steering = run.start.steering
+    while run.running and run.observe():
+        if run.is_tick:
+            x = run.x
+            measured = sensor.measure(run.rear_pose, rng)
             rear = path.project((measured[0], measured[1]), s_hint=rear_s_hint,
                                 window=MATCH_WINDOW)
             rear_s_hint = rear.s
@@ -193,7 +267,7 @@ def simulate(
                 arc_length=float(rear.s),
             )
             estimate_rear, estimate_front = estimator.update(
-                raw, control_period, (beta_rear, beta_front)
+                raw, control_period, run.true_sideslip
             )
             observation = Observation(
                 lateral_error=raw.lateral_error,
@@ -211,12 +285,12 @@ def simulate(
             try:
                 command = controller.step(observation)
             except H5Error:
-                status = "h5"
+                run.status = "h5"
                 break
             elapsed = wallclock.perf_counter() - tick
             command_steering = command.steering
             info = command.info
-            log.time.append(t)
+            log.time.append(run.t)
             log.rear_s.append(rear.s)
             log.lateral_error.append(observation.lateral_error)
             log.heading_error.append(observation.heading_error)
@@ -229,21 +303,14 @@ def simulate(
             log.implement_error_estimate.append(info.get("implement_error", math.nan))
             log.desired_heading_error.append(info.get("desired_heading_error", math.nan))
             log.step_seconds.append(elapsed)
+        run.advance(command_steering)
 
-        for _ in range(substeps):
-            x = rk4_step(plant.derivative, t, x, command_steering, sub_dt)
-        step += 1
-        t = step * dt
-
-    if bar is not None:
-        bar.close()
-    trace = PlantTrace(**{name: np.asarray(values, dtype=float)
-                          for name, values in columns.items()})
+    trace = run.finish()
     return SimResult(
         trace=trace,
         control=log.freeze(),
-        status=status,
+        status=run.status,
         controller=type(controller).__name__,
         sideslip_source=getattr(estimator, "name", type(estimator).__name__),
-        wall_seconds=wallclock.perf_counter() - started,
+        wall_seconds=wallclock.perf_counter() - run.started,
     )
