@@ -534,8 +534,34 @@ class SideslipObserver:
         observation.validate()
         require_range(type(self).__name__, "dt", dt, low=0.0, low_inclusive=False, unit="s")
         arc_length = observation.arc_length
-        return _compiled_update(
-            self._state, self._constants, float(observation.lateral_error),
-            wrap_angle(float(observation.heading_error)), float(observation.curvature),
-            float(observation.speed), float(observation.steering),
+        return self.update_measured(
+            float(observation.lateral_error), float(observation.heading_error),
+            float(observation.curvature), float(observation.speed), float(observation.steering),
             math.nan if arc_length is None else float(arc_length), float(dt))
+
+    def update_measured(self, lateral_error: float, heading_error: float, curvature: float,
+                        speed: float, steering: float, arc_length: float, dt: float
+                        ) -> tuple[float, float]:
+        """:meth:`update` from plain floats, unchecked (the tracker's hot path).
+
+        Parameters
+        ----------
+        lateral_error, heading_error : float
+            Measured y [m] and ψ̃ [rad], finite.
+        curvature : float
+            c(s) [1/m], finite.
+        speed, steering : float
+            v [m/s] and δ [rad], finite.
+        arc_length : float
+            s of O [m], NaN when unknown.
+        dt : float
+            Tick period [s], finite and > 0.
+
+        Returns
+        -------
+        tuple of float
+            (β̄_R, β̄_F) [rad].
+        """
+        return _compiled_update(self._state, self._constants, lateral_error,
+                                wrap_angle(heading_error), curvature, speed, steering,
+                                arc_length, dt)

@@ -28,7 +28,7 @@ from hitchtrack.observers import SideslipEstimator, SideslipObserver
 from hitchtrack.params import ImplementPoint, VehicleParams
 from hitchtrack.paths import Path
 from hitchtrack.paths.path import MAX_COORDINATE
-from hitchtrack.runtime.localisation import localise
+from hitchtrack.runtime.localisation import Localisation, localise
 from hitchtrack.runtime.supervisor import (
     TIME_SLACK,
     GnssFix,
@@ -214,6 +214,9 @@ class Tracker:
         self.frame = frame if frame is not None else path.frame
         self.match_window = float(match_window)
         self._preview = float(controller.preview_distance)
+        # The observer's unchecked update (every value given to it here is finite).
+        self._fast_observer = (sideslip.update_measured if type(sideslip) is SideslipObserver
+                               else None)
         self._h5_breaks = self._h5_intervals()
         self.reset()
 
@@ -462,10 +465,9 @@ class Tracker:
             self._report = (rear_s, found.lateral_error, heading_error,
                             found.implement_abscissa, found.implement_error)
             # 5. Sideslip observer, with the real time step (not on dead-reckoned poses).
-            raw = Observation(found.lateral_error, heading_error, found.curvature, speed,
-                              steering, found.curvature_ahead, 0.0, 0.0, gyro, rear_s)
             if accepted and fresh_time:
-                self._update_observer(raw, t, observer_restart)
+                self._update_observer(found, heading_error, speed, steering, gyro, t,
+                                      observer_restart)
             beta_rear, beta_front = self._beta
             # 6. Checks on the path: H5 here and ahead, end of path, implement error.
             implement = self.implement
@@ -578,7 +580,7 @@ class Tracker:
         self._has_pose = True
         return True, relocalise
 
-    def _localise(self, relocalise: bool):  # type: ignore[no-untyped-def]
+    def _localise(self, relocalise: bool) -> Localisation:
         """O and I on the path: warm-started, globally when asked or when the warm start fails."""
         cos_h = math.cos(self._heading)
         sin_h = math.sin(self._heading)
@@ -601,7 +603,8 @@ class Tracker:
         self._implement_hint = found.implement_abscissa
         return found
 
-    def _update_observer(self, raw: Observation, t: float, restart: bool) -> None:
+    def _update_observer(self, found: Localisation, heading_error: float, speed: float,
+                         steering: float, gyro: float | None, t: float, restart: bool) -> None:
         """Feed the sideslip estimator with the time since its last update."""
         params = self.supervisor.params
         dt = t - self._observer_time
@@ -609,10 +612,16 @@ class Tracker:
             self.sideslip.reset()
             dt = params.nominal_period
         try:
-            beta = self.sideslip.update(raw, dt, _ZERO_SLIP)
+            if self._fast_observer is not None:
+                beta = self._fast_observer(found.lateral_error, heading_error, found.curvature,
+                                           speed, steering, found.rear_abscissa, dt)
+            else:
+                beta = self.sideslip.update(
+                    Observation(found.lateral_error, heading_error, found.curvature, speed,
+                                steering, found.curvature_ahead, 0.0, 0.0, gyro,
+                                found.rear_abscissa), dt, _ZERO_SLIP)
             if math.isfinite(beta[0]) and math.isfinite(beta[1]):
                 self._beta = (float(beta[0]), float(beta[1]))
         except Exception:  # keep the last estimates
             self.sideslip.reset()
         self._observer_time = t
-
