@@ -12,8 +12,9 @@ Targets (checked here, printed as OK / SLOW, never asserted in the unit tests):
 
 Path projection timings come from ``benchmarks/bench_paths.py``, the batch engine's from
 ``benchmarks/bench_batch.py``, the tracking bound's (``hitchtrack bound``) from
-``benchmarks/bench_bound.py``. Last, ``benchmarks/fuzz_paths.py`` reads 10⁴ fuzzed path files
-per format (CSV, GeoJSON, KML): only clear errors, no crash or hang (the exit status is 1
+``benchmarks/bench_bound.py``, the tracker's (step cost, memory over 10⁶ steps, fuzz
+run) from ``benchmarks/bench_tracker.py``. Last, ``benchmarks/fuzz_paths.py`` reads 10⁴ fuzzed
+path files per format (CSV, GeoJSON, KML): only clear errors, no crash or hang (the exit status is 1
 otherwise).
 """
 
@@ -32,6 +33,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import bench_batch
 import bench_bound
 import bench_paths
+import bench_tracker
 import fuzz_paths
 
 from hitchtrack.controllers import (
@@ -182,6 +184,7 @@ def main() -> None:
     bench_bound.main([])
     if fuzz_paths.main(["--quiet"]):
         sys.exit(1)
+    bench_tracker.main([])
 
 
 if __name__ == "__main__":
