@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import pathlib
 
 import pytest
 from hypothesis import given, settings
@@ -252,3 +253,15 @@ def test_bad_construction_arguments_raise():
         Tracker(LINE, controller, match_window=0.0)
     with pytest.raises(TypeError, match="Controller contract"):
         Tracker(LINE, object())  # type: ignore[arg-type]
+
+
+def test_the_readme_tracker_example_runs_as_written(tmp_path, monkeypatch, capsys):
+    readme = (pathlib.Path(__file__).resolve().parents[2] / "README.md").read_text("utf-8")
+    section = readme[readme.index("### Steer from GNSS fixes"):]
+    code = section[section.index("```python\n") + 10:]
+    code = code[:code.index("```")]
+    monkeypatch.chdir(tmp_path)
+    exec(compile(code, "README.md", "exec"), {})
+    steering, status = capsys.readouterr().out.split()[:2]
+    assert math.isfinite(float(steering))
+    assert status == "ok"
