@@ -32,10 +32,11 @@ MAX_FIELD_EXTENT = 50_000.0
 MULTI_LINE_MODES = ("parts", "join")
 #: A turn at a point sharper than this is the path doubling back on itself [deg].
 MAX_TURN_DEG = 179.0
-#: Longest path a file may hold, as the summed distance of its points [m] (100 km, a few hours
-#: of driving; fitting it takes a few seconds). Longer point sets are usually unit errors or
-#: outliers; :meth:`Path.from_points` builds longer paths from arrays.
-MAX_PATH_LENGTH = 100_000.0
+#: Longest path a file may hold, as the summed distance of its points [m]: 30 km, the coverage
+#: path of a 20 ha field at 6 m spacing, hours of driving; fitting it takes a few seconds.
+#: Longer point sets are usually unit errors or outliers; :meth:`Path.from_points` builds
+#: longer paths from arrays.
+MAX_PATH_LENGTH = 30_000.0
 #: How many offending points or segment pairs an error message lists.
 SHOWN = 3
 
