@@ -384,8 +384,11 @@ def _simulate(options: argparse.Namespace) -> int:
     path = resolve_path(options.path) if options.path else validation_path()
     # Without --horizon the simulation set's predictive law takes s_h*(v, I_s) fitted to the
     # horizon study (hitchtrack.experiments.horizon_fit).
-    params = parameter_set_params(options.controller, implement, options.params,
-                                  speed=options.speed if options.horizon is None else None)
+    from hitchtrack.experiments.horizon_fit import with_fitted_horizon
+
+    params = parameter_set_params(options.controller, implement, options.params)
+    if options.horizon is None and options.params == "simulation":
+        params = with_fitted_horizon(params, options.speed, implement.forward)
     if options.horizon is not None:
         if not hasattr(params, "horizon_length"):
             raise ValueError(f"--horizon applies to the predictive law, not {options.controller}")

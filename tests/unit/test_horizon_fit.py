@@ -5,7 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from hitchtrack.experiments.horizon_fit import HORIZON_OPTIMA, fit_horizon, fitted_horizon
+from hitchtrack.experiments.horizon_fit import (
+    HORIZON_OPTIMA,
+    fit_horizon,
+    fitted_horizon,
+    with_fitted_horizon,
+)
 from hitchtrack.experiments.parameter_sets import parameter_set_params
 from hitchtrack.params import mount
 
@@ -44,7 +49,9 @@ def test_bad_input_is_refused():
 
 def test_the_simulation_set_takes_the_fitted_horizon_when_the_speed_is_known():
     plain = parameter_set_params("predictive", mount("RR"), "simulation")
-    fitted = parameter_set_params("predictive", mount("RR"), "simulation", speed=2.0)
+    fitted = with_fitted_horizon(plain, 2.0, -2.0)
     assert plain.horizon_length == 3.0
     assert fitted.horizon_length == round(fitted_horizon(2.0, -2.0), 2)
     assert fitted.convergence_rate == plain.convergence_rate
+    backstepping = parameter_set_params("backstepping", mount("RR"), "simulation")
+    assert with_fitted_horizon(backstepping, 2.0, -2.0) == backstepping

@@ -10,21 +10,24 @@ stopped at its edge). :func:`fit_horizon` fits
 
 (I_y does not enter: FL/FR and RL/RR differ by less than the grid's resolution), and
 :func:`fitted_horizon` evaluates the shipped fit, clipped to [0.5, 6] m. It is the
-predictive law's horizon of the ``"simulation"`` parameter set whenever the speed of the run is
-known (:func:`hitchtrack.experiments.parameter_sets.parameter_set_params` with ``speed=``), and
+predictive law's horizon whenever s_h is not given and the speed of the run is known
+(:func:`with_fitted_horizon`; ``hitchtrack simulate`` without ``--horizon``), and
 ``docs/choices.md`` gives the fit and its error against the grid optimum.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import lru_cache
+from typing import Any
 
 import numpy as np
 
-__all__ = ["HORIZON_OPTIMA", "HorizonFit", "fit_horizon", "fitted_horizon"]
+__all__ = ["HORIZON_OPTIMA", "HorizonFit", "fit_horizon", "fitted_horizon",
+           "with_fitted_horizon"]
 
 #: (mount I_s [m], speed [m/s], s_h* [m]) measured by the full ``horizon`` study
 #: (``docs/studies.md``, table "horizon"; ⇥ entries replaced by the wider search's optimum).
@@ -112,3 +115,15 @@ def fitted_horizon(speed: float, implement_forward: float) -> float:
         raise ValueError(f"speed and implement_forward must be finite, got {speed!r}, "
                          f"{implement_forward!r}")
     return _shipped()(abs(speed), implement_forward)
+
+
+def with_fitted_horizon(params: Any, speed: float, implement_forward: float) -> Any:
+    """``params`` with s_h = :func:`fitted_horizon` (v, I_s), rounded to 1 cm.
+
+    Parameter dataclasses without a ``horizon_length`` (every law but the predictive one) come
+    back unchanged.
+    """
+    if not hasattr(params, "horizon_length"):
+        return params
+    return dataclasses.replace(params, horizon_length=round(
+        fitted_horizon(speed, implement_forward), 2))

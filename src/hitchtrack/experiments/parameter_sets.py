@@ -172,15 +172,12 @@ def field_params(name: str, implement: ImplementPoint) -> Any:
     return _FIELD[name](implement)
 
 
-def parameter_set_params(name: str, implement: ImplementPoint, parameter_set: str, *,
-                         speed: float | None = None) -> Any:
+def parameter_set_params(name: str, implement: ImplementPoint, parameter_set: str) -> Any:
     """Parameters of controller ``name`` for ``implement`` from one of :data:`PARAMETER_SETS`.
 
     ``"simulation"``: :func:`paper_params`; ``"field"``: :func:`field_params`; ``"tuned"``:
-    :func:`tuned_params` (named mounts only). With ``speed`` [m/s], the predictive law of the
-    ``"simulation"`` set takes the horizon fitted to the ``horizon`` study,
-    :func:`hitchtrack.experiments.horizon_fit.fitted_horizon` (speed, I_s), instead of the
-    1 m/s optimum 3.0 m: what the paper's grid search gives at that speed, without a search.
+    :func:`tuned_params` (named mounts only). The preview controller is not tuned: its
+    ``"tuned"`` parameters are its defaults.
 
     Raises
     ------
@@ -188,17 +185,13 @@ def parameter_set_params(name: str, implement: ImplementPoint, parameter_set: st
         For an unknown name or parameter set, or a controller and mount without a tuned preset.
     """
     if parameter_set == "simulation":
-        chosen = paper_params(name, implement)
-        if speed is not None and name == "predictive":
-            from hitchtrack.experiments.horizon_fit import fitted_horizon
-
-            chosen = dataclasses.replace(chosen, horizon_length=round(
-                fitted_horizon(speed, implement.forward), 2))
-        return chosen
+        return paper_params(name, implement)
     if parameter_set == "field":
         return field_params(name, implement)
     if parameter_set == "tuned":
         _check_name(name)
+        if name == "preview":
+            return PreviewParams()
         return tuned_params(name, implement)
     raise ValueError(f"parameter_set must be one of {PARAMETER_SETS}, got {parameter_set!r}")
 
