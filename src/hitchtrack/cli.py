@@ -215,6 +215,10 @@ def _fault_study(options: argparse.Namespace) -> int:
     from hitchtrack.experiments.parallel import default_workers
     from hitchtrack.io.results import write_json_atomic
 
+    for flag in ("observer", "terrain", "params", "gnss_noise"):
+        if getattr(options, flag, None):
+            raise ValueError(f"--{flag.replace('_', '-')} does not apply to --study faults "
+                             "(its conditions are fixed: docs/runtime.md)")
     started = time.perf_counter()
     study = run_fault_study(seed=options.seed, workers=options.workers or default_workers(),
                             progress=not options.quiet and sys.stderr.isatty())

@@ -138,7 +138,9 @@ class Tracker:
     sideslip : SideslipEstimator, optional
         Source of the sideslip estimates, updated every tick with the measured time step;
         by default a :class:`~hitchtrack.observers.SideslipObserver` of ``vehicle``. Pass
-        :class:`~hitchtrack.observers.NoSideslip` to run without.
+        :class:`~hitchtrack.observers.NoSideslip` to run without. (The simulator's
+        :class:`~hitchtrack.observers.OracleSideslip` has nothing to read here: the tracker
+        gives every estimator (0, 0) as the "true" sideslip.)
     supervisor : SupervisorParams, optional
         Thresholds of the supervisor (defaults in ``docs/runtime.md``).
     antenna : tuple of float
