@@ -80,3 +80,25 @@ def test_simulate_rejects_a_bad_fault(capsys):
     assert main(["simulate", "--controller", "predictive", "--mount", "RR", "--quiet",
                  "--fault", "dropout:length=2"]) == 2
     assert "unknown" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("name", ["lateral-servoing", "backstepping", "predictive",
+                                  "pure-pursuit", "stanley"])
+def test_every_controller_behind_the_tracker_drives_as_with_simulate(name):
+    from hitchtrack.experiments import make_controller
+    from hitchtrack.observers import NoSideslip
+    from hitchtrack.params import mount
+    from hitchtrack.paths import validation_path
+    from hitchtrack.runtime import Tracker
+    from hitchtrack.simulation import Scenario, simulate, simulate_tracked
+
+    path = validation_path()
+    scenario = Scenario(path=path, implement=mount("FL"), plant="kinematic")
+    direct = simulate(scenario, make_controller(name, mount("FL"), path=path))
+    tracked = simulate_tracked(scenario, Tracker(path, make_controller(name, mount("FL"),
+                                                                       path=path),
+                                                 sideslip=NoSideslip()))
+    assert tracked.result.status == direct.status == "completed"
+    assert set(tracked.tracker.status.tolist()) == {"ok"}
+    assert tracked.result.trace.implement_error == pytest.approx(direct.trace.implement_error,
+                                                                 abs=1e-9)
