@@ -35,8 +35,8 @@ def test_a_straight_path_gives_zero_reference_and_zero_feedforward(implement):
     # The robot runs on the line offset by −I_y, and the law commands exactly 0 there.
     np.testing.assert_allclose(reference.robot_y, -implement.left, atol=1e-12)
     steering, saturated, status, curvature, course = preview_command(
-        0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, implement.forward, implement.left,
-        ALPO.wheelbase, ALPO.max_steering, 1.0, 0.1, 0.5, 0.9)
+        0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, implement.forward,
+        implement.left, ALPO.wheelbase, ALPO.max_steering, 1.0, 0.1, 0.5, 0.9)
     assert (steering, saturated, status, curvature, course) == (0.0, False, 0, 0.0, 0.0)
 
 
@@ -140,8 +140,10 @@ finite = st.floats(-1e3, 1e3, allow_nan=False)
        i_y=st.floats(-3.0, 3.0))
 def test_the_preview_law_always_returns_a_usable_steering(error, offset, speed, steering, beta,
                                                           ref, curvature, nxt, i_s, i_y):
-    command = preview_command(error, offset, speed, steering, beta, -beta, ref, curvature, nxt,
-                              i_s, i_y, ALPO.wheelbase, ALPO.max_steering, 1.0, 0.1, 0.5, 0.9)
+    command = preview_command(error, offset, speed, steering, beta, -beta, ref, 0.5 * beta,
+                              curvature, math.atan(ALPO.wheelbase * curvature),
+                              math.atan(ALPO.wheelbase * nxt), i_s, i_y, ALPO.wheelbase,
+                              ALPO.max_steering, 1.0, 0.1, 0.5, 0.9)
     assert math.isfinite(command[0]) and abs(command[0]) <= ALPO.max_steering
 
 

@@ -13,21 +13,40 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
 from hitchtrack._angles import wrap_angle
 from hitchtrack._validation import require_range
 from hitchtrack.controllers.base import checked_params, rear_axle_pose
-from hitchtrack.laws.preview import preview_command
+from hitchtrack.laws._numeric import kernel
+from hitchtrack.laws.preview import preview_command, steering_of_curvature
+from hitchtrack.models.dynamic import quasi_steady_sideslip_gains
 from hitchtrack.models.frames import body_point
-from hitchtrack.params import ALPO, ImplementPoint, VehicleParams
+from hitchtrack.params import ALPO, WET_SOIL, ImplementPoint, VehicleParams
 from hitchtrack.paths import Path
-from hitchtrack.paths.compensated import RobotReference, reference_at, robot_reference
+from hitchtrack.paths.compensated import (
+    MIN_PROGRESS_RATIO,
+    RobotReference,
+    reference_at,
+    robot_reference,
+)
 from hitchtrack.paths.projection import project_one
 from hitchtrack.types import COMMAND_STATUSES, Command, Observation
 
-__all__ = ["Preview", "PreviewParams"]
+__all__ = ["Preview", "PreviewParams", "preview_reference", "preview_tick", "sideslip_fit"]
 
 #: Half-width of the warm-started search for the implement's match [m].
 MATCH_WINDOW = 5.0
+#: Range of the fitted sideslip scale k (the terrain's stiffness relative to the nominal one,
+#: inverted).
+MIN_SLIP_SCALE = 0.2
+MAX_SLIP_SCALE = 5.0
+#: Weight of the prior k = 1 in the fit, as a variance of the predicted sideslip [rad²]: the
+#: scale moves away from 1 only once the predicted sideslip has varied by more than ≈ 1 mrad
+#: within the memory.
+SLIP_SCALE_PRIOR = 1e-7
+#: Length of the sideslip fit's state (:func:`preview_tick`).
+SLIP_STATE_SIZE = 9
 
 
 @dataclass(frozen=True)
@@ -49,6 +68,22 @@ class PreviewParams:
         feed-forward inverts the steering lag over it (the simulator's: 0.1 s).
     reference_spacing : float
         Grid step of the tabulated robot reference [m], in (0, 1].
+    predict_sideslip : bool
+        Integrate the reference with the sideslip the robot will have on it (the quasi-steady
+        single-track model, :func:`hitchtrack.models.dynamic.quasi_steady_sideslip_gains`,
+        with the vehicle's mass, inertia and geometry and the cornering stiffnesses below), so
+        that the robot's course rather than its heading holds the implement on the path; the
+        sideslip observer then only corrects what the model misses (``docs/preview.md``).
+    cornering_stiffness_front, cornering_stiffness_rear : float
+        C_f, C_r of that model [N/rad], in (0, 10⁶] (the paper's wet soil: 7500).
+    sideslip_memory : float
+        τ_m, the memory of the online fit of the observed sideslip to the predicted one [s],
+        in [0, 1000]: over an exponential window of τ_m the controller fits
+        β_observed ≈ k β_predicted + b per axle (one scale k for both axles, clipped to
+        [:data:`MIN_SLIP_SCALE`, :data:`MAX_SLIP_SCALE`], a bias b per axle) and uses
+        k β_predicted + b; 0 takes the observed sideslip as it is.
+    adapt_sideslip_scale : bool
+        Fit the scale k (``False``: k = 1, only the biases are fitted).
     """
 
     bandwidth: float = 0.5
@@ -56,6 +91,11 @@ class PreviewParams:
     actuator_time_constant: float = 1.0
     control_period: float = 0.1
     reference_spacing: float = 0.02
+    predict_sideslip: bool = True
+    cornering_stiffness_front: float = WET_SOIL.cornering_stiffness_front
+    cornering_stiffness_rear: float = WET_SOIL.cornering_stiffness_rear
+    sideslip_memory: float = 20.0
+    adapt_sideslip_scale: bool = True
 
     def __post_init__(self) -> None:
         owner = type(self).__name__
@@ -68,6 +108,128 @@ class PreviewParams:
                       low_inclusive=False, unit="s")
         require_range(owner, "reference_spacing", self.reference_spacing, low=0.0, high=1.0,
                       low_inclusive=False, unit="m")
+        if not isinstance(self.predict_sideslip, bool):
+            raise TypeError(f"{owner}.predict_sideslip must be a bool, got "
+                            f"{self.predict_sideslip!r}")
+        for name in ("cornering_stiffness_front", "cornering_stiffness_rear"):
+            require_range(owner, name, getattr(self, name), low=0.0, high=1e6,
+                          low_inclusive=False, unit="N/rad")
+        require_range(owner, "sideslip_memory", self.sideslip_memory, low=0.0, high=1000.0,
+                      unit="s")
+        if not isinstance(self.adapt_sideslip_scale, bool):
+            raise TypeError(f"{owner}.adapt_sideslip_scale must be a bool, got "
+                            f"{self.adapt_sideslip_scale!r}")
+
+    @property
+    def memory_decay(self) -> float:
+        """Weight e^(−T/τ_m) the sideslip fit keeps of its past per tick (0 for τ_m = 0)."""
+        if self.sideslip_memory == 0.0:
+            return 0.0
+        return math.exp(-self.control_period / self.sideslip_memory)
+
+
+def preview_reference(path: Path, implement: ImplementPoint, vehicle: VehicleParams,
+                      params: PreviewParams) -> RobotReference:
+    """The robot reference the preview controller tracks (with its sideslip part if asked)."""
+    gains = (quasi_steady_sideslip_gains(vehicle, params.cornering_stiffness_front,
+                                         params.cornering_stiffness_rear)
+             if params.predict_sideslip else None)
+    return robot_reference(path, implement.forward, implement.left,
+                           spacing=params.reference_spacing, sideslip_gains=gains)
+
+
+@kernel
+def sideslip_fit(state: np.ndarray, predicted_rear: float, predicted_front: float,
+                 observed_rear: float, observed_front: float, decay: float, adapt_scale: bool
+                 ) -> tuple[float, float, float]:
+    """Update the fit β_observed ≈ k β_predicted + b and return (k, b_R, b_F).
+
+    ``state`` holds the exponentially weighted sums (weight; per axle Σx, Σy, Σx², Σxy) and is
+    updated in place; ``decay`` = e^(−T/τ_m) (0: no memory, k = 1 and b = observed − predicted).
+    Non-finite samples are skipped.
+    """
+    if not (math.isfinite(predicted_rear) and math.isfinite(predicted_front)
+            and math.isfinite(observed_rear) and math.isfinite(observed_front)):
+        decay = 1.0
+        predicted_rear = predicted_front = observed_rear = observed_front = 0.0
+        fresh = 0.0
+    else:
+        fresh = 1.0
+    state[0] = decay * state[0] + fresh
+    state[1] = decay * state[1] + fresh * predicted_rear
+    state[2] = decay * state[2] + fresh * observed_rear
+    state[3] = decay * state[3] + fresh * predicted_rear * predicted_rear
+    state[4] = decay * state[4] + fresh * predicted_rear * observed_rear
+    state[5] = decay * state[5] + fresh * predicted_front
+    state[6] = decay * state[6] + fresh * observed_front
+    state[7] = decay * state[7] + fresh * predicted_front * predicted_front
+    state[8] = decay * state[8] + fresh * predicted_front * observed_front
+    weight = state[0]
+    if weight <= 0.0:
+        return 1.0, 0.0, 0.0
+    mean_x_rear = state[1] / weight
+    mean_y_rear = state[2] / weight
+    mean_x_front = state[5] / weight
+    mean_y_front = state[6] / weight
+    scale = 1.0
+    if adapt_scale:
+        covariance = (state[4] / weight - mean_x_rear * mean_y_rear
+                      + state[8] / weight - mean_x_front * mean_y_front)
+        variance = (state[3] / weight - mean_x_rear * mean_x_rear
+                    + state[7] / weight - mean_x_front * mean_x_front)
+        scale = (covariance + SLIP_SCALE_PRIOR) / (variance + SLIP_SCALE_PRIOR)
+        if scale < MIN_SLIP_SCALE:
+            scale = MIN_SLIP_SCALE
+        elif scale > MAX_SLIP_SCALE:
+            scale = MAX_SLIP_SCALE
+    return (scale, mean_y_rear - scale * mean_x_rear, mean_y_front - scale * mean_x_front)
+
+
+@kernel
+def preview_tick(table: np.ndarray, start: float, spacing: float, sigma: float,
+                 implement_error: float, heading_offset: float, speed: float, steering: float,
+                 observed_rear: float, observed_front: float, slip_state: np.ndarray,
+                 memory_decay: float, adapt_scale: bool, implement_forward: float,
+                 implement_left: float, wheelbase: float, max_steering: float,
+                 time_constant: float, control_period: float, bandwidth: float,
+                 damping: float) -> tuple[float, bool, int, float, float, float]:
+    """One tick of :class:`Preview` from the implement's match on (both engines call it).
+
+    Fits the observed sideslip to the reference's prediction at σ (:func:`sideslip_fit`,
+    ``slip_state`` updated in place), reads the reference at σ and one control period ahead
+    with the fitted scale, forms the reference steering with the sideslip the robot has and
+    calls :func:`hitchtrack.laws.preview.preview_command`.
+
+    Returns
+    -------
+    tuple
+        ``(steering [rad], saturated, status code, commanded curvature [1/m], course error
+        [rad], sideslip scale k)``.
+    """
+    square = speed * speed
+    nominal = reference_at(table, start, spacing, sigma, square)
+    scale, bias_rear, bias_front = sideslip_fit(slip_state, nominal[4], nominal[5],
+                                                observed_rear, observed_front, memory_decay,
+                                                adapt_scale)
+    effective = scale * square
+    offset, curvature, _, progress, slip_rear, slip_front = reference_at(
+        table, start, spacing, sigma, effective)
+    if progress < MIN_PROGRESS_RATIO:
+        progress = MIN_PROGRESS_RATIO
+    ahead = sigma + math.fabs(speed) * control_period / progress
+    _, next_curvature, _, _, next_rear, next_front = reference_at(table, start, spacing, ahead,
+                                                                  effective)
+    rear_now = slip_rear + bias_rear
+    front_now = slip_front + bias_front
+    reference_steering = steering_of_curvature(curvature, rear_now, front_now, wheelbase)
+    next_steering = steering_of_curvature(next_curvature, next_rear + bias_rear,
+                                          next_front + bias_front, wheelbase)
+    command, saturated, status, commanded, course = preview_command(
+        implement_error, heading_offset, speed, steering, rear_now, front_now, offset,
+        slip_rear, curvature, reference_steering, next_steering, implement_forward,
+        implement_left, wheelbase, max_steering, time_constant, control_period, bandwidth,
+        damping)
+    return command, saturated, status, commanded, course, scale
 
 
 class Preview:
@@ -106,15 +268,20 @@ class Preview:
         self.implement = implement
         self.vehicle = vehicle
         self.path = path
-        self.reference: RobotReference = robot_reference(
-            path, implement.forward, implement.left, spacing=self.params.reference_spacing)
+        self.reference: RobotReference = preview_reference(path, implement, vehicle,
+                                                           self.params)
         self.path_influence = 25.0 * abs(implement.forward)
         self._geometry = path.geometry
         self._hint: float | None = None
+        self._slip_state = np.zeros(SLIP_STATE_SIZE)
+        #: The fitted sideslip scale k of the last tick.
+        self.sideslip_scale = 1.0
 
     def reset(self) -> None:
-        """Forget the implement's last match (the next step searches the whole path)."""
+        """Forget the implement's last match and the sideslip fit (start afresh)."""
         self._hint = None
+        self._slip_state[:] = 0.0
+        self.sideslip_scale = 1.0
 
     def step(self, observation: Observation) -> Command:
         """Steering for one tick; needs ``observation.arc_length``."""
@@ -132,17 +299,15 @@ class Preview:
         offset = wrap_angle(heading - float(self.path.heading_at(sigma)))
         reference = self.reference
         params = self.params
-        ref_offset, ref_curvature, _, progress = reference_at(reference.table, reference.start,
-                                                              reference.spacing, sigma)
-        ahead = sigma + abs(observation.speed) * params.control_period / progress
-        next_curvature = reference_at(reference.table, reference.start, reference.spacing,
-                                      ahead)[1]
-        steering, saturated, status, curvature, course = preview_command(
-            error, offset, observation.speed, observation.steering, observation.sideslip_rear,
-            observation.sideslip_front, ref_offset, ref_curvature, next_curvature,
+        steering, saturated, status, curvature, course, scale = preview_tick(
+            reference.table, reference.start, reference.spacing, sigma, error, offset,
+            observation.speed, observation.steering, observation.sideslip_rear,
+            observation.sideslip_front, self._slip_state, params.memory_decay,
+            params.adapt_sideslip_scale,
             self.implement.forward, self.implement.left, self.vehicle.wheelbase,
             self.vehicle.max_steering, params.actuator_time_constant, params.control_period,
             params.bandwidth, params.damping)
+        self.sideslip_scale = scale
         return Command(steering, saturated, {"implement_error": error, "implement_s": sigma,
                                              "course_error": course,
                                              "commanded_curvature": curvature},

@@ -203,8 +203,14 @@ def run_limit_study(
                                          sideslip="observer", terrain="wet-soil",
                                          params=_params("preview", implement, speed)))
                     labels.append(("speeds", path_name, "preview", mount_name, speed))
-    outcomes = run_specs(specs, workers=workers, progress=progress, checkpoint=checkpoint,
-                         desc="study limit")
+    # The completion count at 1 m/s repeats the ``paper`` runs: run each spec once.
+    unique: dict[str, int] = {}
+    for spec in specs:
+        unique.setdefault(spec.key(), len(unique))
+    distinct = list({spec.key(): spec for spec in specs}.values())
+    ran = run_specs(distinct, workers=workers, progress=progress, checkpoint=checkpoint,
+                    desc="study limit")
+    outcomes = [ran[unique[spec.key()]] for spec in specs]
     rows = [LimitRow(condition, path_name, controller, mount_name, speed, outcome.status,
                      _worst(outcome), outcome.rmse, outcome.max)
             for (condition, path_name, controller, mount_name, speed), outcome

@@ -98,7 +98,9 @@ _FIELD: dict[str, Callable[[ImplementPoint], Any]] = {
     "predictive": _predictive_field,
     "pure-pursuit": lambda implement: PurePursuitParams(),
     "stanley": lambda implement: StanleyParams(),
-    "preview": lambda implement: PreviewParams(),
+    # The field scenario's tools push the implement sideways with the soil: a stiffer
+    # feedback and a longer sideslip memory (docs/choices.md).
+    "preview": lambda implement: PreviewParams(bandwidth=1.0, sideslip_memory=60.0),
 }
 
 #: The controllers that have parameter sets (the registry's names, checked by the tests).

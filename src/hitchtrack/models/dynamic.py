@@ -49,6 +49,7 @@ __all__ = [
     "DynamicState",
     "dynamic_bicycle_derivative",
     "external_forces_kernel",
+    "quasi_steady_sideslip_gains",
     "tool_multiplier_kernel",
 ]
 
@@ -258,6 +259,57 @@ class DynamicBicycle:
         yaw += self.tool.lateral_stiffness * arm_x**2 / (vehicle.yaw_inertia * v_x)
         fastest = max(lateral + yaw, 1.0 / self.actuator.time_constant)
         return 1.0 / fastest
+
+
+def quasi_steady_sideslip_gains(vehicle: VehicleParams, stiffness_front: float,
+                                stiffness_rear: float) -> tuple[float, float, float, float]:
+    """Sideslip of the single-track model driving a path of known curvature, per v².
+
+    For the body following a path of curvature κ (rear-axle centre, 1/m) with slope dκ/ds
+    (1/m²) at forward speed v, the yaw rate is r = v κ and its rate ṙ = v² dκ/ds; the force
+    and moment balances of the model (module docstring), with β̇ and the small-angle terms
+    left out and v̇_y = l_r ṙ, give the axle forces
+
+        F_yr = (m l_f v r + (m l_f l_r − I_z) ṙ) / L,  F_yf = (m l_r v r + (m l_r² + I_z) ṙ) / L,
+
+    and the sideslip angles (Lenain's convention, β = −α) β_R = −F_yr / C_r,
+    β_F = −F_yf / C_f, i.e. β = v² (g_κ κ + g_κ' dκ/ds) per axle.
+
+    Parameters
+    ----------
+    vehicle : VehicleParams
+        Mass, yaw inertia and geometry.
+    stiffness_front, stiffness_rear : float
+        Cornering stiffness per axle C_f, C_r [N/rad], > 0.
+
+    Returns
+    -------
+    tuple of float
+        (g_Rκ [rad s²/m], g_Rκ' [rad s²], g_Fκ [rad s²/m], g_Fκ' [rad s²]).
+
+    Examples
+    --------
+    The ALPO on wet soil (7500 N/rad) slips 7.3 mrad at the rear on a 8 m arc at 1 m/s:
+
+    >>> from hitchtrack.params import ALPO
+    >>> gains = quasi_steady_sideslip_gains(ALPO, 7500.0, 7500.0)
+    >>> round(gains[0] * 1.0**2 / 8.0, 4)
+    -0.0073
+    """
+    owner = "quasi_steady_sideslip_gains"
+    require_range(owner, "stiffness_front", stiffness_front, low=0.0, low_inclusive=False,
+                  unit="N/rad")
+    require_range(owner, "stiffness_rear", stiffness_rear, low=0.0, low_inclusive=False,
+                  unit="N/rad")
+    mass = vehicle.mass
+    inertia = vehicle.yaw_inertia
+    l_f = vehicle.cog_to_front
+    l_r = vehicle.cog_to_rear
+    wheelbase = vehicle.wheelbase
+    rear = wheelbase * stiffness_rear
+    front = wheelbase * stiffness_front
+    return (-mass * l_f / rear, -(mass * l_f * l_r - inertia) / rear,
+            -mass * l_r / front, -(mass * l_r * l_r + inertia) / front)
 
 
 @kernel

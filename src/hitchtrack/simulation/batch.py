@@ -46,6 +46,8 @@ from hitchtrack.controllers import (
     PreviewParams,
 )
 from hitchtrack.controllers.preview import MATCH_WINDOW as PREVIEW_MATCH_WINDOW
+from hitchtrack.controllers.preview import SLIP_STATE_SIZE as PREVIEW_SLIP_STATE_SIZE
+from hitchtrack.controllers.preview import preview_reference, preview_tick
 from hitchtrack.laws import horizon_sums
 from hitchtrack.laws.commands import (
     REFERENCE_HEADING_CODES,
@@ -53,7 +55,6 @@ from hitchtrack.laws.commands import (
     lateral_servoing_command,
     predictive_command,
 )
-from hitchtrack.laws.preview import preview_command
 from hitchtrack.models.dynamic import (
     DynamicBicycle,
     dynamic_bicycle_derivative,
@@ -67,7 +68,7 @@ from hitchtrack.observers.linear_tangent import (
     observer_constants,
     observer_update,
 )
-from hitchtrack.paths.compensated import RobotReference, reference_at, robot_reference
+from hitchtrack.paths.compensated import CHANNEL_COUNT, RobotReference
 from hitchtrack.paths.projection import evaluate_path, project_point
 from hitchtrack.simulation.scenario import Scenario
 from hitchtrack.simulation.simulator import MATCH_WINDOW
@@ -95,6 +96,7 @@ _COLUMNS = (
     "rear_y0", "heading0", "steering0", "rear_hint0", "implement_hint0", "profile_count",
     "trace_every", "preview_bandwidth", "preview_damping", "preview_time_constant",
     "preview_period", "reference_start", "reference_spacing", "reference_count",
+    "preview_memory_decay", "preview_adapt_scale",
 )
 _C = {name: index for index, name in enumerate(_COLUMNS)}
 # The same indices as constants, for the compiled kernel.
@@ -156,6 +158,8 @@ _P_PREVIEW_PERIOD = 54
 _P_REFERENCE_START = 55
 _P_REFERENCE_SPACING = 56
 _P_REFERENCE_COUNT = 57
+_P_PREVIEW_MEMORY_DECAY = 58
+_P_PREVIEW_ADAPT_SCALE = 59
 _PREDICTIVE, _BACKSTEPPING, _LATERAL, _PREVIEW = range(4)
 # none, observer, oracle
 _SIDESLIP_CODES = {name: code for code, name in enumerate(SIDESLIP_SOURCES)}
@@ -272,7 +276,9 @@ def _row(scenario: Scenario, params: object, sideslip: str, trace_every: int,
                       preview_time_constant=params.actuator_time_constant,
                       preview_period=params.control_period, reference_start=reference.start,
                       reference_spacing=reference.spacing,
-                      reference_count=reference.table.shape[0])
+                      reference_count=reference.table.shape[0],
+                      preview_memory_decay=params.memory_decay,
+                      preview_adapt_scale=params.adapt_sideslip_scale)
     else:
         raise ValueError(f"the batch engine runs {[kind.__name__ for kind in BATCH_PARAMS]}, "
                          f"not {type(params).__name__}")
@@ -333,6 +339,7 @@ def _run_one(run: int, params: np.ndarray, constants: np.ndarray, noise: np.ndar
     rear_hint = p[_P_REAR_HINT0]
     implement_hint = p[_P_IMPLEMENT_HINT0]
     preview_hint = math.nan
+    slip_state = np.zeros(PREVIEW_SLIP_STATE_SIZE)
     reference = references[run, :max(1, int(p[_P_REFERENCE_COUNT]))]
     command = x5
     status = _TIMEOUT
@@ -433,17 +440,13 @@ def _run_one(run: int, params: np.ndarray, constants: np.ndarray, noise: np.ndar
                 preview_hint = sigma
                 tangent = evaluate_path(pieces, poses, length, nodes, weights, sigma)[2]
                 offset = wrap_angle(measured_h - tangent)
-                start = p[_P_REFERENCE_START]
-                spacing = p[_P_REFERENCE_SPACING]
-                ref_offset, ref_curvature, _, progress = reference_at(reference, start,
-                                                                      spacing, sigma)
-                ahead = sigma + abs(speed) * p[_P_PREVIEW_PERIOD] / progress
-                next_curvature = reference_at(reference, start, spacing, ahead)[1]
-                command, _, _, _, _ = preview_command(
-                    error, offset, speed, x5, beta_rear, beta_front, ref_offset, ref_curvature,
-                    next_curvature, i_s, i_y, wheelbase, p[_P_MAX_STEERING],
-                    p[_P_PREVIEW_TIME_CONSTANT], p[_P_PREVIEW_PERIOD],
-                    p[_P_PREVIEW_BANDWIDTH], p[_P_PREVIEW_DAMPING])
+                command, _, _, _, _, _ = preview_tick(
+                    reference, p[_P_REFERENCE_START], p[_P_REFERENCE_SPACING], sigma, error,
+                    offset, speed, x5, beta_rear, beta_front, slip_state,
+                    p[_P_PREVIEW_MEMORY_DECAY], p[_P_PREVIEW_ADAPT_SCALE] != 0.0, i_s, i_y,
+                    wheelbase, p[_P_MAX_STEERING],
+                    p[_P_PREVIEW_TIME_CONSTANT], p[_P_PREVIEW_PERIOD], p[_P_PREVIEW_BANDWIDTH],
+                    p[_P_PREVIEW_DAMPING])
             else:
                 geometry = curvature_ahead if p[_P_IMPLEMENT_CURVATURE] != 0.0 else curvature
                 command, _, _, _ = lateral_servoing_command(
@@ -524,6 +527,7 @@ else:
     _jitable(_derivative)
     _jitable(_run_one)
     import hitchtrack._angles
+    import hitchtrack.controllers.preview
     import hitchtrack.laws._numeric
     import hitchtrack.laws.backstepping
     import hitchtrack.laws.commands
@@ -541,7 +545,8 @@ else:
 
     #: Hash of every file whose kernels the batch kernel inlines (its cache key).
     KERNEL_SOURCES_TAG = hitchtrack.laws._numeric.source_tag(
-        sys.modules[__name__], hitchtrack._angles, hitchtrack.laws._numeric,
+        sys.modules[__name__], hitchtrack._angles, hitchtrack.controllers.preview,
+        hitchtrack.laws._numeric,
         hitchtrack.laws.backstepping, hitchtrack.laws.commands, hitchtrack.laws.lateral_servo,
         hitchtrack.laws.offset, hitchtrack.laws.predictive, hitchtrack.laws.preview,
         hitchtrack.models.actuator, hitchtrack.models.dynamic, hitchtrack.models.frames,
@@ -610,7 +615,7 @@ PreviewParams
         groups.setdefault(id(scenario.path), []).append(index)
         paths[id(scenario.path)] = scenario.path
     default_constants = observer_constants(OBSERVER_PRESETS["default"], 0.0)
-    built: dict[tuple[int, float, float, float], RobotReference] = {}
+    built: dict[tuple[Any, ...], RobotReference] = {}
     for key, members in groups.items():
         geometry = paths[key].geometry
         member_references: list[RobotReference | None] = []
@@ -618,11 +623,12 @@ PreviewParams
             chosen = params[i]
             if isinstance(chosen, PreviewParams):
                 implement = scenarios[i].implement
-                ref_key = (key, implement.forward, implement.left, chosen.reference_spacing)
+                ref_key = (key, implement, scenarios[i].vehicle, chosen.reference_spacing,
+                           chosen.predict_sideslip, chosen.cornering_stiffness_front,
+                           chosen.cornering_stiffness_rear)
                 if ref_key not in built:
-                    built[ref_key] = robot_reference(paths[key], implement.forward,
-                                                     implement.left,
-                                                     spacing=chosen.reference_spacing)
+                    built[ref_key] = preview_reference(paths[key], implement,
+                                                       scenarios[i].vehicle, chosen)
                 member_references.append(built[ref_key])
             else:
                 member_references.append(None)
@@ -630,7 +636,7 @@ PreviewParams
                     for i, reference in zip(members, member_references)]
         longest = max([1] + [item.table.shape[0] for item in member_references
                              if item is not None])
-        references = np.zeros((len(members), longest, 4))
+        references = np.zeros((len(members), longest, 2 * CHANNEL_COUNT))
         for j, item in enumerate(member_references):
             if item is not None:
                 references[j, :item.table.shape[0]] = item.table

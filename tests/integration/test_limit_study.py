@@ -1,0 +1,56 @@
+"""Study ``limit`` on a reduced set: its rows, its targets and its table."""
+
+from __future__ import annotations
+
+import math
+from types import SimpleNamespace
+
+import pytest
+
+from hitchtrack.experiments import limit_study
+from hitchtrack.experiments.limit_study import format_limit_table, limit_targets, run_limit_study
+from hitchtrack.params import MOUNTS
+from hitchtrack.paths import evaluation_paths
+
+
+@pytest.fixture
+def reduced(monkeypatch):
+    """One evaluation path and two speeds, 1 m/s among them (a repeat of the paper runs)."""
+    first = dict(list(evaluation_paths().items())[1:2])
+    monkeypatch.setattr(limit_study, "evaluation_paths", lambda: first)
+    monkeypatch.setattr(limit_study, "SPEEDS", (0.5, 1.0))
+    return next(iter(first))
+
+
+def _fake_bound(path, implement, speed):
+    summary = SimpleNamespace(transition_max=(0.0001, math.nan), rmse=0.00005, max=0.0002)
+    return SimpleNamespace(replay_summary=summary, solver=SimpleNamespace(status="Solve_Succeeded"))
+
+
+@pytest.mark.slow
+def test_the_study_runs_each_spec_once_and_reports_every_row(reduced, tmp_path):
+    study = run_limit_study(controllers=("preview", "predictive"), bound_function=_fake_bound,
+                            checkpoint=str(tmp_path / "runs.jsonl"))
+    mounts = len(MOUNTS)
+    assert len(study.select(condition="paper", controller="preview")) == 2 * mounts
+    assert len(study.select(condition="rtk")) == 2 * mounts
+    assert len(study.select(condition="speeds")) == 2 * mounts
+    assert len(study.select(controller="limit")) == 2 * mounts
+    # The completion count's 1 m/s runs are the paper runs, not a second simulation.
+    for mount in MOUNTS:
+        again = study.select(condition="speeds", path=reduced, mount=mount, speed=1.0)[0]
+        paper = study.select(condition="paper", path=reduced, mount=mount,
+                             controller="preview")[0]
+        assert (again.rmse, again.worst_transition) == (paper.rmse, paper.worst_transition)
+    # The checkpoint holds each distinct run once.
+    lines = (tmp_path / "runs.jsonl").read_text().strip().splitlines()
+    assert len(lines) == len({line for line in lines})
+    names = [target.name for target in limit_targets(study)]
+    assert len(names) == 4 and any("0.25" in name for name in names)
+    table = format_limit_table(study)
+    assert "targets:" in table and "limit" in table and reduced in table
+
+
+def test_unknown_controllers_are_refused():
+    with pytest.raises(ValueError, match="unknown controllers"):
+        run_limit_study(controllers=("preview", "pid"))
