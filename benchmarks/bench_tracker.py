@@ -25,13 +25,13 @@ import time
 from collections import Counter
 
 import numpy as np
+import recording
+from recording import Tick
 
 from hitchtrack.controllers import PREDICTIVE_PRESETS, Backstepping, Predictive
-from hitchtrack.observers import SideslipObserver
 from hitchtrack.params import ALPO, mount
 from hitchtrack.paths import Arc, Path, Straight, validation_path
 from hitchtrack.runtime import FIX_QUALITIES, GnssFix, Tracker
-from hitchtrack.simulation import Scenario, simulate
 
 MEDIAN_TARGET_US = 30.0
 TAIL_FACTOR = 3.0
@@ -45,19 +45,11 @@ def _verdict(ok: bool, bad: str = "SLOW") -> str:
     return "OK" if ok else bad
 
 
-def recorded_run() -> list[tuple[float, ...]]:
+def recorded_run() -> list[Tick]:
     """(x, y, heading, speed, steering, t, yaw rate) at 10 Hz of a simulated run (RR, observer)."""
-    path = validation_path()
-    controller = Predictive(PREDICTIVE_PRESETS["simulation"], implement=mount("RR"))
-    result = simulate(Scenario(path=path, implement=mount("RR")), controller,
-                      sideslip=SideslipObserver())
-    trace = result.trace
-    every = np.arange(0, trace.time.size, 10)
-    yaw = np.gradient(np.unwrap(trace.heading), trace.time)
-    return list(zip(trace.rear_x[every].tolist(), trace.rear_y[every].tolist(),
-                    trace.heading[every].tolist(), [1.0] * every.size,
-                    trace.steering[every].tolist(), trace.time[every].tolist(),
-                    yaw[every].tolist()))
+    implement = mount("RR")
+    return recording.recorded_run(Predictive(PREDICTIVE_PRESETS["simulation"],
+                                             implement=implement), implement)
 
 
 def _resident_bytes() -> int:
