@@ -13,13 +13,19 @@ Targets (checked here, printed as OK / SLOW, never asserted in the unit tests):
 Path projection timings come from ``benchmarks/bench_paths.py``, the batch engine's from
 ``benchmarks/bench_batch.py``, the tracking bound's (``hitchtrack bound``) from
 ``benchmarks/bench_bound.py``, the tracker's (step cost, memory over 10⁶ steps, fuzz
-run) from ``benchmarks/bench_tracker.py``. Last, ``benchmarks/fuzz_paths.py`` reads 10⁴ fuzzed
-path files per format (CSV, GeoJSON, KML): only clear errors, no crash or hang (the exit status is 1
-otherwise).
+run) from ``benchmarks/bench_tracker.py``, the preview controller's (in the tracker and alone,
+beside the MPC, issue #8) from ``benchmarks/bench_preview.py``. Last, ``benchmarks/fuzz_paths.py``
+reads 10⁴ fuzzed path files per format (CSV, GeoJSON, KML): only clear errors, no crash or hang
+(the exit status is 1 otherwise).
+
+``python benchmarks/run.py --quick`` gives small counts to the benchmarks that take counts (path
+fuzzing, tracker, preview controller): a check that they run, not a measurement; the others run
+as usual.
 """
 
 from __future__ import annotations
 
+import argparse
 import os
 import statistics
 import sys
@@ -33,6 +39,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import bench_batch
 import bench_bound
 import bench_paths
+import bench_preview
 import bench_tracker
 import fuzz_paths
 
@@ -169,8 +176,12 @@ def bench_tuning() -> None:
           f"{TUNING_TARGET_RUNS_PER_S:g} runs/s]")
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     """Run every benchmark and print the results."""
+    parser = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
+    parser.add_argument("--quick", action="store_true",
+                        help="small counts for path fuzzing and the tracker and preview benchmarks")
+    options = parser.parse_args(argv)
     print(f"hitchtrack benchmarks on {os.cpu_count()} CPU(s), Python {sys.version.split()[0]}")
     bench_controller_step()
     bench_run()
@@ -182,9 +193,16 @@ def main() -> None:
     bench_batch.main([])
     print()
     bench_bound.main([])
-    if fuzz_paths.main(["--quiet"]):
+    if fuzz_paths.main(["--quiet", "--count", "200"] if options.quick else ["--quiet"]):
         sys.exit(1)
-    bench_tracker.main([])
+    if options.quick:
+        bench_tracker.main(["--steps", "5000", "--fuzz", "2000"])
+        print()
+        bench_preview.main(["--steps", "5000", "--mpc-steps", "50"])
+    else:
+        bench_tracker.main([])
+        print()
+        bench_preview.main([])
 
 
 if __name__ == "__main__":
