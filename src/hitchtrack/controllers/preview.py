@@ -232,6 +232,26 @@ def preview_tick(table: np.ndarray, start: float, spacing: float, sigma: float,
     return command, saturated, status, commanded, course, scale
 
 
+try:
+    import numba as _numba
+except ImportError:  # pragma: no cover - exercised only without numba
+    _compiled_tick = preview_tick
+else:
+    import sys as _sys
+
+    import hitchtrack._angles as _angles
+    import hitchtrack.laws.commands as _commands
+    import hitchtrack.laws.preview as _law
+    import hitchtrack.paths.compensated as _compensated
+    from hitchtrack.laws import _numeric
+
+    # The runtime calls the tick compiled (the same source as the batch engine inlines): a
+    # step costs the dispatch of one call instead of some hundred Python operations.
+    _TAG = _numeric.source_tag(_sys.modules[__name__], _angles, _commands, _law, _compensated,
+                               _numeric)
+    _compiled_tick = _numba.njit(cache=True)(_numeric.tagged_copy(preview_tick, _TAG))
+
+
 class Preview:
     """Preview controller of the implement point (reads the path; needs ``arc_length``).
 
@@ -299,7 +319,7 @@ class Preview:
         offset = wrap_angle(heading - float(self.path.heading_at(sigma)))
         reference = self.reference
         params = self.params
-        steering, saturated, status, curvature, course, scale = preview_tick(
+        steering, saturated, status, curvature, course, scale = _compiled_tick(
             reference.table, reference.start, reference.spacing, sigma, error, offset,
             observation.speed, observation.steering, observation.sideslip_rear,
             observation.sideslip_front, self._slip_state, params.memory_decay,
