@@ -11,6 +11,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from hitchtrack.controllers import PreviewParams
 from hitchtrack.experiments import summarize
 from hitchtrack.experiments.bound import (
     BoundSettings,
@@ -210,14 +211,17 @@ def test_the_ocp_model_is_the_simulators_kinematic_plant(validation_bounds):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("controller", ["predictive", "backstepping"])
+@pytest.mark.parametrize("controller", ["predictive", "backstepping", "preview"])
 def test_bound_is_below_every_controllers_replayed_rmse(validation_bounds, controller):
     path, bounds = validation_bounds
     for name, result in bounds.items():
         implement = mount(name)
         scenario = Scenario(path=path, implement=implement, speed=1.0, plant="kinematic",
                             actuator=ALPO_ACTUATOR)
-        run = simulate(scenario, make_controller(controller, implement))
+        # The kinematic plant does not slip: the preview controller predicts no sideslip.
+        params = PreviewParams(predict_sideslip=False) if controller == "preview" else None
+        run = simulate(scenario, make_controller(controller, implement, params=params,
+                                                 path=path))
         closed_loop = summarize(run, path)
         assert run.completed, (name, run.status)
         assert result.replay_summary.rmse <= closed_loop.rmse, (name, controller)

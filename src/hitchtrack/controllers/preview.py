@@ -262,12 +262,16 @@ class Preview:
     implement : ImplementPoint
         The controlled point.
     vehicle : VehicleParams
-        The robot (wheelbase, steering range).
+        The robot (wheelbase, steering range; mass, yaw inertia and axle distances for the
+        sideslip prediction).
     path : Path
         The implement's reference path.
 
     Attributes
     ----------
+    sideslip_scale : float
+        The fitted sideslip scale k of the last tick (1 before the first; ``docs/preview.md``
+        §2b); also in every command's ``info``.
     preview_distance : float
         0: the controller reads the path ahead itself, ``curvature_ahead`` is not used.
     reference : RobotReference
@@ -294,8 +298,12 @@ class Preview:
         self._geometry = path.geometry
         self._hint: float | None = None
         self._slip_state = np.zeros(SLIP_STATE_SIZE)
-        #: The fitted sideslip scale k of the last tick.
         self.sideslip_scale = 1.0
+        # Compile (or load) the tick now rather than on the first control period.
+        _compiled_tick(self.reference.table, self.reference.start, self.reference.spacing, 0.0,
+                       0.0, 0.0, 1.0, 0.0, 0.0, 0.0, np.zeros(SLIP_STATE_SIZE), 0.0, True,
+                       implement.forward, implement.left, vehicle.wheelbase,
+                       vehicle.max_steering, 1.0, 0.1, 0.5, 0.9)
 
     def reset(self) -> None:
         """Forget the implement's last match and the sideslip fit (start afresh)."""
@@ -329,6 +337,6 @@ class Preview:
             params.bandwidth, params.damping)
         self.sideslip_scale = scale
         return Command(steering, saturated, {"implement_error": error, "implement_s": sigma,
-                                             "course_error": course,
+                                             "course_error": course, "sideslip_scale": scale,
                                              "commanded_curvature": curvature},
                        COMMAND_STATUSES[status])

@@ -275,7 +275,9 @@ def _kinematic_drive(path: Path, implement: ImplementPoint, speed: float,
                             actuator=actuator, plant="kinematic")
     except ValueError:
         return np.empty(0), np.empty(0), "infeasible"
-    controller = Preview(PreviewParams(actuator_time_constant=time_constant),
+    # The kinematic plant does not slip: no sideslip to predict.
+    controller = Preview(PreviewParams(actuator_time_constant=time_constant,
+                                       predict_sideslip=False),
                          implement=implement, vehicle=vehicle, path=path)
     result = simulate(scenario, controller)
     return (np.asarray(result.trace.implement_s), np.asarray(result.trace.implement_error),
