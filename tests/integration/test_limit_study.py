@@ -5,12 +5,20 @@ from __future__ import annotations
 import math
 from types import SimpleNamespace
 
+import numpy as np
 import pytest
 
 from hitchtrack.experiments import limit_study
-from hitchtrack.experiments.limit_study import format_limit_table, limit_targets, run_limit_study
+from hitchtrack.experiments.limit_study import (
+    LimitRow,
+    LimitStudy,
+    format_limit_table,
+    limit_targets,
+    run_limit_study,
+)
 from hitchtrack.params import MOUNTS
 from hitchtrack.paths import evaluation_paths
+from hitchtrack.plots import plot_limit_study
 
 
 @pytest.fixture
@@ -54,3 +62,25 @@ def test_the_study_runs_each_spec_once_and_reports_every_row(reduced, tmp_path):
 def test_unknown_controllers_are_refused():
     with pytest.raises(ValueError, match="unknown controllers"):
         run_limit_study(controllers=("preview", "pid"))
+
+
+def _row(condition, path, controller, mount, worst, status="completed"):
+    return LimitRow(condition, path, controller, mount, 1.0, status, worst, worst / 3, worst)
+
+
+def test_the_figure_marks_failed_runs_and_maps_the_ratios():
+    rows = []
+    for path in ("validation", "E02"):
+        for mount in MOUNTS:
+            rows.append(_row("paper", path, "preview", mount, 0.01))
+            rows.append(_row("paper", path, "predictive", mount, 0.2))
+    rows.append(_row("paper", "validation", "mpc", "RR", 5.0, status="diverged"))
+    handle = plot_limit_study(LimitStudy(tuple(rows)))
+    assert set(handle.axes) == {"paper", "ratio"}
+    hatched = [patch for patch in handle.axes["paper"].patches if patch.get_hatch()]
+    assert len(hatched) == 1 and hatched[0].get_height() == 5.0
+    image = handle.axes["ratio"].images[0].get_array()
+    np.testing.assert_allclose(image, 0.05)
+    # Only the validation path: no ratio map.
+    only = LimitStudy(tuple(row for row in rows if row.path == "validation"))
+    assert "ratio" not in plot_limit_study(only).axes
