@@ -36,7 +36,7 @@ def build_parser() -> argparse.ArgumentParser:
     from hitchtrack.experiments.simulation_studies import SIMULATION_STUDIES
     from hitchtrack.experiments.studies import STUDIES
     from hitchtrack.observers import SIDESLIP_SOURCES
-    from hitchtrack.params import TERRAINS, TOOLS
+    from hitchtrack.params import TERRAINS
 
     parser = argparse.ArgumentParser(
         prog="hitchtrack",
@@ -96,31 +96,23 @@ def build_parser() -> argparse.ArgumentParser:
         "or on the path of --path (a CSV, GeoJSON or KML file, or an AB-line spec).",
     )
     simulate.add_argument("--controller", required=True, choices=sorted(CONTROLLERS))
-    where = simulate.add_mutually_exclusive_group(required=True)
-    where.add_argument("--mount", type=str.upper, choices=MOUNT_NAMES,
-                       help="one of the paper's mounts")
-    where.add_argument("--implement", nargs=2, type=float, metavar=("I_S", "I_Y"),
-                       help="implement point [m]: forward (+ front), left (+ left)")
+    _add_implement_options(simulate)
     simulate.add_argument("--speed", type=float, default=1.0,
                           help="forward speed [m/s], 0.1 to 10 (default: 1)")
-    simulate.add_argument("--path", metavar="FILE_OR_SPEC",
-                          help="reference path: a path file (CSV with header 'x,y' [m] or "
-                          "'lat,lon' [deg], GeoJSON, KML), a guidance-line spec such as "
-                          "'ab:LAT,LON;LAT,LON' or a set of one path (docs/geo.md)")
+    _add_path_option(simulate, "--path", nargs=None, metavar="FILE_OR_SPEC",
+                     help="reference path: a path file (CSV with header 'x,y' [m] or "
+                     "'lat,lon' [deg], GeoJSON, KML), a guidance-line spec such as "
+                     "'ab:LAT,LON;LAT,LON' or a set of one path (docs/geo.md)")
     simulate.add_argument("--horizon", type=float, metavar="S_H",
                           help="prediction horizon s_h of the predictive law [m]")
     simulate.add_argument("--params", choices=PARAMETER_SETS, default="simulation",
                           help="controller parameters: the paper's simulation gains (default), "
                           "its experimental Tables (field), or the shipped tuned presets "
                           "(tuned; named mounts only)")
-    simulate.add_argument("--terrain", choices=sorted(TERRAINS), default="wet-soil",
-                          help="ground preset (default: wet-soil, the paper's simulations)")
-    simulate.add_argument("--tool", choices=sorted(TOOLS), default="none",
-                          help="soil-engaging tool in the ground (default: none)")
-    simulate.add_argument("--observer", choices=SIDESLIP_SOURCES, default="none",
-                          help="sideslip source given to the controller (default: none)")
-    simulate.add_argument("--gnss-noise", nargs=2, type=float, metavar=("POS_STD", "HEAD_STD"),
-                          help="GNSS noise: position std [m] and heading std [rad]")
+    _add_condition_options(simulate, tool_help="soil-engaging tool in the ground (default: none)",
+                           observer="none",
+                           observer_help="sideslip source given to the controller (default: "
+                           "none)")
     simulate.add_argument("--seed", type=int, default=0, help="seed of the noise and the soil")
     simulate.add_argument("--json", metavar="FILE", help="write the result row as JSON")
     simulate.add_argument("--plot", metavar="FILE", help="write a figure of the run")
@@ -192,24 +184,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     )):
         arguments = ["compare", *arguments]
     options = parser.parse_args(arguments)
+    handlers = {"simulate": _simulate, "tune": _tune, "paths": _paths, "sweep": _sweep,
+                "reproduce": _reproduce, "check": _check, "bound": _bound,
+                "evaluate": _evaluate}
     try:
-        if options.command == "simulate":
-            return _simulate(options)
-        if options.command == "tune":
-            return _tune(options)
-        if options.command == "paths":
-            return _paths(options)
-        if options.command == "sweep":
-            return _sweep(options)
-        if options.command == "reproduce":
-            return _reproduce(options)
-        if options.command == "check":
-            return _check(options)
-        if options.command == "bound":
-            return _bound(options)
-        if options.command == "evaluate":
-            return _evaluate(options)
-        return _compare(options)
+        return handlers.get(options.command, _compare)(options)
     except (ValueError, TypeError, OSError, ImportError) as error:
         print(f"hitchtrack: error: {error}", file=sys.stderr)
         return 2
@@ -223,10 +202,132 @@ def _protect_negative_ranges(arguments: list[str]) -> list[str]:
     return [f" {item}" if re.match(r"^-\.?\d[\d.]*:", item) else item for item in arguments]
 
 
+# ---- options shared by several sub-commands, and how they are read --------------------------
+
+
+def _add_implement_options(parser: argparse.ArgumentParser, *, required: bool = True) -> None:
+    """Add the ``--mount M`` | ``--implement I_S I_Y`` choice of the implement point."""
+    from hitchtrack.experiments.compare import MOUNT_NAMES
+
+    where = parser.add_mutually_exclusive_group(required=required)
+    where.add_argument("--mount", type=str.upper, choices=MOUNT_NAMES,
+                       help="one of the paper's mounts")
+    where.add_argument("--implement", nargs=2, type=float, metavar=("I_S", "I_Y"),
+                       help="implement point [m]: forward (+ front), left (+ left)")
+
+
+def _add_condition_options(parser: argparse.ArgumentParser, *, tool_help: str, observer: str,
+                           observer_help: str) -> None:
+    """Add the run conditions ``--terrain``, ``--tool``, ``--observer`` and ``--gnss-noise``."""
+    from hitchtrack.observers import SIDESLIP_SOURCES
+    from hitchtrack.params import TERRAINS, TOOLS
+
+    parser.add_argument("--terrain", choices=sorted(TERRAINS), default="wet-soil",
+                        help="ground preset (default: wet-soil, the paper's simulations)")
+    parser.add_argument("--tool", choices=sorted(TOOLS), default="none", help=tool_help)
+    parser.add_argument("--observer", choices=SIDESLIP_SOURCES, default=observer,
+                        help=observer_help)
+    parser.add_argument("--gnss-noise", nargs=2, type=float, metavar=("POS_STD", "HEAD_STD"),
+                        help="GNSS noise: position std [m] and heading std [rad]")
+
+
+def _implement_from(options: argparse.Namespace) -> Any:
+    """The implement point of ``--mount`` or ``--implement`` (an ImplementPoint)."""
+    from hitchtrack.params import ImplementPoint, mount
+
+    if options.mount:
+        return mount(options.mount)
+    if options.implement:
+        return ImplementPoint(*options.implement)
+    raise ValueError(f"{options.command} needs the implement: --mount M or --implement I_S I_Y")
+
+
+def _add_path_option(container: argparse.ArgumentParser | argparse._ArgumentGroup,
+                     flag: str, *, metavar: str, help: str, nargs: str | None = "+",
+                     dest: str | None = None, default: list[str] | None = None,
+                     required: bool = False, allow_crossings: bool = True) -> None:
+    """Add a path option (set names, path files, specs) and ``--allow-crossings``.
+
+    ``allow_crossings=False`` leaves ``--allow-crossings`` out, for all but one path option of
+    a parser.
+    """
+    container.add_argument(flag, nargs=nargs, dest=dest, default=default, required=required,
+                           metavar=metavar, help=help)
+    if allow_crossings:
+        container.add_argument("--allow-crossings", action="store_true",
+                               help="accept path files whose path crosses itself at a point (a "
+                               "loop, a circle driven more than once round); overlaps stay "
+                               "errors (docs/geo.md)")
+
+
+def _paths_from(options: argparse.Namespace, items: Sequence[str]) -> dict[str, Any]:
+    """The named paths of path-option items (:func:`hitchtrack.io.paths.resolve_paths`)."""
+    from hitchtrack.io.paths import resolve_paths
+
+    return resolve_paths(list(items), allow_crossings=options.allow_crossings)
+
+
+def _progress(options: argparse.Namespace) -> bool:
+    """Whether to show progress bars: not with ``--quiet``, and only on a terminal."""
+    return not options.quiet and sys.stderr.isatty()
+
+
+def _workers(options: argparse.Namespace) -> int:
+    from hitchtrack.experiments.parallel import default_workers
+
+    if options.workers is not None and options.workers < 1:
+        raise ValueError(f"--workers must be >= 1, got {options.workers}")
+    return options.workers or default_workers()
+
+
+def _plot(name: str) -> Any:
+    """The figure function ``hitchtrack.plots.<name>``, imported on use (matplotlib).
+
+    ``name`` is e.g. ``"plot_run"`` or ``"sweeps.plot_speed_study"``.
+    """
+    import importlib
+
+    module, _, function = f"hitchtrack.plots.{name}".rpartition(".")
+    return getattr(importlib.import_module(module), function)
+
+
+def _write_table(table: str, file: str) -> str:
+    """Write a text table and a final newline to ``file``; return ``file``."""
+    with open(file, "w", encoding="utf-8") as stream:
+        stream.write(table + "\n")
+    return file
+
+
+def _write_results(options: argparse.Namespace, table: str, name: str, figure: Any,
+                   document: Any, *, figure_file: str | None = None,
+                   always_json: bool = False) -> list[str]:
+    """Print a command's table; write it, its figure and its JSON to ``--out``.
+
+    The table goes to ``OUT/<name>_table.txt``; the figure ``figure()`` to ``figure_file``
+    (default ``OUT/<name>.png``) unless ``--no-figure``; the JSON ``document()`` to ``--json``
+    (with ``always_json``, by default to ``OUT/<name>.json``). Returns the files written, in
+    that order.
+    """
+    from hitchtrack.io.results import write_json_atomic
+
+    print(table)
+    os.makedirs(options.out, exist_ok=True)
+    stem = os.path.join(options.out, name)
+    written = [_write_table(table, stem + "_table.txt")]
+    if not options.no_figure:
+        figure_file = figure_file or stem + ".png"
+        figure().save(figure_file)
+        written.append(figure_file)
+    json_file = options.json or (stem + ".json" if always_json else None)
+    if json_file:
+        write_json_atomic(document(), json_file)
+        written.append(json_file)
+    return written
+
+
 def _fault_study(options: argparse.Namespace) -> int:
     from hitchtrack.experiments.faults import format_fault_table, run_fault_study
     from hitchtrack.experiments.parallel import default_workers
-    from hitchtrack.io.results import write_json_atomic
 
     for flag in ("observer", "terrain", "params", "gnss_noise"):
         if getattr(options, flag, None):
@@ -234,22 +335,13 @@ def _fault_study(options: argparse.Namespace) -> int:
                              "(its conditions are fixed: docs/runtime.md)")
     started = time.perf_counter()
     study = run_fault_study(seed=options.seed, workers=options.workers or default_workers(),
-                            progress=not options.quiet and sys.stderr.isatty())
+                            progress=_progress(options))
     elapsed = time.perf_counter() - started
     table = format_fault_table(study)
-    print(table)
-    os.makedirs(options.out, exist_ok=True)
-    stem = os.path.join(options.out, "study_faults")
-    with open(stem + "_table.txt", "w", encoding="utf-8") as stream:
-        stream.write(table + "\n")
-    written = [stem + "_table.txt"]
-    if not options.no_figure:
-        from hitchtrack.plots import plot_fault_study
-
-        plot_fault_study(study, title=table.splitlines()[0]).save(stem + ".png")
-        written.append(stem + ".png")
-    write_json_atomic(study.to_json(), options.json or stem + ".json")
-    written.append(options.json or stem + ".json")
+    written = _write_results(
+        options, table, "study_faults",
+        lambda: _plot("plot_fault_study")(study, title=table.splitlines()[0]), study.to_json,
+        always_json=True)
     print(f"\n{len(study.rows)} runs in {elapsed:.1f} s; wrote " + ", ".join(written))
     return 0
 
@@ -265,30 +357,19 @@ def _study(options: argparse.Namespace) -> int:
         return _limit_study(options)
     from hitchtrack.experiments.parallel import default_workers
     from hitchtrack.experiments.studies import run_study
-    from hitchtrack.io.results import format_study_table, write_json_atomic
+    from hitchtrack.io.results import format_study_table
 
     started = time.perf_counter()
     study = run_study(options.study, observer=options.observer, terrain_name=options.terrain,
                       parameter_set=options.params or "field", gnss_noise=options.gnss_noise,
                       seed=options.seed,
                       workers=options.workers or default_workers(),
-                      progress=not options.quiet and sys.stderr.isatty())
+                      progress=_progress(options))
     elapsed = time.perf_counter() - started
     table = format_study_table(study)
-    print(table)
-    os.makedirs(options.out, exist_ok=True)
-    stem = os.path.join(options.out, f"study_{options.study}")
-    with open(stem + "_table.txt", "w", encoding="utf-8") as stream:
-        stream.write(table + "\n")
-    written = [stem + "_table.txt"]
-    if not options.no_figure:
-        from hitchtrack.plots import plot_comparison
-
-        plot_comparison(study, title=table.splitlines()[0]).save(stem + ".png")
-        written.append(stem + ".png")
-    if options.json:
-        write_json_atomic(study.to_json(), options.json)
-        written.append(options.json)
+    written = _write_results(
+        options, table, f"study_{options.study}",
+        lambda: _plot("plot_comparison")(study, title=table.splitlines()[0]), study.to_json)
     print(f"\n{len(study.records)} runs in {elapsed:.1f} s; wrote " + ", ".join(written))
     return 0
 
@@ -296,29 +377,17 @@ def _study(options: argparse.Namespace) -> int:
 def _limit_study(options: argparse.Namespace) -> int:
     from hitchtrack.experiments.limit_study import format_limit_table, run_limit_study
     from hitchtrack.experiments.parallel import default_workers
-    from hitchtrack.io.results import write_json_atomic
 
     started = time.perf_counter()
     os.makedirs(options.out, exist_ok=True)
     stem = os.path.join(options.out, "study_limit")
     study = run_limit_study(quick=options.quick, workers=options.workers or default_workers(),
-                            progress=not options.quiet and sys.stderr.isatty(),
+                            progress=_progress(options),
                             checkpoint=stem + "_checkpoint.jsonl")
     elapsed = time.perf_counter() - started
     table = format_limit_table(study)
-    print(table)
-    with open(stem + "_table.txt", "w", encoding="utf-8") as stream:
-        stream.write(table + "\n")
-    written = [stem + "_table.txt"]
-    if not options.no_figure:
-        from hitchtrack.plots import plot_limit_study
-
-        plot_limit_study(study, title="limit study: worst transition peak, validation path, "
-                         "1 m/s").save(stem + ".png")
-        written.append(stem + ".png")
-    if options.json:
-        write_json_atomic(study.to_json(), options.json)
-        written.append(options.json)
+    written = _write_results(options, table, "study_limit", lambda: _plot("plot_limit_study")(
+        study, title="limit study: worst transition peak, validation path, 1 m/s"), study.to_json)
     print(f"\n{len(study.rows)} rows in {elapsed:.1f} s; wrote " + ", ".join(written))
     return 0
 
@@ -330,7 +399,7 @@ def _compare(options: argparse.Namespace) -> int:
         if getattr(options, flag):
             raise ValueError(f"--{flag} applies to --study runs only")
     from hitchtrack.experiments.compare import compare
-    from hitchtrack.io.results import format_comparison_table, write_json_atomic
+    from hitchtrack.io.results import format_comparison_table
     from hitchtrack.simulation import PoseSensor
 
     parameter_set = options.params or "simulation"
@@ -340,7 +409,7 @@ def _compare(options: argparse.Namespace) -> int:
     started = time.perf_counter()
     comparison = compare(mounts=options.mounts, speed=options.speed, parameter_set=parameter_set,
                          scenario_options=sensing,
-                         progress=not options.quiet and sys.stderr.isatty())
+                         progress=_progress(options))
     elapsed = time.perf_counter() - started
     pose = "perfect pose"
     if options.gnss_noise:
@@ -350,24 +419,11 @@ def _compare(options: argparse.Namespace) -> int:
              f"{options.speed:g} m/s, wet soil (C = 7500 N/rad per axle), no sideslip observer, "
              f"parameters: {parameter_set}, {pose}")
     table = format_comparison_table(comparison, title=title)
-    print(table)
-    os.makedirs(options.out, exist_ok=True)
-    table_file = os.path.join(options.out, "compare_table.txt")
-    with open(table_file, "w", encoding="utf-8") as stream:
-        stream.write(table + "\n")
-    written = [table_file]
-    if not options.no_figure:
-        from hitchtrack.plots import plot_comparison
-
-        figure_file = os.path.join(options.out, "compare.png")
-        plot_comparison(comparison, title=title).save(figure_file)
-        written.append(figure_file)
-    if options.json:
-        document = {"parameter_set": parameter_set,
-                    "gnss_noise": list(options.gnss_noise) if options.gnss_noise else None,
-                    "seed": options.seed, **comparison.to_json()}
-        write_json_atomic(document, options.json)
-        written.append(options.json)
+    written = _write_results(
+        options, table, "compare", lambda: _plot("plot_comparison")(comparison, title=title),
+        lambda: {"parameter_set": parameter_set,
+                 "gnss_noise": list(options.gnss_noise) if options.gnss_noise else None,
+                 "seed": options.seed, **comparison.to_json()})
     print(f"\n{len(comparison.records)} runs in {elapsed:.1f} s; wrote " + ", ".join(written))
     return 0
 
@@ -378,14 +434,14 @@ def _simulate(options: argparse.Namespace) -> int:
     from hitchtrack.experiments.compare import run_case
     from hitchtrack.experiments.parameter_sets import parameter_set_params
     from hitchtrack.io.paths import resolve_path
-    from hitchtrack.io.results import write_json_atomic
     from hitchtrack.observers import make_sideslip
-    from hitchtrack.params import ImplementPoint, mount, terrain, tool
+    from hitchtrack.params import terrain, tool
     from hitchtrack.paths import validation_path
     from hitchtrack.simulation import PoseSensor
 
-    implement = mount(options.mount) if options.mount else ImplementPoint(*options.implement)
-    path = resolve_path(options.path) if options.path else validation_path()
+    implement = _implement_from(options)
+    path = (resolve_path(options.path, allow_crossings=options.allow_crossings) if options.path
+            else validation_path())
     # Without --horizon the simulation set's predictive law takes s_h*(v, I_s) fitted to the
     # horizon study (hitchtrack.experiments.horizon_fit).
     from hitchtrack.experiments.horizon_fit import with_fitted_horizon
@@ -406,7 +462,7 @@ def _simulate(options: argparse.Namespace) -> int:
     record, result = run_case(path, options.controller, implement, speed=options.speed,
                               params=params, sideslip=make_sideslip(options.observer),
                               scenario_options=scenario_options,
-                              progress=not options.quiet and sys.stderr.isatty())
+                              progress=_progress(options))
     summary = record.summary
     print(f"{options.controller} with implement {implement.label()} at {options.speed:g} m/s: "
           f"{result.status} in {result.wall_seconds:.2f} s")
@@ -415,13 +471,18 @@ def _simulate(options: argparse.Namespace) -> int:
     if summary.transition_max:
         print("  t.p. max: " + ", ".join(f"{value:.3f}" for value in summary.transition_max)
               + " m")
+    return _write_run(options, path, record, result)
+
+
+def _write_run(options: argparse.Namespace, path: Any, record: Any, result: Any) -> int:
+    """Write the run's row to ``--json`` and its figure to ``--plot`` (simulate); return 0."""
+    from hitchtrack.io.results import write_json_atomic
+
     if options.json:
         write_json_atomic({"runs": [record.to_json_row()]}, options.json)
         print(f"  wrote {options.json}")
     if options.plot:
-        from hitchtrack.plots import plot_run
-
-        plot_run(path, record, result).save(options.plot)
+        _plot("plot_run")(path, record, result).save(options.plot)
         print(f"  wrote {options.plot}")
     return 0
 
@@ -431,14 +492,13 @@ def _simulate_with_faults(options: argparse.Namespace, path: Any, implement: Any
     from collections import Counter
 
     from hitchtrack.experiments.faults import run_tracked_case
-    from hitchtrack.io.results import write_json_atomic
     from hitchtrack.simulation import parse_fault
 
     faults = [parse_fault(text) for text in options.fault]
     record, run = run_tracked_case(path, options.controller, implement, faults,
                                    speed=options.speed, params=params, sideslip=options.observer,
                                    scenario_options=scenario_options,
-                                   progress=not options.quiet and sys.stderr.isatty())
+                                   progress=_progress(options))
     summary = record.summary
     print(f"{options.controller} behind the tracker with implement {implement.label()} at "
           f"{options.speed:g} m/s, faults: " + "; ".join(fault.label() for fault in faults))
@@ -452,24 +512,14 @@ def _simulate_with_faults(options: argparse.Namespace, path: Any, implement: Any
         for status in ("ok", "degraded", "stop")) + (
         "; reasons: " + ", ".join(f"{name} {count}" for name, count in reasons.most_common())
         if reasons else "") + f"; NaN commands: {run.non_finite_commands}")
-    if options.json:
-        write_json_atomic({"runs": [record.to_json_row()]}, options.json)
-        print(f"  wrote {options.json}")
-    if options.plot:
-        from hitchtrack.plots import plot_run
-
-        plot_run(path, record, run.result).save(options.plot)
-        print(f"  wrote {options.plot}")
-    return 0
+    return _write_run(options, path, record, run.result)
 
 
 def _tune(options: argparse.Namespace) -> int:
     from hitchtrack.experiments.equal_tuning import tune_controllers
-    from hitchtrack.experiments.parallel import default_workers
     from hitchtrack.io.results import format_tuning_table, write_json_atomic
 
-    if options.workers is not None and options.workers < 1:
-        raise ValueError(f"--workers must be >= 1, got {options.workers}")
+    workers = _workers(options)
     os.makedirs(options.out, exist_ok=True)
     checkpoint = options.checkpoint or os.path.join(options.out, "tune_checkpoint.jsonl")
     started = time.perf_counter()
@@ -478,15 +528,12 @@ def _tune(options: argparse.Namespace) -> int:
                            speed=options.speed, max_extensions=options.max_extensions,
                            closed_form_extensions=options.closed_form_extensions,
                            engine=options.engine, scheduler=options.scheduler,
-                           workers=options.workers or default_workers(),
-                           progress=not options.quiet and sys.stderr.isatty(),
+                           workers=workers, progress=_progress(options),
                            checkpoint=checkpoint)
     elapsed = time.perf_counter() - started
     table = format_tuning_table(run)
     print(table)
-    table_file = os.path.join(options.out, "tune_table.txt")
-    with open(table_file, "w", encoding="utf-8") as stream:
-        stream.write(table + "\n")
+    table_file = _write_table(table, os.path.join(options.out, "tune_table.txt"))
     presets_file = os.path.join(options.out, "tuned_presets.json")
     write_json_atomic(run.to_json(), presets_file)
     written = [table_file, presets_file]
@@ -494,10 +541,8 @@ def _tune(options: argparse.Namespace) -> int:
         write_json_atomic(run.to_json(), options.write_presets)
         written.append(options.write_presets)
     if not options.no_figure:
-        from hitchtrack.plots import plot_tuning
-
         figure_file = os.path.join(options.out, "tune.png")
-        plot_tuning(run).save(figure_file)
+        _plot("plot_tuning")(run).save(figure_file)
         written.append(figure_file)
     runs = sum(len(search.candidates) * len(search.per_path_rmse) for search in run.searches)
     print(f"\n{runs} runs in {elapsed:.1f} s (checkpoint {checkpoint}); wrote "
@@ -520,10 +565,10 @@ def _add_paths_parser(commands: argparse._SubParsersAction[argparse.ArgumentPars
         "'lat,lon', GeoJSON, KML) and guidance-line specs ('ab:LAT,LON;LAT,LON;rows=4;"
         "spacing=6', docs/geo.md) may be given as well.",
     )
-    paths.add_argument("--set", dest="items", nargs="+", default=["evaluation"],
-                       metavar="SET_FILE_OR_SPEC",
-                       help=f"path sets ({', '.join(PATH_SETS)}), path files and/or specs "
-                       "(default: evaluation)")
+    _add_path_option(paths, "--set", dest="items", default=["evaluation"],
+                     metavar="SET_FILE_OR_SPEC",
+                     help=f"path sets ({', '.join(PATH_SETS)}), path files and/or specs "
+                     "(default: evaluation)")
     paths.add_argument("--geojson", metavar="FILE",
                        help="write the paths as GeoJSON LineStrings (WGS84 lon, lat)")
     paths.add_argument("--origin", nargs=2, type=float, metavar=("LAT", "LON"),
@@ -536,18 +581,16 @@ def _add_paths_parser(commands: argparse._SubParsersAction[argparse.ArgumentPars
 
 
 def _paths(options: argparse.Namespace) -> int:
-    from hitchtrack.io.paths import format_path_table, path_set_json, resolve_paths
+    from hitchtrack.io.paths import format_path_table, path_set_json
     from hitchtrack.io.results import write_json_atomic
 
-    paths = resolve_paths(options.items)
+    paths = _paths_from(options, options.items)
     total = sum(path.length for path in paths.values())
     title = f"{' + '.join(options.items)}: {len(paths)} paths, {total:.1f} m"
     print(format_path_table(paths, title=title))
     written = []
     if options.plot:
-        from hitchtrack.plots import plot_path_set
-
-        plot_path_set(paths, title=title).save(options.plot)
+        _plot("plot_path_set")(paths, title=title).save(options.plot)
         written.append(options.plot)
     if options.json:
         write_json_atomic(path_set_json(paths), options.json)
@@ -574,7 +617,6 @@ def _paths(options: argparse.Namespace) -> int:
 
 
 def _add_check_parser(commands: argparse._SubParsersAction) -> None:
-    from hitchtrack.experiments.compare import MOUNT_NAMES
     from hitchtrack.experiments.feasibility import DEFAULT_MAX_STEERING_RATE
 
     check = commands.add_parser(
@@ -585,13 +627,9 @@ def _add_check_parser(commands: argparse._SubParsersAction) -> None:
         "or rate saturation), with their abscissae and the implement error the preview "
         "controller makes there in the kinematic plant. Exit status 1 when a stretch is found.",
     )
-    check.add_argument("--path", required=True, nargs="+", metavar="FILE_OR_SET",
-                       help="path files or sets (validation, field, evaluation, training)")
-    where = check.add_mutually_exclusive_group(required=True)
-    where.add_argument("--mount", type=str.upper, choices=MOUNT_NAMES,
-                       help="one of the paper's mounts")
-    where.add_argument("--implement", nargs=2, type=float, metavar=("I_S", "I_Y"),
-                       help="implement point [m]: forward (+ front), left (+ left)")
+    _add_path_option(check, "--path", required=True, metavar="FILE_OR_SET",
+                     help="path files or sets (validation, field, evaluation, training)")
+    _add_implement_options(check)
     check.add_argument("--speed", type=float, default=1.0, help="forward speed [m/s]")
     check.add_argument("--max-steering-rate", type=float, default=DEFAULT_MAX_STEERING_RATE,
                        help="steering rate limit [rad/s] (default: %(default)s)")
@@ -603,12 +641,10 @@ def _add_check_parser(commands: argparse._SubParsersAction) -> None:
 
 def _check(options: argparse.Namespace) -> int:
     from hitchtrack.experiments.feasibility import check_path
-    from hitchtrack.io.paths import resolve_paths
     from hitchtrack.io.results import write_json_atomic
-    from hitchtrack.params import ImplementPoint, mount
 
-    implement = mount(options.mount) if options.mount else ImplementPoint(*options.implement)
-    paths = resolve_paths(options.path)
+    implement = _implement_from(options)
+    paths = _paths_from(options, options.path)
     reports = [check_path(path, implement, options.speed, path_name=name,
                           max_steering_rate=options.max_steering_rate,
                           drive=not options.no_drive) for name, path in paths.items()]
@@ -628,8 +664,6 @@ def _add_sweep_parser(commands: argparse._SubParsersAction) -> None:
     from hitchtrack.experiments.registry import CONTROLLERS
     from hitchtrack.experiments.runs import ENGINES
     from hitchtrack.experiments.sweep import PATH_SETS
-    from hitchtrack.observers import SIDESLIP_SOURCES
-    from hitchtrack.params import TERRAINS, TOOLS
 
     sweep = commands.add_parser(
         "sweep",
@@ -641,10 +675,10 @@ def _add_sweep_parser(commands: argparse._SubParsersAction) -> None:
         "where it stopped. Parameters not swept are the controller's simulation parameters.",
     )
     sweep.add_argument("--controller", required=True, choices=sorted(CONTROLLERS))
-    sweep.add_argument("--paths", nargs="+", default=["evaluation"], metavar="SET_OR_FILE",
-                       help=f"path sets ({', '.join(PATH_SETS)}), path files (CSV 'x,y' or "
-                       "'lat,lon', GeoJSON, KML) or specs ('ab:…', docs/geo.md); default: "
-                       "evaluation")
+    _add_path_option(sweep, "--paths", default=["evaluation"], metavar="SET_OR_FILE",
+                     help=f"path sets ({', '.join(PATH_SETS)}), path files (CSV 'x,y' or "
+                     "'lat,lon', GeoJSON, KML) or specs ('ab:…', docs/geo.md); default: "
+                     "evaluation")
     where = sweep.add_mutually_exclusive_group()
     where.add_argument("--implements", nargs=2, metavar=("IS_RANGE", "IY_RANGE"),
                        help="grid of implement points: I_s range and I_y range [m], "
@@ -656,14 +690,9 @@ def _add_sweep_parser(commands: argparse._SubParsersAction) -> None:
     sweep.add_argument("--horizons", metavar="RANGE",
                        help="prediction horizons s_h [m], predictive law only "
                        "(default: its simulation parameters')")
-    sweep.add_argument("--terrain", choices=sorted(TERRAINS), default="wet-soil",
-                       help="ground preset (default: wet-soil, the paper's simulations)")
-    sweep.add_argument("--tool", choices=sorted(TOOLS), default="none",
-                       help="soil-engaging tool (default: none)")
-    sweep.add_argument("--observer", choices=SIDESLIP_SOURCES, default="observer",
-                       help="sideslip source of the controller (default: observer)")
-    sweep.add_argument("--gnss-noise", nargs=2, type=float, metavar=("POS_STD", "HEAD_STD"),
-                       help="GNSS noise: position std [m] and heading std [rad]")
+    _add_condition_options(sweep, tool_help="soil-engaging tool (default: none)",
+                           observer="observer",
+                           observer_help="sideslip source of the controller (default: observer)")
     sweep.add_argument("--seeds", default="0", metavar="RANGE",
                        help="seeds of the noise and the soil, whole numbers (default: 0)")
     sweep.add_argument("--engine", choices=ENGINES, default="auto",
@@ -680,14 +709,6 @@ def _add_sweep_parser(commands: argparse._SubParsersAction) -> None:
     sweep.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
-def _workers(options: argparse.Namespace) -> int:
-    from hitchtrack.experiments.parallel import default_workers
-
-    if options.workers is not None and options.workers < 1:
-        raise ValueError(f"--workers must be >= 1, got {options.workers}")
-    return options.workers or default_workers()
-
-
 def _sweep(options: argparse.Namespace) -> int:
     from hitchtrack.experiments.sweep import (
         SweepGrid,
@@ -695,7 +716,6 @@ def _sweep(options: argparse.Namespace) -> int:
         implement_grid,
         mounts_of,
         parse_range,
-        resolve_path_items,
         run_sweep,
     )
     from hitchtrack.io.results import write_json_atomic
@@ -707,7 +727,7 @@ def _sweep(options: argparse.Namespace) -> int:
     else:
         implements = mounts_of(options.mount or ("FL", "FR", "RL", "RR"))
     grid = SweepGrid(
-        controller=options.controller, paths=resolve_path_items(options.paths),
+        controller=options.controller, paths=_paths_from(options, options.paths),
         implements=implements, speeds=parse_range(options.speeds),
         horizons=parse_range(options.horizons) if options.horizons else None,
         seeds=tuple(int(seed) for seed in parse_range(options.seeds, integer=True)),
@@ -718,7 +738,7 @@ def _sweep(options: argparse.Namespace) -> int:
     started = time.perf_counter()
     result = run_sweep(grid, engine=options.engine, workers=_workers(options),
                        scheduler=options.scheduler,
-                       progress=not options.quiet and sys.stderr.isatty(),
+                       progress=_progress(options),
                        checkpoint=checkpoint)
     elapsed = time.perf_counter() - started
     print(format_sweep_table(result))
@@ -749,10 +769,10 @@ def _add_simulation_study_arguments(compare: argparse.ArgumentParser) -> None:
     group.add_argument("--quick", action="store_true",
                        help="tiny grids for a first look: 3 horizons, 2 speeds, 3x3 offsets, "
                        "2 paths of each set")
-    group.add_argument("--paths", nargs="+", metavar="SET_OR_FILE",
-                       help="evaluation paths of speed/offsets (default: evaluation)")
-    group.add_argument("--training-paths", nargs="+", metavar="SET_OR_FILE",
-                       help="paths of the s_h search (default: training)")
+    _add_path_option(group, "--paths", metavar="SET_OR_FILE", allow_crossings=False,
+                     help="evaluation paths of speed/offsets (default: evaluation)")
+    _add_path_option(group, "--training-paths", metavar="SET_OR_FILE",
+                     help="paths of the s_h search (default: training)")
     group.add_argument("--speeds", metavar="RANGE",
                        help="speeds of horizon/speed [m/s] (default: 0.25:2:0.25)")
     group.add_argument("--horizons", metavar="RANGE",
@@ -791,7 +811,7 @@ def _first(paths: dict, count: int | None) -> dict:
 
 def _simulation_study(options: argparse.Namespace) -> int:
     from hitchtrack.experiments import simulation_studies as studies
-    from hitchtrack.experiments.sweep import parse_range, resolve_path_items
+    from hitchtrack.experiments.sweep import parse_range
     from hitchtrack.io.results import write_json_atomic
     from hitchtrack.io.sweeps import (
         format_horizon_table,
@@ -819,7 +839,7 @@ def _simulation_study(options: argparse.Namespace) -> int:
         speeds = parse_range(options.speeds)
     else:
         speeds = quick["speeds"] if quick else studies.PAPER_SPEEDS
-    training = _first(resolve_path_items(options.training_paths or ["training"]), count)
+    training = _first(_paths_from(options, options.training_paths or ["training"]), count)
     os.makedirs(options.out, exist_ok=True)
     stem = os.path.join(options.out, f"study_{name}")
     checkpoint = options.checkpoint or stem + "_checkpoint.jsonl"
@@ -836,7 +856,7 @@ def _simulation_study(options: argparse.Namespace) -> int:
 
     run = {"engine": options.engine, "workers": _workers(options),
            "scheduler": options.scheduler, "checkpoint": checkpoint,
-           "progress": not options.quiet and sys.stderr.isatty()}
+           "progress": _progress(options)}
     common = {"horizons": horizons, "wide_horizons": wide, "conditions": conditions, **run}
     baselines = () if options.no_baselines else studies.BASELINES
     started = time.perf_counter()
@@ -848,7 +868,7 @@ def _simulation_study(options: argparse.Namespace) -> int:
         table = format_horizon_table(result)
         runs = len(result.runs)
     else:
-        evaluation = _first(resolve_path_items(options.paths or ["evaluation"]), count)
+        evaluation = _first(_paths_from(options, options.paths or ["evaluation"]), count)
         if name == "speed":
             result = studies.run_speed_study(
                 mounts=options.mounts, speeds=speeds, paths=evaluation,
@@ -869,20 +889,8 @@ def _simulation_study(options: argparse.Namespace) -> int:
             table = format_offsets_table(result)
         runs = len(result.specs) + (len(result.horizons.runs) if result.horizons else 0)
     elapsed = time.perf_counter() - started
-    print(table)
-    with open(stem + "_table.txt", "w", encoding="utf-8") as stream:
-        stream.write(table + "\n")
-    written = [stem + "_table.txt"]
-    if not options.no_figure:
-        from hitchtrack.plots import sweeps as figures
-
-        plot: Any = {"horizon": figures.plot_horizon_study, "speed": figures.plot_speed_study,
-                "offsets": figures.plot_offsets_study}[name]
-        plot(result).save(stem + ".png")
-        written.append(stem + ".png")
-    if options.json:
-        write_json_atomic(result.to_json(), options.json)
-        written.append(options.json)
+    written = _write_results(options, table, f"study_{name}",
+                             lambda: _plot(f"sweeps.plot_{name}_study")(result), result.to_json)
     print(f"\n{runs} runs in {elapsed:.1f} s (checkpoint {checkpoint}, s_h cache {cache}); "
           "wrote " + ", ".join(written))
     return 0
@@ -929,7 +937,7 @@ def _reproduce(options: argparse.Namespace) -> int:
     result = reproduce(options.out, quick=options.quick, only=options.only,
                        workers=_workers(options), scheduler=options.scheduler,
                        engine=options.engine, figures=not options.no_figure,
-                       progress=not options.quiet and sys.stderr.isatty(),
+                       progress=_progress(options),
                        log=lambda line: print(line, flush=True))
     print(f"\n{len(result.studies)} studies in {result.seconds:.1f} s "
           f"({result.grid.name} grid); wrote {result.report}")
@@ -941,7 +949,6 @@ def _reproduce(options: argparse.Namespace) -> int:
 
 def _add_bound_parser(commands: argparse._SubParsersAction) -> None:
     from hitchtrack.experiments.bound import OBJECTIVES
-    from hitchtrack.experiments.compare import MOUNT_NAMES
     from hitchtrack.paths import PATH_SETS
 
     bound = commands.add_parser(
@@ -953,15 +960,11 @@ def _add_bound_parser(commands: argparse._SubParsersAction) -> None:
         "optimal steering open-loop on the simulator's kinematic plant; print the solve's and "
         "the replay's errors (docs/bound.md).",
     )
-    bound.add_argument("--path", dest="items", nargs="+", default=["validation"],
-                       metavar="SET_OR_CSV",
-                       help=f"path sets ({', '.join(PATH_SETS)}) and/or CSV files (header "
-                       "'x,y', metres); default: validation")
-    where = bound.add_mutually_exclusive_group(required=True)
-    where.add_argument("--mount", type=str.upper, choices=MOUNT_NAMES,
-                       help="one of the paper's mounts")
-    where.add_argument("--implement", nargs=2, type=float, metavar=("I_S", "I_Y"),
-                       help="implement point [m]: forward (+ front), left (+ left)")
+    _add_path_option(bound, "--path", dest="items", default=["validation"],
+                     metavar="SET_OR_CSV",
+                     help=f"path sets ({', '.join(PATH_SETS)}) and/or CSV files (header "
+                     "'x,y', metres); default: validation")
+    _add_implement_options(bound)
     bound.add_argument("--speed", type=float, default=1.0, help="forward speed [m/s]")
     bound.add_argument("--objective", choices=OBJECTIVES, default="rmse",
                        help="minimise the implement error's integral of squares (rmse, "
@@ -984,12 +987,11 @@ def _bound(options: argparse.Namespace) -> int:
         format_bound_table,
         tracking_bounds,
     )
-    from hitchtrack.io.paths import resolve_paths
     from hitchtrack.io.results import write_json_atomic
-    from hitchtrack.params import ALPO_ACTUATOR, FIRST_ORDER_1S, ImplementPoint, mount
+    from hitchtrack.params import ALPO_ACTUATOR, FIRST_ORDER_1S
 
-    implement = mount(options.mount) if options.mount else ImplementPoint(*options.implement)
-    paths = resolve_paths(options.items)
+    implement = _implement_from(options)
+    paths = _paths_from(options, options.items)
     if options.plot and len(paths) != 1:
         raise ValueError(f"--plot draws one path; {len(paths)} were given")
     actuator = FIRST_ORDER_1S if options.free_rate else ALPO_ACTUATOR
@@ -997,7 +999,7 @@ def _bound(options: argparse.Namespace) -> int:
     results = tracking_bounds(paths, implement, options.speed, actuator=actuator,
                               objective=options.objective,
                               settings=BoundSettings(node_spacing=options.node_spacing),
-                              progress=not options.quiet and sys.stderr.isatty())
+                              progress=_progress(options))
     elapsed = time.perf_counter() - started
     rate = ("no rate limit" if actuator.max_rate is None
             else f"rate <= {actuator.max_rate:g} rad/s")
@@ -1011,10 +1013,8 @@ def _bound(options: argparse.Namespace) -> int:
                                       for name, result in results.items()]}, options.json)
         written.append(options.json)
     if options.plot:
-        from hitchtrack.plots import plot_bound
-
         (name, result), = results.items()
-        plot_bound(paths[name], result).save(options.plot)
+        _plot("plot_bound")(paths[name], result).save(options.plot)
         written.append(options.plot)
     failed = [name for name, result in results.items() if not result.solver.success]
     print(f"\n{len(results)} paths in {elapsed:.1f} s"
@@ -1030,7 +1030,6 @@ def _bound(options: argparse.Namespace) -> int:
 
 
 def _add_evaluate_parser(commands: argparse._SubParsersAction) -> None:
-    from hitchtrack.experiments.compare import MOUNT_NAMES
     from hitchtrack.io.logs import HEADING_CONVENTIONS, MAX_HEADING_GAP
     from hitchtrack.io.rosbag import STORAGES, TIME_SOURCES
 
@@ -1046,14 +1045,10 @@ def _add_evaluate_parser(commands: argparse._SubParsersAction) -> None:
     )
     evaluate.add_argument("log", nargs="?", metavar="LOG",
                           help="CSV file, or ROS 2 bag folder (or its .mcap/.db3 file)")
-    evaluate.add_argument("--path", metavar="PATH",
-                          help="reference path: a CSV file of x,y [m] or a one-path set name "
-                          "(validation)")
-    where = evaluate.add_mutually_exclusive_group()
-    where.add_argument("--mount", type=str.upper, choices=MOUNT_NAMES,
-                       help="one of the paper's mounts")
-    where.add_argument("--implement", nargs=2, type=float, metavar=("I_S", "I_Y"),
-                       help="implement point [m]: forward (+ front), left (+ left)")
+    _add_path_option(evaluate, "--path", nargs=None, metavar="PATH",
+                     help="reference path: a CSV file of x,y [m] or a one-path set name "
+                     "(validation)")
+    _add_implement_options(evaluate, required=False)
     evaluate.add_argument("--pose-point", nargs=2, type=float, metavar=("FORWARD", "LEFT"),
                           default=(0.0, 0.0),
                           help="where the logged point (GNSS antenna, base_link) is on the "
@@ -1095,9 +1090,7 @@ def _evaluate(options: argparse.Namespace) -> int:
     from hitchtrack.experiments.evaluate import PosePoint, evaluate_log
     from hitchtrack.geodesy import LocalFrame
     from hitchtrack.io.logs import read_pose_log
-    from hitchtrack.io.paths import resolve_paths
-    from hitchtrack.io.results import format_evaluation_table, write_json_atomic
-    from hitchtrack.params import ImplementPoint, mount
+    from hitchtrack.io.results import format_evaluation_table
 
     if options.example_bag:
         from hitchtrack.io.rosbag import write_example_bag
@@ -1116,10 +1109,8 @@ def _evaluate(options: argparse.Namespace) -> int:
                if not value]
     if missing:
         raise ValueError(f"evaluate needs {' and '.join(missing)} (or --example-bag FOLDER)")
-    if not options.mount and not options.implement:
-        raise ValueError("evaluate needs the implement: --mount M or --implement I_S I_Y")
-    implement = mount(options.mount) if options.mount else ImplementPoint(*options.implement)
-    paths = resolve_paths([options.path])
+    implement = _implement_from(options)
+    paths = _paths_from(options, [options.path])
     if len(paths) != 1:
         raise ValueError(f"--path {options.path!r} gives {len(paths)} paths "
                          f"({', '.join(paths)}); give one path")
@@ -1142,7 +1133,7 @@ def _evaluate(options: argparse.Namespace) -> int:
                          "x, y in metres")
     evaluation = evaluate_log(log, path, implement, pose_point=PosePoint(*options.pose_point),
                               path_name=path_name,
-                              progress=not options.quiet and sys.stderr.isatty())
+                              progress=_progress(options))
     source = log.source + (f" ({log.pose_topic}" + (f" + {log.heading_topic}"
                                                      if log.heading_topic else "") + ")"
                            if log.pose_topic else "")
@@ -1150,21 +1141,9 @@ def _evaluate(options: argparse.Namespace) -> int:
              f"{log.duration:.1f} s, mean speed {evaluation.record.speed:.2f} m/s, "
              f"pose point ({evaluation.pose_point.forward:g}, {evaluation.pose_point.left:g}) m")
     table = format_evaluation_table(evaluation, title=title)
-    print(table)
-    os.makedirs(options.out, exist_ok=True)
-    table_file = os.path.join(options.out, "evaluate_table.txt")
-    with open(table_file, "w", encoding="utf-8") as stream:
-        stream.write(table + "\n")
-    written = [table_file]
-    if not options.no_figure:
-        from hitchtrack.plots import plot_evaluation
-
-        figure_file = options.plot or os.path.join(options.out, "evaluate.png")
-        plot_evaluation(evaluation, title=title).save(figure_file)
-        written.append(figure_file)
-    if options.json:
-        write_json_atomic(evaluation.to_json(), options.json)
-        written.append(options.json)
+    written = _write_results(options, table, "evaluate",
+                             lambda: _plot("plot_evaluation")(evaluation, title=title),
+                             evaluation.to_json, figure_file=options.plot)
     print("\nwrote " + ", ".join(written))
     return 0
 
