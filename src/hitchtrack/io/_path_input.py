@@ -3,14 +3,16 @@
 Private to :mod:`hitchtrack.io`; the readers (:mod:`.path_csv`, :mod:`.geojson`, :mod:`.kml`)
 turn their format into points with a label per point (``"line 12"``, ``"feature 2,
 position 5"``) and hand them to :func:`local_points` (WGS84 input) and :func:`fit_path`, so
-that every format checks the same things and words its errors the same way.
+that every format checks the same things and words its errors the same way. What only the
+WGS84 line formats (GeoJSON, KML) share is in :mod:`._geo_common`, text decoding in
+:mod:`._files`.
 """
 
 from __future__ import annotations
 
 import math
 import os
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Collection, Mapping, Sequence
 from typing import IO, Any
 
 import numpy as np
@@ -27,9 +29,6 @@ MAX_FILE_BYTES = 256 * 1024 * 1024
 #: (metres read as degrees, or points of different places) and a tangent plane would distort
 #: them (about 3 cm per km at 50 km from the origin).
 MAX_FIELD_EXTENT = 50_000.0
-#: What a multi-part line (GeoJSON MultiLineString, KML MultiGeometry) becomes: one path per
-#: part, or one path through all parts in order.
-MULTI_LINE_MODES = ("parts", "join")
 #: A turn at a point sharper than this is the path doubling back on itself [deg].
 MAX_TURN_DEG = 179.0
 #: Longest path a file may hold, as the summed distance of its points [m]: 30 km, the coverage
@@ -39,6 +38,8 @@ MAX_TURN_DEG = 179.0
 MAX_PATH_LENGTH = 30_000.0
 #: How many offending points or segment pairs an error message lists.
 SHOWN = 3
+#: How many names a message about too many paths lists.
+SHOWN_NAMES = 5
 
 Label = Callable[[int], str]
 
@@ -67,19 +68,6 @@ def read_bytes(file: str | os.PathLike[str] | IO[Any], source: str) -> bytes:
         raise PathError(f"{source}: the file is larger than {MAX_FILE_BYTES // 2**20} MiB; "
                         "a path file is a few megabytes at most")
     return data
-
-
-def decode_utf8(data: bytes, source: str, kind: str) -> str:
-    """UTF-8 text of ``data`` (a leading byte-order mark dropped), or a PathError with the line."""
-    try:
-        return data.decode("utf-8-sig")
-    except UnicodeDecodeError as error:
-        line = data.count(b"\n", 0, error.start) + 1
-        raise PathError(
-            f"{source}: line {line}: the file is not UTF-8 text (byte "
-            f"{data[error.start:error.start + 1]!r} at offset {error.start}); save it as "
-            f"UTF-8 (or plain ASCII) {kind}"
-        ) from None
 
 
 def number(value: object) -> float | None:
@@ -278,11 +266,17 @@ def fit_path(
     return path.with_frame(frame) if frame is not None else path
 
 
+def listed_names(names: Collection[str]) -> str:
+    """The first :data:`SHOWN_NAMES` names, quoted, comma separated, ``" …"`` if there are more."""
+    shown = ", ".join(repr(name) for name in list(names)[:SHOWN_NAMES])
+    return shown + " …" * (len(names) > SHOWN_NAMES)
+
+
 def only_path(paths: Mapping[str, Path], source: str) -> Path:
     """The one path of a file's paths, or a PathError naming them."""
     if len(paths) != 1:
-        names = ", ".join(repr(name) for name in list(paths)[:5])
-        raise PathError(f"{source}: holds {len(paths)} lines ({names}{' …' * (len(paths) > 5)})"
-                        ", expected one: read them all with read_paths (or --paths), or join a "
+        raise PathError(f"{source}: holds {len(paths)} lines ({listed_names(paths)}), expected "
+                        "one: read them all with read_paths (or --paths), or join a "
                         "MultiLineString's parts with multi='join'")
     return next(iter(paths.values()))
+

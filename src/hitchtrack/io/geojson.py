@@ -27,22 +27,21 @@ from __future__ import annotations
 import json
 import os
 from collections.abc import Mapping
-from dataclasses import dataclass
-from typing import IO, Any, Literal
+from typing import IO, Any
 
 import numpy as np
 
 from hitchtrack.geodesy import LocalFrame
-from hitchtrack.io._path_input import (
+from hitchtrack.io._files import decode_utf8, write_text
+from hitchtrack.io._geo_common import (
     MULTI_LINE_MODES,
-    decode_utf8,
-    fit_path,
-    local_points,
-    number,
-    only_path,
-    read_bytes,
-    source_name,
+    GeoLine,
+    MultiLine,
+    check_multi,
+    fit_lines,
+    join_parts,
 )
+from hitchtrack.io._path_input import number, only_path, read_bytes, source_name
 from hitchtrack.paths import Path, PathError
 
 __all__ = ["FRAME_MEMBER", "MULTI_LINE_MODES", "read_path_geojson", "read_paths_geojson",
@@ -53,19 +52,6 @@ FRAME_MEMBER = "hitchtrack:frame"
 #: ``crs`` names that mean WGS84 longitude, latitude (GeoJSON 2008 files).
 _WGS84_NAMES = ("urn:ogc:def:crs:ogc:1.3:crs84", "urn:ogc:def:crs:epsg::4326", "epsg:4326",
                 "crs84", "wgs84")
-
-MultiLine = Literal["parts", "join"]
-
-
-@dataclass(frozen=True)
-class _Line:
-    """One line of the file: its name, where it is, its positions (lon, lat) and their labels."""
-
-    name: str
-    where: str
-    longitude: list[float]
-    latitude: list[float]
-    labels: list[str]
 
 
 def _kind(value: object) -> str:
@@ -108,7 +94,7 @@ def _dumpable(value: object) -> bool:
 
 
 def _geometry_lines(geometry: object, name: str, where: str, source: str, multi: MultiLine,
-                    depth: int = 0) -> list[_Line]:
+                    depth: int = 0) -> list[GeoLine]:
     if geometry is None:
         raise PathError(f"{source}: {where} has no geometry (null); expected a LineString or "
                         "MultiLineString")
@@ -118,20 +104,20 @@ def _geometry_lines(geometry: object, name: str, where: str, source: str, multi:
     kind = geometry.get("type")
     if kind == "LineString":
         lon, lat, labels = _positions(geometry.get("coordinates"), where, source)
-        return [_Line(name or "1", where, lon, lat, labels)]
+        return [GeoLine(name or "1", where, lon, lat, labels)]
     if kind == "MultiLineString":
         parts = geometry.get("coordinates")
         if not isinstance(parts, list):
             raise PathError(f"{source}: {where}: a MultiLineString's 'coordinates' must be an "
                             f"array of lines, got {type(parts).__name__}")
-        lines = [_Line(f"{name}.{index}" if name else str(index), f"{where}, part {index}",
-                       *_positions(part, f"{where}, part {index}", source))
+        lines = [GeoLine(f"{name}.{index}" if name else str(index), f"{where}, part {index}",
+                         *_positions(part, f"{where}, part {index}", source))
                  for index, part in enumerate(parts, start=1)]
         if not lines:
             raise PathError(f"{source}: {where}: the MultiLineString has no parts")
         if multi == "parts":
             return lines
-        return [_joined(lines, name or "1", where)]
+        return [join_parts(lines, name or "1", where, qualify_labels=True)]
     if kind == "GeometryCollection" and depth == 0:
         members = geometry.get("geometries")
         if not isinstance(members, list):
@@ -142,21 +128,6 @@ def _geometry_lines(geometry: object, name: str, where: str, source: str, multi:
                                             f"{where}, geometry {index}", source, multi, 1)]
     raise PathError(f"{source}: {where}: geometry type {_kind(geometry)} is not a line; "
                     "expected LineString or MultiLineString")
-
-
-def _joined(lines: list[_Line], name: str, where: str) -> _Line:
-    lon: list[float] = []
-    lat: list[float] = []
-    labels: list[str] = []
-    for line in lines:
-        start = 0
-        if lon and line.longitude and (line.longitude[0], line.latitude[0]) == (lon[-1], lat[-1]):
-            start = 1  # the part starts where the previous one ended
-        part = line.where.rsplit(", ", 1)[-1]
-        lon += line.longitude[start:]
-        lat += line.latitude[start:]
-        labels += [f"{part}, {label}" for label in line.labels[start:]]
-    return _Line(name, where, lon, lat, labels)
 
 
 def _check_crs(document: dict[str, Any], source: str) -> None:
@@ -195,7 +166,7 @@ def _feature_name(feature: dict[str, Any], index: int) -> str:
     return str(index)
 
 
-def _lines(document: object, source: str, multi: MultiLine) -> list[_Line]:
+def _lines(document: object, source: str, multi: MultiLine) -> list[GeoLine]:
     if not isinstance(document, dict):
         raise PathError(f"{source}: expected a GeoJSON object (FeatureCollection, Feature or "
                         f"geometry), found a JSON {type(document).__name__}")
@@ -261,12 +232,10 @@ def read_paths_geojson(
         puts the origin at the first point of the first line. All lines share one frame.
     multi : {"parts", "join"}
         What a MultiLineString becomes: one path per part, or one path through the parts.
-    smoothing : float
-        Smoothing length ℓ [m] of :meth:`hitchtrack.paths.Path.from_points`.
-    max_curvature : float or None
-        Largest allowed |curvature| of each fitted path [1/m], or ``None``.
-    allow_crossings : bool
-        Accept a path that crosses itself at a point (a loop).
+    smoothing, max_curvature, allow_crossings
+        How each path is fitted: smoothing length ℓ [m], largest allowed |curvature| [1/m] or
+        ``None``, whether a crossing at a point (a loop) is accepted; as
+        :func:`hitchtrack.io.path_files.read_paths`.
 
     Returns
     -------
@@ -282,26 +251,15 @@ def read_paths_geojson(
         itself, a failed fit; two lines of the same name. The message names the file and the
         feature (and part, position).
     """
-    if multi not in MULTI_LINE_MODES:
-        raise PathError(f"multi must be one of {MULTI_LINE_MODES}, got {multi!r}")
+    check_multi(multi)
     source = source_name(file)
     document = _document(file, source)
     lines = _lines(document, source, multi)
     if frame is None:
         frame = _recorded_frame(document, source)
-    paths: dict[str, Path] = {}
-    for line in lines:
-        where = f"{source}: {line.where}"
-        if line.name in paths:
-            raise PathError(f"{where}: a second line is called {line.name!r}; give the "
-                            "features distinct 'name' properties")
-        label = line.labels.__getitem__
-        points, frame = local_points(line.latitude, line.longitude, frame=frame, label=label,
-                                     source=where)
-        paths[line.name] = fit_path(
-            points, label=label, source=where, smoothing=smoothing, max_curvature=max_curvature,
-            allow_crossings=allow_crossings, frame=frame)
-    return paths
+    return fit_lines(lines, source=source, frame=frame, smoothing=smoothing,
+                     max_curvature=max_curvature, allow_crossings=allow_crossings,
+                     rename_hint="give the features distinct 'name' properties")
 
 
 def read_path_geojson(
@@ -313,23 +271,20 @@ def read_path_geojson(
     max_curvature: float | None = None,
     allow_crossings: bool = False,
 ) -> Path:
-    """Read the one path of a GeoJSON file (see :func:`read_paths_geojson`).
+    """Read the one path of a GeoJSON file.
 
-    Parameters
-    ----------
-    file, frame, multi, smoothing, max_curvature, allow_crossings
-        As :func:`read_paths_geojson`.
+    Takes the parameters of :func:`read_paths_geojson` and raises its errors; a file of
+    more than one line is refused too (the message names the lines and says how to join them).
 
     Returns
     -------
     Path
         The path, with ``path.frame`` set.
 
-    Raises
-    ------
-    PathError
-        As :func:`read_paths_geojson`, and if the file holds more than one line (the message
-        names them and says how to join them).
+    See Also
+    --------
+    read_paths_geojson : Every line of the file; documents the parameters and errors.
+    hitchtrack.io.path_files.read_path : The one path of a file of any format.
     """
     paths = read_paths_geojson(file, frame=frame, multi=multi, smoothing=smoothing,
                                max_curvature=max_curvature, allow_crossings=allow_crossings)
@@ -392,10 +347,5 @@ def write_path_geojson(
     if all(item == frames[0] for item in frames):
         document[FRAME_MEMBER] = frames[0].to_json()
     document["features"] = features
-    text = json.dumps(document, allow_nan=False, separators=(",", ":")) + "\n"
-    if isinstance(file, (str, os.PathLike)):
-        with open(file, "w", encoding="utf-8", newline="\n") as stream:
-            stream.write(text)
-    else:
-        file.write(text)
+    write_text(file, json.dumps(document, allow_nan=False, separators=(",", ":")) + "\n")
 

@@ -28,22 +28,13 @@ from __future__ import annotations
 
 import os
 import re
-from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import IO, Any, Literal
+from typing import IO, Any
 from xml.parsers import expat
 
-import numpy as np
-
 from hitchtrack.geodesy import LocalFrame
-from hitchtrack.io._path_input import (
-    MULTI_LINE_MODES,
-    fit_path,
-    local_points,
-    only_path,
-    read_bytes,
-    source_name,
-)
+from hitchtrack.io._geo_common import GeoLine, MultiLine, check_multi, fit_lines, join_parts
+from hitchtrack.io._path_input import only_path, read_bytes, source_name
 from hitchtrack.paths import Path, PathError
 
 __all__ = ["MAX_DEPTH", "read_path_kml", "read_paths_kml"]
@@ -173,15 +164,6 @@ def _parse(data: bytes, source: str) -> _Collector:
     return collector
 
 
-@dataclass(frozen=True)
-class _Line:
-    name: str
-    where: str
-    longitude: list[float]
-    latitude: list[float]
-    labels: list[str]
-
-
 def _tuples(coordinates: _Coordinates, where: str, source: str
             ) -> tuple[list[float], list[float], list[str]]:
     text = "".join(coordinates.text)
@@ -208,8 +190,8 @@ def _tuples(coordinates: _Coordinates, where: str, source: str
     return lon, lat, labels
 
 
-def _lines(collector: _Collector, source: str, multi: str) -> list[_Line]:
-    lines: list[_Line] = []
+def _lines(collector: _Collector, source: str, multi: str) -> list[GeoLine]:
+    lines: list[GeoLine] = []
     groups: list[tuple[str, str, list[_Coordinates]]] = []
     for placemark in collector.placemarks:
         name = placemark.name or str(placemark.index)
@@ -226,21 +208,12 @@ def _lines(collector: _Collector, source: str, multi: str) -> list[_Line]:
         groups.append((f"line-{index}", f"LineString {index} outside a Placemark",
                        [coordinates]))
     for name, where, group in groups:
-        parts = [_Line(name if len(group) == 1 else f"{name}.{number}",
-                       where if len(group) == 1 else f"{where}, LineString {number}",
-                       *_tuples(coordinates, where, source))
+        parts = [GeoLine(name if len(group) == 1 else f"{name}.{number}",
+                         where if len(group) == 1 else f"{where}, LineString {number}",
+                         *_tuples(coordinates, where, source))
                  for number, coordinates in enumerate(group, start=1)]
         if multi == "join" and len(parts) > 1:
-            lon: list[float] = []
-            lat: list[float] = []
-            labels: list[str] = []
-            for part in parts:
-                start = int(bool(lon) and bool(part.longitude)
-                            and (part.longitude[0], part.latitude[0]) == (lon[-1], lat[-1]))
-                lon += part.longitude[start:]
-                lat += part.latitude[start:]
-                labels += part.labels[start:]
-            parts = [_Line(name, where, lon, lat, labels)]
+            parts = [join_parts(parts, name, where, qualify_labels=False)]
         lines += parts
     if not lines:
         raise PathError(f"{source}: no <LineString> with <coordinates> found; expected a KML "
@@ -252,7 +225,7 @@ def read_paths_kml(
     file: str | os.PathLike[str] | IO[Any],
     *,
     frame: LocalFrame | None = None,
-    multi: Literal["parts", "join"] = "parts",
+    multi: MultiLine = "parts",
     smoothing: float = 0.5,
     max_curvature: float | None = None,
     allow_crossings: bool = False,
@@ -268,12 +241,10 @@ def read_paths_kml(
         first line. All lines share one frame.
     multi : {"parts", "join"}
         What the LineStrings of one MultiGeometry become: one path each, or one path.
-    smoothing : float
-        Smoothing length ℓ [m] of :meth:`hitchtrack.paths.Path.from_points`.
-    max_curvature : float or None
-        Largest allowed |curvature| of each fitted path [1/m], or ``None``.
-    allow_crossings : bool
-        Accept a path that crosses itself at a point (a loop).
+    smoothing, max_curvature, allow_crossings
+        How each path is fitted: smoothing length ℓ [m], largest allowed |curvature| [1/m] or
+        ``None``, whether a crossing at a point (a loop) is accepted; as
+        :func:`hitchtrack.io.path_files.read_paths`.
 
     Returns
     -------
@@ -290,53 +261,40 @@ def read_paths_kml(
         itself, a failed fit; two lines of the same name. The message names the file and the
         line.
     """
-    if multi not in MULTI_LINE_MODES:
-        raise PathError(f"multi must be one of {MULTI_LINE_MODES}, got {multi!r}")
+    check_multi(multi)
     source = source_name(file)
     data = read_bytes(file, source)
     if not data.strip():
         raise PathError(f"{source}: the file is empty; expected a KML document")
     lines = _lines(_parse(data, source), source, multi)
-    paths: dict[str, Path] = {}
-    for line in lines:
-        where = f"{source}: {line.where}"
-        if line.name in paths:
-            raise PathError(f"{where}: a second line is called {line.name!r}; give the "
-                            "Placemarks distinct <name>s")
-        label: Callable[[int], str] = line.labels.__getitem__
-        points, frame = local_points(line.latitude, line.longitude, frame=frame, label=label,
-                                     source=where)
-        paths[line.name] = fit_path(np.asarray(points), label=label, source=where,
-                                    smoothing=smoothing, max_curvature=max_curvature,
-                                    allow_crossings=allow_crossings, frame=frame)
-    return paths
+    return fit_lines(lines, source=source, frame=frame, smoothing=smoothing,
+                     max_curvature=max_curvature, allow_crossings=allow_crossings,
+                     rename_hint="give the Placemarks distinct <name>s")
 
 
 def read_path_kml(
     file: str | os.PathLike[str] | IO[Any],
     *,
     frame: LocalFrame | None = None,
-    multi: Literal["parts", "join"] = "parts",
+    multi: MultiLine = "parts",
     smoothing: float = 0.5,
     max_curvature: float | None = None,
     allow_crossings: bool = False,
 ) -> Path:
-    """Read the one path of a KML file (see :func:`read_paths_kml`).
+    """Read the one path of a KML file.
 
-    Parameters
-    ----------
-    file, frame, multi, smoothing, max_curvature, allow_crossings
-        As :func:`read_paths_kml`.
+    Takes the parameters of :func:`read_paths_kml` and raises its errors; a file of
+    more than one line is refused too (the message names the lines and says how to join them).
 
     Returns
     -------
     Path
         The path, with ``path.frame`` set.
 
-    Raises
-    ------
-    PathError
-        As :func:`read_paths_kml`, and if the file holds more than one line.
+    See Also
+    --------
+    read_paths_kml : Every line of the file; documents the parameters and errors.
+    hitchtrack.io.path_files.read_path : The one path of a file of any format.
     """
     paths = read_paths_kml(file, frame=frame, multi=multi, smoothing=smoothing,
                            max_curvature=max_curvature, allow_crossings=allow_crossings)

@@ -35,6 +35,7 @@ import numpy as np
 
 from hitchtrack.experiments.evaluate import PoseLog
 from hitchtrack.geodesy import LocalFrame
+from hitchtrack.io._files import decode_utf8, write_text
 
 __all__ = [
     "HEADING_CONVENTIONS",
@@ -197,13 +198,7 @@ def _read_text(file: str | os.PathLike[str] | IO[str], source: str) -> str:
             data = binary.read()
     except OSError as error:
         raise LogError(f"{source}: cannot read the log: {error.strerror or error}") from None
-    try:
-        return data.decode("utf-8-sig")
-    except UnicodeDecodeError as error:
-        line = data.count(b"\n", 0, error.start) + 1
-        raise LogError(f"{source}: line {line}: the file is not UTF-8 text (byte "
-                       f"{data[error.start:error.start + 1]!r} at offset {error.start})"
-                       ) from None
+    return decode_utf8(data, source, None, error=LogError)
 
 
 def read_pose_csv(
@@ -357,11 +352,7 @@ def write_pose_csv(log: PoseLog, file: str | os.PathLike[str] | IO[str], *,
         rows = zip(log.time.tolist(), latitude, longitude, compass)
         text = "t,lat,lon,heading\n"
     text += "".join(",".join(repr(float(value)) for value in row) + "\n" for row in rows)
-    if isinstance(file, (str, os.PathLike)):
-        with open(file, "w", encoding="utf-8", newline="\n") as stream:
-            stream.write(text)
-    else:
-        file.write(text)
+    write_text(file, text)
 
 
 def is_bag(source: str | os.PathLike[str]) -> bool:
@@ -394,16 +385,10 @@ def read_pose_log(
         Convention of scalar headings (CSV columns, ``std_msgs`` topics), one of
         :data:`HEADING_CONVENTIONS`; by default radians CCW from east with x, y positions and
         degrees clockwise from north with latitude/longitude.
-    pose_topic, heading_topic : str, optional
-        Bag topics of the poses and of the headings
-        (:func:`~hitchtrack.io.rosbag.read_pose_bag`); found automatically when only one
-        topic fits.
-    max_heading_gap : float
-        Largest time between a fix and the heading it is given [s] (bags with a separate
-        heading topic).
-    time_source : {"auto", "header", "bag"}
-        Bag time stamps: the messages' ``header.stamp``, the recording time, or the header
-        when every used topic has one (the default).
+    pose_topic, heading_topic, max_heading_gap, time_source
+        For a bag only, as :func:`~hitchtrack.io.rosbag.read_pose_bag`: the topics of the poses
+        and of the headings (found when only one topic fits), the largest time between a fix
+        and its heading [s], and which time stamps to use (``"auto"``, ``"header"``, ``"bag"``).
 
     Returns
     -------

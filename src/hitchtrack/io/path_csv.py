@@ -35,13 +35,8 @@ from typing import IO
 import numpy as np
 
 from hitchtrack.geodesy import LocalFrame
-from hitchtrack.io._path_input import (
-    decode_utf8,
-    fit_path,
-    local_points,
-    read_bytes,
-    source_name,
-)
+from hitchtrack.io._files import decode_utf8, write_text
+from hitchtrack.io._path_input import fit_path, local_points, read_bytes, source_name
 from hitchtrack.paths import Path, PathError
 
 __all__ = ["LATITUDE_COLUMNS", "LONGITUDE_COLUMNS", "read_path_csv", "write_path_csv"]
@@ -220,11 +215,6 @@ def write_path_csv(
     frame is not written (use :func:`hitchtrack.io.write_path_geojson` for that).
     """
     samples = path.sample(spacing)
-    text = "x,y\n" + "".join(
+    write_text(file, "x,y\n" + "".join(
         f"{x!r},{y!r}\n" for x, y in zip(samples.x.tolist(), samples.y.tolist(), strict=True)
-    )
-    if isinstance(file, (str, os.PathLike)):
-        with open(file, "w", encoding="utf-8", newline="\n") as stream:
-            stream.write(text)
-    else:
-        file.write(text)
+    ))

@@ -15,13 +15,9 @@ import os
 from typing import IO, Any, Literal
 
 from hitchtrack.geodesy import LocalFrame
-from hitchtrack.io._path_input import (
-    MULTI_LINE_MODES,
-    decode_utf8,
-    only_path,
-    read_bytes,
-    source_name,
-)
+from hitchtrack.io._files import decode_utf8
+from hitchtrack.io._geo_common import MultiLine, check_multi
+from hitchtrack.io._path_input import only_path, read_bytes, source_name
 from hitchtrack.io.geojson import read_paths_geojson
 from hitchtrack.io.kml import read_paths_kml
 from hitchtrack.io.path_csv import read_path_csv
@@ -69,7 +65,7 @@ def read_paths(
     *,
     frame: LocalFrame | None = None,
     format: Format | None = None,
-    multi: Literal["parts", "join"] = "parts",
+    multi: MultiLine = "parts",
     smoothing: float = 0.5,
     max_curvature: float | None = None,
     allow_crossings: bool = False,
@@ -112,8 +108,7 @@ def read_paths(
     if format is not None and format not in PATH_FORMATS:
         raise PathError(f"{source}: format must be one of {', '.join(PATH_FORMATS)}, got "
                         f"{format!r}")
-    if multi not in MULTI_LINE_MODES:
-        raise PathError(f"multi must be one of {MULTI_LINE_MODES}, got {multi!r}")
+    check_multi(multi)
     chosen = format or path_format(file)
     if chosen is None or not isinstance(file, (str, os.PathLike)):
         data = read_bytes(file, source)
@@ -143,7 +138,7 @@ def read_path(
     *,
     frame: LocalFrame | None = None,
     format: Format | None = None,
-    multi: Literal["parts", "join"] = "parts",
+    multi: MultiLine = "parts",
     smoothing: float = 0.5,
     max_curvature: float | None = None,
     allow_crossings: bool = False,

@@ -14,9 +14,11 @@ import math
 import os
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any, Literal
+from typing import Any
 
 from hitchtrack.geodesy import LocalFrame
+from hitchtrack.io._geo_common import MultiLine
+from hitchtrack.io._path_input import listed_names
 from hitchtrack.io.path_csv import read_path_csv, write_path_csv
 from hitchtrack.io.path_files import read_paths
 from hitchtrack.io.path_specs import is_path_spec, parse_path_spec
@@ -44,7 +46,7 @@ def resolve_paths(
     *,
     smoothing: float = 0.5,
     frame: LocalFrame | None = None,
-    multi: Literal["parts", "join"] = "parts",
+    multi: MultiLine = "parts",
     allow_crossings: bool = False,
 ) -> dict[str, Path]:
     """Named paths from a list of path-set names, path files and guidance-line specs.
@@ -125,7 +127,7 @@ def resolve_paths(
 
 
 def resolve_path(item: str, *, smoothing: float = 0.5, frame: LocalFrame | None = None,
-                 multi: Literal["parts", "join"] = "parts",
+                 multi: MultiLine = "parts",
                  allow_crossings: bool = False) -> Path:
     """The one path an item names: a set of one path, a spec of one line, a file of one line.
 
@@ -151,9 +153,8 @@ def resolve_path(item: str, *, smoothing: float = 0.5, frame: LocalFrame | None 
     found = resolve_paths([item], smoothing=smoothing, frame=frame, multi=multi,
                           allow_crossings=allow_crossings)
     if len(found) != 1:
-        names = ", ".join(repr(name) for name in list(found)[:5])
-        raise ValueError(f"{item!r} gives {len(found)} paths ({names}{' …' * (len(found) > 5)})"
-                         "; expected one: pick a single path, or join a multi-part line with "
+        raise ValueError(f"{item!r} gives {len(found)} paths ({listed_names(found)}); expected "
+                         "one: pick a single path, or join a multi-part line with "
                          "multi='join'")
     return next(iter(found.values()))
 

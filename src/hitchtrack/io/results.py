@@ -5,7 +5,6 @@ from __future__ import annotations
 import json
 import math
 import os
-import tempfile
 from collections.abc import Sequence
 from typing import Any
 
@@ -15,6 +14,7 @@ from hitchtrack.experiments.evaluate import RunEvaluation
 from hitchtrack.experiments.grid_search import axis_value
 from hitchtrack.experiments.metrics import transition_labels
 from hitchtrack.experiments.studies import STUDIES, StudyResult
+from hitchtrack.io._files import atomic_text_file
 
 __all__ = [
     "format_comparison_table",
@@ -125,19 +125,9 @@ def write_json_atomic(data: Any, file: str | os.PathLike[str]) -> None:
 
     An interrupted write never leaves a truncated file behind. NaN is written as ``null``.
     """
-    target = os.fspath(file)
-    directory = os.path.dirname(os.path.abspath(target))
-    os.makedirs(directory, exist_ok=True)
-    handle, temporary = tempfile.mkstemp(dir=directory, prefix=".tmp-", suffix=".json")
-    try:
-        with os.fdopen(handle, "w", encoding="utf-8") as stream:
-            json.dump(_null_nan(data), stream, indent=2)
-            stream.write("\n")
-        os.replace(temporary, target)
-    except BaseException:
-        if os.path.exists(temporary):
-            os.unlink(temporary)
-        raise
+    with atomic_text_file(file, suffix=".json") as stream:
+        json.dump(_null_nan(data), stream, indent=2)
+        stream.write("\n")
 
 
 def _null_nan(value: Any) -> Any:

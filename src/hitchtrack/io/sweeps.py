@@ -11,7 +11,6 @@ from __future__ import annotations
 import csv
 import math
 import os
-import tempfile
 from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
@@ -22,6 +21,7 @@ from hitchtrack.experiments.simulation_studies import (
     SpeedStudy,
 )
 from hitchtrack.experiments.sweep import SWEEP_COLUMNS, SweepResult
+from hitchtrack.io._files import atomic_text_file
 
 __all__ = [
     "format_horizon_table",
@@ -45,21 +45,11 @@ def _csv_cell(value: Any) -> str:
 def write_rows_csv(rows: Iterable[Mapping[str, Any]], file: str | os.PathLike[str],
                    columns: Sequence[str] = SWEEP_COLUMNS) -> None:
     """Write ``rows`` as CSV with ``columns`` atomically (temporary file, then rename)."""
-    target = os.fspath(file)
-    directory = os.path.dirname(os.path.abspath(target))
-    os.makedirs(directory, exist_ok=True)
-    handle, temporary = tempfile.mkstemp(dir=directory, prefix=".tmp-", suffix=".csv")
-    try:
-        with os.fdopen(handle, "w", encoding="utf-8", newline="") as stream:
-            writer = csv.writer(stream)
-            writer.writerow(columns)
-            for row in rows:
-                writer.writerow([_csv_cell(row.get(column)) for column in columns])
-        os.replace(temporary, target)
-    except BaseException:
-        if os.path.exists(temporary):
-            os.unlink(temporary)
-        raise
+    with atomic_text_file(file, suffix=".csv", newline="") as stream:
+        writer = csv.writer(stream)
+        writer.writerow(columns)
+        for row in rows:
+            writer.writerow([_csv_cell(row.get(column)) for column in columns])
 
 
 def _m(value: float | None) -> str:
