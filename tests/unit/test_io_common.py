@@ -63,27 +63,23 @@ def test_join_parts_keeps_every_point_of_parts_with_a_gap() -> None:
     assert joined.labels == ["position 1", "position 2", "position 1", "position 2"]
 
 
-def test_joined_geojson_errors_name_the_part_and_position() -> None:
-    text = _multiline([[[3.0, 45.0], [3.001, 45.0]], [[3.001, 45.0], [3.002, 95.0]]])
-    with pytest.raises(PathError) as joined:
-        read_paths_geojson(_named(text, "f.geojson"), multi="join")
-    assert str(joined.value).startswith(
-        "f.geojson: feature 1: part 2, position 2: latitude 95.0 is outside [-90, 90] degrees")
-    with pytest.raises(PathError) as parts:
-        read_paths_geojson(_named(text, "f.geojson"), multi="parts")
-    assert str(parts.value).startswith(
-        "f.geojson: feature 1, part 2: position 2: latitude 95.0 is outside [-90, 90] degrees")
+_GAPPED_ROWS = _multiline([[[3.0, 45.0], [3.001, 45.0]], [[3.001, 45.0], [3.002, 95.0]]])
+_GAPPED_KML = ("<kml><Placemark><name>A</name><MultiGeometry>\n"
+               "<LineString><coordinates>3.0,45.0 3.001,45.0</coordinates></LineString>\n"
+               "<LineString><coordinates>3.001,45.0\n3.002,95.0</coordinates></LineString>\n"
+               "</MultiGeometry></Placemark></kml>\n")
 
 
-def test_joined_kml_errors_name_the_line() -> None:
-    text = ("<kml><Placemark><name>A</name><MultiGeometry>\n"
-            "<LineString><coordinates>3.0,45.0 3.001,45.0</coordinates></LineString>\n"
-            "<LineString><coordinates>3.001,45.0\n3.002,95.0</coordinates></LineString>\n"
-            "</MultiGeometry></Placemark></kml>\n")
-    with pytest.raises(PathError) as joined:
-        read_paths_kml(_named(text, "m.kml"), multi="join")
-    assert str(joined.value).startswith(
-        "m.kml: placemark 1 ('A'): line 4: latitude 95.0 is outside [-90, 90] degrees")
+@pytest.mark.parametrize(("reader", "text", "name", "multi", "place"), [
+    (read_paths_geojson, _GAPPED_ROWS, "f.geojson", "join", "feature 1: part 2, position 2"),
+    (read_paths_geojson, _GAPPED_ROWS, "f.geojson", "parts", "feature 1, part 2: position 2"),
+    (read_paths_kml, _GAPPED_KML, "m.kml", "join", "placemark 1 ('A'): line 4"),
+])
+def test_errors_in_parts_name_the_part_and_position(reader, text, name, multi, place) -> None:
+    with pytest.raises(PathError) as error:
+        reader(_named(text, name), multi=multi)
+    assert str(error.value).startswith(
+        f"{name}: {place}: latitude 95.0 is outside [-90, 90] degrees")
 
 
 # -- fit_lines -------------------------------------------------------------------------------
