@@ -224,7 +224,8 @@ def check_simple(points: np.ndarray, *, label: Label, source: str,
                              f"({where[0]:.6g}, {where[1]:.6g}) m")
         more = f" (and {len(crossings) - SHOWN} more)" if len(crossings) > SHOWN else ""
         raise PathError(f"{source}: the path crosses itself: {'; '.join(described)}{more}; "
-                        "pass allow_crossings=True if the crossing is meant (a loop)")
+                        "pass allow_crossings=True (--allow-crossings on the command line) if the "
+                        "crossing is meant (a loop)")
 
 
 def fit_path(
