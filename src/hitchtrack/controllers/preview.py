@@ -298,6 +298,7 @@ class Preview:
         self._geometry = path.geometry
         self._hint: float | None = None
         self._slip_state = np.zeros(SLIP_STATE_SIZE)
+        self._memory_decay = self.params.memory_decay  # not recomputed on every tick
         self.sideslip_scale = 1.0
         # Compile (or load) the tick now rather than on the first control period.
         _compiled_tick(self.reference.table, self.reference.start, self.reference.spacing, 0.0,
@@ -330,7 +331,7 @@ class Preview:
         steering, saturated, status, curvature, course, scale = _compiled_tick(
             reference.table, reference.start, reference.spacing, sigma, error, offset,
             observation.speed, observation.steering, observation.sideslip_rear,
-            observation.sideslip_front, self._slip_state, params.memory_decay,
+            observation.sideslip_front, self._slip_state, self._memory_decay,
             params.adapt_sideslip_scale,
             self.implement.forward, self.implement.left, self.vehicle.wheelbase,
             self.vehicle.max_steering, params.actuator_time_constant, params.control_period,

@@ -116,7 +116,7 @@ class RobotReference:
     robot_heading: np.ndarray
     robot_s: np.ndarray
     feasible: np.ndarray
-    sideslip_gains: tuple[float, float, float, float] | None = None
+    sideslip_gains: tuple[float, ...] | None = None
 
     def at(self, sigma: float, speed: float = 0.0
            ) -> tuple[float, float, float, float, float, float]:
@@ -228,7 +228,7 @@ def _integrate(tangent: np.ndarray, curvature: np.ndarray, i_s: float, i_y: floa
     return _Channels(offset, heading_rate, robot_curvature, slope, progress)
 
 
-def _sideslip(gains: tuple[float, float, float, float], speed: float, channels: _Channels
+def _sideslip(gains: tuple[float, ...], speed: float, channels: _Channels
               ) -> tuple[np.ndarray, np.ndarray]:
     """β_R, β_F [rad] the quasi-steady model predicts on the reference at ``speed`` [m/s]."""
     slope = np.clip(channels.curvature_slope, -MAX_SLIP_CURVATURE_SLOPE,
@@ -291,9 +291,10 @@ def robot_reference(path: Path, implement_forward: float, implement_left: float,
         raise ValueError(f"implement coordinates must be finite, got ({i_s!r}, {i_y!r}) m")
     if not (isinstance(spacing, (int, float)) and 0.0 < spacing <= 1.0):
         raise ValueError(f"spacing must be in (0, 1] m, got {spacing!r}")
+    gains: tuple[float, ...] | None = None
     if sideslip_gains is not None:
-        sideslip_gains = tuple(float(value) for value in sideslip_gains)  # type: ignore[assignment]
-        if len(sideslip_gains) != 4 or not all(math.isfinite(v) for v in sideslip_gains):
+        gains = tuple(float(value) for value in sideslip_gains)
+        if len(gains) != 4 or not all(math.isfinite(value) for value in gains):
             raise ValueError(f"sideslip_gains must be four finite numbers, got "
                              f"{sideslip_gains!r}")
     margin = max(1.0, END_MARGIN_RELAXATIONS * abs(i_s))
@@ -309,12 +310,12 @@ def robot_reference(path: Path, implement_forward: float, implement_left: float,
     table = np.zeros((count, 2 * CHANNEL_COUNT))
     table[:, :4] = np.column_stack((base.offset, base.curvature, base.curvature_slope,
                                     base.progress))
-    if sideslip_gains is not None and any(sideslip_gains):
+    if gains is not None and any(gains):
         slipped = base
         for _ in range(SLIP_ITERATIONS):
-            rear, front = _sideslip(sideslip_gains, DESIGN_SPEED, slipped)
+            rear, front = _sideslip(gains, DESIGN_SPEED, slipped)
             slipped = _integrate(tangent, curvature, i_s, i_y, spacing, rear)
-        rear, front = _sideslip(sideslip_gains, DESIGN_SPEED, slipped)
+        rear, front = _sideslip(gains, DESIGN_SPEED, slipped)
         square = DESIGN_SPEED * DESIGN_SPEED
         table[:, 6:] = np.column_stack((
             slipped.offset - base.offset, slipped.curvature - base.curvature,
@@ -331,7 +332,7 @@ def robot_reference(path: Path, implement_forward: float, implement_left: float,
         + i_y * np.diff(heading))))
     return RobotReference(i_s, i_y, float(sigma[0]), float(spacing), sigma, table,
                           np.asarray(robot_x), np.asarray(robot_y), heading, robot_s, feasible,
-                          sideslip_gains)
+                          gains)
 
 
 @kernel
