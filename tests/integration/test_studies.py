@@ -40,7 +40,9 @@ def test_every_row_has_the_schema(studies, name):
         assert row["study"] == name
         assert row["observer"] in ("none", "observer", "oracle")
         if row["controller"] == "mpc":
-            assert row["solver_failures"] >= 0
+            # A count of the ticks whose solve failed; the paper's cases solve every tick.
+            assert type(row["solver_failures"]) is int
+            assert row["solver_failures"] == 0, (name, row.get("column"))
             assert 0.0 < row["solve_ms_median"] <= row["solve_ms_max"]
         if name == "field":
             assert set(row["section_max"]) == {"D1", "D2"}

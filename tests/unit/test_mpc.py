@@ -260,16 +260,19 @@ def test_front_left_mount_follows_the_validation_path(path, preset):
 
 
 @pytest.mark.slow
-def test_rear_right_mount_is_reported_not_asserted(path):
-    """The paper's MPC diverges with a rear implement; here we only check the contract."""
+def test_the_papers_mpc_diverges_with_a_rear_right_mount(path):
+    """The paper: with the implement at the rear, the MPC "fails to converge".
+
+    In this simulator it leaves the path in the first arc C1 (|e| beyond the divergence
+    threshold) with no solver failure, its commands finite and within the steering range.
+    """
     controller = MPC(implement=mount("RR"), path=path)
     result = simulate(Scenario(path=path, implement=mount("RR"), speed=1.0), controller)
-    summary = summarize(result, path)
-    solve_ms = 1e3 * np.asarray(controller.solve_seconds)
-    print(f"\nMPC RR: {result.status} at t = {result.trace.time[-1]:.1f} s, max "
-          f"{summary.max:.3f} m, failures {controller.solver_failures}, solve median "
-          f"{np.median(solve_ms):.2f} ms, max {solve_ms.max():.2f} ms")
-    assert result.status in ("completed", "diverged", "timeout")
+    assert result.status == "diverged"
+    arc = next(segment for segment in path.segments if segment.name == "C1")
+    assert arc.start < result.trace.implement_s[-1] < arc.end
+    assert abs(result.trace.implement_error[-1]) > Scenario.divergence_threshold
+    assert controller.solver_failures == 0
     commands = result.control.steering_command
     assert np.all(np.isfinite(commands))
     assert np.max(np.abs(commands)) <= ALPO.max_steering + 1e-12

@@ -291,9 +291,18 @@ def test_tuned_params_needs_a_named_mount():
         tuned_params("predictive", ImplementPoint(1.0, 0.2))
 
 
-def test_tuned_preset_types():
-    assert isinstance(tuned_params("predictive", mount("FL")), PredictiveParams)
-    assert isinstance(tuned_params("stanley", mount("RR")), StanleyParams)
+def test_tuned_params_are_the_shipped_winners():
+    # The presets file is the tuning command's output: what tuned_params returns must be its
+    # winners, field by field, in the controller's own parameter type.
+    document = load_tuned_presets()
+    expected_types = {"predictive": PredictiveParams, "stanley": StanleyParams}
+    for name in ("FL", "RR"):
+        for controller, kind in expected_types.items():
+            params = tuned_params(controller, mount(name))
+            assert type(params) is kind
+            shipped = document["presets"][name][controller]["params"]
+            assert params == params_from_json(controller, shipped), (name, controller)
+            assert params != paper_params(controller, mount(name)), (name, controller)
 
 
 def _neighbours(values, winner):
