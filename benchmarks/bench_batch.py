@@ -26,7 +26,7 @@ import time
 import numpy as np
 
 from hitchtrack.controllers import PREDICTIVE_PRESETS
-from hitchtrack.experiments.runs import RunSpec, simulate_many
+from hitchtrack.experiments.running.runs import RunSpec, simulate_many
 from hitchtrack.params import ImplementPoint
 from hitchtrack.paths import evaluation_paths
 
@@ -89,7 +89,7 @@ _SWEEP_CHILD = """
 import time, resource, sys
 sys.path.insert(0, {here!r})
 from bench_batch import offsets_specs
-from hitchtrack.experiments.sweep import run_specs
+from hitchtrack.experiments.running.sweep import run_specs
 specs = offsets_specs()
 start = time.perf_counter()
 outcomes = run_specs(specs)

@@ -1,6 +1,6 @@
 """Tracking-bound benchmarks: ``python benchmarks/bench_bound.py [--mounts FL RR ...]``.
 
-Target (issue #8, item 1; printed as OK / SLOW): :func:`hitchtrack.experiments.bound.tracking_bound`
+Target (issue #8, item 1; printed as OK / SLOW): :func:`hitchtrack.experiments.analyses.bound.tracking_bound`
 on each of the 17 evaluation paths (30–150 m) at 1 m/s, with the default settings (nodes every
 0.1 s, error sampled every 0.05 s), in under ``PATH_TARGET_S`` = 30 s of wall time per path
 (warm start, NLP build, IPOPT and the open-loop replay), so that a study can call it once per
@@ -30,7 +30,7 @@ def main(argv: list[str] | None = None) -> None:
     except ImportError:
         print("tracking bound: skipped (needs CasADi, pip install hitchtrack[mpc])")
         return
-    from hitchtrack.experiments.bound import tracking_bound
+    from hitchtrack.experiments.analyses.bound import tracking_bound
 
     walls: list[float] = []
     print(f"{'tracking bound':<28} {'mount':>5} {'length':>7} {'status':<16} {'iter':>4} "

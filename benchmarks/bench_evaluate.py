@@ -16,9 +16,10 @@ import time
 
 import numpy as np
 
-from hitchtrack.experiments.evaluate import PoseLog, evaluate_log
+from hitchtrack.experiments.analyses.evaluate import evaluate_log
 from hitchtrack.geodesy import LocalFrame
-from hitchtrack.io.logs import read_pose_log, write_pose_csv
+from hitchtrack.io.logs import PoseLog, write_pose_csv
+from hitchtrack.io.pose_files import read_pose_log
 from hitchtrack.io.rosbag import write_pose_bag
 from hitchtrack.params import mount
 from hitchtrack.paths import Arc, Path, Straight

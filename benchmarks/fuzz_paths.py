@@ -3,8 +3,8 @@
 ``python benchmarks/fuzz_paths.py [--count 10000] [--seed 0] [--time-limit 30] [--keep DIR]``
 
 Writes ``--count`` files per format (CSV, GeoJSON, KML), each a valid random path file
-(:func:`hitchtrack.io.path_fuzz.seed_file`) with 1–3 mutations
-(:data:`hitchtrack.io.path_fuzz.MUTATIONS`: truncation, byte flips, deleted/duplicated/swapped
+(:func:`hitchtrack.testing.path_fuzz.seed_file`) with 1–3 mutations
+(:data:`hitchtrack.testing.path_fuzz.MUTATIONS`: truncation, byte flips, deleted/duplicated/swapped
 lines, nasty numbers, scaled numbers, swapped coordinates, junk, wrong types, deep nesting,
 repeats, empty files, other encodings, entity bombs), then reads each in a worker process with
 ``read_paths`` and counts the outcomes: paths, clear errors (a PathError naming the file),
@@ -25,7 +25,7 @@ from collections import Counter
 
 from tqdm import tqdm
 
-from hitchtrack.io.path_fuzz import FUZZ_FORMATS, mutate, read_outcome, seed_file
+from hitchtrack.testing.path_fuzz import FUZZ_FORMATS, mutate, read_outcome, seed_file
 
 COUNT = 10_000
 TIME_LIMIT_S = 30.0

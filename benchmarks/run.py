@@ -161,7 +161,7 @@ def bench_compare() -> None:
 
 def bench_tuning() -> None:
     """Throughput of the grid search on the five training paths, one worker."""
-    from hitchtrack.experiments.grid_search import grid_search
+    from hitchtrack.experiments.running.grid_search import grid_search
     from hitchtrack.params import terrain
 
     grid = {"heading_gain": (0.6, 1.0, 1.5, 2.5)}

@@ -23,8 +23,8 @@ DEFAULT_OUT = "hitchtrack-out"
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``hitchtrack`` command."""
     from hitchtrack import __version__
-    from hitchtrack.experiments.compare import MOUNT_NAMES
-    from hitchtrack.experiments.equal_tuning import (
+    from hitchtrack.experiments.studies.compare import MOUNT_NAMES
+    from hitchtrack.experiments.studies.equal_tuning import (
         CLOSED_FORM_EXTENSIONS,
         MAX_EXTENSIONS,
         TUNED_CONTROLLERS,
@@ -32,9 +32,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     from hitchtrack.experiments.parameter_sets import PARAMETER_SETS
     from hitchtrack.experiments.registry import CONTROLLERS
-    from hitchtrack.experiments.runs import ENGINES
-    from hitchtrack.experiments.simulation_studies import SIMULATION_STUDIES
-    from hitchtrack.experiments.studies import STUDIES
+    from hitchtrack.experiments.running.runs import ENGINES
+    from hitchtrack.experiments.studies.simulation_studies import SIMULATION_STUDIES
+    from hitchtrack.experiments.studies.experiment_studies import STUDIES
     from hitchtrack.observers import SIDESLIP_SOURCES
     from hitchtrack.params import TERRAINS
 
@@ -207,7 +207,7 @@ def _protect_negative_ranges(arguments: list[str]) -> list[str]:
 
 def _add_implement_options(parser: argparse.ArgumentParser, *, required: bool = True) -> None:
     """Add the ``--mount M`` | ``--implement I_S I_Y`` choice of the implement point."""
-    from hitchtrack.experiments.compare import MOUNT_NAMES
+    from hitchtrack.experiments.studies.compare import MOUNT_NAMES
 
     where = parser.add_mutually_exclusive_group(required=required)
     where.add_argument("--mount", type=str.upper, choices=MOUNT_NAMES,
@@ -273,7 +273,7 @@ def _progress(options: argparse.Namespace) -> bool:
 
 
 def _workers(options: argparse.Namespace) -> int:
-    from hitchtrack.experiments.parallel import default_workers
+    from hitchtrack.experiments.running.parallel import default_workers
 
     if options.workers is not None and options.workers < 1:
         raise ValueError(f"--workers must be >= 1, got {options.workers}")
@@ -308,7 +308,7 @@ def _write_results(options: argparse.Namespace, table: str, name: str, figure: A
     (with ``always_json``, by default to ``OUT/<name>.json``). Returns the files written, in
     that order.
     """
-    from hitchtrack.io.results import write_json_atomic
+    from hitchtrack.reports.results import write_json_atomic
 
     print(table)
     os.makedirs(options.out, exist_ok=True)
@@ -326,8 +326,8 @@ def _write_results(options: argparse.Namespace, table: str, name: str, figure: A
 
 
 def _fault_study(options: argparse.Namespace) -> int:
-    from hitchtrack.experiments.faults import format_fault_table, run_fault_study
-    from hitchtrack.experiments.parallel import default_workers
+    from hitchtrack.experiments.studies.faults import format_fault_table, run_fault_study
+    from hitchtrack.experiments.running.parallel import default_workers
 
     for flag in ("observer", "terrain", "params", "gnss_noise"):
         if getattr(options, flag, None):
@@ -347,7 +347,7 @@ def _fault_study(options: argparse.Namespace) -> int:
 
 
 def _study(options: argparse.Namespace) -> int:
-    from hitchtrack.experiments.simulation_studies import SIMULATION_STUDIES
+    from hitchtrack.experiments.studies.simulation_studies import SIMULATION_STUDIES
 
     if options.study == "faults":
         return _fault_study(options)
@@ -355,9 +355,9 @@ def _study(options: argparse.Namespace) -> int:
         return _simulation_study(options)
     if options.study == "limit":
         return _limit_study(options)
-    from hitchtrack.experiments.parallel import default_workers
-    from hitchtrack.experiments.studies import run_study
-    from hitchtrack.io.results import format_study_table
+    from hitchtrack.experiments.running.parallel import default_workers
+    from hitchtrack.experiments.studies.experiment_studies import run_study
+    from hitchtrack.reports.results import format_study_table
 
     started = time.perf_counter()
     study = run_study(options.study, observer=options.observer, terrain_name=options.terrain,
@@ -375,8 +375,8 @@ def _study(options: argparse.Namespace) -> int:
 
 
 def _limit_study(options: argparse.Namespace) -> int:
-    from hitchtrack.experiments.limit_study import format_limit_table, run_limit_study
-    from hitchtrack.experiments.parallel import default_workers
+    from hitchtrack.experiments.studies.limit_study import format_limit_table, run_limit_study
+    from hitchtrack.experiments.running.parallel import default_workers
 
     started = time.perf_counter()
     os.makedirs(options.out, exist_ok=True)
@@ -398,8 +398,8 @@ def _compare(options: argparse.Namespace) -> int:
     for flag in ("observer", "terrain"):
         if getattr(options, flag):
             raise ValueError(f"--{flag} applies to --study runs only")
-    from hitchtrack.experiments.compare import compare
-    from hitchtrack.io.results import format_comparison_table
+    from hitchtrack.experiments.studies.compare import compare
+    from hitchtrack.reports.results import format_comparison_table
     from hitchtrack.simulation import PoseSensor
 
     parameter_set = options.params or "simulation"
@@ -431,7 +431,7 @@ def _compare(options: argparse.Namespace) -> int:
 def _simulate(options: argparse.Namespace) -> int:
     from dataclasses import replace
 
-    from hitchtrack.experiments.compare import run_case
+    from hitchtrack.experiments.studies.compare import run_case
     from hitchtrack.experiments.parameter_sets import parameter_set_params
     from hitchtrack.io.paths import resolve_path
     from hitchtrack.observers import make_sideslip
@@ -443,8 +443,8 @@ def _simulate(options: argparse.Namespace) -> int:
     path = (resolve_path(options.path, allow_crossings=options.allow_crossings) if options.path
             else validation_path())
     # Without --horizon the simulation set's predictive law takes s_h*(v, I_s) fitted to the
-    # horizon study (hitchtrack.experiments.horizon_fit).
-    from hitchtrack.experiments.horizon_fit import with_fitted_horizon
+    # horizon study (hitchtrack.experiments.analyses.horizon_fit).
+    from hitchtrack.experiments.analyses.horizon_fit import with_fitted_horizon
 
     params = parameter_set_params(options.controller, implement, options.params)
     if options.horizon is None and options.params == "simulation":
@@ -476,7 +476,7 @@ def _simulate(options: argparse.Namespace) -> int:
 
 def _write_run(options: argparse.Namespace, path: Any, record: Any, result: Any) -> int:
     """Write the run's row to ``--json`` and its figure to ``--plot`` (simulate); return 0."""
-    from hitchtrack.io.results import write_json_atomic
+    from hitchtrack.reports.results import write_json_atomic
 
     if options.json:
         write_json_atomic({"runs": [record.to_json_row()]}, options.json)
@@ -491,7 +491,7 @@ def _simulate_with_faults(options: argparse.Namespace, path: Any, implement: Any
                           scenario_options: dict[str, Any]) -> int:
     from collections import Counter
 
-    from hitchtrack.experiments.faults import run_tracked_case
+    from hitchtrack.experiments.studies.faults import run_tracked_case
     from hitchtrack.simulation import parse_fault
 
     faults = [parse_fault(text) for text in options.fault]
@@ -516,8 +516,8 @@ def _simulate_with_faults(options: argparse.Namespace, path: Any, implement: Any
 
 
 def _tune(options: argparse.Namespace) -> int:
-    from hitchtrack.experiments.equal_tuning import tune_controllers
-    from hitchtrack.io.results import format_tuning_table, write_json_atomic
+    from hitchtrack.experiments.studies.equal_tuning import tune_controllers
+    from hitchtrack.reports.results import format_tuning_table, write_json_atomic
 
     workers = _workers(options)
     os.makedirs(options.out, exist_ok=True)
@@ -582,7 +582,7 @@ def _add_paths_parser(commands: argparse._SubParsersAction[argparse.ArgumentPars
 
 def _paths(options: argparse.Namespace) -> int:
     from hitchtrack.io.paths import format_path_table, path_set_json
-    from hitchtrack.io.results import write_json_atomic
+    from hitchtrack.reports.results import write_json_atomic
 
     paths = _paths_from(options, options.items)
     total = sum(path.length for path in paths.values())
@@ -617,7 +617,7 @@ def _paths(options: argparse.Namespace) -> int:
 
 
 def _add_check_parser(commands: argparse._SubParsersAction) -> None:
-    from hitchtrack.experiments.feasibility import DEFAULT_MAX_STEERING_RATE
+    from hitchtrack.experiments.analyses.feasibility import DEFAULT_MAX_STEERING_RATE
 
     check = commands.add_parser(
         "check",
@@ -640,8 +640,8 @@ def _add_check_parser(commands: argparse._SubParsersAction) -> None:
 
 
 def _check(options: argparse.Namespace) -> int:
-    from hitchtrack.experiments.feasibility import check_path
-    from hitchtrack.io.results import write_json_atomic
+    from hitchtrack.experiments.analyses.feasibility import check_path
+    from hitchtrack.reports.results import write_json_atomic
 
     implement = _implement_from(options)
     paths = _paths_from(options, options.path)
@@ -660,10 +660,10 @@ def _check(options: argparse.Namespace) -> int:
 
 
 def _add_sweep_parser(commands: argparse._SubParsersAction) -> None:
-    from hitchtrack.experiments.compare import MOUNT_NAMES
+    from hitchtrack.experiments.studies.compare import MOUNT_NAMES
     from hitchtrack.experiments.registry import CONTROLLERS
-    from hitchtrack.experiments.runs import ENGINES
-    from hitchtrack.experiments.sweep import PATH_SETS
+    from hitchtrack.experiments.running.runs import ENGINES
+    from hitchtrack.experiments.running.sweep import PATH_SETS
 
     sweep = commands.add_parser(
         "sweep",
@@ -710,7 +710,7 @@ def _add_sweep_parser(commands: argparse._SubParsersAction) -> None:
 
 
 def _sweep(options: argparse.Namespace) -> int:
-    from hitchtrack.experiments.sweep import (
+    from hitchtrack.experiments.running.sweep import (
         SweepGrid,
         default_checkpoint,
         implement_grid,
@@ -718,8 +718,8 @@ def _sweep(options: argparse.Namespace) -> int:
         parse_range,
         run_sweep,
     )
-    from hitchtrack.io.results import write_json_atomic
-    from hitchtrack.io.sweeps import format_sweep_table, write_rows_csv
+    from hitchtrack.reports.results import write_json_atomic
+    from hitchtrack.reports.sweeps import format_sweep_table, write_rows_csv
 
     if options.implements:
         implements = implement_grid(parse_range(options.implements[0]),
@@ -759,7 +759,7 @@ def _sweep(options: argparse.Namespace) -> int:
 
 
 def _add_simulation_study_arguments(compare: argparse.ArgumentParser) -> None:
-    from hitchtrack.experiments.runs import ENGINES
+    from hitchtrack.experiments.running.runs import ENGINES
 
     group = compare.add_argument_group(
         "simulation studies (--study horizon, speed, offsets)",
@@ -810,10 +810,10 @@ def _first(paths: dict, count: int | None) -> dict:
 
 
 def _simulation_study(options: argparse.Namespace) -> int:
-    from hitchtrack.experiments import simulation_studies as studies
-    from hitchtrack.experiments.sweep import parse_range
-    from hitchtrack.io.results import write_json_atomic
-    from hitchtrack.io.sweeps import (
+    from hitchtrack.experiments.studies import simulation_studies as studies
+    from hitchtrack.experiments.running.sweep import parse_range
+    from hitchtrack.reports.results import write_json_atomic
+    from hitchtrack.reports.sweeps import (
         format_horizon_table,
         format_offsets_table,
         format_speed_table,
@@ -900,8 +900,8 @@ def _simulation_study(options: argparse.Namespace) -> int:
 
 
 def _add_reproduce_parser(commands: argparse._SubParsersAction) -> None:
-    from hitchtrack.experiments.reproduce import REPORT_NAME, REPRODUCED_STUDIES
-    from hitchtrack.experiments.runs import ENGINES
+    from hitchtrack.reports.reproduce import REPORT_NAME, REPRODUCED_STUDIES
+    from hitchtrack.experiments.running.runs import ENGINES
 
     reproduce = commands.add_parser(
         "reproduce",
@@ -932,7 +932,7 @@ def _add_reproduce_parser(commands: argparse._SubParsersAction) -> None:
 
 
 def _reproduce(options: argparse.Namespace) -> int:
-    from hitchtrack.experiments.reproduce import reproduce
+    from hitchtrack.reports.reproduce import reproduce
 
     result = reproduce(options.out, quick=options.quick, only=options.only,
                        workers=_workers(options), scheduler=options.scheduler,
@@ -948,7 +948,7 @@ def _reproduce(options: argparse.Namespace) -> int:
 
 
 def _add_bound_parser(commands: argparse._SubParsersAction) -> None:
-    from hitchtrack.experiments.bound import OBJECTIVES
+    from hitchtrack.experiments.analyses.bound import OBJECTIVES
     from hitchtrack.paths import PATH_SETS
 
     bound = commands.add_parser(
@@ -982,12 +982,12 @@ def _add_bound_parser(commands: argparse._SubParsersAction) -> None:
 
 
 def _bound(options: argparse.Namespace) -> int:
-    from hitchtrack.experiments.bound import (
+    from hitchtrack.experiments.analyses.bound import (
         BoundSettings,
         format_bound_table,
         tracking_bounds,
     )
-    from hitchtrack.io.results import write_json_atomic
+    from hitchtrack.reports.results import write_json_atomic
     from hitchtrack.params import ALPO_ACTUATOR, FIRST_ORDER_1S
 
     implement = _implement_from(options)
@@ -1087,13 +1087,13 @@ def _add_evaluate_parser(commands: argparse._SubParsersAction) -> None:
 
 
 def _evaluate(options: argparse.Namespace) -> int:
-    from hitchtrack.experiments.evaluate import PosePoint, evaluate_log
+    from hitchtrack.experiments.analyses.evaluate import PosePoint, evaluate_log
     from hitchtrack.geodesy import LocalFrame
-    from hitchtrack.io.logs import read_pose_log
-    from hitchtrack.io.results import format_evaluation_table
+    from hitchtrack.io.pose_files import read_pose_log
+    from hitchtrack.reports.results import format_evaluation_table
 
     if options.example_bag:
-        from hitchtrack.io.rosbag import write_example_bag
+        from hitchtrack.experiments.studies.example_bag import write_example_bag
 
         if options.log:
             raise ValueError("--example-bag writes a bag; give no LOG with it")

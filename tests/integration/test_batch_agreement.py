@@ -12,7 +12,7 @@ import math
 import numpy as np
 import pytest
 
-from hitchtrack.experiments.runs import BATCH_CONTROLLERS, RunSpec, simulate_many
+from hitchtrack.experiments.running.runs import BATCH_CONTROLLERS, RunSpec, simulate_many
 from hitchtrack.params import MOUNTS, ImplementPoint
 from hitchtrack.paths import Arc, Path, Straight
 from hitchtrack.simulation.batch import TRACE_CHANNELS, simulate_batch
@@ -100,7 +100,7 @@ def test_worker_processes_fork_safely_after_the_parallel_kernel_ran_here():
     # fork-safe threading layer so that sweeps can mix in-process and process-pool runs.
     import numba
 
-    from hitchtrack.experiments.sweep import run_specs
+    from hitchtrack.experiments.running.sweep import run_specs
 
     specs = _specs()[:6]
     here = simulate_many(specs, engine="batch")

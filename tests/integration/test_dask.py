@@ -6,8 +6,8 @@ import json
 
 import pytest
 
-from hitchtrack.experiments.parallel import run_tasks
-from hitchtrack.experiments.runs import RunSpec, simulate_many, simulate_spec
+from hitchtrack.experiments.running.parallel import run_tasks
+from hitchtrack.experiments.running.runs import RunSpec, simulate_many, simulate_spec
 from hitchtrack.params import mount
 from hitchtrack.paths import Arc, Path, Straight
 

@@ -7,7 +7,7 @@ import json
 import pytest
 
 from hitchtrack.cli import main
-from hitchtrack.experiments.faults import FAULT_CASES, RECOVERY_TOLERANCE
+from hitchtrack.experiments.studies.faults import FAULT_CASES, RECOVERY_TOLERANCE
 from hitchtrack.runtime import SupervisorParams
 
 pytestmark = pytest.mark.slow

@@ -8,8 +8,8 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from hitchtrack.experiments import limit_study
-from hitchtrack.experiments.limit_study import (
+from hitchtrack.experiments.studies import limit_study
+from hitchtrack.experiments.studies.limit_study import (
     LimitRow,
     LimitStudy,
     format_limit_table,

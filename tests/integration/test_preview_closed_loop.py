@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from hitchtrack.controllers import Preview, PreviewParams
-from hitchtrack.experiments.metrics import transition_maxima
+from hitchtrack.experiments.analyses.metrics import transition_maxima
 from hitchtrack.observers import make_sideslip
 from hitchtrack.params import MOUNTS, terrain
 from hitchtrack.paths import validation_path

@@ -7,7 +7,7 @@ import os
 import pytest
 
 from hitchtrack.cli import main
-from hitchtrack.experiments.reproduce import (
+from hitchtrack.reports.reproduce import (
     REPRODUCED_STUDIES,
     SIMULATION_STUDY_NAMES,
     mpc_available,
@@ -61,7 +61,7 @@ def test_reproduce_quick_writes_everything_and_resumes(tmp_path, capsys):
 
 
 def test_without_casadi_the_mpc_cases_are_skipped_with_a_note(tmp_path, monkeypatch):
-    from hitchtrack.experiments import reproduce as module
+    from hitchtrack.reports import reproduce as module
 
     monkeypatch.setattr(module, "mpc_available", lambda: False)
     result = module.reproduce(tmp_path, only=["rear-mpc"], figures=False)

@@ -8,7 +8,7 @@ import math
 import pytest
 
 from hitchtrack.cli import main
-from hitchtrack.experiments.simulation_studies import (
+from hitchtrack.experiments.studies.simulation_studies import (
     HorizonStudy,
     read_horizon_study,
     run_offsets_study,
@@ -95,7 +95,7 @@ def test_offsets_study_cli(tmp_path, path_file):
 
 
 def test_offsets_marks_h5(tmp_path):
-    from hitchtrack.io.sweeps import format_offsets_table
+    from hitchtrack.reports.sweeps import format_offsets_table
     from hitchtrack.plots.sweeps import plot_offsets_study
 
     paths = {"tight": tight()}
@@ -114,8 +114,8 @@ def test_offsets_marks_h5(tmp_path):
 
 
 def test_coarse_to_fine_search_scores_fewer_horizons_and_finds_the_grid_optimum():
-    from hitchtrack.experiments.simulation_studies import search_horizons
-    from hitchtrack.experiments.sweep import parse_range
+    from hitchtrack.experiments.studies.simulation_studies import search_horizons
+    from hitchtrack.experiments.running.sweep import parse_range
     from hitchtrack.params import ImplementPoint
     from hitchtrack.paths.library import training_paths
 

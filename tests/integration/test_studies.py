@@ -8,7 +8,7 @@ import math
 import pytest
 
 from hitchtrack.cli import main
-from hitchtrack.experiments.studies import STUDIES, run_study
+from hitchtrack.experiments.studies.experiment_studies import STUDIES, run_study
 from hitchtrack.paths import validation_path
 from hitchtrack.simulation import Scenario
 

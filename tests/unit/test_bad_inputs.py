@@ -238,7 +238,7 @@ def test_cli_simulate_on_a_csv_in_absurd_units_exits_with_a_message(tmp_path, ca
 def test_a_panel_of_several_mounts_names_each_implement():
     import dataclasses
 
-    from hitchtrack.experiments.compare import Comparison, run_case
+    from hitchtrack.experiments.studies.compare import Comparison, run_case
     from hitchtrack.plots import plot_comparison
 
     path = Path.from_segments([Straight(6.0), Arc(8.0, 0.6), Straight(6.0)])

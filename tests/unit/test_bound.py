@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 
 from hitchtrack.controllers import PreviewParams
 from hitchtrack.experiments import summarize
-from hitchtrack.experiments.bound import (
+from hitchtrack.experiments.analyses.bound import (
     BoundSettings,
     SteeringReplay,
     replay_steering,

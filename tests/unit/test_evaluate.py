@@ -10,8 +10,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from conftest import EXACT
-from hitchtrack.experiments.evaluate import PoseLog, PosePoint, evaluate_log, project_track
-from hitchtrack.experiments.metrics import summarize, summarize_errors
+from hitchtrack.experiments.analyses.evaluate import PosePoint, evaluate_log, project_track
+from hitchtrack.io.logs import PoseLog
+from hitchtrack.experiments.analyses.metrics import summarize, summarize_errors
 from hitchtrack.geodesy import LocalFrame
 from hitchtrack.io.logs import read_pose_csv, write_pose_csv
 from hitchtrack.models.frames import body_point
@@ -137,7 +138,7 @@ def test_the_warm_start_follows_a_log_with_a_gap_on_a_path_that_comes_back():
 
 
 def test_summarize_is_summarize_errors_of_the_trace():
-    from hitchtrack.experiments.compare import run_case
+    from hitchtrack.experiments.studies.compare import run_case
 
     path = curved_path()
     _, result = run_case(path, "predictive", mount("RL"))
@@ -154,7 +155,7 @@ def _simulated_log(result, every: int, first: int = 0) -> PoseLog:
 
 @pytest.mark.parametrize("name", ("FR", "RL"))
 def test_a_simulated_run_written_as_a_log_gives_the_simulators_statistics(tmp_path, name):
-    from hitchtrack.experiments.compare import run_case
+    from hitchtrack.experiments.studies.compare import run_case
 
     path = curved_path()
     record, result = run_case(path, "predictive", mount(name), speed=1.5)
@@ -179,7 +180,7 @@ def test_a_simulated_run_written_as_a_log_gives_the_simulators_statistics(tmp_pa
 
 
 def test_a_lat_lon_log_gives_the_numbers_of_the_metric_log(tmp_path):
-    from hitchtrack.experiments.compare import run_case
+    from hitchtrack.experiments.studies.compare import run_case
 
     path = curved_path()
     _, result = run_case(path, "backstepping", mount("FL"))

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from hitchtrack.experiments.horizon_fit import (
+from hitchtrack.experiments.analyses.horizon_fit import (
     HORIZON_OPTIMA,
     fit_horizon,
     fitted_horizon,

@@ -1,4 +1,4 @@
-"""run_tasks (hitchtrack.experiments.parallel): chunks, order, checkpoint resume."""
+"""run_tasks (hitchtrack.experiments.running.parallel): chunks, order, checkpoint resume."""
 
 from __future__ import annotations
 
@@ -8,8 +8,8 @@ import time
 
 import pytest
 
-from hitchtrack.experiments import parallel
-from hitchtrack.experiments.parallel import (
+from hitchtrack.experiments.running import parallel
+from hitchtrack.experiments.running.parallel import (
     MAX_DEFAULT_CHUNK_SIZE,
     default_chunk_size,
     run_tasks,

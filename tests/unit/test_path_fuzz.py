@@ -13,7 +13,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from hitchtrack.io.path_fuzz import FUZZ_FORMATS, MUTATIONS, mutate, read_outcome, seed_file
+from hitchtrack.testing.path_fuzz import FUZZ_FORMATS, MUTATIONS, mutate, read_outcome, seed_file
 from hitchtrack.paths import PathError
 
 EXAMPLES = 60

@@ -9,9 +9,10 @@ import pytest
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
 
-from hitchtrack.experiments.evaluate import PoseLog, evaluate_log
+from hitchtrack.experiments.analyses.evaluate import evaluate_log
 from hitchtrack.geodesy import LocalFrame
-from hitchtrack.io.logs import LogError, align_headings, read_pose_csv, read_pose_log
+from hitchtrack.io.logs import LogError, PoseLog, align_headings, read_pose_csv
+from hitchtrack.io.pose_files import read_pose_log
 from hitchtrack.io.rosbag import bag_topics, read_pose_bag, write_pose_bag
 from hitchtrack.params import mount
 from hitchtrack.paths import Path, Straight

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from hitchtrack.experiments import paper
-from hitchtrack.experiments.reproduce import (
+from hitchtrack.experiments.studies import paper
+from hitchtrack.reports.reproduce import (
     QUICK_GRID,
     REPRODUCED_STUDIES,
     build_report,
@@ -173,8 +173,8 @@ def test_report_lists_every_study_and_every_disagreement():
 
 
 def test_load_finished_needs_the_same_grid(tmp_path):
-    from hitchtrack.experiments.reproduce import FULL_GRID
-    from hitchtrack.io.results import write_json_atomic
+    from hitchtrack.reports.reproduce import FULL_GRID
+    from hitchtrack.reports.results import write_json_atomic
 
     for suffix in ("_table.txt", ".png"):
         (tmp_path / f"mounts{suffix}").write_text("x")

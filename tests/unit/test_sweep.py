@@ -8,9 +8,9 @@ import json
 import pytest
 
 from hitchtrack.cli import main
-from hitchtrack.experiments import sweep as sweep_module
-from hitchtrack.experiments.runs import RunOutcome
-from hitchtrack.experiments.sweep import (
+from hitchtrack.experiments.running import sweep as sweep_module
+from hitchtrack.experiments.running.runs import RunOutcome
+from hitchtrack.experiments.running.sweep import (
     SWEEP_COLUMNS,
     SweepGrid,
     build_specs,
@@ -21,7 +21,7 @@ from hitchtrack.experiments.sweep import (
     run_sweep,
 )
 from hitchtrack.io.paths import write_path_csv
-from hitchtrack.io.sweeps import write_rows_csv
+from hitchtrack.reports.sweeps import write_rows_csv
 from hitchtrack.params import mount
 from hitchtrack.paths import Arc, Path, Straight
 

@@ -1,4 +1,4 @@
-"""Grid searches (hitchtrack.experiments.grid_search), the equal tuning of every method
+"""Grid searches (hitchtrack.experiments.running.grid_search), the equal tuning of every method
 (…equal_tuning) and the tuned presets it ships (…parameter_sets)."""
 
 from __future__ import annotations
@@ -18,8 +18,8 @@ from hitchtrack.controllers import (
     StanleyParams,
 )
 from hitchtrack.controllers.mpc import MPCParams
-from hitchtrack.experiments.equal_tuning import TUNED_CONTROLLERS, TUNING_GRIDS
-from hitchtrack.experiments.grid_search import (
+from hitchtrack.experiments.studies.equal_tuning import TUNED_CONTROLLERS, TUNING_GRIDS
+from hitchtrack.experiments.running.grid_search import (
     axis_value,
     expand_grid,
     extend_grid,
@@ -34,7 +34,7 @@ from hitchtrack.experiments.parameter_sets import (
     tuned_params,
 )
 from hitchtrack.experiments.registry import CONTROLLERS, make_controller, paper_params
-from hitchtrack.experiments.runs import RunOutcome
+from hitchtrack.experiments.running.runs import RunOutcome
 from hitchtrack.params import ImplementPoint, mount, terrain
 from hitchtrack.paths import Arc, Path, Straight
 from hitchtrack.simulation import PoseSensor, Scenario, simulate
@@ -151,7 +151,7 @@ def test_grid_search_marks_a_winner_on_the_edge_of_its_grid():
 
 
 def test_grid_search_counts_failed_candidates_as_infinite(monkeypatch):
-    import hitchtrack.experiments.grid_search as grid_search_module
+    import hitchtrack.experiments.running.grid_search as grid_search_module
 
     real = grid_search_module.run_specs
 
@@ -207,7 +207,7 @@ def test_grid_search_scores_the_same_on_the_batch_and_the_scalar_engine(controll
 
 
 def test_grid_search_passes_scenario_options_to_every_run(monkeypatch):
-    import hitchtrack.experiments.grid_search as grid_search_module
+    import hitchtrack.experiments.running.grid_search as grid_search_module
 
     seen = []
 
@@ -313,7 +313,7 @@ def test_shipped_presets_are_what_the_tuning_finds(mount_name, controller):
 
     Fails when the simulator or a law changed without ``hitchtrack tune --write-presets``.
     """
-    from hitchtrack.experiments.equal_tuning import TUNING_CONDITIONS
+    from hitchtrack.experiments.studies.equal_tuning import TUNING_CONDITIONS
     from hitchtrack.params import terrain
 
     entry = load_tuned_presets()["presets"][mount_name][controller]
@@ -331,8 +331,8 @@ def test_shipped_presets_are_what_the_tuning_finds(mount_name, controller):
 
 
 def test_tune_controllers_widens_edge_grids(tmp_path):
-    from hitchtrack.experiments.equal_tuning import tune_controllers
-    from hitchtrack.io.results import format_tuning_table
+    from hitchtrack.experiments.studies.equal_tuning import tune_controllers
+    from hitchtrack.reports.results import format_tuning_table
 
     grids = {"backstepping": {"heading_gain": (0.05, 0.1)}}
     run = tune_controllers(mounts=("FL", "RR"), controllers=("backstepping",),
@@ -371,8 +371,8 @@ def test_tune_controllers_widens_edge_grids(tmp_path):
 @pytest.mark.mpc
 def test_tune_controllers_tunes_the_mpc_in_front_and_skips_it_at_the_rear(tmp_path):
     pytest.importorskip("casadi")
-    from hitchtrack.experiments.equal_tuning import tune_controllers
-    from hitchtrack.io.results import format_tuning_table
+    from hitchtrack.experiments.studies.equal_tuning import tune_controllers
+    from hitchtrack.reports.results import format_tuning_table
 
     run = tune_controllers(mounts=("FL", "RR"), controllers=("mpc",),
                            grids={"mpc": {"horizon_time": (1.0,)}}, paths=SHORT,
@@ -385,7 +385,7 @@ def test_tune_controllers_tunes_the_mpc_in_front_and_skips_it_at_the_rear(tmp_pa
 
 def _synthetic_search(optimum):
     """A stand-in for grid_search: RMSE = |log(value / optimum)| along the single axis."""
-    from hitchtrack.experiments.grid_search import GridSearch
+    from hitchtrack.experiments.running.grid_search import GridSearch
 
     def search(controller, implement, grid, **options):
         candidates = expand_grid(paper_params(controller, implement), grid)
@@ -398,7 +398,7 @@ def _synthetic_search(optimum):
 
 
 def test_tune_controllers_widens_closed_form_grids_until_no_winner_is_on_an_edge(monkeypatch):
-    import hitchtrack.experiments.equal_tuning as equal_tuning
+    import hitchtrack.experiments.studies.equal_tuning as equal_tuning
 
     monkeypatch.setattr(equal_tuning, "grid_search", _synthetic_search(optimum=0.7))
     grids = {"backstepping": {"heading_gain": (0.05, 0.1)},
@@ -421,8 +421,8 @@ def test_tune_controllers_widens_closed_form_grids_until_no_winner_is_on_an_edge
 
 
 def test_tune_controllers_reports_a_winner_on_a_bound_of_its_range(monkeypatch):
-    import hitchtrack.experiments.equal_tuning as equal_tuning
-    from hitchtrack.io.results import format_tuning_table
+    import hitchtrack.experiments.studies.equal_tuning as equal_tuning
+    from hitchtrack.reports.results import format_tuning_table
 
     monkeypatch.setattr(equal_tuning, "grid_search", _synthetic_search(optimum=50.0))
     run = equal_tuning.tune_controllers(mounts=("RR",), controllers=("backstepping",),
@@ -455,7 +455,7 @@ def test_tune_command_parses_engine_scheduler_and_extension_flags():
 
 
 def test_tune_controllers_rejects_bad_arguments():
-    from hitchtrack.experiments.equal_tuning import tune_controllers
+    from hitchtrack.experiments.studies.equal_tuning import tune_controllers
 
     with pytest.raises(ValueError, match="no tuning grid"):
         tune_controllers(controllers=("backstepping",), grids={}, paths=SHORT)
@@ -470,7 +470,7 @@ def test_tune_controllers_rejects_bad_arguments():
 
 
 def test_plot_tuning_draws_one_panel_per_controller(tmp_path):
-    from hitchtrack.experiments.equal_tuning import tune_controllers
+    from hitchtrack.experiments.studies.equal_tuning import tune_controllers
     from hitchtrack.plots import plot_tuning
 
     run = tune_controllers(mounts=("FL",), controllers=("backstepping", "stanley"),

@@ -36,6 +36,7 @@ from hitchtrack._angles import wrap_angle
 from hitchtrack._validation import require_range
 from hitchtrack.controllers.base import clip_steering, rear_axle_pose
 from hitchtrack.models.frames import body_point
+from hitchtrack.models.kinematic import no_slip_pose_rates
 from hitchtrack.params import ALPO, ImplementPoint, VehicleParams
 from hitchtrack.paths import Path
 from hitchtrack.types import Command, Observation
@@ -47,7 +48,6 @@ __all__ = [
     "REFERENCE_SPEEDS",
     "STEERING_REFERENCES",
     "MPCParams",
-    "no_slip_pose_rates",
 ]
 
 #: How many solve times ``MPC.solve_seconds`` keeps (the latest ones): 2.8 h at 10 Hz, so that
@@ -79,37 +79,6 @@ def _import_casadi() -> Any:
     except ImportError as error:  # pragma: no cover - depends on the environment
         raise ImportError(_INSTALL_HINT) from error
     return casadi
-
-
-def no_slip_pose_rates(casadi: Any, heading: Any, steering: Any, *, speed: Any,
-                       wheelbase: float) -> tuple[Any, Any, Any]:
-    """Rates of the rear-axle pose of the no-slip kinematic bicycle, for CasADi models.
-
-    ``(v cos ψ, v sin ψ, v tan δ / L)``: ẋ_O, ẏ_O [m/s] and ψ̇ [rad/s], the kinematic plant
-    (:class:`hitchtrack.models.KinematicBicycle`) with β_R = β_F = 0. The one copy of the
-    bicycle in the CasADi models (this MPC and
-    :func:`hitchtrack.experiments.bound.tracking_bound`).
-
-    Parameters
-    ----------
-    casadi : module
-        The ``casadi`` module (its ``cos``, ``sin``, ``tan`` also take floats).
-    heading : SX, MX or float
-        ψ [rad].
-    steering : SX, MX or float
-        Front wheel angle δ acting over the step [rad].
-    speed : SX, MX or float
-        v, speed of O [m/s].
-    wheelbase : float
-        L [m].
-
-    Returns
-    -------
-    tuple
-        (ẋ_O [m/s], ẏ_O [m/s], ψ̇ [rad/s]).
-    """
-    return (speed * casadi.cos(heading), speed * casadi.sin(heading),
-            speed * casadi.tan(steering) / wheelbase)
 
 
 def _check_choice(owner: str, name: str, value: str, choices: tuple[str, ...]) -> None:

@@ -1,6 +1,6 @@
-"""Reading recorded robot poses (CSV files and ROS 2 bags) into a :class:`PoseLog`.
+"""Recorded robot poses: the :class:`PoseLog` type, and reading and writing CSV pose logs.
 
-:func:`read_pose_log` reads a CSV file (this module) or a ROS 2 bag
+:func:`hitchtrack.io.pose_files.read_pose_log` reads a CSV file (this module) or a ROS 2 bag
 (:mod:`hitchtrack.io.rosbag`, with the ``ros`` extra) and returns the poses in the path's
 planar frame [m, rad]. Latitude/longitude fixes are converted into a
 :class:`~hitchtrack.geodesy.LocalFrame` (the path's frame, or the one given with
@@ -28,12 +28,12 @@ import csv
 import io
 import math
 import os
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
 from typing import IO
 
 import numpy as np
 
-from hitchtrack.experiments.evaluate import PoseLog
 from hitchtrack.geodesy import LocalFrame
 from hitchtrack.io._files import decode_utf8, write_text
 
@@ -41,12 +41,11 @@ __all__ = [
     "HEADING_CONVENTIONS",
     "MAX_HEADING_GAP",
     "LogError",
+    "PoseLog",
     "align_headings",
     "east_ccw_heading",
     "frame_heading",
-    "is_bag",
     "read_pose_csv",
-    "read_pose_log",
     "write_pose_csv",
 ]
 
@@ -61,6 +60,94 @@ MAX_HEADING_GAP = 0.5
 _TIME = ("t", "time")
 _METRIC = (("x",), ("y",))
 _GEODETIC = (("lat", "latitude"), ("lon", "longitude"))
+
+
+@dataclass(frozen=True)
+class PoseLog:
+    """Poses of one point of a robot over a run, in the path's planar frame.
+
+    Parameters
+    ----------
+    time : ndarray, shape (N,)
+        Time since the first pose [s], strictly increasing.
+    x, y : ndarray, shape (N,)
+        Position of the logged point [m] (x east, y north).
+    heading : ndarray, shape (N,)
+        Heading of the robot [rad], counter-clockwise from the x axis.
+    source : str
+        Where the poses come from (file or bag name), for messages and results.
+    geodetic : bool
+        Whether the log held latitude/longitude fixes, converted with ``frame``.
+    frame : LocalFrame or None
+        The local frame the fixes were converted into (``None`` for a metric log).
+    pose_topic, heading_topic : str or None
+        The bag topics of the positions and of the headings (``None`` for a CSV log, or when
+        the headings come with the positions).
+    skipped : mapping of str to int
+        Messages or rows left out, by reason (``"no_fix"``, ``"no_heading"``, …).
+    start_time : float
+        Absolute time of the first pose [s] (the log's own clock, e.g. seconds since the Unix
+        epoch in a ROS bag; 0 when the log gives relative times).
+
+    Raises
+    ------
+    ValueError
+        If the arrays are not one-dimensional of one length ≥ 2, hold NaN or infinity, or the
+        times do not increase strictly (the message gives the first bad sample).
+    """
+
+    time: np.ndarray
+    x: np.ndarray
+    y: np.ndarray
+    heading: np.ndarray
+    source: str = "<log>"
+    geodetic: bool = False
+    frame: LocalFrame | None = None
+    pose_topic: str | None = None
+    heading_topic: str | None = None
+    skipped: Mapping[str, int] = field(default_factory=dict)
+    start_time: float = 0.0
+
+    def __post_init__(self) -> None:
+        arrays = {}
+        for name in ("time", "x", "y", "heading"):
+            array = np.asarray(getattr(self, name), dtype=float)
+            if array.ndim != 1:
+                raise ValueError(f"{self.source}: PoseLog.{name} must be one-dimensional, got "
+                                 f"shape {array.shape}")
+            bad = np.flatnonzero(~np.isfinite(array))
+            if bad.size:
+                raise ValueError(f"{self.source}: pose {int(bad[0])}: {name} = "
+                                 f"{array[bad[0]]!r} is not finite")
+            array.setflags(write=False)
+            object.__setattr__(self, name, array)
+            arrays[name] = array
+        lengths = {name: array.size for name, array in arrays.items()}
+        if len(set(lengths.values())) != 1:
+            raise ValueError(f"{self.source}: PoseLog arrays differ in length: {lengths}")
+        if lengths["time"] < 2:
+            raise ValueError(f"{self.source}: a log needs at least 2 poses, got "
+                             f"{lengths['time']}")
+        steps = np.diff(arrays["time"])
+        bad = np.flatnonzero(~(steps > 0.0))
+        if bad.size:
+            index = int(bad[0]) + 1
+            raise ValueError(f"{self.source}: pose {index}: time {arrays['time'][index]!r} s "
+                             f"does not follow {arrays['time'][index - 1]!r} s (times must "
+                             "increase strictly)")
+        if self.geodetic and self.frame is None:
+            raise ValueError(f"{self.source}: a geodetic log must name its frame")
+        object.__setattr__(self, "skipped", dict(self.skipped))
+
+    @property
+    def samples(self) -> int:
+        """Number of poses."""
+        return int(self.time.size)
+
+    @property
+    def duration(self) -> float:
+        """Time from the first to the last pose [s]."""
+        return float(self.time[-1] - self.time[0])
 
 
 class LogError(ValueError):
@@ -353,68 +440,3 @@ def write_pose_csv(log: PoseLog, file: str | os.PathLike[str] | IO[str], *,
         text = "t,lat,lon,heading\n"
     text += "".join(",".join(repr(float(value)) for value in row) + "\n" for row in rows)
     write_text(file, text)
-
-
-def is_bag(source: str | os.PathLike[str]) -> bool:
-    """Whether ``source`` is a ROS 2 bag: a folder, or a ``.mcap``/``.db3`` file."""
-    name = os.fspath(source)
-    return os.path.isdir(name) or name.lower().endswith((".mcap", ".db3"))
-
-
-def read_pose_log(
-    source: str | os.PathLike[str],
-    *,
-    frame: LocalFrame | None = None,
-    heading_convention: str | None = None,
-    pose_topic: str | None = None,
-    heading_topic: str | None = None,
-    max_heading_gap: float = MAX_HEADING_GAP,
-    time_source: str = "auto",
-) -> PoseLog:
-    """Read a pose log: a CSV file or a ROS 2 bag (sqlite3 or mcap).
-
-    Parameters
-    ----------
-    source : str or os.PathLike
-        A CSV file, or a ROS 2 bag: its folder (with ``metadata.yaml``) or a storage file in
-        it (``.mcap``, ``.db3``).
-    frame : LocalFrame, optional
-        The frame latitude/longitude fixes are converted into (the path's); required for
-        geodetic logs (CSV with lat/lon, ``NavSatFix`` topics), unused by metric ones.
-    heading_convention : str, optional
-        Convention of scalar headings (CSV columns, ``std_msgs`` topics), one of
-        :data:`HEADING_CONVENTIONS`; by default radians CCW from east with x, y positions and
-        degrees clockwise from north with latitude/longitude.
-    pose_topic, heading_topic, max_heading_gap, time_source
-        For a bag only, as :func:`~hitchtrack.io.rosbag.read_pose_bag`: the topics of the poses
-        and of the headings (found when only one topic fits), the largest time between a fix
-        and its heading [s], and which time stamps to use (``"auto"``, ``"header"``, ``"bag"``).
-
-    Returns
-    -------
-    PoseLog
-        The poses in the frame's (or the log's metric) coordinates.
-
-    Raises
-    ------
-    LogError
-        For a missing or unreadable log (the message names the file and line, or the topic).
-    ImportError
-        For a bag when the ``ros`` extra (rosbags) is not installed.
-    """
-    name = os.fspath(source)
-    if is_bag(name):
-        from hitchtrack.io.rosbag import read_pose_bag
-
-        return read_pose_bag(name, frame=frame, heading_convention=heading_convention,
-                             pose_topic=pose_topic, heading_topic=heading_topic,
-                             max_heading_gap=max_heading_gap, time_source=time_source)
-    if name.lower().endswith(".bag"):
-        raise LogError(f"{name}: a ROS 1 bag; hitchtrack reads ROS 2 bags (convert it with "
-                       "rosbags-convert, which comes with rosbags)")
-    if not os.path.exists(name):
-        raise LogError(f"{name}: no such log (a CSV file or a ROS 2 bag folder)")
-    for option, value in (("pose_topic", pose_topic), ("heading_topic", heading_topic)):
-        if value is not None:
-            raise LogError(f"{name}: {option} applies to ROS 2 bags, not to a CSV log")
-    return read_pose_csv(name, frame=frame, heading_convention=heading_convention)

@@ -222,7 +222,7 @@ def summarize_paths(paths: Mapping[str, Path]) -> list[PathSummary]:
     list of PathSummary
         One per path.
     """
-    from hitchtrack.experiments.metrics import transition_labels
+    from hitchtrack.experiments.analyses.metrics import transition_labels
 
     summaries = []
     for name, path in paths.items():

@@ -33,12 +33,12 @@ from typing import Any
 
 import numpy as np
 
-from hitchtrack.experiments.evaluate import PoseLog
 from hitchtrack.geodesy import LocalFrame
 from hitchtrack.io.logs import (
     HEADING_CONVENTIONS,
     MAX_HEADING_GAP,
     LogError,
+    PoseLog,
     align_headings,
     east_ccw_heading,
     frame_heading,
@@ -46,16 +46,13 @@ from hitchtrack.io.logs import (
 
 __all__ = [
     "EXAMPLE_HEADING_TOPIC",
-    "EXAMPLE_ORIGIN",
     "EXAMPLE_POSE_TOPIC",
     "HEADING_MESSAGE_TYPES",
     "POSE_MESSAGE_TYPES",
     "STORAGES",
     "TIME_SOURCES",
-    "ExampleBag",
     "bag_topics",
     "read_pose_bag",
-    "write_example_bag",
     "write_pose_bag",
 ]
 
@@ -83,13 +80,9 @@ _NAVSATFIX = "sensor_msgs/msg/NavSatFix"
 _SCALAR_HEADINGS = ("std_msgs/msg/Float64", "std_msgs/msg/Float32")
 _NO_FIX = -1
 
-#: Geodetic origin of the validation path in the example bag [deg] (a field near
-#: Clermont-Ferrand, France).
-EXAMPLE_ORIGIN = (45.7597, 3.1104)
-#: Topics of the example bag.
+#: Topics of the bags :func:`write_pose_bag` writes by default (and of the example bag).
 EXAMPLE_POSE_TOPIC = "/gnss/fix"
 EXAMPLE_HEADING_TOPIC = "/gnss/heading"
-
 
 def _rosbags() -> tuple[Any, Any, Any, Any]:
     try:
@@ -544,91 +537,3 @@ def write_pose_bag(
                 linear_acceleration=vector, linear_acceleration_covariance=np.zeros(9))
             writer.write(headings, stamp + delay_ns,
                          typestore.serialize_cdr(imu, "sensor_msgs/msg/Imu"))
-
-
-@dataclass(frozen=True)
-class ExampleBag:
-    """What :func:`write_example_bag` wrote.
-
-    Attributes
-    ----------
-    directory : str
-        The bag folder.
-    storage : str
-        Its storage plugin.
-    origin : tuple of float
-        Latitude and longitude of the validation path's origin [deg] (give it as ``--origin``).
-    pose_topic, heading_topic : str
-        The topics.
-    fixes : int
-        Fixes written, of which ``no_fix`` have no fix.
-    no_fix : int
-        Fixes written with ``STATUS_NO_FIX``.
-    mount : str
-        The mount of the simulated implement.
-    """
-
-    directory: str
-    storage: str
-    origin: tuple[float, float]
-    pose_topic: str
-    heading_topic: str
-    fixes: int
-    no_fix: int
-    mount: str
-
-
-def write_example_bag(directory: str | os.PathLike[str], *, storage: str = "mcap",
-                      seed: int = 0) -> ExampleBag:
-    """Write a ROS 2 bag of a simulated run, to try ``hitchtrack evaluate`` without a robot.
-
-    The predictive law drives the RR mount (I_s = −2 m, I_y = −0.5 m) along the validation
-    path at 1 m/s (``hitchtrack simulate --controller predictive --mount RR``). The rear-axle
-    pose, sampled at 10 Hz with RTK-like noise (2 cm, 0.2°), becomes NavSatFix fixes on
-    ``/gnss/fix`` around :data:`EXAMPLE_ORIGIN` and Imu headings on ``/gnss/heading`` stamped
-    20 ms after each fix; five fixes have no fix.
-
-    Parameters
-    ----------
-    directory : str or os.PathLike
-        The bag folder to create (it must not exist).
-    storage : {"mcap", "sqlite3"}
-        Storage plugin.
-    seed : int
-        Seed of the noise.
-
-    Returns
-    -------
-    ExampleBag
-        What was written.
-    """
-    from hitchtrack.experiments.compare import run_case
-    from hitchtrack.params import mount
-    from hitchtrack.paths import validation_path
-
-    target = pathlib.Path(directory)
-    if target.exists():
-        raise ValueError(f"{target}: exists already; give a new folder for the bag")
-    if storage not in STORAGES:
-        raise ValueError(f"storage must be one of {', '.join(STORAGES)}, got {storage!r}")
-    _rosbags()
-    _, result = run_case(validation_path(), "predictive", mount("RR"))
-    trace = result.trace
-    every = max(1, round(0.1 / float(trace.time[1] - trace.time[0])))
-    # 10 Hz, and the last pose (where the implement reached the end of the path).
-    chosen = np.unique(np.append(np.arange(0, trace.time.size, every), trace.time.size - 1))
-    rng = np.random.default_rng(seed)
-    count = chosen.size
-    log = PoseLog(
-        time=trace.time[chosen],
-        x=trace.rear_x[chosen] + rng.normal(0.0, 0.02, count),
-        y=trace.rear_y[chosen] + rng.normal(0.0, 0.02, count),
-        heading=trace.heading[chosen] + rng.normal(0.0, math.radians(0.2), count),
-        source="example")
-    lost = tuple(int(index) for index in np.linspace(count * 0.3, count * 0.6, 5))
-    frame = LocalFrame(*EXAMPLE_ORIGIN)
-    write_pose_bag(target, log, frame=frame, storage=storage, start_time=1_718_182_800.0,
-                   heading_delay=0.02, no_fix=lost)
-    return ExampleBag(directory=os.fspath(target), storage=storage, origin=EXAMPLE_ORIGIN,
-                      pose_topic=EXAMPLE_POSE_TOPIC, heading_topic=EXAMPLE_HEADING_TOPIC,
-                      fixes=count, no_fix=len(lost), mount="RR")

@@ -12,12 +12,13 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from enum import IntEnum
+from typing import Any
 
 from hitchtrack._validation import require_range
 from hitchtrack.models.actuator import steering_rate
 from hitchtrack.params import ALPO, FIRST_ORDER_1S, SteeringActuatorParams, VehicleParams
 
-__all__ = ["KinematicBicycle", "KinematicState"]
+__all__ = ["KinematicBicycle", "KinematicState", "no_slip_pose_rates"]
 
 
 class KinematicState(IntEnum):
@@ -114,3 +115,35 @@ class KinematicBicycle:
     def stable_step(self) -> float:
         """Largest safe integration step [s]; only the actuator lag limits it here."""
         return self.actuator.time_constant
+
+
+def no_slip_pose_rates(casadi: Any, heading: Any, steering: Any, *, speed: Any,
+                       wheelbase: float) -> tuple[Any, Any, Any]:
+    """Rates of the rear-axle pose of the no-slip kinematic bicycle, for CasADi models.
+
+    ``(v cos ψ, v sin ψ, v tan δ / L)``: ẋ_O, ẏ_O [m/s] and ψ̇ [rad/s], the kinematic plant
+    (:class:`hitchtrack.models.KinematicBicycle`) with β_R = β_F = 0. The one copy of the
+    bicycle in the CasADi models (:class:`hitchtrack.controllers.mpc.MPC` and
+    :func:`hitchtrack.experiments.analyses.bound.tracking_bound`). CasADi is not imported here:
+    the caller passes the module (the optional ``mpc`` extra).
+
+    Parameters
+    ----------
+    casadi : module
+        The ``casadi`` module (its ``cos``, ``sin``, ``tan`` also take floats).
+    heading : SX, MX or float
+        ψ [rad].
+    steering : SX, MX or float
+        Front wheel angle δ acting over the step [rad].
+    speed : SX, MX or float
+        v, speed of O [m/s].
+    wheelbase : float
+        L [m].
+
+    Returns
+    -------
+    tuple
+        (ẋ_O [m/s], ẏ_O [m/s], ψ̇ [rad/s]).
+    """
+    return (speed * casadi.cos(heading), speed * casadi.sin(heading),
+            speed * casadi.tan(steering) / wheelbase)

@@ -20,7 +20,13 @@ from hitchtrack.paths.library import (
     training_paths,
     validation_path,
 )
-from hitchtrack.paths.path import FrenetPoint, Path, PathSamples, SegmentSpan
+from hitchtrack.paths.path import (
+    FrenetPoint,
+    Path,
+    PathSamples,
+    SegmentSpan,
+    transition_labels,
+)
 from hitchtrack.paths.segments import Arc, Clothoid, PathError, Segment, Straight
 
 __all__ = [
@@ -42,5 +48,6 @@ __all__ = [
     "path_set",
     "rows",
     "training_paths",
+    "transition_labels",
     "validation_path",
 ]

@@ -25,7 +25,7 @@ every channel changes per (m/s)² of speed squared (``docs/preview.md`` §2b).
 
 :func:`robot_reference` tabulates ε, κ_O, dκ_O/ds_O, ds_O/dσ, β_R, β_F on a regular grid of σ; the
 preview controller (:class:`hitchtrack.controllers.Preview`) reads them at the implement's
-matched abscissa, and :func:`hitchtrack.experiments.feasibility.check_path` reads where the
+matched abscissa, and :func:`hitchtrack.experiments.analyses.feasibility.check_path` reads where the
 robot cannot follow them.
 """
 

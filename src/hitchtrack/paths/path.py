@@ -37,7 +37,7 @@ from hitchtrack.paths.segments import (
     advance_many,
 )
 
-__all__ = ["FrenetPoint", "Path", "PathSamples", "SegmentSpan"]
+__all__ = ["FrenetPoint", "Path", "PathSamples", "SegmentSpan", "transition_labels"]
 
 #: Spacing of the coarse lookup table used by :meth:`Path.project` [m] (upper bound; it is
 #: reduced on sharply curved paths so that it stays below a quarter of the smallest radius).
@@ -776,3 +776,11 @@ class Path:
                                  "(or None)")
         out = project_points(self._geometry, points, hints, float(window))
         return out[:, 0].copy(), out[:, 1].copy()
+
+
+def transition_labels(path: Path) -> list[str]:
+    """Names of the path's curvature transitions, e.g. ``["L1→C1", "C1→L2", …]``."""
+    return [
+        f"{path.segment_at(where - 1e-6)}→{path.segment_at(where + 1e-6)}"
+        for where in path.transitions
+    ]

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from matplotlib.figure import Figure
 
-from hitchtrack.experiments.bound import BoundResult
+from hitchtrack.experiments.analyses.bound import BoundResult
 from hitchtrack.paths import Path
 from hitchtrack.plots.compare import FigureHandle
 
@@ -20,7 +20,7 @@ def plot_bound(path: Path, result: BoundResult, *, title: str = "") -> FigureHan
     path : Path
         The reference path of ``result``.
     result : BoundResult
-        The bound (:func:`hitchtrack.experiments.bound.tracking_bound`).
+        The bound (:func:`hitchtrack.experiments.analyses.bound.tracking_bound`).
     title : str
         Title of the path panel; a description of the case by default.
 

@@ -14,10 +14,10 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
-from hitchtrack.experiments.compare import Comparison, RunRecord
-from hitchtrack.experiments.metrics import TRANSITION_WINDOW, transition_labels
+from hitchtrack.experiments.studies.compare import Comparison, RunRecord
+from hitchtrack.experiments.analyses.metrics import TRANSITION_WINDOW, transition_labels
 from hitchtrack.experiments.registry import CONTROLLER_LABELS
-from hitchtrack.io.results import ordinal
+from hitchtrack.experiments.analyses.metrics import ordinal
 from hitchtrack.paths import Path
 from hitchtrack.simulation import SimResult
 
@@ -196,7 +196,7 @@ def plot_comparison(comparison: Comparison, *, title: str | None = None) -> Figu
     Parameters
     ----------
     comparison : Comparison
-        Result of :func:`hitchtrack.experiments.compare`.
+        Result of :func:`hitchtrack.experiments.studies.compare`.
     title : str, optional
         Figure title.
 

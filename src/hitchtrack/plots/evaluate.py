@@ -11,9 +11,9 @@ from dataclasses import dataclass
 import numpy as np
 from matplotlib.figure import Figure
 
-from hitchtrack.experiments.evaluate import RunEvaluation
-from hitchtrack.experiments.metrics import transition_labels
-from hitchtrack.io.results import ordinal
+from hitchtrack.experiments.analyses.evaluate import RunEvaluation
+from hitchtrack.experiments.analyses.metrics import transition_labels
+from hitchtrack.experiments.analyses.metrics import ordinal
 from hitchtrack.plots.compare import (
     FigureHandle,
     _draw_path,
@@ -46,7 +46,7 @@ def plot_evaluation(evaluation: RunEvaluation, *, title: str | None = None) -> F
     Parameters
     ----------
     evaluation : RunEvaluation
-        Result of :func:`hitchtrack.experiments.evaluate.evaluate_log`.
+        Result of :func:`hitchtrack.experiments.analyses.evaluate.evaluate_log`.
     title : str, optional
         Figure title.
 

@@ -7,7 +7,7 @@ import math
 import numpy as np
 from matplotlib.figure import Figure
 
-from hitchtrack.experiments.faults import FaultStudy
+from hitchtrack.experiments.studies.faults import FaultStudy
 from hitchtrack.plots.compare import FigureHandle
 
 __all__ = ["plot_fault_study"]
@@ -22,7 +22,7 @@ def plot_fault_study(study: FaultStudy, *, title: str | None = None) -> FigureHa
     Parameters
     ----------
     study : FaultStudy
-        The study (:func:`hitchtrack.experiments.faults.run_fault_study`).
+        The study (:func:`hitchtrack.experiments.studies.faults.run_fault_study`).
     title : str, optional
         Figure title.
 

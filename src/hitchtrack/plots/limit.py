@@ -7,7 +7,7 @@ from typing import Any
 import numpy as np
 from matplotlib.figure import Figure
 
-from hitchtrack.experiments.limit_study import CONDITIONS, LIMIT_CONTROLLERS, LimitStudy
+from hitchtrack.experiments.studies.limit_study import CONDITIONS, LIMIT_CONTROLLERS, LimitStudy
 from hitchtrack.params import MOUNTS
 from hitchtrack.plots.compare import FigureHandle, colour_of
 
@@ -26,7 +26,7 @@ def plot_limit_study(study: LimitStudy, *, title: str | None = None) -> FigureHa
     Parameters
     ----------
     study : LimitStudy
-        From :func:`hitchtrack.experiments.limit_study.run_limit_study`.
+        From :func:`hitchtrack.experiments.studies.limit_study.run_limit_study`.
     title : str, optional
         Figure title.
 

@@ -10,7 +10,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Patch
 
 from hitchtrack.experiments.registry import CONTROLLER_LABELS
-from hitchtrack.experiments.simulation_studies import HorizonStudy, OffsetsStudy, SpeedStudy
+from hitchtrack.experiments.studies.simulation_studies import HorizonStudy, OffsetsStudy, SpeedStudy
 from hitchtrack.plots.compare import FigureHandle, colour_of
 
 __all__ = ["plot_horizon_study", "plot_offsets_study", "plot_speed_study"]

@@ -7,7 +7,7 @@ import math
 import numpy as np
 from matplotlib.figure import Figure
 
-from hitchtrack.experiments.equal_tuning import TuningRun
+from hitchtrack.experiments.studies.equal_tuning import TuningRun
 from hitchtrack.experiments.registry import CONTROLLER_LABELS
 from hitchtrack.plots.compare import FigureHandle
 
@@ -26,7 +26,7 @@ def plot_tuning(run: TuningRun, *, title: str | None = None) -> FigureHandle:
     Parameters
     ----------
     run : TuningRun
-        Result of :func:`hitchtrack.experiments.equal_tuning.tune_controllers`.
+        Result of :func:`hitchtrack.experiments.studies.equal_tuning.tune_controllers`.
     title : str, optional
         Figure title.
 

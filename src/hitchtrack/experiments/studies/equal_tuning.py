@@ -13,17 +13,17 @@ comparison tunes every method again, here, by one protocol:
 * the candidate with the lowest RMSE of the implement error pooled over all training samples
   wins (the paper's objective for s_h), per controller and mount;
 * when the winner sits on the first or last value of a numeric axis, that axis gets one more
-  value beyond it (:func:`hitchtrack.experiments.grid_search.extend_grid`) and the search runs
+  value beyond it (:func:`hitchtrack.experiments.running.grid_search.extend_grid`) and the search runs
   again, so that no method is held back by its grid: at most
   :data:`CLOSED_FORM_EXTENSIONS` times for the closed-form laws
-  (:data:`~hitchtrack.experiments.runs.BATCH_CONTROLLERS`, whose runs are cheap on the batch
+  (:data:`~hitchtrack.experiments.running.runs.BATCH_CONTROLLERS`, whose runs are cheap on the batch
   engine), at most :data:`MAX_EXTENSIONS` times for the others (the MPC's runs are slow);
 * a winner still on an edge is reported with its reason (:attr:`TuningRun.edge_notes`): the
   cap on widenings was reached, or the next value is outside the range its parameter
   dataclass accepts (which bound).
 
 The closed-form laws run on the compiled batch engine and the others on the scalar one
-(``engine="auto"`` of :func:`~hitchtrack.experiments.grid_search.grid_search`).
+(``engine="auto"`` of :func:`~hitchtrack.experiments.running.grid_search.grid_search`).
 
 ``hitchtrack tune`` runs the protocol and writes the winners to a JSON file; the file shipped as
 ``hitchtrack/data/tuned_presets.json`` is the output of ``hitchtrack tune --write-presets``, and
@@ -43,13 +43,6 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from hitchtrack.experiments.grid_search import (
-    GridSearch,
-    axis_value,
-    edge_limits,
-    extend_grid,
-    grid_search,
-)
 from hitchtrack.experiments.parameter_sets import (
     PRESETS_RESOURCE,
     load_tuned_presets,
@@ -58,7 +51,14 @@ from hitchtrack.experiments.parameter_sets import (
     tuned_params,
 )
 from hitchtrack.experiments.registry import CONTROLLERS
-from hitchtrack.experiments.runs import BATCH_CONTROLLERS
+from hitchtrack.experiments.running.grid_search import (
+    GridSearch,
+    axis_value,
+    edge_limits,
+    extend_grid,
+    grid_search,
+)
+from hitchtrack.experiments.running.runs import BATCH_CONTROLLERS
 from hitchtrack.params import mount, terrain
 from hitchtrack.paths.library import training_paths
 
@@ -115,7 +115,7 @@ TUNING_GRIDS: dict[str, dict[str, tuple[Any, ...]]] = {
 #: How many times a grid is widened when its winner is on an edge (the MPC, pure pursuit and
 #: Stanley: scalar-engine runs, the MPC's slow).
 MAX_EXTENSIONS = 2
-#: The same limit for the closed-form laws (:data:`~hitchtrack.experiments.runs.
+#: The same limit for the closed-form laws (:data:`~hitchtrack.experiments.running.runs.
 #: BATCH_CONTROLLERS`), whose runs are cheap on the batch engine: enough for every winner of
 #: the shipped tuning to leave the edges it can leave.
 CLOSED_FORM_EXTENSIONS = 8
@@ -145,7 +145,7 @@ class TuningRun:
         ``"mount/controller"`` → why it was not tuned.
     max_extensions : int
         The limit on grid widenings the run used for the controllers outside
-        :data:`~hitchtrack.experiments.runs.BATCH_CONTROLLERS`.
+        :data:`~hitchtrack.experiments.running.runs.BATCH_CONTROLLERS`.
     grids : dict
         Controller → the starting grid it was searched on (before any widening).
     closed_form_extensions : int
@@ -260,7 +260,7 @@ def tune_controllers(
         Training paths (:func:`hitchtrack.paths.library.training_paths` by default).
     max_extensions : int
         Widen a grid whose winner is on an edge at most this many times (0: never), for the
-        controllers outside :data:`~hitchtrack.experiments.runs.BATCH_CONTROLLERS`.
+        controllers outside :data:`~hitchtrack.experiments.running.runs.BATCH_CONTROLLERS`.
     closed_form_extensions : int
         The same limit for the closed-form laws.
     engine : {"auto", "batch", "scalar"}

@@ -3,7 +3,7 @@
 Every number here is transcribed by hand from the LaTeX source of "A Predictive Control
 Strategy to Offset-Point Tracking for Agricultural Mobile Robots"; the comment next to each
 names the table (by its LaTeX label) or the sentence it comes from. ``hitchtrack reproduce``
-(:mod:`hitchtrack.experiments.reproduce`) puts hitchtrack's number next to each
+(:mod:`hitchtrack.reports.reproduce`) puts hitchtrack's number next to each
 :class:`PaperNumber` and runs each :class:`Claim` on the measured results.
 
 A claim's check reads the study's JSON (what ``hitchtrack reproduce`` writes as ``NAME.json``,

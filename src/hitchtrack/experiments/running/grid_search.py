@@ -9,8 +9,8 @@ implement along :func:`hitchtrack.paths.library.training_paths` (or any paths), 
 candidate with the lowest RMSE pooled over all samples of all paths wins.
 :func:`horizon_grid_search` is the paper's s_h search, a one-axis grid of the predictive law.
 
-Every (candidate, training path) pair is one :class:`~hitchtrack.experiments.runs.RunSpec`, and
-all of them run through :func:`hitchtrack.experiments.sweep.run_specs`: with the default
+Every (candidate, training path) pair is one :class:`~hitchtrack.experiments.running.runs.RunSpec`, and
+all of them run through :func:`hitchtrack.experiments.running.sweep.run_specs`: with the default
 ``engine="auto"`` the closed-form laws (predictive, backstepping, lateral servoing) run on the
 compiled batch engine and the others (MPC, pure pursuit, Stanley) on the scalar one, in
 chunks, on local processes or a Dask cluster (``scheduler``), with a resumable checkpoint.
@@ -31,8 +31,8 @@ import numpy as np
 from hitchtrack.controllers import PREDICTIVE_PRESETS, PredictiveParams
 from hitchtrack.experiments.parameter_sets import paper_params
 from hitchtrack.experiments.registry import CONTROLLERS
-from hitchtrack.experiments.runs import ENGINES, RunSpec
-from hitchtrack.experiments.sweep import run_specs
+from hitchtrack.experiments.running.runs import ENGINES, RunSpec
+from hitchtrack.experiments.running.sweep import run_specs
 from hitchtrack.observers import SIDESLIP_SOURCES
 from hitchtrack.params import TERRAINS, TOOLS, ImplementPoint
 from hitchtrack.paths import Path
@@ -346,7 +346,7 @@ class GridSearch:
 
 
 #: Keys of ``scenario_options`` that :func:`grid_search` understands (the scenario fields a
-#: :class:`~hitchtrack.experiments.runs.RunSpec` describes).
+#: :class:`~hitchtrack.experiments.running.runs.RunSpec` describes).
 SCENARIO_OPTIONS = ("terrain", "tool", "sensor", "gnss_noise", "seed")
 
 
@@ -364,7 +364,7 @@ def _preset_name(value: Any, presets: Mapping[str, Any], kind: str) -> str:
 
 
 def _spec_fields(scenario_options: Mapping[str, Any] | None) -> dict[str, Any]:
-    """``scenario_options`` as :class:`~hitchtrack.experiments.runs.RunSpec` fields.
+    """``scenario_options`` as :class:`~hitchtrack.experiments.running.runs.RunSpec` fields.
 
     Raises
     ------
@@ -439,10 +439,10 @@ def grid_search(
         :data:`~hitchtrack.params.TOOLS`), ``sensor`` (a
         :class:`~hitchtrack.simulation.PoseSensor`) or ``gnss_noise`` ((position std [m],
         heading std [rad])), and ``seed``. Unset ones take the
-        :class:`~hitchtrack.experiments.runs.RunSpec` defaults (wet soil, no tool, perfect
+        :class:`~hitchtrack.experiments.running.runs.RunSpec` defaults (wet soil, no tool, perfect
         pose, seed 0).
     engine : {"auto", "batch", "scalar"}
-        Simulation engine (:func:`~hitchtrack.experiments.runs.simulate_many`): with
+        Simulation engine (:func:`~hitchtrack.experiments.running.runs.simulate_many`): with
         ``"auto"`` the closed-form controllers run on the compiled batch engine and the others
         on the scalar one.
     workers : int

@@ -12,7 +12,7 @@ observer unless stated; ``field`` runs on ``"tilled-soil"`` with the weeder and 
 spring-tine cultivator in the soil. Parameters are the paper's experimental Tables
 (:func:`hitchtrack.experiments.parameter_sets.field_params`) unless ``parameter_set`` is
 ``"simulation"`` (the paper's simulation gains) or ``"tuned"`` (every method tuned by the same
-grid search, :mod:`hitchtrack.experiments.equal_tuning`).
+grid search, :mod:`hitchtrack.experiments.studies.equal_tuning`).
 """
 
 from __future__ import annotations
@@ -24,10 +24,10 @@ from typing import Any
 
 import numpy as np
 
-from hitchtrack.experiments.compare import Comparison, RunRecord, simulate_case
-from hitchtrack.experiments.parallel import run_tasks
 from hitchtrack.experiments.parameter_sets import PARAMETER_SETS, parameter_set_params
 from hitchtrack.experiments.registry import CONTROLLER_LABELS
+from hitchtrack.experiments.running.parallel import run_tasks
+from hitchtrack.experiments.studies.compare import Comparison, RunRecord, simulate_case
 from hitchtrack.observers import make_sideslip
 from hitchtrack.params import ImplementPoint, mount, terrain, tool
 from hitchtrack.paths import Path, field_path, validation_path
@@ -91,7 +91,7 @@ class Case:
 
 @dataclass(frozen=True)
 class StudyResult(Comparison):
-    """A :class:`~hitchtrack.experiments.compare.Comparison` with the study's name and cases.
+    """A :class:`~hitchtrack.experiments.studies.compare.Comparison` with the study's name and cases.
 
     ``parameter_set`` is the set the controllers' parameters came from (cases with explicit
     parameters keep theirs).
@@ -334,7 +334,7 @@ def run_study(
     parameter_set : {"field", "simulation", "tuned"}
         The paper's experimental Tables (default), the paper's simulation gains with the
         grid-searched s_h, or every method tuned by one protocol
-        (:mod:`hitchtrack.experiments.equal_tuning`).
+        (:mod:`hitchtrack.experiments.studies.equal_tuning`).
     gnss_noise : tuple of (float, float), optional
         Position std [m] and heading std [rad] of the GNSS pose given to the controllers
         (:class:`~hitchtrack.simulation.PoseSensor`); perfect sensing by default.

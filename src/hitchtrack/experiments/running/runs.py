@@ -26,7 +26,7 @@ from typing import Any
 
 import numpy as np
 
-from hitchtrack.experiments.metrics import error_statistics, transition_maxima
+from hitchtrack.experiments.analyses.metrics import error_statistics, transition_maxima
 from hitchtrack.experiments.registry import CONTROLLERS, make_controller, paper_params
 from hitchtrack.laws import H5Error
 from hitchtrack.observers import SIDESLIP_SOURCES, make_sideslip

@@ -2,9 +2,9 @@
 
 A :class:`SweepGrid` names the axes of a sweep — paths, implement points, speeds, prediction
 horizons, seeds — and the fixed conditions (controller, terrain, sideslip source, GNSS noise);
-:func:`build_specs` turns it into :class:`~hitchtrack.experiments.runs.RunSpec` s and
+:func:`build_specs` turns it into :class:`~hitchtrack.experiments.running.runs.RunSpec` s and
 :func:`run_specs` runs them. :func:`run_specs` is the single entry point every sweep and
-simulation study (:mod:`hitchtrack.experiments.simulation_studies`) uses, so the execution
+simulation study (:mod:`hitchtrack.experiments.studies.simulation_studies`) uses, so the execution
 strategy (processes, a Dask cluster, chunks on the batch engine) is chosen in one place.
 
 Ranges are written ``start:stop:step`` (both ends included) or as one number, and are parsed
@@ -23,9 +23,9 @@ from dataclasses import dataclass
 from decimal import Decimal, InvalidOperation
 from typing import Any
 
-from hitchtrack.experiments.parallel import run_tasks
 from hitchtrack.experiments.registry import CONTROLLERS, paper_params
-from hitchtrack.experiments.runs import ENGINES, RunOutcome, RunSpec, simulate_many
+from hitchtrack.experiments.running.parallel import run_tasks
+from hitchtrack.experiments.running.runs import ENGINES, RunOutcome, RunSpec, simulate_many
 from hitchtrack.observers import SIDESLIP_SOURCES
 from hitchtrack.params import ImplementPoint, mount, terrain, tool
 from hitchtrack.paths import Path
@@ -290,7 +290,7 @@ def run_specs(
     specs : sequence of RunSpec
         The runs; their keys (:meth:`RunSpec.key`) must be unique.
     engine : {"auto", "batch", "scalar"}
-        Engine of :func:`~hitchtrack.experiments.runs.simulate_many`.
+        Engine of :func:`~hitchtrack.experiments.running.runs.simulate_many`.
     workers : int
         Worker processes (≥ 1).
     scheduler : str, optional
@@ -305,7 +305,7 @@ def run_specs(
     chunk_size : int, optional
         Runs per job (one batch-kernel call, one process or Dask task); by default the
         runs are split in about four chunks per worker, at most
-        :data:`hitchtrack.experiments.parallel.MAX_DEFAULT_CHUNK_SIZE` each.
+        :data:`hitchtrack.experiments.running.parallel.MAX_DEFAULT_CHUNK_SIZE` each.
 
     Returns
     -------
@@ -322,7 +322,7 @@ def run_specs(
         raise ValueError(f"engine must be one of {ENGINES}, got {engine!r}")
     if workers < 1:
         raise ValueError(f"workers must be >= 1, got {workers}")
-    from hitchtrack.experiments.parallel import default_workers
+    from hitchtrack.experiments.running.parallel import default_workers
 
     threads = max(1, default_workers() // workers) if scheduler is None else 1
     rows = run_tasks(None, list(specs), key=RunSpec.key, workers=workers, progress=progress,

@@ -14,7 +14,7 @@ sideslip observer, the predictive gains λ = 0.15, k_ψ = 0.6 of
 ``PREDICTIVE_PRESETS["simulation"]`` with s_h varied. ``speed`` and ``offsets`` also run
 backstepping and lateral servoing (their simulation parameters,
 :func:`~hitchtrack.experiments.registry.paper_params`) through the same grid. Every run goes
-through :func:`hitchtrack.experiments.sweep.run_specs`.
+through :func:`hitchtrack.experiments.running.sweep.run_specs`.
 
 Aggregates over paths (``docs/choices.md``): *median* is the median over runs of each run's
 median |e|, *iqr* the median over runs of each run's IQR of |e|, *median_q1* / *median_q3* the
@@ -38,8 +38,8 @@ import numpy as np
 
 from hitchtrack.controllers import PREDICTIVE_PRESETS, PredictiveParams
 from hitchtrack.experiments.registry import paper_params
-from hitchtrack.experiments.runs import RunOutcome, RunSpec
-from hitchtrack.experiments.sweep import parse_range, run_specs, sweep_row
+from hitchtrack.experiments.running.runs import RunOutcome, RunSpec
+from hitchtrack.experiments.running.sweep import parse_range, run_specs, sweep_row
 from hitchtrack.observers import SIDESLIP_SOURCES
 from hitchtrack.params import ImplementPoint, mount, terrain, tool
 from hitchtrack.paths import Path
@@ -607,7 +607,7 @@ def search_horizons(
         a single minimum at the coarse spacing; the RMSE of the values not searched is NaN.
         ``None`` (default) scores every value, the paper's protocol.
     engine, workers, scheduler, progress, checkpoint
-        See :func:`hitchtrack.experiments.sweep.run_specs`.
+        See :func:`hitchtrack.experiments.running.sweep.run_specs`.
 
     Returns
     -------
@@ -835,7 +835,7 @@ def run_speed_study(
     conditions : SimulationConditions, optional
         Default: the paper's simulator.
     engine, workers, scheduler, progress, checkpoint
-        See :func:`hitchtrack.experiments.sweep.run_specs`.
+        See :func:`hitchtrack.experiments.running.sweep.run_specs`.
     """
     conditions = conditions or SimulationConditions()
     evaluation = dict(paths) if paths is not None else _default_evaluation_paths()
@@ -1005,7 +1005,7 @@ def run_offsets_study(
         625 searches take minutes, not the better part of an hour). ``None`` scores the whole
         grid, the paper's protocol.
     engine, workers, scheduler, progress, checkpoint
-        See :func:`hitchtrack.experiments.sweep.run_specs`.
+        See :func:`hitchtrack.experiments.running.sweep.run_specs`.
     on_horizons : callable, optional
         Called with the finished s_h search before the evaluation runs (e.g. to cache it).
     """

@@ -1,7 +1,7 @@
 """Files and tables of sweeps and of the simulation studies (horizon, speed, offsets).
 
 CSV format of a sweep: one header line with the columns of
-:data:`hitchtrack.experiments.sweep.SWEEP_COLUMNS`, one line per run; empty cells for NaN or
+:data:`hitchtrack.experiments.running.sweep.SWEEP_COLUMNS`, one line per run; empty cells for NaN or
 a missing s_h (controllers without a horizon); ``transition_max`` is the per-transition maxima
 [m] joined by ``;`` (``0.12;0.08;0.10``), empty cells inside it for NaN.
 """
@@ -14,13 +14,13 @@ import os
 from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
-from hitchtrack.experiments.simulation_studies import (
+from hitchtrack.experiments.running.sweep import SWEEP_COLUMNS, SweepResult
+from hitchtrack.experiments.studies.simulation_studies import (
     SIMULATION_STUDIES,
     HorizonStudy,
     OffsetsStudy,
     SpeedStudy,
 )
-from hitchtrack.experiments.sweep import SWEEP_COLUMNS, SweepResult
 from hitchtrack.io._files import atomic_text_file
 
 __all__ = [
@@ -75,7 +75,7 @@ def format_sweep_table(result: SweepResult, *, max_rows: int = 40) -> str:
     Columns: runs, completed runs, the median over runs of the median |e|, the pooled RMSE
     (``inf`` when a run failed) and the largest max |e| [m]. At most ``max_rows`` lines.
     """
-    from hitchtrack.experiments.simulation_studies import aggregate_outcomes
+    from hitchtrack.experiments.studies.simulation_studies import aggregate_outcomes
 
     grid = result.grid
     groups: dict[tuple, list[int]] = {}

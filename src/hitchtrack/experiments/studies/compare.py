@@ -11,12 +11,12 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Iterable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 from tqdm.auto import tqdm
 
-from hitchtrack.experiments.metrics import ErrorSummary, summarize
+from hitchtrack.experiments.analyses.metrics import RunRecord, summarize
 from hitchtrack.experiments.parameter_sets import PARAMETER_SETS, parameter_set_params
 from hitchtrack.experiments.registry import make_controller
 from hitchtrack.observers import NoSideslip, SideslipEstimator
@@ -29,61 +29,6 @@ __all__ = ["MOUNT_NAMES", "Comparison", "RunRecord", "compare", "run_case", "sim
 
 #: The paper's four mounts, in its order.
 MOUNT_NAMES = ("FL", "FR", "RL", "RR")
-
-
-@dataclass(frozen=True)
-class RunRecord:
-    """One run of one controller with one implement: its settings and error statistics.
-
-    Attributes
-    ----------
-    controller : str
-        Registry name (``"backstepping"``, ``"predictive"``, …).
-    mount : str
-        ``"FL"``, ``"FR"``, ``"RL"``, ``"RR"`` or a custom label.
-    implement_forward, implement_left : float
-        I_s, I_y [m].
-    speed : float
-        [m/s].
-    summary : ErrorSummary
-        Statistics of |true implement error| [m].
-    status : str
-        How the run ended (``"completed"``, ``"diverged"``, ``"timeout"``).
-    params : dict
-        The controller's parameters, for the record.
-    extra : dict
-        Study-specific fields added to the JSON row.
-    """
-
-    controller: str
-    mount: str
-    implement_forward: float
-    implement_left: float
-    speed: float
-    summary: ErrorSummary
-    status: str
-    params: dict[str, Any] = field(default_factory=dict)
-    extra: dict[str, Any] = field(default_factory=dict)
-
-    def to_json_row(self) -> dict[str, Any]:
-        """The row of the ``--json`` schema (metres, m/s)."""
-        summary = self.summary
-        row: dict[str, Any] = {
-            "controller": self.controller,
-            "mount": self.mount,
-            "implement_forward": self.implement_forward,
-            "implement_left": self.implement_left,
-            "speed": self.speed,
-            "median": summary.median,
-            "iqr": summary.iqr,
-            "rmse": summary.rmse,
-            "max": summary.max,
-            "transition_max": list(summary.transition_max),
-            "status": self.status,
-            "params": self.params,
-        }
-        row.update(self.extra)
-        return row
 
 
 @dataclass(frozen=True)

@@ -8,12 +8,12 @@ import os
 from collections.abc import Sequence
 from typing import Any
 
-from hitchtrack.experiments.compare import Comparison, RunRecord
-from hitchtrack.experiments.equal_tuning import TuningRun
-from hitchtrack.experiments.evaluate import RunEvaluation
-from hitchtrack.experiments.grid_search import axis_value
-from hitchtrack.experiments.metrics import transition_labels
-from hitchtrack.experiments.studies import STUDIES, StudyResult
+from hitchtrack.experiments.analyses.evaluate import RunEvaluation
+from hitchtrack.experiments.analyses.metrics import ordinal, transition_labels
+from hitchtrack.experiments.running.grid_search import axis_value
+from hitchtrack.experiments.studies.compare import Comparison, RunRecord
+from hitchtrack.experiments.studies.equal_tuning import TuningRun
+from hitchtrack.experiments.studies.experiment_studies import STUDIES, StudyResult
 from hitchtrack.io._files import atomic_text_file
 
 __all__ = [
@@ -21,18 +21,8 @@ __all__ = [
     "format_evaluation_table",
     "format_study_table",
     "format_tuning_table",
-    "ordinal",
     "write_json_atomic",
 ]
-
-
-def ordinal(number: int) -> str:
-    """Return the English ordinal of ``number``: 1st, 2nd, 3rd, 4th, …, 11th, 21st."""
-    if 10 <= number % 100 <= 20:
-        suffix = "th"
-    else:
-        suffix = {1: "st", 2: "nd", 3: "rd"}.get(number % 10, "th")
-    return f"{number}{suffix}"
 
 
 def _cell(value: float) -> str:
@@ -54,7 +44,7 @@ def format_comparison_table(comparison: Comparison | RunEvaluation, *,
     Parameters
     ----------
     comparison : Comparison or RunEvaluation
-        The runs (a recorded run evaluated by :func:`hitchtrack.experiments.evaluate.
+        The runs (a recorded run evaluated by :func:`hitchtrack.experiments.analyses.evaluate.
         evaluate_log` is one column).
     title : str, optional
         A heading line.
@@ -156,7 +146,7 @@ def format_study_table(study: StudyResult) -> str:
     Parameters
     ----------
     study : StudyResult
-        Result of :func:`hitchtrack.experiments.studies.run_study`.
+        Result of :func:`hitchtrack.experiments.studies.experiment_studies.run_study`.
 
     Returns
     -------
@@ -227,7 +217,7 @@ def format_tuning_table(run: TuningRun) -> str:
     Parameters
     ----------
     run : TuningRun
-        Result of :func:`hitchtrack.experiments.equal_tuning.tune_controllers`.
+        Result of :func:`hitchtrack.experiments.studies.equal_tuning.tune_controllers`.
 
     Returns
     -------

@@ -4,11 +4,11 @@
 ``hitchtrack compare --study`` (``methods``, ``mounts``, ``rear-mpc``, ``ablation``,
 ``field``, with the paper's experimental Tables: parameter set ``"field"``) and the three
 simulation-section studies (``horizon``, ``speed``, ``offsets``, under their default
-:class:`~hitchtrack.experiments.simulation_studies.SimulationConditions`), and writes into
+:class:`~hitchtrack.experiments.studies.simulation_studies.SimulationConditions`), and writes into
 ``DIR``, per study, ``NAME_table.txt``, ``NAME.png`` and ``NAME.json``, then ``report.md``
 (:func:`build_report`): hitchtrack's numbers next to the paper's
-(:data:`hitchtrack.experiments.paper.PAPER_NUMBERS`) and the paper's claims checked on the
-results (:data:`hitchtrack.experiments.paper.CLAIMS`).
+(:data:`hitchtrack.experiments.studies.paper.PAPER_NUMBERS`) and the paper's claims checked on the
+results (:data:`hitchtrack.experiments.studies.paper.CLAIMS`).
 
 Resuming
 --------
@@ -38,8 +38,9 @@ from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, TypedDict
 
-import hitchtrack.experiments.paper as paper
-from hitchtrack.experiments.simulation_studies import (
+import hitchtrack.experiments.studies.paper as paper
+from hitchtrack.experiments.running.sweep import parse_range
+from hitchtrack.experiments.studies.simulation_studies import (
     BASELINES,
     MOUNT_NAMES,
     OFFSETS_COARSE_STEP,
@@ -52,7 +53,6 @@ from hitchtrack.experiments.simulation_studies import (
     SimulationConditions,
     SpeedStudy,
 )
-from hitchtrack.experiments.sweep import parse_range
 
 __all__ = [
     "EXPERIMENT_STUDIES",
@@ -270,8 +270,8 @@ class _Context:
 
 
 def _experiment(name: str, ctx: _Context) -> tuple[dict[str, Any], int, list[str]]:
-    from hitchtrack.experiments.studies import run_study
-    from hitchtrack.io.results import format_study_table
+    from hitchtrack.experiments.studies.experiment_studies import run_study
+    from hitchtrack.reports.results import format_study_table
 
     notes = []
     excluded = ctx.excluded if name in _MPC_STUDIES else ()
@@ -330,8 +330,8 @@ class _SimulationOptions(TypedDict):
 
 def _simulation(name: str, ctx: _Context, horizon_study: HorizonStudy | None
                 ) -> tuple[dict[str, Any], int, list[str], _SimulationStudy]:
-    import hitchtrack.experiments.simulation_studies as studies
-    from hitchtrack.io import sweeps as tables
+    import hitchtrack.experiments.studies.simulation_studies as studies
+    from hitchtrack.reports import sweeps as tables
 
     grid = ctx.grid
     conditions = SimulationConditions()
@@ -386,7 +386,7 @@ def _save_simulation_figure(result: _SimulationStudy, path: str) -> None:
 
 
 def _planned_runs(name: str, ctx: _Context, horizon_reused: bool) -> str:
-    from hitchtrack.experiments.studies import STUDIES
+    from hitchtrack.experiments.studies.experiment_studies import STUDIES
 
     grid = ctx.grid
     if name in EXPERIMENT_STUDIES:
@@ -413,7 +413,7 @@ def _planned_runs(name: str, ctx: _Context, horizon_reused: bool) -> str:
 
 def _coarse_to_fine_scored(horizons: Sequence[float]) -> list[float]:
     """The horizons the offsets study's default coarse-to-fine search scores, at most."""
-    from hitchtrack.experiments.simulation_studies import OFFSETS_COARSE_STEP
+    from hitchtrack.experiments.studies.simulation_studies import OFFSETS_COARSE_STEP
 
     first = horizons[0]
     coarse = [h for h in horizons if abs((h - first) / OFFSETS_COARSE_STEP
@@ -480,7 +480,7 @@ def reproduce(
     excluded = () if mpc_available() else ("mpc",)
     ctx = _Context(folder, chosen, workers, scheduler, engine, progress, figures, excluded)
     say = log or (lambda line: None)
-    from hitchtrack.io.results import write_json_atomic
+    from hitchtrack.reports.results import write_json_atomic
 
     done: list[StudyRun] = []
     horizon_study: HorizonStudy | None = None

@@ -6,7 +6,7 @@ CSV files and ROS 2 bags. :func:`evaluate_log` moves each pose to the rear-axle 
 then to the implement point I (both with :func:`hitchtrack.models.frames.body_point`),
 projects I on the path with a warm start (:meth:`hitchtrack.paths.Path.project`) and
 summarises the signed distances with the statistics of ``hitchtrack compare``
-(:func:`hitchtrack.experiments.metrics.summarize_errors`).
+(:func:`hitchtrack.experiments.analyses.metrics.summarize_errors`).
 
 The error is that of the logged poses: a noisy or biased pose gives a noisy or biased implement
 error, and the implement is taken to sit exactly at its nominal offset (no play in the hitch).
@@ -16,22 +16,21 @@ error, and the implement is taken to sit exactly at its nominal offset (no play 
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 from tqdm.auto import tqdm
 
 from hitchtrack._validation import require_range
-from hitchtrack.experiments.compare import RunRecord
-from hitchtrack.experiments.metrics import (
+from hitchtrack.experiments.analyses.metrics import (
     TRANSITION_WINDOW,
     ErrorSummary,
+    RunRecord,
     summarize_errors,
     transition_labels,
 )
-from hitchtrack.geodesy import LocalFrame
+from hitchtrack.io.logs import PoseLog
 from hitchtrack.models.frames import body_point
 from hitchtrack.params import ImplementPoint
 from hitchtrack.paths import Path
@@ -41,7 +40,6 @@ __all__ = [
     "END_TOLERANCE",
     "LOG_CONTROLLER",
     "LOG_STATUSES",
-    "PoseLog",
     "PosePoint",
     "RunEvaluation",
     "evaluate_log",
@@ -89,94 +87,6 @@ class PosePoint:
     def __post_init__(self) -> None:
         require_range("PosePoint", "forward", self.forward, low=-50.0, high=50.0, unit="m")
         require_range("PosePoint", "left", self.left, low=-50.0, high=50.0, unit="m")
-
-
-@dataclass(frozen=True)
-class PoseLog:
-    """Poses of one point of a robot over a run, in the path's planar frame.
-
-    Parameters
-    ----------
-    time : ndarray, shape (N,)
-        Time since the first pose [s], strictly increasing.
-    x, y : ndarray, shape (N,)
-        Position of the logged point [m] (x east, y north).
-    heading : ndarray, shape (N,)
-        Heading of the robot [rad], counter-clockwise from the x axis.
-    source : str
-        Where the poses come from (file or bag name), for messages and results.
-    geodetic : bool
-        Whether the log held latitude/longitude fixes, converted with ``frame``.
-    frame : LocalFrame or None
-        The local frame the fixes were converted into (``None`` for a metric log).
-    pose_topic, heading_topic : str or None
-        The bag topics of the positions and of the headings (``None`` for a CSV log, or when
-        the headings come with the positions).
-    skipped : mapping of str to int
-        Messages or rows left out, by reason (``"no_fix"``, ``"no_heading"``, …).
-    start_time : float
-        Absolute time of the first pose [s] (the log's own clock, e.g. seconds since the Unix
-        epoch in a ROS bag; 0 when the log gives relative times).
-
-    Raises
-    ------
-    ValueError
-        If the arrays are not one-dimensional of one length ≥ 2, hold NaN or infinity, or the
-        times do not increase strictly (the message gives the first bad sample).
-    """
-
-    time: np.ndarray
-    x: np.ndarray
-    y: np.ndarray
-    heading: np.ndarray
-    source: str = "<log>"
-    geodetic: bool = False
-    frame: LocalFrame | None = None
-    pose_topic: str | None = None
-    heading_topic: str | None = None
-    skipped: Mapping[str, int] = field(default_factory=dict)
-    start_time: float = 0.0
-
-    def __post_init__(self) -> None:
-        arrays = {}
-        for name in ("time", "x", "y", "heading"):
-            array = np.asarray(getattr(self, name), dtype=float)
-            if array.ndim != 1:
-                raise ValueError(f"{self.source}: PoseLog.{name} must be one-dimensional, got "
-                                 f"shape {array.shape}")
-            bad = np.flatnonzero(~np.isfinite(array))
-            if bad.size:
-                raise ValueError(f"{self.source}: pose {int(bad[0])}: {name} = "
-                                 f"{array[bad[0]]!r} is not finite")
-            array.setflags(write=False)
-            object.__setattr__(self, name, array)
-            arrays[name] = array
-        lengths = {name: array.size for name, array in arrays.items()}
-        if len(set(lengths.values())) != 1:
-            raise ValueError(f"{self.source}: PoseLog arrays differ in length: {lengths}")
-        if lengths["time"] < 2:
-            raise ValueError(f"{self.source}: a log needs at least 2 poses, got "
-                             f"{lengths['time']}")
-        steps = np.diff(arrays["time"])
-        bad = np.flatnonzero(~(steps > 0.0))
-        if bad.size:
-            index = int(bad[0]) + 1
-            raise ValueError(f"{self.source}: pose {index}: time {arrays['time'][index]!r} s "
-                             f"does not follow {arrays['time'][index - 1]!r} s (times must "
-                             "increase strictly)")
-        if self.geodetic and self.frame is None:
-            raise ValueError(f"{self.source}: a geodetic log must name its frame")
-        object.__setattr__(self, "skipped", dict(self.skipped))
-
-    @property
-    def samples(self) -> int:
-        """Number of poses."""
-        return int(self.time.size)
-
-    @property
-    def duration(self) -> float:
-        """Time from the first to the last pose [s]."""
-        return float(self.time[-1] - self.time[0])
 
 
 def project_track(path: Path, x: np.ndarray, y: np.ndarray, *, window: float = MATCH_WINDOW,

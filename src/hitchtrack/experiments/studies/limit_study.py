@@ -11,7 +11,7 @@
 
 with the preview controller, the predictive law (the ``"simulation"`` set), the lag-aware MPC
 (``MPC_PRESETS["expe3-actuator"]``), backstepping and Stanley, and beside them the limit:
-:func:`hitchtrack.experiments.bound.tracking_bound` (the offline optimal control over the
+:func:`hitchtrack.experiments.analyses.bound.tracking_bound` (the offline optimal control over the
 whole path, replayed open-loop), when CasADi is installed. The table gives the worst
 transition peak and the RMSE of every run; :func:`limit_targets` checks the issue's targets on
 the measured numbers. The ``field`` scenario (both tools) is the ``field`` study, which runs the
@@ -28,8 +28,8 @@ from typing import Any
 import numpy as np
 
 from hitchtrack.experiments.parameter_sets import parameter_set_params
-from hitchtrack.experiments.runs import RunOutcome, RunSpec
-from hitchtrack.experiments.sweep import run_specs
+from hitchtrack.experiments.running.runs import RunOutcome, RunSpec
+from hitchtrack.experiments.running.sweep import run_specs
 from hitchtrack.params import MOUNTS
 from hitchtrack.paths import Path, evaluation_paths, validation_path
 
@@ -153,7 +153,7 @@ def run_limit_study(
     bound_function : callable, optional
         ``(path, implement, speed) -> result`` with ``replay_summary`` and ``solver.status``
         (for tests); the
-        default is :func:`hitchtrack.experiments.bound.tracking_bound`.
+        default is :func:`hitchtrack.experiments.analyses.bound.tracking_bound`.
     checkpoint : str, optional
         JSON-lines file of finished runs (an interrupted study resumes from it).
 
@@ -226,7 +226,7 @@ def _bounds(paths: dict[str, Path], quick: bool, notes: list[str],
         try:
             import casadi  # noqa: F401
 
-            from hitchtrack.experiments.bound import tracking_bound
+            from hitchtrack.experiments.analyses.bound import tracking_bound
         except ImportError:
             notes.append("limit left out: the bound needs CasADi (pip install hitchtrack[mpc])")
             return []

@@ -27,7 +27,7 @@ runs in this process (starting processes would buy nothing).
 
 For example, the same runs three ways::
 
-    from hitchtrack.experiments.runs import RunSpec, simulate_many, simulate_spec
+    from hitchtrack.experiments.running.runs import RunSpec, simulate_many, simulate_spec
 
     outcomes = run_tasks(simulate_spec, specs, key=RunSpec.key)               # here
     outcomes = run_tasks(simulate_spec, specs, key=RunSpec.key, workers=4)    # 4 processes

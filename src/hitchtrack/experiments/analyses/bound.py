@@ -20,7 +20,7 @@ offline optimal-control problem (OCP) over the whole path, on the plant model (`
 
 The optimal commands are then replayed open-loop through :func:`hitchtrack.simulation.simulate`
 on the scenario's kinematic plant, and both errors (the solve's own, at the nodes, and the
-replayed one, at the plant's 100 Hz) are summarised with :mod:`hitchtrack.experiments.metrics`.
+replayed one, at the plant's 100 Hz) are summarised with :mod:`hitchtrack.experiments.analyses.metrics`.
 
 CasADi is an optional dependency (``pip install hitchtrack[mpc]``).
 """
@@ -36,8 +36,8 @@ from typing import Any
 import numpy as np
 
 from hitchtrack._validation import require_range
-from hitchtrack.controllers.mpc import no_slip_pose_rates
-from hitchtrack.experiments.metrics import (
+from hitchtrack.models.kinematic import no_slip_pose_rates
+from hitchtrack.experiments.analyses.metrics import (
     ErrorSummary,
     error_statistics,
     segment_medians,

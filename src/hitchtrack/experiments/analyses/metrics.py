@@ -9,16 +9,19 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
-from hitchtrack.paths import Path
+from hitchtrack.paths import Path, transition_labels
 from hitchtrack.simulation import SimResult
 
 __all__ = [
     "TRANSITION_WINDOW",
     "ErrorSummary",
+    "RunRecord",
     "error_statistics",
+    "ordinal",
     "segment_medians",
     "summarize",
     "summarize_errors",
@@ -189,9 +192,65 @@ def summarize_errors(
     )
 
 
-def transition_labels(path: Path) -> list[str]:
-    """Names of the path's curvature transitions, e.g. ``["L1→C1", "C1→L2", …]``."""
-    return [
-        f"{path.segment_at(where - 1e-6)}→{path.segment_at(where + 1e-6)}"
-        for where in path.transitions
-    ]
+def ordinal(number: int) -> str:
+    """Return the English ordinal of ``number``: 1st, 2nd, 3rd, 4th, …, 11th, 21st."""
+    if 10 <= number % 100 <= 20:
+        suffix = "th"
+    else:
+        suffix = {1: "st", 2: "nd", 3: "rd"}.get(number % 10, "th")
+    return f"{number}{suffix}"
+
+
+@dataclass(frozen=True)
+class RunRecord:
+    """One run of one controller with one implement: its settings and error statistics.
+
+    Attributes
+    ----------
+    controller : str
+        Registry name (``"backstepping"``, ``"predictive"``, …).
+    mount : str
+        ``"FL"``, ``"FR"``, ``"RL"``, ``"RR"`` or a custom label.
+    implement_forward, implement_left : float
+        I_s, I_y [m].
+    speed : float
+        [m/s].
+    summary : ErrorSummary
+        Statistics of |true implement error| [m].
+    status : str
+        How the run ended (``"completed"``, ``"diverged"``, ``"timeout"``).
+    params : dict
+        The controller's parameters, for the record.
+    extra : dict
+        Study-specific fields added to the JSON row.
+    """
+
+    controller: str
+    mount: str
+    implement_forward: float
+    implement_left: float
+    speed: float
+    summary: ErrorSummary
+    status: str
+    params: dict[str, Any] = field(default_factory=dict)
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    def to_json_row(self) -> dict[str, Any]:
+        """The row of the ``--json`` schema (metres, m/s)."""
+        summary = self.summary
+        row: dict[str, Any] = {
+            "controller": self.controller,
+            "mount": self.mount,
+            "implement_forward": self.implement_forward,
+            "implement_left": self.implement_left,
+            "speed": self.speed,
+            "median": summary.median,
+            "iqr": summary.iqr,
+            "rmse": summary.rmse,
+            "max": summary.max,
+            "transition_max": list(summary.transition_max),
+            "status": self.status,
+            "params": self.params,
+        }
+        row.update(self.extra)
+        return row
