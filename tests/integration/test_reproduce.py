@@ -7,7 +7,7 @@ import os
 import pytest
 
 from hitchtrack.cli import main
-from hitchtrack.reports.reproduce import (
+from hitchtrack.experiments.studies.reproduce import (
     REPRODUCED_STUDIES,
     SIMULATION_STUDY_NAMES,
     mpc_available,

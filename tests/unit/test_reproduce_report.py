@@ -5,12 +5,8 @@ from __future__ import annotations
 import pytest
 
 from hitchtrack.experiments.studies import paper
-from hitchtrack.reports.reproduce import (
-    QUICK_GRID,
-    REPRODUCED_STUDIES,
-    build_report,
-    load_finished,
-)
+from hitchtrack.experiments.studies.reproduce import QUICK_GRID, REPRODUCED_STUDIES
+from hitchtrack.reports.reproduce import build_report, load_finished
 
 
 def verdict(study: str, data: dict, starts: str) -> paper.ClaimCheck:
@@ -173,7 +169,7 @@ def test_report_lists_every_study_and_every_disagreement():
 
 
 def test_load_finished_needs_the_same_grid(tmp_path):
-    from hitchtrack.reports.reproduce import FULL_GRID
+    from hitchtrack.experiments.studies.reproduce import FULL_GRID
     from hitchtrack.reports.results import write_json_atomic
 
     for suffix in ("_table.txt", ".png"):

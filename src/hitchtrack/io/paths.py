@@ -22,7 +22,7 @@ from hitchtrack.io._path_input import listed_names
 from hitchtrack.io.path_csv import read_path_csv, write_path_csv
 from hitchtrack.io.path_files import read_paths
 from hitchtrack.io.path_specs import is_path_spec, parse_path_spec
-from hitchtrack.paths import PATH_SETS, Path, path_set
+from hitchtrack.paths import PATH_SETS, Path, path_set, transition_labels
 
 __all__ = [
     "PathSummary",
@@ -222,8 +222,6 @@ def summarize_paths(paths: Mapping[str, Path]) -> list[PathSummary]:
     list of PathSummary
         One per path.
     """
-    from hitchtrack.experiments.analyses.metrics import transition_labels
-
     summaries = []
     for name, path in paths.items():
         curvature = path.max_abs_curvature

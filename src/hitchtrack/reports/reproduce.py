@@ -1,10 +1,8 @@
 """Every study of the paper in one call, with a report next to the paper's numbers.
 
 :func:`reproduce` (``hitchtrack reproduce --out DIR``) runs the five experiment studies of
-``hitchtrack compare --study`` (``methods``, ``mounts``, ``rear-mpc``, ``ablation``,
-``field``, with the paper's experimental Tables: parameter set ``"field"``) and the three
-simulation-section studies (``horizon``, ``speed``, ``offsets``, under their default
-:class:`~hitchtrack.experiments.studies.simulation_studies.SimulationConditions`), and writes into
+``hitchtrack compare --study`` and the three simulation-section studies
+(:mod:`hitchtrack.experiments.studies.reproduce`, which returns them as data) and writes into
 ``DIR``, per study, ``NAME_table.txt``, ``NAME.png`` and ``NAME.json``, then ``report.md``
 (:func:`build_report`): hitchtrack's numbers next to the paper's
 (:data:`hitchtrack.experiments.studies.paper.PAPER_NUMBERS`) and the paper's claims checked on the
@@ -20,135 +18,53 @@ the report from the JSON files. The simulation studies checkpoint every run in
 experiment studies (2–8 runs, seconds each) are not checkpointed: an interrupted one runs
 again whole.
 
-Grids
------
-:data:`FULL_GRID` is the paper's protocol (the full ``horizon`` and ``offsets`` grids are
-hundreds of thousands of runs); :data:`QUICK_GRID` is a coarse first look (``--quick``). The
-report says which grid it comes from.
+The report says which grid (:class:`~hitchtrack.experiments.studies.reproduce.ReproductionGrid`)
+the simulation studies ran on.
 """
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import math
 import os
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any, TypedDict
+from typing import Any
 
 import hitchtrack.experiments.studies.paper as paper
-from hitchtrack.experiments.running.sweep import parse_range
-from hitchtrack.experiments.studies.simulation_studies import (
-    BASELINES,
-    MOUNT_NAMES,
-    OFFSETS_COARSE_STEP,
-    PAPER_HORIZONS,
-    PAPER_OFFSETS,
-    PAPER_SPEEDS,
-    WIDE_HORIZONS,
-    HorizonStudy,
-    OffsetsStudy,
-    SimulationConditions,
-    SpeedStudy,
+from hitchtrack.experiments.studies.experiment_studies import StudyResult
+from hitchtrack.experiments.studies.reproduce import (
+    EXPERIMENT_STUDIES,
+    FULL_GRID,
+    QUICK_GRID,
+    REPRODUCED_STUDIES,
+    SIMULATION_STUDY_NAMES,
+    ReproductionGrid,
+    StudyOutcome,
+    excluded_controllers,
+    mpc_available,
+    planned_runs,
+    run_experiment_study,
+    run_simulation_study,
 )
+from hitchtrack.experiments.studies.simulation_studies import HorizonStudy, SpeedStudy
+from hitchtrack.reports import sweeps as tables
+from hitchtrack.reports.results import format_study_table, write_json_atomic
 
 __all__ = [
-    "EXPERIMENT_STUDIES",
-    "FULL_GRID",
-    "QUICK_GRID",
     "REPORT_NAME",
     "REPRODUCED_STUDIES",
-    "SIMULATION_STUDY_NAMES",
     "Reproduction",
-    "ReproductionGrid",
     "StudyRun",
     "build_report",
     "load_finished",
-    "mpc_available",
     "reproduce",
+    "write_study_outputs",
 ]
 
-#: The studies of ``hitchtrack compare --study`` from the paper's EXPERIMENTS section.
-EXPERIMENT_STUDIES = ("methods", "mounts", "rear-mpc", "ablation", "field")
-#: The studies of the paper's SIMULATIONS section.
-SIMULATION_STUDY_NAMES = ("horizon", "speed", "offsets")
-#: Every study, in the order they run and appear in the report.
-REPRODUCED_STUDIES = (*EXPERIMENT_STUDIES, *SIMULATION_STUDY_NAMES)
 #: The report's file name in the output folder.
 REPORT_NAME = "report.md"
-#: Parameter set of the experiment studies: the paper's experimental Tables.
-EXPERIMENT_PARAMETER_SET = "field"
-_MPC_STUDIES = ("methods", "rear-mpc")
-
-
-@dataclass(frozen=True)
-class ReproductionGrid:
-    """The grids of the simulation studies.
-
-    Attributes
-    ----------
-    name : str
-        ``"full"`` (the paper's protocol) or ``"quick"``.
-    horizons : tuple of float
-        s_h search grid [m].
-    wide_horizons : tuple of float
-        Wider s_h searched for optima on an edge in ``horizon`` and ``speed`` [m] (empty:
-        never).
-    speeds : tuple of float
-        Speeds of ``horizon`` and ``speed`` [m/s].
-    offsets : tuple of float
-        I_s and I_y axis of ``offsets`` [m].
-    offsets_speed : float
-        Speed of ``offsets`` [m/s].
-    training_paths : int or None
-        How many of the training paths the s_h search uses (``None``: all five).
-    evaluation_paths : int or None
-        How many of the 17 evaluation paths ``speed`` and ``offsets`` use (``None``: all).
-    """
-
-    name: str
-    horizons: tuple[float, ...]
-    wide_horizons: tuple[float, ...]
-    speeds: tuple[float, ...]
-    offsets: tuple[float, ...]
-    offsets_speed: float = 1.0
-    training_paths: int | None = None
-    evaluation_paths: int | None = None
-
-    def to_json(self) -> dict[str, Any]:
-        """A JSON-serialisable dict (what a finished study must match to be kept)."""
-        return {"name": self.name, "horizons": list(self.horizons),
-                "wide_horizons": list(self.wide_horizons), "speeds": list(self.speeds),
-                "offsets": list(self.offsets), "offsets_speed": self.offsets_speed,
-                "training_paths": self.training_paths,
-                "evaluation_paths": self.evaluation_paths}
-
-    def describe(self) -> str:
-        """One line for the report."""
-        def span(values: Sequence[float], unit: str) -> str:
-            if len(values) < 2:
-                return f"{', '.join(f'{v:g}' for v in values)} {unit}"
-            return f"{values[0]:g}–{values[-1]:g} {unit} ({len(values)} values)"
-
-        paths = lambda count, total: f"{count or total} of {total}"  # noqa: E731
-        return (f"s_h {span(self.horizons, 'm')}; speeds {span(self.speeds, 'm/s')}; offsets "
-                f"{span(self.offsets, 'm')} on each axis at {self.offsets_speed:g} m/s; "
-                f"training paths {paths(self.training_paths, 5)}, evaluation paths "
-                f"{paths(self.evaluation_paths, 17)}; wider s_h on an edge: "
-                + (span(self.wide_horizons, "m") if self.wide_horizons else "none")
-                + f"; offsets' per-position s_h search coarse to fine "
-                f"({OFFSETS_COARSE_STEP:g} m, then the grid around the coarse optimum)")
-
-
-#: The paper's protocol (s_h 0.5–3 m every 1 cm, eight speeds, 25 × 25 offsets, all paths).
-FULL_GRID = ReproductionGrid("full", tuple(PAPER_HORIZONS), tuple(WIDE_HORIZONS),
-                             tuple(PAPER_SPEEDS), tuple(PAPER_OFFSETS))
-#: A coarse first look: s_h every 10 cm, three speeds, a 5 × 5 offsets grid, 3 training and
-#: 4 evaluation paths.
-QUICK_GRID = ReproductionGrid("quick", tuple(parse_range("0.5:3:0.1")), (), (0.5, 1.0, 1.5),
-                              (-2.0, -1.0, 0.0, 1.0, 2.0), training_paths=3, evaluation_paths=4)
 
 
 @dataclass(frozen=True)
@@ -205,11 +121,6 @@ class Reproduction:
     data: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
 
 
-def mpc_available() -> bool:
-    """Whether CasADi (the ``mpc`` extra) can be imported."""
-    return importlib.util.find_spec("casadi") is not None
-
-
 def _files(name: str, figures: bool) -> tuple[str, ...]:
     return (f"{name}_table.txt", *((f"{name}.png",) if figures else ()), f"{name}.json")
 
@@ -253,173 +164,43 @@ def _write_text(file: str, text: str) -> None:
     os.replace(temporary, file)
 
 
-def _first(paths: Mapping[str, Any], count: int | None) -> dict[str, Any]:
-    return dict(paths) if count is None else dict(list(paths.items())[:count])
+def write_study_outputs(outcome: StudyOutcome, out: str, *, figures: bool = True) -> None:
+    """Write the table ``NAME_table.txt`` and, with ``figures``, the figure ``NAME.png``.
 
-
-@dataclass(frozen=True)
-class _Context:
-    out: str
-    grid: ReproductionGrid
-    workers: int
-    scheduler: str | None
-    engine: str
-    progress: bool
-    figures: bool
-    excluded: tuple[str, ...]
-
-
-def _experiment(name: str, ctx: _Context) -> tuple[dict[str, Any], int, list[str]]:
-    from hitchtrack.experiments.studies.experiment_studies import run_study
-    from hitchtrack.reports.results import format_study_table
-
-    notes = []
-    excluded = ctx.excluded if name in _MPC_STUDIES else ()
-    if excluded:
-        notes.append("CasADi is not installed (the `mpc` extra): the MPC cases were skipped.")
-    study = run_study(name, parameter_set=EXPERIMENT_PARAMETER_SET, workers=ctx.workers,
-                      progress=ctx.progress, exclude_controllers=excluded)
-    table = format_study_table(study)
-    _write_text(os.path.join(ctx.out, f"{name}_table.txt"), table + "\n")
-    if ctx.figures:
-        from hitchtrack.plots import plot_comparison
-
-        plot_comparison(study, title=table.splitlines()[0]).save(
-            os.path.join(ctx.out, f"{name}.png"))
-    data = study.to_json()
-    rows = data["runs"]
-    data["conditions"] = {
-        "parameter_set": EXPERIMENT_PARAMETER_SET,
-        "speed": sorted({row["speed"] for row in rows}),
-        "terrain": sorted({row["terrain"] for row in rows}),
-        "observer": sorted({row["observer"] for row in rows}),
-        "tool": sorted({row["tool"] for row in rows}),
-        "path": "field" if name == "field" else "validation",
-        "gnss_noise": None,
-    }
-    return data, len(rows), notes
-
-
-def _horizon_paths(ctx: _Context) -> dict[str, Any]:
-    from hitchtrack.paths.library import training_paths
-
-    return _first(training_paths(), ctx.grid.training_paths)
-
-
-def _evaluation_paths(ctx: _Context) -> dict[str, Any]:
-    from hitchtrack.paths import evaluation_paths
-
-    return _first(evaluation_paths(), ctx.grid.evaluation_paths)
-
-
-#: What :func:`_simulation` runs: one of the three simulation studies.
-_SimulationStudy = HorizonStudy | SpeedStudy | OffsetsStudy
-
-
-class _SimulationOptions(TypedDict):
-    """The keyword arguments :func:`_simulation` gives every simulation study."""
-
-    engine: str
-    workers: int
-    scheduler: str | None
-    progress: bool
-    checkpoint: str
-    conditions: SimulationConditions
-    horizons: tuple[float, ...]
-
-
-def _simulation(name: str, ctx: _Context, horizon_study: HorizonStudy | None
-                ) -> tuple[dict[str, Any], int, list[str], _SimulationStudy]:
-    import hitchtrack.experiments.studies.simulation_studies as studies
-    from hitchtrack.reports import sweeps as tables
-
-    grid = ctx.grid
-    conditions = SimulationConditions()
-    run: _SimulationOptions = {
-        "engine": ctx.engine, "workers": ctx.workers, "scheduler": ctx.scheduler,
-        "progress": ctx.progress,
-        "checkpoint": os.path.join(ctx.out, f"{name}_checkpoint.jsonl"),
-        "conditions": conditions, "horizons": grid.horizons}
-    training = _horizon_paths(ctx)
-    result: _SimulationStudy
-    if name == "horizon":
-        horizon_result = studies.run_horizon_study(
-            mounts=MOUNT_NAMES, speeds=grid.speeds, paths=training,
-            wide_horizons=grid.wide_horizons, **run)
-        table, runs = tables.format_horizon_table(horizon_result), len(horizon_result.runs)
-        result = horizon_result
-    elif name == "speed":
-        speed_result = studies.run_speed_study(
-            mounts=MOUNT_NAMES, speeds=grid.speeds, paths=_evaluation_paths(ctx),
-            training_paths=training, wide_horizons=grid.wide_horizons,
-            horizon_study=horizon_study, baselines=BASELINES, **run)
-        table = tables.format_speed_table(speed_result)
-        runs = len(speed_result.specs) + len(speed_result.horizons.runs)
-        result = speed_result
-    else:
-        offsets_result = studies.run_offsets_study(
-            forward=grid.offsets, left=grid.offsets, speed=grid.offsets_speed,
-            paths=_evaluation_paths(ctx), training_paths=training, wide_horizons=(),
-            horizon_study=horizon_study, baselines=BASELINES, **run)
-        table = tables.format_offsets_table(offsets_result)
-        searched = offsets_result.horizons
-        runs = len(offsets_result.specs) + (len(searched.runs) if searched else 0)
-        result = offsets_result
-    _write_text(os.path.join(ctx.out, f"{name}_table.txt"), table + "\n")
-    if ctx.figures:
-        _save_simulation_figure(result, os.path.join(ctx.out, f"{name}.png"))
-    data = result.to_json()
-    data["conditions"] = {**conditions.to_json(), "training_paths": list(training)}
-    return data, runs, [], result
-
-
-def _save_simulation_figure(result: _SimulationStudy, path: str) -> None:
-    from hitchtrack.plots import sweeps as figures
-
-    if isinstance(result, HorizonStudy):
-        figure = figures.plot_horizon_study(result)
+    Parameters
+    ----------
+    outcome : StudyOutcome
+        A study of :func:`hitchtrack.experiments.studies.reproduce.run_experiment_study` or
+        :func:`~hitchtrack.experiments.studies.reproduce.run_simulation_study`.
+    out : str
+        The output folder.
+    figures : bool
+        Write the figure (needs matplotlib).
+    """
+    result = outcome.result
+    if isinstance(result, StudyResult):
+        table = format_study_table(result)
+    elif isinstance(result, HorizonStudy):
+        table = tables.format_horizon_table(result)
     elif isinstance(result, SpeedStudy):
-        figure = figures.plot_speed_study(result)
+        table = tables.format_speed_table(result)
     else:
-        figure = figures.plot_offsets_study(result)
-    figure.save(path)
+        table = tables.format_offsets_table(result)
+    _write_text(os.path.join(out, f"{outcome.name}_table.txt"), table + "\n")
+    if not figures:
+        return
+    from hitchtrack import plots
+    from hitchtrack.plots import sweeps as sweep_figures
 
-
-def _planned_runs(name: str, ctx: _Context, horizon_reused: bool) -> str:
-    from hitchtrack.experiments.studies.experiment_studies import STUDIES
-
-    grid = ctx.grid
-    if name in EXPERIMENT_STUDIES:
-        excluded = ctx.excluded if name in _MPC_STUDIES else ()
-        cases = [c for c in STUDIES[name].cases(None, None) if c.controller not in excluded]
-        return f"{len(cases)} runs"
-    training = len(_horizon_paths(ctx))
-    evaluation = grid.evaluation_paths or 17
-    search = len(MOUNT_NAMES) * len(grid.speeds) * len(grid.horizons) * training
-    wide = " + the wider s_h for optima on an edge" if grid.wide_horizons else ""
-    controllers = 1 + len(BASELINES)
-    if name == "horizon":
-        return f"{search} runs{wide}"
-    if name == "speed":
-        own = controllers * len(MOUNT_NAMES) * len(grid.speeds) * evaluation
-        return (f"{own} runs (s_h* from horizon)" if horizon_reused
-                else f"{own + search} runs{wide}")
-    points = len(grid.offsets) ** 2
-    own = controllers * points * evaluation
-    return (f"{own} runs + the coarse-to-fine s_h search of {points} points "
-            f"(about {len(_coarse_to_fine_scored(grid.horizons))} of {len(grid.horizons)} "
-            f"horizons each, {training} training paths)")
-
-
-def _coarse_to_fine_scored(horizons: Sequence[float]) -> list[float]:
-    """The horizons the offsets study's default coarse-to-fine search scores, at most."""
-    from hitchtrack.experiments.studies.simulation_studies import OFFSETS_COARSE_STEP
-
-    first = horizons[0]
-    coarse = [h for h in horizons if abs((h - first) / OFFSETS_COARSE_STEP
-                                         - round((h - first) / OFFSETS_COARSE_STEP)) < 1e-6]
-    fine = 2 * round(OFFSETS_COARSE_STEP / (horizons[1] - horizons[0])) if len(horizons) > 1 else 0
-    return coarse + [math.nan] * max(0, min(fine, len(horizons) - len(coarse)))
+    if isinstance(result, StudyResult):
+        figure = plots.plot_comparison(result, title=table.splitlines()[0])
+    elif isinstance(result, HorizonStudy):
+        figure = sweep_figures.plot_horizon_study(result)
+    elif isinstance(result, SpeedStudy):
+        figure = sweep_figures.plot_speed_study(result)
+    else:
+        figure = sweep_figures.plot_offsets_study(result)
+    figure.save(os.path.join(out, f"{outcome.name}.png"))
 
 
 def reproduce(
@@ -478,9 +259,7 @@ def reproduce(
     folder = os.fspath(out)
     os.makedirs(folder, exist_ok=True)
     excluded = () if mpc_available() else ("mpc",)
-    ctx = _Context(folder, chosen, workers, scheduler, engine, progress, figures, excluded)
     say = log or (lambda line: None)
-    from hitchtrack.reports.results import write_json_atomic
 
     done: list[StudyRun] = []
     horizon_study: HorizonStudy | None = None
@@ -488,7 +267,7 @@ def reproduce(
     for number, name in enumerate(ordered, start=1):
         tag = f"[{number}/{len(ordered)}] {name}"
         finished = load_finished(folder, name, chosen, figures=figures,
-                                 excluded=ctx.excluded if name in _MPC_STUDIES else ())
+                                 excluded=excluded_controllers(name, excluded))
         if finished is not None:
             meta = finished["reproduce"]
             done.append(StudyRun(name, int(meta["runs"]), float(meta["seconds"]), True,
@@ -504,19 +283,26 @@ def reproduce(
         checkpoint = os.path.join(folder, f"{name}_checkpoint.jsonl")
         before = _checkpoint_lines(checkpoint) if name in SIMULATION_STUDY_NAMES else 0
         resumed = f", {before} already in its checkpoint" if before else ""
-        say(f"{tag}: starting, {_planned_runs(name, ctx, reused)}{resumed}")
+        planned = planned_runs(name, chosen, excluded=excluded, horizon_reused=reused)
+        say(f"{tag}: starting, {planned}{resumed}")
         clock = time.perf_counter()
         if name in EXPERIMENT_STUDIES:
-            data, runs, notes = _experiment(name, ctx)
+            outcome = run_experiment_study(name, workers=workers, progress=progress,
+                                           excluded=excluded)
         else:
-            data, runs, notes, result = _simulation(name, ctx, horizon_study)
-            if isinstance(result, HorizonStudy):  # the ``horizon`` study itself
-                horizon_study = result
+            outcome = run_simulation_study(name, chosen, checkpoint=checkpoint,
+                                           horizon_study=horizon_study, engine=engine,
+                                           workers=workers, scheduler=scheduler,
+                                           progress=progress)
+            if isinstance(outcome.result, HorizonStudy):  # the ``horizon`` study itself
+                horizon_study = outcome.result
+        write_study_outputs(outcome, folder, figures=figures)
         seconds = time.perf_counter() - clock
+        data, runs, notes = outcome.data, outcome.runs, list(outcome.notes)
         data["reproduce"] = {
             "grid": chosen.to_json(), "runs": runs, "seconds": seconds,
             "from_checkpoint": before, "notes": notes,
-            "excluded_controllers": list(ctx.excluded if name in _MPC_STUDIES else ()),
+            "excluded_controllers": list(excluded_controllers(name, excluded)),
         }
         write_json_atomic(data, os.path.join(folder, f"{name}.json"))
         done.append(StudyRun(name, runs, seconds, False, _files(name, figures), tuple(notes)))
@@ -524,7 +310,7 @@ def reproduce(
     data = {}
     for name in REPRODUCED_STUDIES:
         found = load_finished(folder, name, chosen, figures=figures,
-                              excluded=ctx.excluded if name in _MPC_STUDIES else ())
+                              excluded=excluded_controllers(name, excluded))
         if found is not None:
             data[name] = found
     report = os.path.join(folder, REPORT_NAME)

@@ -1,0 +1,359 @@
+"""The studies of the paper, each run and returned as data, for ``hitchtrack reproduce``.
+
+The five experiment studies of ``hitchtrack compare --study`` (``methods``, ``mounts``,
+``rear-mpc``, ``ablation``, ``field``, with the paper's experimental Tables: parameter set
+``"field"``, :func:`run_experiment_study`) and the three simulation-section studies (``horizon``,
+``speed``, ``offsets``, under their default
+:class:`~hitchtrack.experiments.studies.simulation_studies.SimulationConditions`,
+:func:`run_simulation_study`) on the grids of :class:`ReproductionGrid`. Each returns a
+:class:`StudyOutcome`: the result, its JSON (with the study's conditions) and how many runs it
+took. :func:`hitchtrack.reports.reproduce.reproduce` writes their tables, figures and JSON and
+the report.
+
+Grids
+-----
+:data:`FULL_GRID` is the paper's protocol (the full ``horizon`` and ``offsets`` grids are
+hundreds of thousands of runs); :data:`QUICK_GRID` is a coarse first look (``--quick``).
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any, TypedDict
+
+from hitchtrack.experiments.running.sweep import parse_range
+from hitchtrack.experiments.studies import simulation_studies as studies
+from hitchtrack.experiments.studies.experiment_studies import STUDIES, StudyResult, run_study
+from hitchtrack.experiments.studies.simulation_studies import (
+    BASELINES,
+    MOUNT_NAMES,
+    OFFSETS_COARSE_STEP,
+    PAPER_HORIZONS,
+    PAPER_OFFSETS,
+    PAPER_SPEEDS,
+    WIDE_HORIZONS,
+    HorizonStudy,
+    OffsetsStudy,
+    SimulationConditions,
+    SpeedStudy,
+)
+from hitchtrack.paths import evaluation_paths, training_paths
+
+__all__ = [
+    "EXPERIMENT_PARAMETER_SET",
+    "EXPERIMENT_STUDIES",
+    "FULL_GRID",
+    "MPC_STUDIES",
+    "QUICK_GRID",
+    "REPRODUCED_STUDIES",
+    "SIMULATION_STUDY_NAMES",
+    "ReproductionGrid",
+    "StudyOutcome",
+    "excluded_controllers",
+    "mpc_available",
+    "planned_runs",
+    "run_experiment_study",
+    "run_simulation_study",
+]
+
+#: The studies of ``hitchtrack compare --study`` from the paper's EXPERIMENTS section.
+EXPERIMENT_STUDIES = ("methods", "mounts", "rear-mpc", "ablation", "field")
+#: The studies of the paper's SIMULATIONS section.
+SIMULATION_STUDY_NAMES = ("horizon", "speed", "offsets")
+#: Every study, in the order they run and appear in the report.
+REPRODUCED_STUDIES = (*EXPERIMENT_STUDIES, *SIMULATION_STUDY_NAMES)
+#: Parameter set of the experiment studies: the paper's experimental Tables.
+EXPERIMENT_PARAMETER_SET = "field"
+#: The studies with MPC cases (left out without CasADi).
+MPC_STUDIES = ("methods", "rear-mpc")
+
+
+@dataclass(frozen=True)
+class ReproductionGrid:
+    """The grids of the simulation studies.
+
+    Attributes
+    ----------
+    name : str
+        ``"full"`` (the paper's protocol) or ``"quick"``.
+    horizons : tuple of float
+        s_h search grid [m].
+    wide_horizons : tuple of float
+        Wider s_h searched for optima on an edge in ``horizon`` and ``speed`` [m] (empty:
+        never).
+    speeds : tuple of float
+        Speeds of ``horizon`` and ``speed`` [m/s].
+    offsets : tuple of float
+        I_s and I_y axis of ``offsets`` [m].
+    offsets_speed : float
+        Speed of ``offsets`` [m/s].
+    training_paths : int or None
+        How many of the training paths the s_h search uses (``None``: all five).
+    evaluation_paths : int or None
+        How many of the 17 evaluation paths ``speed`` and ``offsets`` use (``None``: all).
+    """
+
+    name: str
+    horizons: tuple[float, ...]
+    wide_horizons: tuple[float, ...]
+    speeds: tuple[float, ...]
+    offsets: tuple[float, ...]
+    offsets_speed: float = 1.0
+    training_paths: int | None = None
+    evaluation_paths: int | None = None
+
+    def to_json(self) -> dict[str, Any]:
+        """A JSON-serialisable dict (what a finished study must match to be kept)."""
+        return {"name": self.name, "horizons": list(self.horizons),
+                "wide_horizons": list(self.wide_horizons), "speeds": list(self.speeds),
+                "offsets": list(self.offsets), "offsets_speed": self.offsets_speed,
+                "training_paths": self.training_paths,
+                "evaluation_paths": self.evaluation_paths}
+
+    def describe(self) -> str:
+        """One line for the report."""
+        def span(values: Sequence[float], unit: str) -> str:
+            if len(values) < 2:
+                return f"{', '.join(f'{v:g}' for v in values)} {unit}"
+            return f"{values[0]:g}–{values[-1]:g} {unit} ({len(values)} values)"
+
+        paths = lambda count, total: f"{count or total} of {total}"  # noqa: E731
+        return (f"s_h {span(self.horizons, 'm')}; speeds {span(self.speeds, 'm/s')}; offsets "
+                f"{span(self.offsets, 'm')} on each axis at {self.offsets_speed:g} m/s; "
+                f"training paths {paths(self.training_paths, 5)}, evaluation paths "
+                f"{paths(self.evaluation_paths, 17)}; wider s_h on an edge: "
+                + (span(self.wide_horizons, "m") if self.wide_horizons else "none")
+                + f"; offsets' per-position s_h search coarse to fine "
+                f"({OFFSETS_COARSE_STEP:g} m, then the grid around the coarse optimum)")
+
+
+#: The paper's protocol (s_h 0.5–3 m every 1 cm, eight speeds, 25 × 25 offsets, all paths).
+FULL_GRID = ReproductionGrid("full", tuple(PAPER_HORIZONS), tuple(WIDE_HORIZONS),
+                             tuple(PAPER_SPEEDS), tuple(PAPER_OFFSETS))
+#: A coarse first look: s_h every 10 cm, three speeds, a 5 × 5 offsets grid, 3 training and
+#: 4 evaluation paths.
+QUICK_GRID = ReproductionGrid("quick", tuple(parse_range("0.5:3:0.1")), (), (0.5, 1.0, 1.5),
+                              (-2.0, -1.0, 0.0, 1.0, 2.0), training_paths=3, evaluation_paths=4)
+
+
+def mpc_available() -> bool:
+    """Whether CasADi (the ``mpc`` extra) can be imported."""
+    return importlib.util.find_spec("casadi") is not None
+
+
+def _first(paths: Mapping[str, Any], count: int | None) -> dict[str, Any]:
+    return dict(paths) if count is None else dict(list(paths.items())[:count])
+
+
+#: What :func:`run_simulation_study` runs: one of the three simulation studies.
+SimulationStudy = HorizonStudy | SpeedStudy | OffsetsStudy
+
+
+@dataclass(frozen=True)
+class StudyOutcome:
+    """One study of the paper, run.
+
+    Attributes
+    ----------
+    name : str
+        The study (one of :data:`REPRODUCED_STUDIES`).
+    result : StudyResult, HorizonStudy, SpeedStudy or OffsetsStudy
+        What the study returned.
+    data : dict
+        ``result.to_json()`` with a ``"conditions"`` block (parameter set, speeds, terrain,
+        sideslip source, tool, paths).
+    runs : int
+        Simulation runs behind the result.
+    notes : tuple of str
+        E.g. the MPC cases skipped without CasADi.
+    """
+
+    name: str
+    result: StudyResult | SimulationStudy
+    data: dict[str, Any]
+    runs: int
+    notes: tuple[str, ...] = field(default=())
+
+
+def excluded_controllers(name: str, excluded: Sequence[str]) -> tuple[str, ...]:
+    """The controllers of ``excluded`` that study ``name`` leaves out (only the MPC studies)."""
+    return tuple(excluded) if name in MPC_STUDIES else ()
+
+
+def _training(grid: ReproductionGrid) -> dict[str, Any]:
+    return _first(training_paths(), grid.training_paths)
+
+
+def _evaluation(grid: ReproductionGrid) -> dict[str, Any]:
+    return _first(evaluation_paths(), grid.evaluation_paths)
+
+
+def run_experiment_study(name: str, *, workers: int = 1, progress: bool = False,
+                         excluded: Sequence[str] = ()) -> StudyOutcome:
+    """Run experiment study ``name`` with the paper's experimental Tables.
+
+    Parameters
+    ----------
+    name : str
+        One of :data:`EXPERIMENT_STUDIES`.
+    workers : int
+        Local worker processes.
+    progress : bool
+        A progress bar.
+    excluded : sequence of str
+        Controllers to leave out of the MPC studies (``("mpc",)`` without CasADi).
+
+    Returns
+    -------
+    StudyOutcome
+        The :class:`~hitchtrack.experiments.studies.experiment_studies.StudyResult` and its JSON.
+    """
+    notes = []
+    left_out = excluded_controllers(name, excluded)
+    if left_out:
+        notes.append("CasADi is not installed (the `mpc` extra): the MPC cases were skipped.")
+    study = run_study(name, parameter_set=EXPERIMENT_PARAMETER_SET, workers=workers,
+                      progress=progress, exclude_controllers=left_out)
+    data = study.to_json()
+    rows = data["runs"]
+    data["conditions"] = {
+        "parameter_set": EXPERIMENT_PARAMETER_SET,
+        "speed": sorted({row["speed"] for row in rows}),
+        "terrain": sorted({row["terrain"] for row in rows}),
+        "observer": sorted({row["observer"] for row in rows}),
+        "tool": sorted({row["tool"] for row in rows}),
+        "path": "field" if name == "field" else "validation",
+        "gnss_noise": None,
+    }
+    return StudyOutcome(name, study, data, len(rows), tuple(notes))
+
+
+class _SimulationOptions(TypedDict):
+    """The keyword arguments :func:`run_simulation_study` gives every simulation study."""
+
+    engine: str
+    workers: int
+    scheduler: str | None
+    progress: bool
+    checkpoint: str | None
+    conditions: SimulationConditions
+    horizons: tuple[float, ...]
+
+
+def run_simulation_study(name: str, grid: ReproductionGrid, *, checkpoint: str | None = None,
+                         horizon_study: HorizonStudy | None = None, engine: str = "auto",
+                         workers: int = 1, scheduler: str | None = None,
+                         progress: bool = False) -> StudyOutcome:
+    """Run simulation study ``name`` on ``grid`` in the paper's simulation conditions.
+
+    Parameters
+    ----------
+    name : str
+        One of :data:`SIMULATION_STUDY_NAMES`.
+    grid : ReproductionGrid
+        The grids and path counts.
+    checkpoint : str, optional
+        JSON-lines file of the finished runs (an interrupted study resumes from it).
+    horizon_study : HorizonStudy, optional
+        A finished ``horizon`` study whose s_h* ``speed`` and ``offsets`` reuse.
+    engine : {"auto", "batch", "scalar"}
+        Simulation engine.
+    workers : int
+        Local worker processes.
+    scheduler : str, optional
+        Address of a Dask scheduler.
+    progress : bool
+        A progress bar.
+
+    Returns
+    -------
+    StudyOutcome
+        The study's result and its JSON.
+    """
+    conditions = SimulationConditions()
+    run: _SimulationOptions = {
+        "engine": engine, "workers": workers, "scheduler": scheduler, "progress": progress,
+        "checkpoint": checkpoint, "conditions": conditions, "horizons": grid.horizons}
+    training = _training(grid)
+    result: SimulationStudy
+    if name == "horizon":
+        horizon_result = studies.run_horizon_study(
+            mounts=MOUNT_NAMES, speeds=grid.speeds, paths=training,
+            wide_horizons=grid.wide_horizons, **run)
+        runs = len(horizon_result.runs)
+        result = horizon_result
+    elif name == "speed":
+        speed_result = studies.run_speed_study(
+            mounts=MOUNT_NAMES, speeds=grid.speeds, paths=_evaluation(grid),
+            training_paths=training, wide_horizons=grid.wide_horizons,
+            horizon_study=horizon_study, baselines=BASELINES, **run)
+        runs = len(speed_result.specs) + len(speed_result.horizons.runs)
+        result = speed_result
+    elif name == "offsets":
+        offsets_result = studies.run_offsets_study(
+            forward=grid.offsets, left=grid.offsets, speed=grid.offsets_speed,
+            paths=_evaluation(grid), training_paths=training, wide_horizons=(),
+            horizon_study=horizon_study, baselines=BASELINES, **run)
+        searched = offsets_result.horizons
+        runs = len(offsets_result.specs) + (len(searched.runs) if searched else 0)
+        result = offsets_result
+    else:
+        raise ValueError(f"unknown simulation study {name!r}; choose from "
+                         f"{list(SIMULATION_STUDY_NAMES)}")
+    data = result.to_json()
+    data["conditions"] = {**conditions.to_json(), "training_paths": list(training)}
+    return StudyOutcome(name, result, data, runs)
+
+
+def planned_runs(name: str, grid: ReproductionGrid, *, excluded: Sequence[str] = (),
+                 horizon_reused: bool = False) -> str:
+    """What study ``name`` will run, in words (e.g. ``"8 runs"``), for the progress lines.
+
+    Parameters
+    ----------
+    name : str
+        One of :data:`REPRODUCED_STUDIES`.
+    grid : ReproductionGrid
+        The grids of the simulation studies.
+    excluded : sequence of str
+        Controllers left out of the MPC studies.
+    horizon_reused : bool
+        Whether ``speed`` reuses a finished ``horizon`` study's s_h*.
+
+    Returns
+    -------
+    str
+        The planned runs.
+    """
+    if name in EXPERIMENT_STUDIES:
+        left_out = excluded_controllers(name, excluded)
+        cases = [c for c in STUDIES[name].cases(None, None) if c.controller not in left_out]
+        return f"{len(cases)} runs"
+    training = len(_training(grid))
+    evaluation = grid.evaluation_paths or 17
+    search = len(MOUNT_NAMES) * len(grid.speeds) * len(grid.horizons) * training
+    wide = " + the wider s_h for optima on an edge" if grid.wide_horizons else ""
+    controllers = 1 + len(BASELINES)
+    if name == "horizon":
+        return f"{search} runs{wide}"
+    if name == "speed":
+        own = controllers * len(MOUNT_NAMES) * len(grid.speeds) * evaluation
+        return (f"{own} runs (s_h* from horizon)" if horizon_reused
+                else f"{own + search} runs{wide}")
+    points = len(grid.offsets) ** 2
+    own = controllers * points * evaluation
+    return (f"{own} runs + the coarse-to-fine s_h search of {points} points "
+            f"(about {len(_coarse_to_fine_scored(grid.horizons))} of {len(grid.horizons)} "
+            f"horizons each, {training} training paths)")
+
+
+def _coarse_to_fine_scored(horizons: Sequence[float]) -> list[float]:
+    """The horizons the offsets study's default coarse-to-fine search scores, at most."""
+    first = horizons[0]
+    coarse = [h for h in horizons if abs((h - first) / OFFSETS_COARSE_STEP
+                                         - round((h - first) / OFFSETS_COARSE_STEP)) < 1e-6]
+    fine = 2 * round(OFFSETS_COARSE_STEP / (horizons[1] - horizons[0])) if len(horizons) > 1 else 0
+    return coarse + [math.nan] * max(0, min(fine, len(horizons) - len(coarse)))
