@@ -48,7 +48,8 @@ from hitchtrack.controllers import (
     Backstepping,
     Predictive,
 )
-from hitchtrack.experiments import CONTROLLERS, compare, make_controller
+from hitchtrack.experiments import CONTROLLERS, make_controller
+from hitchtrack.experiments.studies.compare import compare
 from hitchtrack.observers import SideslipObserver
 from hitchtrack.params import mount
 from hitchtrack.paths import validation_path

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from hitchtrack.cli import main
-from hitchtrack.experiments import MOUNT_NAMES, compare
+from hitchtrack.experiments.studies.compare import MOUNT_NAMES, compare
 
 pytestmark = pytest.mark.slow
 

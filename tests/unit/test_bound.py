@@ -12,13 +12,13 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from hitchtrack.controllers import PreviewParams
-from hitchtrack.experiments import summarize
 from hitchtrack.experiments.analyses.bound import (
     BoundSettings,
     SteeringReplay,
     replay_steering,
     tracking_bound,
 )
+from hitchtrack.experiments.analyses.metrics import summarize
 from hitchtrack.experiments.registry import make_controller
 from hitchtrack.params import ALPO, ALPO_ACTUATOR, FIRST_ORDER_1S, ImplementPoint, mount
 from hitchtrack.paths import Arc, Path, Straight, validation_path

@@ -13,7 +13,7 @@ import pytest
 casadi = pytest.importorskip("casadi")
 
 from hitchtrack.controllers.mpc import MPC, MPC_PRESETS, MPCParams  # noqa: E402
-from hitchtrack.experiments import summarize  # noqa: E402
+from hitchtrack.experiments.analyses.metrics import summarize  # noqa: E402
 from hitchtrack.params import ALPO, mount  # noqa: E402
 from hitchtrack.paths import Arc, Path, Straight, validation_path  # noqa: E402
 from hitchtrack.simulation import Scenario, simulate  # noqa: E402
