@@ -1,7 +1,8 @@
 """Tracking-bound benchmarks: ``python benchmarks/bench_bound.py [--mounts FL RR ...]``.
 
-Target (issue #8, item 1; printed as OK / SLOW): :func:`hitchtrack.experiments.analyses.bound.tracking_bound`
-on each of the 17 evaluation paths (30–150 m) at 1 m/s, with the default settings (nodes every
+Target (issue #8, item 1; printed as OK / SLOW):
+:func:`hitchtrack.experiments.analyses.bound.tracking_bound` on each of the 17 evaluation paths
+(30–150 m) at 1 m/s, with the default settings (nodes every
 0.1 s, error sampled every 0.05 s), in under ``PATH_TARGET_S`` = 30 s of wall time per path
 (warm start, NLP build, IPOPT and the open-loop replay), so that a study can call it once per
 path × mount × speed. Needs CasADi (the ``mpc`` extra); skipped with a note otherwise.

@@ -23,6 +23,9 @@ DEFAULT_OUT = "hitchtrack-out"
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``hitchtrack`` command."""
     from hitchtrack import __version__
+    from hitchtrack.experiments.parameter_sets import PARAMETER_SETS
+    from hitchtrack.experiments.registry import CONTROLLERS
+    from hitchtrack.experiments.running.runs import ENGINES
     from hitchtrack.experiments.studies.compare import MOUNT_NAMES
     from hitchtrack.experiments.studies.equal_tuning import (
         CLOSED_FORM_EXTENSIONS,
@@ -30,11 +33,8 @@ def build_parser() -> argparse.ArgumentParser:
         TUNED_CONTROLLERS,
         TUNING_CONDITIONS,
     )
-    from hitchtrack.experiments.parameter_sets import PARAMETER_SETS
-    from hitchtrack.experiments.registry import CONTROLLERS
-    from hitchtrack.experiments.running.runs import ENGINES
-    from hitchtrack.experiments.studies.simulation_studies import SIMULATION_STUDIES
     from hitchtrack.experiments.studies.experiment_studies import STUDIES
+    from hitchtrack.experiments.studies.simulation_studies import SIMULATION_STUDIES
     from hitchtrack.observers import SIDESLIP_SOURCES
     from hitchtrack.params import TERRAINS
 
@@ -326,8 +326,8 @@ def _write_results(options: argparse.Namespace, table: str, name: str, figure: A
 
 
 def _fault_study(options: argparse.Namespace) -> int:
-    from hitchtrack.experiments.studies.faults import format_fault_table, run_fault_study
     from hitchtrack.experiments.running.parallel import default_workers
+    from hitchtrack.experiments.studies.faults import format_fault_table, run_fault_study
 
     for flag in ("observer", "terrain", "params", "gnss_noise"):
         if getattr(options, flag, None):
@@ -375,8 +375,8 @@ def _study(options: argparse.Namespace) -> int:
 
 
 def _limit_study(options: argparse.Namespace) -> int:
-    from hitchtrack.experiments.studies.limit_study import format_limit_table, run_limit_study
     from hitchtrack.experiments.running.parallel import default_workers
+    from hitchtrack.experiments.studies.limit_study import format_limit_table, run_limit_study
 
     started = time.perf_counter()
     os.makedirs(options.out, exist_ok=True)
@@ -431,8 +431,8 @@ def _compare(options: argparse.Namespace) -> int:
 def _simulate(options: argparse.Namespace) -> int:
     from dataclasses import replace
 
-    from hitchtrack.experiments.studies.compare import run_case
     from hitchtrack.experiments.parameter_sets import parameter_set_params
+    from hitchtrack.experiments.studies.compare import run_case
     from hitchtrack.io.paths import resolve_path
     from hitchtrack.observers import make_sideslip
     from hitchtrack.params import terrain, tool
@@ -660,10 +660,10 @@ def _check(options: argparse.Namespace) -> int:
 
 
 def _add_sweep_parser(commands: argparse._SubParsersAction) -> None:
-    from hitchtrack.experiments.studies.compare import MOUNT_NAMES
     from hitchtrack.experiments.registry import CONTROLLERS
     from hitchtrack.experiments.running.runs import ENGINES
     from hitchtrack.experiments.running.sweep import PATH_SETS
+    from hitchtrack.experiments.studies.compare import MOUNT_NAMES
 
     sweep = commands.add_parser(
         "sweep",
@@ -810,8 +810,8 @@ def _first(paths: dict, count: int | None) -> dict:
 
 
 def _simulation_study(options: argparse.Namespace) -> int:
-    from hitchtrack.experiments.studies import simulation_studies as studies
     from hitchtrack.experiments.running.sweep import parse_range
+    from hitchtrack.experiments.studies import simulation_studies as studies
     from hitchtrack.reports.results import write_json_atomic
     from hitchtrack.reports.sweeps import (
         format_horizon_table,
@@ -900,8 +900,8 @@ def _simulation_study(options: argparse.Namespace) -> int:
 
 
 def _add_reproduce_parser(commands: argparse._SubParsersAction) -> None:
-    from hitchtrack.reports.reproduce import REPORT_NAME, REPRODUCED_STUDIES
     from hitchtrack.experiments.running.runs import ENGINES
+    from hitchtrack.reports.reproduce import REPORT_NAME, REPRODUCED_STUDIES
 
     reproduce = commands.add_parser(
         "reproduce",
@@ -987,8 +987,8 @@ def _bound(options: argparse.Namespace) -> int:
         format_bound_table,
         tracking_bounds,
     )
-    from hitchtrack.reports.results import write_json_atomic
     from hitchtrack.params import ALPO_ACTUATOR, FIRST_ORDER_1S
+    from hitchtrack.reports.results import write_json_atomic
 
     implement = _implement_from(options)
     paths = _paths_from(options, options.items)

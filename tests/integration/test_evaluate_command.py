@@ -8,10 +8,9 @@ import numpy as np
 import pytest
 
 from hitchtrack.cli import main
-from hitchtrack.io.logs import PoseLog
-from hitchtrack.geodesy import LocalFrame
-from hitchtrack.io.logs import write_pose_csv
 from hitchtrack.experiments.studies.example_bag import EXAMPLE_ORIGIN
+from hitchtrack.geodesy import LocalFrame
+from hitchtrack.io.logs import PoseLog, write_pose_csv
 from hitchtrack.models.frames import body_point
 from hitchtrack.params import mount
 from hitchtrack.paths import validation_path

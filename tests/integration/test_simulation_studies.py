@@ -95,8 +95,8 @@ def test_offsets_study_cli(tmp_path, path_file):
 
 
 def test_offsets_marks_h5(tmp_path):
-    from hitchtrack.reports.sweeps import format_offsets_table
     from hitchtrack.plots.sweeps import plot_offsets_study
+    from hitchtrack.reports.sweeps import format_offsets_table
 
     paths = {"tight": tight()}
     study = run_offsets_study(forward=(0.0, 3.0), left=(0.0,), paths=paths,
@@ -114,8 +114,8 @@ def test_offsets_marks_h5(tmp_path):
 
 
 def test_coarse_to_fine_search_scores_fewer_horizons_and_finds_the_grid_optimum():
-    from hitchtrack.experiments.studies.simulation_studies import search_horizons
     from hitchtrack.experiments.running.sweep import parse_range
+    from hitchtrack.experiments.studies.simulation_studies import search_horizons
     from hitchtrack.params import ImplementPoint
     from hitchtrack.paths.library import training_paths
 

@@ -11,10 +11,9 @@ from hypothesis import strategies as st
 
 from conftest import EXACT
 from hitchtrack.experiments.analyses.evaluate import PosePoint, evaluate_log, project_track
-from hitchtrack.io.logs import PoseLog
 from hitchtrack.experiments.analyses.metrics import summarize, summarize_errors
 from hitchtrack.geodesy import LocalFrame
-from hitchtrack.io.logs import read_pose_csv, write_pose_csv
+from hitchtrack.io.logs import PoseLog, read_pose_csv, write_pose_csv
 from hitchtrack.models.frames import body_point
 from hitchtrack.params import ImplementPoint, mount
 from hitchtrack.paths import Arc, Path, Straight

@@ -13,8 +13,8 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from hitchtrack.testing.path_fuzz import FUZZ_FORMATS, MUTATIONS, mutate, read_outcome, seed_file
 from hitchtrack.paths import PathError
+from hitchtrack.testing.path_fuzz import FUZZ_FORMATS, MUTATIONS, mutate, read_outcome, seed_file
 
 EXAMPLES = 60
 

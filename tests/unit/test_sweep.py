@@ -21,9 +21,9 @@ from hitchtrack.experiments.running.sweep import (
     run_sweep,
 )
 from hitchtrack.io.paths import write_path_csv
-from hitchtrack.reports.sweeps import write_rows_csv
 from hitchtrack.params import mount
 from hitchtrack.paths import Arc, Path, Straight
+from hitchtrack.reports.sweeps import write_rows_csv
 
 
 def tiny_path() -> Path:

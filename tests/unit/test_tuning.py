@@ -18,14 +18,6 @@ from hitchtrack.controllers import (
     StanleyParams,
 )
 from hitchtrack.controllers.mpc import MPCParams
-from hitchtrack.experiments.studies.equal_tuning import TUNED_CONTROLLERS, TUNING_GRIDS
-from hitchtrack.experiments.running.grid_search import (
-    axis_value,
-    expand_grid,
-    extend_grid,
-    grid_search,
-    horizon_grid_search,
-)
 from hitchtrack.experiments.parameter_sets import (
     load_tuned_presets,
     parameter_set_params,
@@ -34,7 +26,15 @@ from hitchtrack.experiments.parameter_sets import (
     tuned_params,
 )
 from hitchtrack.experiments.registry import CONTROLLERS, make_controller, paper_params
+from hitchtrack.experiments.running.grid_search import (
+    axis_value,
+    expand_grid,
+    extend_grid,
+    grid_search,
+    horizon_grid_search,
+)
 from hitchtrack.experiments.running.runs import RunOutcome
+from hitchtrack.experiments.studies.equal_tuning import TUNED_CONTROLLERS, TUNING_GRIDS
 from hitchtrack.params import ImplementPoint, mount, terrain
 from hitchtrack.paths import Arc, Path, Straight
 from hitchtrack.simulation import PoseSensor, Scenario, simulate

@@ -5,7 +5,7 @@
 * ``"field"`` (:func:`field_params`): the paper's experimental Tables, the default of the
   studies;
 * ``"tuned"`` (:func:`tuned_params`): every method tuned by the same grid search on the
-  training paths (:mod:`hitchtrack.experiments.studies.equal_tuning`), read from the presets document
+  training paths (:mod:`hitchtrack.experiments.equal_tuning`), read from the presets document
   shipped as ``hitchtrack/data/tuned_presets.json`` or from a file written by
   ``hitchtrack tune``.
 

@@ -42,8 +42,8 @@ def read_pose_log(
         geodetic logs (CSV with lat/lon, ``NavSatFix`` topics), unused by metric ones.
     heading_convention : str, optional
         Convention of scalar headings (CSV columns, ``std_msgs`` topics), one of
-        :data:`~hitchtrack.io.logs.HEADING_CONVENTIONS`; by default radians CCW from east with x, y positions and
-        degrees clockwise from north with latitude/longitude.
+        :data:`~hitchtrack.io.logs.HEADING_CONVENTIONS`; by default radians CCW from east with
+        x, y positions and degrees clockwise from north with latitude/longitude.
     pose_topic, heading_topic, max_heading_gap, time_source
         For a bag only, as :func:`~hitchtrack.io.rosbag.read_pose_bag`: the topics of the poses
         and of the headings (found when only one topic fits), the largest time between a fix

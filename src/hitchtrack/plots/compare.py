@@ -14,10 +14,9 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
-from hitchtrack.experiments.studies.compare import Comparison, RunRecord
-from hitchtrack.experiments.analyses.metrics import TRANSITION_WINDOW, transition_labels
+from hitchtrack.experiments.analyses.metrics import TRANSITION_WINDOW, ordinal, transition_labels
 from hitchtrack.experiments.registry import CONTROLLER_LABELS
-from hitchtrack.experiments.analyses.metrics import ordinal
+from hitchtrack.experiments.studies.compare import Comparison, RunRecord
 from hitchtrack.paths import Path
 from hitchtrack.simulation import SimResult
 

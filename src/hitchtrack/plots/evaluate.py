@@ -12,8 +12,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from hitchtrack.experiments.analyses.evaluate import RunEvaluation
-from hitchtrack.experiments.analyses.metrics import transition_labels
-from hitchtrack.experiments.analyses.metrics import ordinal
+from hitchtrack.experiments.analyses.metrics import ordinal, transition_labels
 from hitchtrack.plots.compare import (
     FigureHandle,
     _draw_path,

@@ -20,7 +20,8 @@ offline optimal-control problem (OCP) over the whole path, on the plant model (`
 
 The optimal commands are then replayed open-loop through :func:`hitchtrack.simulation.simulate`
 on the scenario's kinematic plant, and both errors (the solve's own, at the nodes, and the
-replayed one, at the plant's 100 Hz) are summarised with :mod:`hitchtrack.experiments.analyses.metrics`.
+replayed one, at the plant's 100 Hz) are summarised with
+:mod:`hitchtrack.experiments.analyses.metrics`.
 
 CasADi is an optional dependency (``pip install hitchtrack[mpc]``).
 """
@@ -36,7 +37,6 @@ from typing import Any
 import numpy as np
 
 from hitchtrack._validation import require_range
-from hitchtrack.models.kinematic import no_slip_pose_rates
 from hitchtrack.experiments.analyses.metrics import (
     ErrorSummary,
     error_statistics,
@@ -46,6 +46,7 @@ from hitchtrack.experiments.analyses.metrics import (
 )
 from hitchtrack.experiments.registry import make_controller
 from hitchtrack.models.frames import body_point
+from hitchtrack.models.kinematic import no_slip_pose_rates
 from hitchtrack.params import (
     ALPO,
     ALPO_ACTUATOR,

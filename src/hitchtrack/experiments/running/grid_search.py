@@ -9,8 +9,9 @@ implement along :func:`hitchtrack.paths.library.training_paths` (or any paths), 
 candidate with the lowest RMSE pooled over all samples of all paths wins.
 :func:`horizon_grid_search` is the paper's s_h search, a one-axis grid of the predictive law.
 
-Every (candidate, training path) pair is one :class:`~hitchtrack.experiments.running.runs.RunSpec`, and
-all of them run through :func:`hitchtrack.experiments.running.sweep.run_specs`: with the default
+Every (candidate, training path) pair is one
+:class:`~hitchtrack.experiments.running.runs.RunSpec`, and all of them run through
+:func:`hitchtrack.experiments.running.sweep.run_specs`: with the default
 ``engine="auto"`` the closed-form laws (predictive, backstepping, lateral servoing) run on the
 compiled batch engine and the others (MPC, pure pursuit, Stanley) on the scalar one, in
 chunks, on local processes or a Dask cluster (``scheduler``), with a resumable checkpoint.

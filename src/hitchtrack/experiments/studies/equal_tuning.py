@@ -13,8 +13,8 @@ comparison tunes every method again, here, by one protocol:
 * the candidate with the lowest RMSE of the implement error pooled over all training samples
   wins (the paper's objective for s_h), per controller and mount;
 * when the winner sits on the first or last value of a numeric axis, that axis gets one more
-  value beyond it (:func:`hitchtrack.experiments.running.grid_search.extend_grid`) and the search runs
-  again, so that no method is held back by its grid: at most
+  value beyond it (:func:`hitchtrack.experiments.running.grid_search.extend_grid`) and the
+  search runs again, so that no method is held back by its grid: at most
   :data:`CLOSED_FORM_EXTENSIONS` times for the closed-form laws
   (:data:`~hitchtrack.experiments.running.runs.BATCH_CONTROLLERS`, whose runs are cheap on the batch
   engine), at most :data:`MAX_EXTENSIONS` times for the others (the MPC's runs are slow);

@@ -91,7 +91,7 @@ class Case:
 
 @dataclass(frozen=True)
 class StudyResult(Comparison):
-    """A :class:`~hitchtrack.experiments.studies.compare.Comparison` with the study's name and cases.
+    """A :class:`~hitchtrack.experiments.studies.compare.Comparison` with its name and cases.
 
     ``parameter_set`` is the set the controllers' parameters came from (cases with explicit
     parameters keep theirs).
