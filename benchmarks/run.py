@@ -48,7 +48,8 @@ from hitchtrack.controllers import (
     Backstepping,
     Predictive,
 )
-from hitchtrack.experiments import CONTROLLERS, compare, make_controller
+from hitchtrack.experiments import CONTROLLERS, make_controller
+from hitchtrack.experiments.studies.compare import compare
 from hitchtrack.observers import SideslipObserver
 from hitchtrack.params import mount
 from hitchtrack.paths import validation_path
@@ -161,7 +162,7 @@ def bench_compare() -> None:
 
 def bench_tuning() -> None:
     """Throughput of the grid search on the five training paths, one worker."""
-    from hitchtrack.experiments.grid_search import grid_search
+    from hitchtrack.experiments.running.grid_search import grid_search
     from hitchtrack.params import terrain
 
     grid = {"heading_gain": (0.6, 1.0, 1.5, 2.5)}

@@ -1,15 +1,16 @@
-"""Studies built on the simulator: metrics, controller registry, comparisons."""
+"""Studies built on the simulator, in three layers (each imports only the ones below it).
 
-from hitchtrack.experiments.compare import MOUNT_NAMES, Comparison, RunRecord, compare, run_case
-from hitchtrack.experiments.metrics import (
-    TRANSITION_WINDOW,
-    ErrorSummary,
-    error_statistics,
-    segment_medians,
-    summarize,
-    transition_labels,
-    transition_maxima,
-)
+* :mod:`hitchtrack.experiments.analyses`: one run or one path (error statistics, the tracking
+  bound, feasibility, recorded logs, the horizon fit);
+* :mod:`hitchtrack.experiments.running`: many runs (run specs, parallel execution, sweeps, grid
+  searches);
+* :mod:`hitchtrack.experiments.studies`: the studies and the paper's data.
+
+The controller registry and the parameter sets sit below the three layers; this package
+re-exports their names, and nothing from the layers above (importing one of its modules does
+not load the studies).
+"""
+
 from hitchtrack.experiments.parameter_sets import (
     PARAMETER_SETS,
     paper_params,
@@ -20,20 +21,8 @@ from hitchtrack.experiments.registry import CONTROLLER_LABELS, CONTROLLERS, make
 __all__ = [
     "CONTROLLERS",
     "CONTROLLER_LABELS",
-    "MOUNT_NAMES",
     "PARAMETER_SETS",
-    "TRANSITION_WINDOW",
-    "Comparison",
-    "ErrorSummary",
-    "RunRecord",
-    "compare",
-    "error_statistics",
     "make_controller",
     "paper_params",
     "parameter_set_params",
-    "run_case",
-    "segment_medians",
-    "summarize",
-    "transition_labels",
-    "transition_maxima",
 ]
