@@ -144,8 +144,9 @@ def run_case(
     speed : float
         Forward speed [m/s].
     params : optional
-        Controller parameters; the paper's simulation set
-        (:func:`~hitchtrack.experiments.parameter_sets.paper_params`) when omitted.
+        Controller parameters; when omitted, those ``hitchtrack simulate`` runs
+        (:func:`~hitchtrack.experiments.horizon_fit.simulate_params`: the paper's simulation
+        set, the predictive law with the fitted s_h*(v, I_s)).
     sideslip : SideslipEstimator, optional
         Sideslip source (none by default).
     scenario_options : dict, optional
@@ -158,6 +159,10 @@ def run_case(
     tuple of (RunRecord, SimResult)
         The summary row and the full traces.
     """
+    if params is None:
+        from hitchtrack.experiments.horizon_fit import simulate_params
+
+        params = simulate_params(controller, implement, speed)
     record, result, _ = simulate_case(path, controller, implement, speed=speed, params=params,
                                       sideslip=sideslip, scenario_options=scenario_options,
                                       progress=progress)

@@ -45,7 +45,9 @@ __all__ = [
     "PosePoint",
     "RunEvaluation",
     "evaluate_log",
+    "evaluation_frame",
     "project_track",
+    "read_log_on_path",
 ]
 
 #: The ``controller`` field of a recorded run's row (the log does not say which law drove).
@@ -377,6 +379,58 @@ def evaluate_log(
                          rear_y=np.asarray(rear_y), implement_x=np.asarray(implement_x),
                          implement_y=np.asarray(implement_y), implement_s=s,
                          implement_error=d, record=record)
+
+
+def evaluation_frame(path_frame: LocalFrame | None, origin: tuple[float, float] | None, *,
+                     path_label: str = "the path") -> LocalFrame | None:
+    """The geodetic frame a log is read in: the path's own, else the given origin.
+
+    Parameters
+    ----------
+    path_frame : LocalFrame or None
+        The path's frame (``path.frame``; ``None`` for a path in metres without one).
+    origin : (float, float) or None
+        Latitude and longitude [deg] of the path's x, y origin (``--origin``).
+    path_label : str
+        The path, for messages.
+
+    Raises
+    ------
+    ValueError
+        If both are given and differ.
+    """
+    if origin is None:
+        return path_frame
+    given = LocalFrame(*origin)
+    if path_frame is not None and (path_frame.latitude, path_frame.longitude) != (
+            given.latitude, given.longitude):
+        raise ValueError(f"--origin {given.latitude:g} {given.longitude:g} differs from the "
+                         f"geodetic origin of the path {path_label} ({path_frame.latitude:g} "
+                         f"{path_frame.longitude:g}); drop --origin")
+    return path_frame or given
+
+
+def read_log_on_path(source: str, path: Path, *, origin: tuple[float, float] | None = None,
+                     path_label: str = "the path", **reader: Any) -> PoseLog:
+    """Read the pose log ``source`` in the frame of ``path`` (what ``hitchtrack evaluate`` reads).
+
+    The frame is :func:`evaluation_frame` (the path's, else ``origin``); ``reader`` goes to
+    :func:`hitchtrack.io.logs.read_pose_log` (``heading_convention``, ``pose_topic``, …).
+
+    Raises
+    ------
+    ValueError
+        If ``origin`` differs from the path's frame, or is given for a log in metres (it
+        applies to latitude/longitude logs only), or as ``read_pose_log``.
+    """
+    from hitchtrack.io.logs import read_pose_log
+
+    frame = evaluation_frame(path.frame, origin, path_label=path_label)
+    log = read_pose_log(source, frame=frame, **reader)
+    if origin is not None and not log.geodetic:
+        raise ValueError(f"--origin applies to latitude/longitude logs; {source} gives x, y in "
+                         "metres")
+    return log
 
 
 def _clip_reached(s: float, length: float) -> float:

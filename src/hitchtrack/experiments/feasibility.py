@@ -27,16 +27,22 @@ from typing import Any
 import numpy as np
 
 from hitchtrack.laws import h5_holds
-from hitchtrack.params import ALPO, ImplementPoint, SteeringActuatorParams, VehicleParams
+from hitchtrack.params import (
+    ALPO,
+    ALPO_ACTUATOR,
+    ImplementPoint,
+    SteeringActuatorParams,
+    VehicleParams,
+)
 from hitchtrack.paths import Path
 from hitchtrack.paths.compensated import robot_reference
 
 __all__ = ["DEFAULT_MAX_STEERING_RATE", "FEASIBILITY_REASONS", "FeasibilityReport",
            "Stretch", "check_path"]
 
-#: Steering rate limit of the robot assumed by ``hitchtrack check`` [rad/s]: the 0.24 rad/s
-#: quoted for the paper's robot in issue #8 (the paper gives only the 1 s response time).
-DEFAULT_MAX_STEERING_RATE = 0.24
+#: Steering rate limit of the robot assumed by ``hitchtrack check`` [rad/s]: the Alpo robot's
+#: (:data:`hitchtrack.params.ALPO_ACTUATOR`, 0.2433 rad/s), as ``hitchtrack bound`` assumes.
+DEFAULT_MAX_STEERING_RATE: float = ALPO_ACTUATOR.max_rate or math.inf
 #: Why a stretch is flagged, from worst to mildest.
 FEASIBILITY_REASONS = ("h5", "reference", "steering-angle", "steering-rate")
 #: A flagged stretch's error is measured until this far after its end [m].

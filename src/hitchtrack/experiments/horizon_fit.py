@@ -11,7 +11,8 @@ stopped at its edge). :func:`fit_horizon` fits
 (I_y does not enter: FL/FR and RL/RR differ by less than the grid's resolution), and
 :func:`fitted_horizon` evaluates the shipped fit, clipped to [0.5, 6] m. It is the
 predictive law's horizon whenever s_h is not given and the speed of the run is known
-(:func:`with_fitted_horizon`; ``hitchtrack simulate`` without ``--horizon``), and
+(:func:`with_fitted_horizon`; :func:`simulate_params`, the parameters of ``hitchtrack
+simulate`` and :func:`~hitchtrack.experiments.compare.run_case` without ``--horizon``), and
 ``docs/choices.md`` gives the fit and its error against the grid optimum.
 """
 
@@ -26,7 +27,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["HORIZON_OPTIMA", "HorizonFit", "fit_horizon", "fitted_horizon",
+__all__ = ["HORIZON_OPTIMA", "HorizonFit", "fit_horizon", "fitted_horizon", "simulate_params",
            "with_fitted_horizon"]
 
 #: (mount I_s [m], speed [m/s], s_h* [m]) measured by the full ``horizon`` study
@@ -127,3 +128,51 @@ def with_fitted_horizon(params: Any, speed: float, implement_forward: float) -> 
         return params
     return dataclasses.replace(params, horizon_length=round(
         fitted_horizon(speed, implement_forward), 2))
+
+
+def simulate_params(controller: str, implement: Any, speed: float, *,
+                    parameter_set: str = "simulation", horizon: float | None = None) -> Any:
+    """The parameters one run of ``controller`` takes by default: what ``hitchtrack simulate`` runs.
+
+    The parameters of ``parameter_set``
+    (:func:`~hitchtrack.experiments.parameter_sets.parameter_set_params`); with the
+    ``"simulation"`` set and no ``horizon``, the predictive law's s_h is the fitted
+    s_h*(v, I_s) (:func:`with_fitted_horizon`). :func:`~hitchtrack.experiments.compare.run_case`
+    uses these when given no parameters, so a run from Python and from the command line drive
+    the same controller.
+
+    Parameters
+    ----------
+    controller : str
+        Registry name of the controller.
+    implement : ImplementPoint
+        The controlled point.
+    speed : float
+        Forward speed of the run [m/s].
+    parameter_set : {"simulation", "field", "tuned"}
+        Where the parameters come from.
+    horizon : float, optional
+        Prediction horizon s_h of the predictive law [m] (``--horizon``).
+
+    Raises
+    ------
+    ValueError
+        For an unknown controller or parameter set, or a ``horizon`` given for a controller
+        without one.
+
+    Examples
+    --------
+    >>> from hitchtrack.params import mount
+    >>> simulate_params("predictive", mount("RR"), 2.0).horizon_length
+    4.03
+    """
+    from hitchtrack.experiments.parameter_sets import parameter_set_params
+
+    params = parameter_set_params(controller, implement, parameter_set)
+    if horizon is not None:
+        if not hasattr(params, "horizon_length"):
+            raise ValueError(f"a horizon applies to the predictive law, not {controller}")
+        return dataclasses.replace(params, horizon_length=horizon)
+    if parameter_set == "simulation":
+        return with_fitted_horizon(params, speed, implement.forward)
+    return params

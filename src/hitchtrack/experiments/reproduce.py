@@ -23,8 +23,10 @@ again whole.
 Grids
 -----
 :data:`FULL_GRID` is the paper's protocol (the full ``horizon`` and ``offsets`` grids are
-hundreds of thousands of runs); :data:`QUICK_GRID` is a coarse first look (``--quick``). The
-report says which grid it comes from.
+hundreds of thousands of runs); :data:`QUICK_GRID` is a coarse first look (``--quick``), the
+same as ``hitchtrack compare --study NAME --quick`` (both
+:class:`~hitchtrack.experiments.simulation_studies.StudyGrid`). The report says which grid it
+comes from.
 """
 
 from __future__ import annotations
@@ -41,18 +43,17 @@ from typing import Any, TypedDict
 import hitchtrack.experiments.paper as paper
 from hitchtrack.experiments.simulation_studies import (
     BASELINES,
+    FULL_GRID,
     MOUNT_NAMES,
-    OFFSETS_COARSE_STEP,
-    PAPER_HORIZONS,
-    PAPER_OFFSETS,
-    PAPER_SPEEDS,
-    WIDE_HORIZONS,
+    QUICK_GRID,
     HorizonStudy,
     OffsetsStudy,
     SimulationConditions,
     SpeedStudy,
+    StudyGrid,
+    first_paths,
 )
-from hitchtrack.experiments.sweep import parse_range
+from hitchtrack.io.outputs import write_text_atomic
 
 __all__ = [
     "EXPERIMENT_STUDIES",
@@ -62,7 +63,7 @@ __all__ = [
     "REPRODUCED_STUDIES",
     "SIMULATION_STUDY_NAMES",
     "Reproduction",
-    "ReproductionGrid",
+    "StudyGrid",
     "StudyRun",
     "build_report",
     "load_finished",
@@ -81,74 +82,6 @@ REPORT_NAME = "report.md"
 #: Parameter set of the experiment studies: the paper's experimental Tables.
 EXPERIMENT_PARAMETER_SET = "field"
 _MPC_STUDIES = ("methods", "rear-mpc")
-
-
-@dataclass(frozen=True)
-class ReproductionGrid:
-    """The grids of the simulation studies.
-
-    Attributes
-    ----------
-    name : str
-        ``"full"`` (the paper's protocol) or ``"quick"``.
-    horizons : tuple of float
-        s_h search grid [m].
-    wide_horizons : tuple of float
-        Wider s_h searched for optima on an edge in ``horizon`` and ``speed`` [m] (empty:
-        never).
-    speeds : tuple of float
-        Speeds of ``horizon`` and ``speed`` [m/s].
-    offsets : tuple of float
-        I_s and I_y axis of ``offsets`` [m].
-    offsets_speed : float
-        Speed of ``offsets`` [m/s].
-    training_paths : int or None
-        How many of the training paths the s_h search uses (``None``: all five).
-    evaluation_paths : int or None
-        How many of the 17 evaluation paths ``speed`` and ``offsets`` use (``None``: all).
-    """
-
-    name: str
-    horizons: tuple[float, ...]
-    wide_horizons: tuple[float, ...]
-    speeds: tuple[float, ...]
-    offsets: tuple[float, ...]
-    offsets_speed: float = 1.0
-    training_paths: int | None = None
-    evaluation_paths: int | None = None
-
-    def to_json(self) -> dict[str, Any]:
-        """A JSON-serialisable dict (what a finished study must match to be kept)."""
-        return {"name": self.name, "horizons": list(self.horizons),
-                "wide_horizons": list(self.wide_horizons), "speeds": list(self.speeds),
-                "offsets": list(self.offsets), "offsets_speed": self.offsets_speed,
-                "training_paths": self.training_paths,
-                "evaluation_paths": self.evaluation_paths}
-
-    def describe(self) -> str:
-        """One line for the report."""
-        def span(values: Sequence[float], unit: str) -> str:
-            if len(values) < 2:
-                return f"{', '.join(f'{v:g}' for v in values)} {unit}"
-            return f"{values[0]:g}–{values[-1]:g} {unit} ({len(values)} values)"
-
-        paths = lambda count, total: f"{count or total} of {total}"  # noqa: E731
-        return (f"s_h {span(self.horizons, 'm')}; speeds {span(self.speeds, 'm/s')}; offsets "
-                f"{span(self.offsets, 'm')} on each axis at {self.offsets_speed:g} m/s; "
-                f"training paths {paths(self.training_paths, 5)}, evaluation paths "
-                f"{paths(self.evaluation_paths, 17)}; wider s_h on an edge: "
-                + (span(self.wide_horizons, "m") if self.wide_horizons else "none")
-                + f"; offsets' per-position s_h search coarse to fine "
-                f"({OFFSETS_COARSE_STEP:g} m, then the grid around the coarse optimum)")
-
-
-#: The paper's protocol (s_h 0.5–3 m every 1 cm, eight speeds, 25 × 25 offsets, all paths).
-FULL_GRID = ReproductionGrid("full", tuple(PAPER_HORIZONS), tuple(WIDE_HORIZONS),
-                             tuple(PAPER_SPEEDS), tuple(PAPER_OFFSETS))
-#: A coarse first look: s_h every 10 cm, three speeds, a 5 × 5 offsets grid, 3 training and
-#: 4 evaluation paths.
-QUICK_GRID = ReproductionGrid("quick", tuple(parse_range("0.5:3:0.1")), (), (0.5, 1.0, 1.5),
-                              (-2.0, -1.0, 0.0, 1.0, 2.0), training_paths=3, evaluation_paths=4)
 
 
 @dataclass(frozen=True)
@@ -187,7 +120,7 @@ class Reproduction:
     ----------
     out : str
         The output folder.
-    grid : ReproductionGrid
+    grid : StudyGrid
         The grids used.
     studies : tuple of StudyRun
         One per study run or kept, in order.
@@ -198,7 +131,7 @@ class Reproduction:
     """
 
     out: str
-    grid: ReproductionGrid
+    grid: StudyGrid
     studies: tuple[StudyRun, ...]
     report: str
     seconds: float = 0.0
@@ -214,7 +147,7 @@ def _files(name: str, figures: bool) -> tuple[str, ...]:
     return (f"{name}_table.txt", *((f"{name}.png",) if figures else ()), f"{name}.json")
 
 
-def load_finished(out: str | os.PathLike[str], name: str, grid: ReproductionGrid, *,
+def load_finished(out: str | os.PathLike[str], name: str, grid: StudyGrid, *,
                   figures: bool = True, excluded: Sequence[str] = ()) -> dict[str, Any] | None:
     """The JSON of study ``name`` in ``out`` if it finished with this grid, else ``None``.
 
@@ -246,21 +179,10 @@ def _checkpoint_lines(file: str) -> int:
         return sum(1 for line in stream if line.strip())
 
 
-def _write_text(file: str, text: str) -> None:
-    temporary = file + ".tmp"
-    with open(temporary, "w", encoding="utf-8") as stream:
-        stream.write(text)
-    os.replace(temporary, file)
-
-
-def _first(paths: Mapping[str, Any], count: int | None) -> dict[str, Any]:
-    return dict(paths) if count is None else dict(list(paths.items())[:count])
-
-
 @dataclass(frozen=True)
 class _Context:
     out: str
-    grid: ReproductionGrid
+    grid: StudyGrid
     workers: int
     scheduler: str | None
     engine: str
@@ -280,7 +202,7 @@ def _experiment(name: str, ctx: _Context) -> tuple[dict[str, Any], int, list[str
     study = run_study(name, parameter_set=EXPERIMENT_PARAMETER_SET, workers=ctx.workers,
                       progress=ctx.progress, exclude_controllers=excluded)
     table = format_study_table(study)
-    _write_text(os.path.join(ctx.out, f"{name}_table.txt"), table + "\n")
+    write_text_atomic(table + "\n", os.path.join(ctx.out, f"{name}_table.txt"))
     if ctx.figures:
         from hitchtrack.plots import plot_comparison
 
@@ -303,13 +225,13 @@ def _experiment(name: str, ctx: _Context) -> tuple[dict[str, Any], int, list[str
 def _horizon_paths(ctx: _Context) -> dict[str, Any]:
     from hitchtrack.paths.library import training_paths
 
-    return _first(training_paths(), ctx.grid.training_paths)
+    return first_paths(training_paths(), ctx.grid.training_paths)
 
 
 def _evaluation_paths(ctx: _Context) -> dict[str, Any]:
     from hitchtrack.paths import evaluation_paths
 
-    return _first(evaluation_paths(), ctx.grid.evaluation_paths)
+    return first_paths(evaluation_paths(), ctx.grid.evaluation_paths)
 
 
 #: What :func:`_simulation` runs: one of the three simulation studies.
@@ -365,7 +287,7 @@ def _simulation(name: str, ctx: _Context, horizon_study: HorizonStudy | None
         searched = offsets_result.horizons
         runs = len(offsets_result.specs) + (len(searched.runs) if searched else 0)
         result = offsets_result
-    _write_text(os.path.join(ctx.out, f"{name}_table.txt"), table + "\n")
+    write_text_atomic(table + "\n", os.path.join(ctx.out, f"{name}_table.txt"))
     if ctx.figures:
         _save_simulation_figure(result, os.path.join(ctx.out, f"{name}.png"))
     data = result.to_json()
@@ -433,7 +355,7 @@ def reproduce(
     progress: bool = False,
     figures: bool = True,
     log: Callable[[str], None] | None = None,
-    grid: ReproductionGrid | None = None,
+    grid: StudyGrid | None = None,
 ) -> Reproduction:
     """Run every study of the paper (or those of ``only``) into ``out`` and write the report.
 
@@ -459,7 +381,7 @@ def reproduce(
         Write ``NAME.png`` (needs matplotlib).
     log : callable, optional
         Called with one line when each study starts and finishes.
-    grid : ReproductionGrid, optional
+    grid : StudyGrid, optional
         Other grids (overrides ``quick``; e.g. an even smaller one in tests).
 
     Returns
@@ -528,7 +450,7 @@ def reproduce(
         if found is not None:
             data[name] = found
     report = os.path.join(folder, REPORT_NAME)
-    _write_text(report, build_report(data, grid=chosen, figures=figures))
+    write_text_atomic(build_report(data, grid=chosen, figures=figures), report)
     return Reproduction(out=folder, grid=chosen, studies=tuple(done), report=report,
                         seconds=time.perf_counter() - started, data=data)
 
@@ -670,7 +592,7 @@ def _statuses(data: Mapping[str, Any]) -> str:
     return ", ".join(f"{count} {status}" for status, count in sorted(counts.items()))
 
 
-def build_report(data: Mapping[str, Mapping[str, Any]], *, grid: ReproductionGrid,
+def build_report(data: Mapping[str, Mapping[str, Any]], *, grid: StudyGrid,
                  figures: bool = True) -> str:
     """``report.md``: hitchtrack's numbers next to the paper's, and the claims checked.
 
@@ -680,7 +602,7 @@ def build_report(data: Mapping[str, Mapping[str, Any]], *, grid: ReproductionGri
         Study name → the study's JSON as :func:`reproduce` writes it (with its
         ``"reproduce"`` block: runs, seconds, notes). Studies missing here are listed as not
         run.
-    grid : ReproductionGrid
+    grid : StudyGrid
         The grid the simulation studies ran on (named in the report).
     figures : bool
         Link the figures.

@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 
 from hitchtrack.experiments.metrics import error_statistics, transition_maxima
-from hitchtrack.experiments.registry import CONTROLLERS, make_controller, paper_params
+from hitchtrack.experiments.registry import CONTROLLERS, make_controller
 from hitchtrack.laws import H5Error
 from hitchtrack.observers import SIDESLIP_SOURCES, make_sideslip
 from hitchtrack.params import ImplementPoint, terrain, tool
@@ -76,8 +76,8 @@ class RunSpec:
     speed : float
         Forward speed [m/s], > 0.
     params : dataclass or None
-        The controller's parameters; ``None`` takes
-        :func:`~hitchtrack.experiments.parameter_sets.paper_params`.
+        The controller's parameters; ``None`` takes those of ``hitchtrack simulate``
+        (:func:`~hitchtrack.experiments.horizon_fit.simulate_params`).
     sideslip : {"none", "observer", "oracle"}
         Sideslip source of the controller.
     terrain : str
@@ -114,7 +114,10 @@ class RunSpec:
         terrain(self.terrain)
         tool(self.tool)
         if self.params is None:
-            object.__setattr__(self, "params", paper_params(self.controller, self.implement))
+            from hitchtrack.experiments.horizon_fit import simulate_params
+
+            object.__setattr__(self, "params", simulate_params(self.controller, self.implement,
+                                                               self.speed))
         if self.gnss_noise is not None:
             object.__setattr__(self, "gnss_noise",
                                (float(self.gnss_noise[0]), float(self.gnss_noise[1])))

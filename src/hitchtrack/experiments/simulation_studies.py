@@ -46,6 +46,7 @@ from hitchtrack.paths import Path
 
 __all__ = [
     "BASELINES",
+    "FULL_GRID",
     "MOUNT_NAMES",
     "NEAR_OPTIMAL",
     "OFFSETS_COARSE_STEP",
@@ -60,15 +61,20 @@ __all__ = [
     "HorizonStudy",
     "OffsetsStudy",
     "SimulationConditions",
+    "SimulationStudyRun",
     "SpeedStudy",
+    "StudyGrid",
     "aggregate_outcomes",
+    "first_paths",
     "horizon_cache_name",
     "pooled_rmse",
     "read_horizon_study",
     "run_horizon_study",
     "run_offsets_study",
+    "run_simulation_study",
     "run_speed_study",
     "search_horizons",
+    "study_grid",
 ]
 
 #: The three studies by CLI name, with one line for ``--help`` and the tables.
@@ -97,11 +103,118 @@ PAPER_OFFSETS = parse_range("-3:3:0.25")
 BASELINES = ("backstepping", "lateral-servoing")
 #: "Close to optimal": within this fraction of the optimal RMSE.
 NEAR_OPTIMAL = 0.05
-#: Tiny grids of ``--quick`` (and of the tests): 3 horizons, 2 speeds, 3 × 3 offsets, 2 paths.
-QUICK_GRID: dict[str, Any] = {"horizons": (1.0, 2.0, 3.0), "speeds": (0.5, 1.0),
-                              "offsets": (-2.0, 0.0, 2.0), "paths": 2}
 #: Which status names a cell of the offsets map when its runs did not all complete.
 STATUS_PRECEDENCE = ("h5", "infeasible", "diverged", "timeout")
+
+
+@dataclass(frozen=True)
+class StudyGrid:
+    """The grids of the simulation studies (``compare --study``, ``reproduce``).
+
+    Attributes
+    ----------
+    name : str
+        ``"full"`` (the paper's protocol), ``"quick"`` or another label.
+    horizons : tuple of float
+        s_h search grid [m].
+    wide_horizons : tuple of float
+        Wider s_h searched for optima on an edge in ``horizon`` and ``speed`` [m] (empty:
+        never; ``offsets`` never searches it unless asked).
+    speeds : tuple of float
+        Speeds of ``horizon`` and ``speed`` [m/s].
+    offsets : tuple of float
+        I_s and I_y axis of ``offsets`` [m].
+    offsets_speed : float
+        Speed of ``offsets`` [m/s].
+    training_paths : int or None
+        How many of the training paths the s_h search uses (``None``: all).
+    evaluation_paths : int or None
+        How many of the evaluation paths ``speed`` and ``offsets`` use (``None``: all).
+    """
+
+    name: str
+    horizons: tuple[float, ...]
+    wide_horizons: tuple[float, ...]
+    speeds: tuple[float, ...]
+    offsets: tuple[float, ...]
+    offsets_speed: float = 1.0
+    training_paths: int | None = None
+    evaluation_paths: int | None = None
+
+    def to_json(self) -> dict[str, Any]:
+        """A JSON-serialisable dict (what a finished study must match to be kept)."""
+        return {"name": self.name, "horizons": list(self.horizons),
+                "wide_horizons": list(self.wide_horizons), "speeds": list(self.speeds),
+                "offsets": list(self.offsets), "offsets_speed": self.offsets_speed,
+                "training_paths": self.training_paths,
+                "evaluation_paths": self.evaluation_paths}
+
+    def describe(self) -> str:
+        """One line for the report."""
+        def span(values: Sequence[float], unit: str) -> str:
+            if len(values) < 2:
+                return f"{', '.join(f'{v:g}' for v in values)} {unit}"
+            return f"{values[0]:g}–{values[-1]:g} {unit} ({len(values)} values)"
+
+        paths = lambda count, total: f"{count or total} of {total}"  # noqa: E731
+        return (f"s_h {span(self.horizons, 'm')}; speeds {span(self.speeds, 'm/s')}; offsets "
+                f"{span(self.offsets, 'm')} on each axis at {self.offsets_speed:g} m/s; "
+                f"training paths {paths(self.training_paths, 5)}, evaluation paths "
+                f"{paths(self.evaluation_paths, 17)}; wider s_h on an edge: "
+                + (span(self.wide_horizons, "m") if self.wide_horizons else "none")
+                + f"; offsets' per-position s_h search coarse to fine "
+                f"({OFFSETS_COARSE_STEP:g} m, then the grid around the coarse optimum)")
+
+
+#: The paper's protocol (s_h 0.5–3 m every 1 cm, eight speeds, 25 × 25 offsets, all paths).
+FULL_GRID = StudyGrid("full", tuple(PAPER_HORIZONS), tuple(WIDE_HORIZONS), tuple(PAPER_SPEEDS),
+                      tuple(PAPER_OFFSETS))
+#: A coarse first look (``--quick`` of ``compare --study`` and ``reproduce``): s_h every
+#: 10 cm, three speeds, a 5 × 5 offsets grid, 3 training and 4 evaluation paths.
+QUICK_GRID = StudyGrid("quick", tuple(parse_range("0.5:3:0.1")), (), (0.5, 1.0, 1.5),
+                       (-2.0, -1.0, 0.0, 1.0, 2.0), training_paths=3, evaluation_paths=4)
+
+
+def study_grid(*, quick: bool = False, horizons: Sequence[float] | None = None,
+               horizon_step: float | None = None, speeds: Sequence[float] | None = None,
+               offsets: Sequence[float] | None = None,
+               offsets_speed: float | None = None) -> StudyGrid:
+    """:data:`QUICK_GRID` or :data:`FULL_GRID` with the given parts replaced.
+
+    Parameters
+    ----------
+    quick : bool
+        Start from :data:`QUICK_GRID` instead of :data:`FULL_GRID`.
+    horizons : sequence of float, optional
+        The s_h search grid [m].
+    horizon_step : float, optional
+        Instead of ``horizons``: the paper's s_h interval (0.5–3 m) every ``horizon_step`` [m].
+    speeds, offsets : sequence of float, optional
+        Speeds [m/s] and the offsets axis [m].
+    offsets_speed : float, optional
+        Speed of ``offsets`` [m/s].
+
+    Raises
+    ------
+    ValueError
+        If both ``horizons`` and ``horizon_step`` are given, or a grid is empty.
+    """
+    if horizons is not None and horizon_step is not None:
+        raise ValueError("give the s_h grid or its step, not both")
+    if horizon_step is not None:
+        horizons = parse_range(f"{PAPER_HORIZONS[0]!r}:{PAPER_HORIZONS[-1]!r}:{horizon_step!r}")
+    changes: dict[str, Any] = {key: tuple(float(v) for v in value) for key, value in (
+        ("horizons", horizons), ("speeds", speeds), ("offsets", offsets)) if value is not None}
+    empty = [key for key, value in changes.items() if not value]
+    if empty:
+        raise ValueError(f"the {empty[0]} grid is empty")
+    if offsets_speed is not None:
+        changes["offsets_speed"] = float(offsets_speed)
+    return dataclasses.replace(QUICK_GRID if quick else FULL_GRID, **changes)
+
+def first_paths(paths: Mapping[str, Path], count: int | None) -> dict[str, Path]:
+    """The first ``count`` of ``paths`` (all with ``None``)."""
+    return dict(paths) if count is None else dict(list(paths.items())[:count])
 
 
 @dataclass(frozen=True)
@@ -1039,3 +1152,152 @@ def run_offsets_study(
                         left=left, speed=float(speed), controllers=controllers,
                         fixed_horizon=None if horizon is None else float(horizon),
                         horizons=found, specs=tuple(specs), outcomes=tuple(outcomes))
+
+
+@dataclass(frozen=True)
+class SimulationStudyRun:
+    """What :func:`run_simulation_study` ran.
+
+    Attributes
+    ----------
+    name : str
+        ``"horizon"``, ``"speed"`` or ``"offsets"``.
+    result : HorizonStudy, SpeedStudy or OffsetsStudy
+        The study.
+    runs : int
+        Simulation runs behind it (the s_h search's included).
+    checkpoint : str
+        The checkpoint file of its runs.
+    cache : str
+        The s_h search cache file (``study_horizon_cache_<hash>.json`` in the output folder).
+    """
+
+    name: str
+    result: HorizonStudy | SpeedStudy | OffsetsStudy
+    runs: int
+    checkpoint: str
+    cache: str
+
+
+def run_simulation_study(
+    name: str,
+    out: str | os.PathLike[str],
+    *,
+    grid: StudyGrid = FULL_GRID,
+    conditions: SimulationConditions | None = None,
+    mounts: Sequence[str | ImplementPoint] = MOUNT_NAMES,
+    training_paths: Mapping[str, Path] | None = None,
+    paths: Mapping[str, Path] | None = None,
+    wide_horizons: Sequence[float] | None = None,
+    horizon: float | None = None,
+    coarse_step: float | None = None,
+    full_horizon_search: bool = False,
+    horizons_from: str | os.PathLike[str] | None = None,
+    baselines: Sequence[str] = BASELINES,
+    engine: str = "auto",
+    workers: int = 1,
+    scheduler: str | None = None,
+    checkpoint: str | os.PathLike[str] | None = None,
+    progress: bool = False,
+) -> SimulationStudyRun:
+    """Run one simulation study as ``hitchtrack compare --study NAME`` does, into ``out``.
+
+    The s_h searches are cached in ``out`` (:func:`horizon_cache_name`) and reused by the next
+    study with the same conditions, training paths and s_h grid.
+
+    Parameters
+    ----------
+    name : {"horizon", "speed", "offsets"}
+        The study.
+    out : path-like
+        Output folder of the checkpoint and the s_h cache (made if missing).
+    grid : StudyGrid
+        Horizons, speeds, offsets, offsets' speed and how many paths of each set to use.
+    conditions : SimulationConditions, optional
+        Terrain, sideslip source, noise, seed (default: the paper's simulator).
+    mounts : sequence of str or ImplementPoint
+        Implements of ``horizon`` and ``speed``.
+    training_paths, paths : mapping of str to Path, optional
+        Paths of the s_h search (default the training set) and evaluation paths of ``speed``
+        and ``offsets`` (default the evaluation set); the first ``grid.training_paths`` /
+        ``grid.evaluation_paths`` of them are used.
+    wide_horizons : sequence of float, optional
+        The wider s_h search (default ``grid.wide_horizons``; none for ``offsets``).
+    horizon : float, optional
+        ``offsets``: one fixed s_h [m] instead of the per-point search.
+    coarse_step : float, optional
+        ``offsets``: coarse step of the coarse-to-fine s_h search [m] (default
+        :data:`OFFSETS_COARSE_STEP`).
+    full_horizon_search : bool
+        ``offsets``: score every s_h of the grid at every point.
+    horizons_from : path-like, optional
+        A finished horizon study (its JSON or cache file) whose searches are reused (default:
+        the cache in ``out`` when it exists).
+    baselines : sequence of str
+        Controllers run beside the predictive law in ``speed`` and ``offsets``.
+    engine, workers, scheduler, progress
+        As :func:`hitchtrack.experiments.sweep.run_specs`.
+    checkpoint : path-like, optional
+        JSON-lines checkpoint (default ``OUT/study_NAME_checkpoint.jsonl``).
+
+    Returns
+    -------
+    SimulationStudyRun
+        The study, its run count and its files.
+
+    Raises
+    ------
+    ValueError
+        For an unknown study name, ``workers`` < 1 or bad grids.
+    """
+    from hitchtrack.io.results import write_json_atomic
+
+    if name not in SIMULATION_STUDIES:
+        raise ValueError(f"unknown simulation study {name!r}; choose one of "
+                         f"{list(SIMULATION_STUDIES)}")
+    if workers < 1:
+        raise ValueError(f"workers must be >= 1, got {workers}")
+    folder = os.fspath(out)
+    os.makedirs(folder, exist_ok=True)
+    conditions = conditions or SimulationConditions()
+    training = first_paths(training_paths if training_paths is not None
+                           else _default_training_paths(), grid.training_paths)
+    wide = tuple(wide_horizons if wide_horizons is not None else
+                 (() if name == "offsets" else grid.wide_horizons))
+    chosen_checkpoint = os.fspath(checkpoint) if checkpoint else os.path.join(
+        folder, f"study_{name}_checkpoint.jsonl")
+    cache = os.path.join(folder, horizon_cache_name(conditions, tuple(training), grid.horizons))
+    reuse = None
+    if horizons_from:
+        reuse = read_horizon_study(horizons_from)
+    elif os.path.exists(cache):
+        reuse = read_horizon_study(cache)
+
+    def keep(found: HorizonStudy) -> None:
+        write_json_atomic(found.merged(reuse).to_json(include_runs=False), cache)
+
+    common: dict[str, Any] = {
+        "horizons": grid.horizons, "wide_horizons": wide, "conditions": conditions,
+        "engine": engine, "workers": workers, "scheduler": scheduler,
+        "checkpoint": chosen_checkpoint, "progress": progress}
+    result: HorizonStudy | SpeedStudy | OffsetsStudy
+    if name == "horizon":
+        result = search_horizons(mounts, grid.speeds, paths=training, reuse=reuse, **common)
+        keep(result)
+        return SimulationStudyRun(name, result, len(result.runs), chosen_checkpoint, cache)
+    evaluation = first_paths(paths if paths is not None else _default_evaluation_paths(),
+                             grid.evaluation_paths)
+    if name == "speed":
+        speed_study = run_speed_study(mounts=mounts, speeds=grid.speeds, paths=evaluation,
+                                      training_paths=training, horizon_study=reuse,
+                                      baselines=baselines, **common)
+        keep(speed_study.horizons)
+        result = speed_study
+    else:
+        result = run_offsets_study(
+            forward=grid.offsets, left=grid.offsets, speed=grid.offsets_speed, paths=evaluation,
+            training_paths=training, horizon=horizon, horizon_study=reuse, baselines=baselines,
+            on_horizons=keep, coarse_step=None if full_horizon_search else
+            (coarse_step or OFFSETS_COARSE_STEP), **common)
+    runs = len(result.specs) + (len(result.horizons.runs) if result.horizons else 0)
+    return SimulationStudyRun(name, result, runs, chosen_checkpoint, cache)

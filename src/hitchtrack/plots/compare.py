@@ -6,6 +6,7 @@ caller saves them.
 
 from __future__ import annotations
 
+import os
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Protocol
@@ -17,6 +18,7 @@ from matplotlib.figure import Figure
 from hitchtrack.experiments.compare import Comparison, RunRecord
 from hitchtrack.experiments.metrics import TRANSITION_WINDOW, transition_labels
 from hitchtrack.experiments.registry import CONTROLLER_LABELS
+from hitchtrack.io.outputs import atomic_path, figure_file
 from hitchtrack.io.results import ordinal
 from hitchtrack.paths import Path
 from hitchtrack.simulation import SimResult
@@ -50,9 +52,21 @@ class FigureHandle:
     figure: Figure
     axes: dict[str, Axes]
 
-    def save(self, file: str, *, dpi: int = 120) -> None:
-        """Write the figure to ``file`` (format from the extension)."""
-        self.figure.savefig(file, dpi=dpi, bbox_inches="tight")
+    def save(self, file: str, *, dpi: int = 120) -> str:
+        """Write the figure to ``file`` (format from the extension, ``.png`` without one).
+
+        Written by the rule of every result file (:mod:`hitchtrack.io.outputs`): atomically,
+        with the umask's normal mode, a symbolic link in its place replaced.
+
+        Returns
+        -------
+        str
+            The file written (``file``, with ``.png`` added when it has no extension).
+        """
+        target = figure_file(file)
+        with atomic_path(target, suffix=os.path.splitext(target)[1]) as temporary:
+            self.figure.savefig(temporary, dpi=dpi, bbox_inches="tight")
+        return target
 
 
 def colour_of(controller: str, index: int = 0) -> str:
