@@ -1,4 +1,4 @@
-"""The simulation studies (horizon, speed, offsets) on tiny grids, through the CLI."""
+"""The simulation studies (horizon, speed, offsets) on tiny grids (--quick made smaller), through the CLI."""
 
 from __future__ import annotations
 
@@ -41,9 +41,9 @@ def path_file(tmp_path):
 def _run(tmp_path, study, path_file, *extra):
     out = tmp_path / "out"
     json_file = tmp_path / f"{study}.json"
-    arguments = ["compare", "--study", study, "--quick", "--out", str(out), "--json",
-                 str(json_file), "--training-paths", path_file, "--workers", "1", "--quiet",
-                 *extra]
+    arguments = ["compare", "--study", study, "--quick", "--horizons", "1:3:1", "--offsets",
+                 "-2:2:2", "--out", str(out), "--json", str(json_file), "--training-paths",
+                 path_file, "--workers", "1", "--quiet", *extra]
     assert main(arguments) == 0
     assert (out / f"study_{study}_table.txt").exists()
     assert (out / f"study_{study}.png").stat().st_size > 0
