@@ -1,4 +1,4 @@
-"""The simulation studies (horizon, speed, offsets) on tiny grids (--quick made smaller), through the CLI."""
+"""The simulation studies (horizon, speed, offsets) on tiny grids through the CLI."""
 
 from __future__ import annotations
 
