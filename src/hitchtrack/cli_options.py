@@ -23,6 +23,10 @@ __all__ = ["OUTPUT_EPILOG", "PATH_FORMS", "add_condition_options", "add_implemen
 PATH_FORMS = ("a path set (validation, field, evaluation, training), a path file (CSV with "
               "header 'x,y' [m] or 'lat,lon' [deg], GeoJSON, KML) or a guidance-line spec "
               "('ab:LAT,LON;LAT,LON', optionally ';rows=N;spacing=M'; docs/geo.md)")
+#: What ``--controller`` chooses.
+CONTROLLER_HELP = ("the steering controller: predictive (the paper's law), backstepping, "
+                   "lateral-servoing, mpc (the 'mpc' extra), pure-pursuit, stanley, or preview "
+                   "(docs/preview.md)")
 #: The end of every command's ``--help``: how its output files are written.
 OUTPUT_EPILOG = ("Output files are checked before anything is computed and replaced "
                  "atomically, with the mode the umask gives any new file; a symbolic link in "
@@ -181,7 +185,8 @@ def build_parser() -> argparse.ArgumentParser:
         "path of --path. Without --horizon the predictive law (simulation parameters) takes "
         "the horizon fitted to the horizon study for this speed and implement "
         "(docs/choices.md), as hitchtrack.experiments.compare.run_case does.")
-    simulate.add_argument("--controller", required=True, choices=sorted(CONTROLLERS))
+    simulate.add_argument("--controller", required=True, choices=sorted(CONTROLLERS),
+                          help=CONTROLLER_HELP)
     add_implement_options(simulate)
     simulate.add_argument("--speed", type=float, default=1.0,
                           help="forward speed [m/s], 0.1 to 10 (default: 1)")
@@ -248,10 +253,11 @@ def _add_tune_parser(command: Callable[..., argparse.ArgumentParser]) -> None:
                       help=f"sideslip source (default: {TUNING_CONDITIONS['sideslip']})")
     tune.add_argument("--speed", type=float, default=TUNING_CONDITIONS["speed"],
                       help=f"forward speed [m/s] (default: {TUNING_CONDITIONS['speed']:g})")
-    tune.add_argument("--max-extensions", type=int, default=MAX_EXTENSIONS,
+    tune.add_argument("--max-extensions", type=int, default=MAX_EXTENSIONS, metavar="N",
                       help="widen a grid whose winner is on an edge at most this many times "
                       f"(MPC, pure pursuit, Stanley; default: {MAX_EXTENSIONS}; 0: never)")
     tune.add_argument("--closed-form-extensions", type=int, default=CLOSED_FORM_EXTENSIONS,
+                      metavar="N",
                       help="the same limit for the closed-form laws (predictive, backstepping, "
                       f"lateral servoing; default: {CLOSED_FORM_EXTENSIONS})")
     tune.add_argument("--out", default=DEFAULT_OUT, help=f"output folder (default: {DEFAULT_OUT})")
@@ -323,7 +329,8 @@ def _add_sweep_parser(command: Callable[..., argparse.ArgumentParser]) -> None:
         "Finished runs go to a checkpoint next to the output, so an interrupted sweep resumes "
         "where it stopped. Parameters not swept are the controller's simulation parameters "
         "(the predictive law: s_h = 3 m unless --horizons).")
-    sweep.add_argument("--controller", required=True, choices=sorted(CONTROLLERS))
+    sweep.add_argument("--controller", required=True, choices=sorted(CONTROLLERS),
+                       help=CONTROLLER_HELP)
     add_path_option(sweep, "--paths", default=["evaluation"],
                         what="paths to run on (default: evaluation)")
     where = sweep.add_mutually_exclusive_group()
@@ -419,8 +426,8 @@ def _add_reproduce_parser(command: Callable[..., argparse.ArgumentParser]) -> No
         "paper's simulation conditions); write NAME_table.txt, NAME.png and NAME.json per "
         f"study and {REPORT_NAME} to --out. Finished studies are kept and the simulation "
         "studies checkpoint every run, so an interrupted reproduce resumes where it stopped; "
-        "with everything finished it only rebuilds the report. The full grids take hours; "
-        "--quick about a minute.")
+        "with everything finished it only rebuilds the report. The full grids are hundreds of "
+        "thousands of runs; --quick about a minute on two cores.")
     reproduce.add_argument("--out", required=True, help="output folder")
     reproduce.add_argument("--quick", action="store_true",
                            help="coarse grids for a first look, as 'compare --study NAME "
@@ -480,7 +487,8 @@ def _add_evaluate_parser(command: Callable[..., argparse.ArgumentParser]) -> Non
         "(t,x,y,heading in metres and radians CCW from east, or t,lat,lon,heading in degrees, "
         "heading clockwise from north) or a ROS 2 bag (sqlite3 or mcap; nav_msgs/Odometry, "
         "geometry_msgs/PoseStamped or sensor_msgs/NavSatFix plus a heading topic). Prints the "
-        "table of 'compare' and segment medians, writes it and a figure to --out. See "
+        "table of 'compare' and segment medians, writes it and a figure to --out. Needs LOG, "
+        "--path and the implement (--mount or --implement), unless --example-bag. See "
         "docs/evaluate.md.")
     evaluate.add_argument("log", nargs="?", metavar="LOG",
                           help="CSV file, or ROS 2 bag folder (or its .mcap/.db3 file)")
