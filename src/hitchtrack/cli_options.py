@@ -191,7 +191,7 @@ def build_parser() -> argparse.ArgumentParser:
     simulate.add_argument("--speed", type=float, default=1.0,
                           help="forward speed [m/s], 0.1 to 10 (default: 1)")
     add_path_option(simulate, "--path", nargs=None,
-                        what="reference path (default: the validation path)")
+                    what="reference path (default: the validation path)")
     simulate.add_argument("--horizon", type=float, metavar="S_H",
                           help="prediction horizon s_h of the predictive law [m] (default: "
                           "the fitted s_h*(v, I_s) with --params simulation, else the set's)")
@@ -200,9 +200,9 @@ def build_parser() -> argparse.ArgumentParser:
                           "its experimental Tables (field), or the shipped tuned presets "
                           "(tuned; named mounts only)")
     add_condition_options(simulate, tool_help="soil-engaging tool in the ground (default: "
-                              "none)", observer="none",
-                              observer_help="sideslip source given to the controller (default: "
-                              "none)")
+                          "none)", observer="none",
+                          observer_help="sideslip source given to the controller (default: "
+                          "none)")
     simulate.add_argument("--seed", type=int, default=0, help="seed of the noise and the soil")
     simulate.add_argument("--json", metavar="FILE", help="write the result row as JSON")
     simulate.add_argument("--plot", metavar="FILE", help="write a figure of the run")
@@ -282,7 +282,7 @@ def _add_paths_parser(command: Callable[..., argparse.ArgumentParser]) -> None:
         "Print a table of paths (name, length, smallest radius, number of curvature "
         "transitions); optionally write a figure, a JSON description and GeoJSON.")
     add_path_option(paths, "--set", dest="items", default=["evaluation"],
-                        what="paths to list (default: evaluation)")
+                    what="paths to list (default: evaluation)")
     paths.add_argument("--geojson", metavar="FILE",
                        help="write the paths as GeoJSON LineStrings (WGS84 lon, lat)")
     paths.add_argument("--origin", nargs=2, type=float, metavar=("LAT", "LON"),
@@ -332,7 +332,7 @@ def _add_sweep_parser(command: Callable[..., argparse.ArgumentParser]) -> None:
     sweep.add_argument("--controller", required=True, choices=sorted(CONTROLLERS),
                        help=CONTROLLER_HELP)
     add_path_option(sweep, "--paths", default=["evaluation"],
-                        what="paths to run on (default: evaluation)")
+                    what="paths to run on (default: evaluation)")
     where = sweep.add_mutually_exclusive_group()
     where.add_argument("--implements", nargs=2, metavar=("IS_RANGE", "IY_RANGE"),
                        help="grid of implement points: I_s range and I_y range [m], "
@@ -345,9 +345,9 @@ def _add_sweep_parser(command: Callable[..., argparse.ArgumentParser]) -> None:
                        help="prediction horizons s_h [m], predictive law only "
                        "(default: its simulation parameters')")
     add_condition_options(sweep, tool_help="soil-engaging tool (default: none)",
-                              observer="observer",
-                              observer_help="sideslip source of the controller (default: "
-                              "observer)")
+                          observer="observer",
+                          observer_help="sideslip source of the controller (default: "
+                          "observer)")
     sweep.add_argument("--seeds", default="0", metavar="RANGE",
                        help="seeds of the noise and the soil, whole numbers (default: 0)")
     sweep.add_argument("--engine", choices=ENGINES, default="auto",
@@ -378,9 +378,9 @@ def _add_simulation_study_arguments(compare: argparse.ArgumentParser) -> None:
                        "10 cm, 3 speeds, 5x5 offsets, 3 training and 4 evaluation paths "
                        "(limit: 3 evaluation paths)")
     add_path_option(group, "--paths", allow_crossings=False,
-                        what="evaluation paths of speed/offsets (default: evaluation)")
+                    what="evaluation paths of speed/offsets (default: evaluation)")
     add_path_option(group, "--training-paths",
-                        what="paths of the s_h search (default: training)")
+                    what="paths of the s_h search (default: training)")
     group.add_argument("--speeds", metavar="RANGE",
                        help="speeds of horizon/speed [m/s] (default: 0.25:2:0.25)")
     group.add_argument("--horizons", metavar="RANGE",
@@ -458,7 +458,7 @@ def _add_bound_parser(command: Callable[..., argparse.ArgumentParser]) -> None:
         "optimal steering open-loop on the simulator's kinematic plant; print the solve's and "
         "the replay's errors (docs/bound.md). Exit status 1 if the solver fails on a path.")
     add_path_option(bound, "--path", dest="items", default=["validation"],
-                        what="paths to bound (default: validation)")
+                    what="paths to bound (default: validation)")
     add_implement_options(bound)
     bound.add_argument("--speed", type=float, default=1.0,
                        help="forward speed [m/s] (default: 1)")
@@ -493,7 +493,7 @@ def _add_evaluate_parser(command: Callable[..., argparse.ArgumentParser]) -> Non
     evaluate.add_argument("log", nargs="?", metavar="LOG",
                           help="CSV file, or ROS 2 bag folder (or its .mcap/.db3 file)")
     add_path_option(evaluate, "--path", nargs=None, what="the reference path the run "
-                        "followed (one path)")
+                    "followed (one path)")
     add_implement_options(evaluate, required=False)
     evaluate.add_argument("--pose-point", nargs=2, type=float, metavar=("FORWARD", "LEFT"),
                           default=(0.0, 0.0),
