@@ -276,3 +276,10 @@ def test_the_evaluation_frame_is_the_path_s_else_the_origin():
     assert (given.latitude, given.longitude) == (44.0, 2.0)
     with pytest.raises(ValueError, match="differs from the geodetic origin of the path x"):
         evaluation_frame(own, (44.0, 2.0), path_label="x")
+
+
+def test_check_without_the_drive_prints_no_error_it_did_not_measure(capsys):
+    assert main(["check", "--path", "validation", "--mount", "RR", "--no-drive"]) == 0
+    out = capsys.readouterr().out
+    assert "preview drive not run" in out
+    assert "nan" not in out

@@ -145,8 +145,10 @@ class FeasibilityReport:
         head = (f"{self.path_name}: implement ({self.implement.forward:g}, "
                 f"{self.implement.left:g}) m at {self.speed:g} m/s — needs |δ| ≤ "
                 f"{self.steering_peak:.3f} rad, |δ̇| ≤ {self.steering_rate_peak:.3f} rad/s; "
-                f"preview drive (kinematic, limits on): max |e_I| "
-                f"{self.implement_error_max:.4f} m, {self.drive_status}")
+                + ("preview drive not run (no implement error measured)"
+                   if self.drive_status == "not driven" else
+                   f"preview drive (kinematic, limits on): max |e_I| "
+                   f"{self.implement_error_max:.4f} m, {self.drive_status}"))
         if self.feasible:
             return head + "\nfeasible: the implement can follow the whole path"
         lines = [head, f"{len(self.stretches)} stretch(es) where the implement cannot follow:"]
