@@ -9,6 +9,7 @@ from hitchtrack.experiments.horizon_fit import (
     HORIZON_OPTIMA,
     fit_horizon,
     fitted_horizon,
+    simulate_params,
     with_fitted_horizon,
 )
 from hitchtrack.experiments.parameter_sets import parameter_set_params
@@ -55,3 +56,22 @@ def test_the_simulation_set_takes_the_fitted_horizon_when_the_speed_is_known():
     assert fitted.convergence_rate == plain.convergence_rate
     backstepping = parameter_set_params("backstepping", mount("RR"), "simulation")
     assert with_fitted_horizon(backstepping, 2.0, -2.0) == backstepping
+
+
+def test_one_run_s_default_parameters_are_simulate_s():
+    """simulate_params: the fitted s_h with the simulation set only; --horizon wins."""
+    from hitchtrack.experiments.runs import RunSpec
+    from hitchtrack.paths import validation_path
+
+    rr = mount("RR")
+    assert simulate_params("predictive", rr, 2.0).horizon_length == round(
+        fitted_horizon(2.0, -2.0), 2)
+    assert simulate_params("predictive", rr, 2.0, horizon=1.5).horizon_length == 1.5
+    field = parameter_set_params("predictive", rr, "field")
+    assert simulate_params("predictive", rr, 2.0, parameter_set="field") == field
+    assert simulate_params("backstepping", rr, 2.0) == parameter_set_params(
+        "backstepping", rr, "simulation")
+    with pytest.raises(ValueError, match="applies to the predictive law, not backstepping"):
+        simulate_params("backstepping", rr, 2.0, horizon=1.5)
+    spec = RunSpec(validation_path(), "validation", "predictive", rr, speed=2.0)
+    assert spec.params == simulate_params("predictive", rr, 2.0)
