@@ -74,6 +74,8 @@ def _check_destinations(options: argparse.Namespace) -> None:
         if getattr(options, key, None) is not None:
             check_output_file(getattr(options, key), what=flag(key))
     if getattr(options, "plot", None) is not None:
+        if getattr(options, "no_figure", False):
+            raise ValueError("--plot writes the figure that --no-figure skips; give one of them")
         options.plot = figure_file(options.plot, what="--plot")
 
 

@@ -283,3 +283,9 @@ def test_check_without_the_drive_prints_no_error_it_did_not_measure(capsys):
     out = capsys.readouterr().out
     assert "preview drive not run" in out
     assert "nan" not in out
+
+
+def test_evaluate_refuses_a_figure_file_with_no_figure(tmp_path, capsys):
+    assert main(["evaluate", str(tmp_path / "log.csv"), "--path", "validation", "--mount", "RR",
+                 "--plot", str(tmp_path / "e.png"), "--no-figure"]) == 2
+    assert "--plot writes the figure that --no-figure skips" in capsys.readouterr().err
