@@ -49,6 +49,8 @@ LAYERS = (
     "reports",
     # Contract checkers and the path fuzzer, for tests: nothing in the library imports them.
     "testing",
+    # The argument parsers, then the commands that call the library.
+    "cli_options",
     "cli",
 )
 

@@ -5,7 +5,8 @@ from __future__ import annotations
 import pytest
 
 from hitchtrack.experiments.studies import paper
-from hitchtrack.experiments.studies.reproduce import QUICK_GRID, REPRODUCED_STUDIES
+from hitchtrack.experiments.studies.reproduce import REPRODUCED_STUDIES
+from hitchtrack.experiments.studies.simulation_studies import QUICK_GRID
 from hitchtrack.reports.reproduce import build_report, load_finished
 
 
@@ -169,8 +170,8 @@ def test_report_lists_every_study_and_every_disagreement():
 
 
 def test_load_finished_needs_the_same_grid(tmp_path):
-    from hitchtrack.experiments.studies.reproduce import FULL_GRID
-    from hitchtrack.reports.results import write_json_atomic
+    from hitchtrack.experiments.studies.simulation_studies import FULL_GRID
+    from hitchtrack.io.outputs import write_json_atomic
 
     for suffix in ("_table.txt", ".png"):
         (tmp_path / f"mounts{suffix}").write_text("x")

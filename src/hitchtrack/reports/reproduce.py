@@ -18,7 +18,8 @@ the report from the JSON files. The simulation studies checkpoint every run in
 experiment studies (2–8 runs, seconds each) are not checkpointed: an interrupted one runs
 again whole.
 
-The report says which grid (:class:`~hitchtrack.experiments.studies.reproduce.ReproductionGrid`)
+The report says which grid
+(:class:`~hitchtrack.experiments.studies.simulation_studies.StudyGrid`)
 the simulation studies ran on.
 """
 
@@ -36,11 +37,8 @@ import hitchtrack.experiments.studies.paper as paper
 from hitchtrack.experiments.studies.experiment_studies import StudyResult
 from hitchtrack.experiments.studies.reproduce import (
     EXPERIMENT_STUDIES,
-    FULL_GRID,
-    QUICK_GRID,
     REPRODUCED_STUDIES,
     SIMULATION_STUDY_NAMES,
-    ReproductionGrid,
     StudyOutcome,
     excluded_controllers,
     mpc_available,
@@ -48,9 +46,16 @@ from hitchtrack.experiments.studies.reproduce import (
     run_experiment_study,
     run_simulation_study,
 )
-from hitchtrack.experiments.studies.simulation_studies import HorizonStudy, SpeedStudy
+from hitchtrack.experiments.studies.simulation_studies import (
+    FULL_GRID,
+    QUICK_GRID,
+    HorizonStudy,
+    SpeedStudy,
+    StudyGrid,
+)
+from hitchtrack.io.outputs import write_json_atomic, write_text_atomic
 from hitchtrack.reports import sweeps as tables
-from hitchtrack.reports.results import format_study_table, write_json_atomic
+from hitchtrack.reports.results import format_study_table
 
 __all__ = [
     "REPORT_NAME",
@@ -103,7 +108,7 @@ class Reproduction:
     ----------
     out : str
         The output folder.
-    grid : ReproductionGrid
+    grid : StudyGrid
         The grids used.
     studies : tuple of StudyRun
         One per study run or kept, in order.
@@ -114,7 +119,7 @@ class Reproduction:
     """
 
     out: str
-    grid: ReproductionGrid
+    grid: StudyGrid
     studies: tuple[StudyRun, ...]
     report: str
     seconds: float = 0.0
@@ -125,7 +130,7 @@ def _files(name: str, figures: bool) -> tuple[str, ...]:
     return (f"{name}_table.txt", *((f"{name}.png",) if figures else ()), f"{name}.json")
 
 
-def load_finished(out: str | os.PathLike[str], name: str, grid: ReproductionGrid, *,
+def load_finished(out: str | os.PathLike[str], name: str, grid: StudyGrid, *,
                   figures: bool = True, excluded: Sequence[str] = ()) -> dict[str, Any] | None:
     """The JSON of study ``name`` in ``out`` if it finished with this grid, else ``None``.
 
@@ -157,13 +162,6 @@ def _checkpoint_lines(file: str) -> int:
         return sum(1 for line in stream if line.strip())
 
 
-def _write_text(file: str, text: str) -> None:
-    temporary = file + ".tmp"
-    with open(temporary, "w", encoding="utf-8") as stream:
-        stream.write(text)
-    os.replace(temporary, file)
-
-
 def write_study_outputs(outcome: StudyOutcome, out: str, *, figures: bool = True) -> None:
     """Write the table ``NAME_table.txt`` and, with ``figures``, the figure ``NAME.png``.
 
@@ -186,7 +184,7 @@ def write_study_outputs(outcome: StudyOutcome, out: str, *, figures: bool = True
         table = tables.format_speed_table(result)
     else:
         table = tables.format_offsets_table(result)
-    _write_text(os.path.join(out, f"{outcome.name}_table.txt"), table + "\n")
+    write_text_atomic(table + "\n", os.path.join(out, f"{outcome.name}_table.txt"))
     if not figures:
         return
     from hitchtrack import plots
@@ -214,7 +212,7 @@ def reproduce(
     progress: bool = False,
     figures: bool = True,
     log: Callable[[str], None] | None = None,
-    grid: ReproductionGrid | None = None,
+    grid: StudyGrid | None = None,
 ) -> Reproduction:
     """Run every study of the paper (or those of ``only``) into ``out`` and write the report.
 
@@ -240,7 +238,7 @@ def reproduce(
         Write ``NAME.png`` (needs matplotlib).
     log : callable, optional
         Called with one line when each study starts and finishes.
-    grid : ReproductionGrid, optional
+    grid : StudyGrid, optional
         Other grids (overrides ``quick``; e.g. an even smaller one in tests).
 
     Returns
@@ -314,7 +312,7 @@ def reproduce(
         if found is not None:
             data[name] = found
     report = os.path.join(folder, REPORT_NAME)
-    _write_text(report, build_report(data, grid=chosen, figures=figures))
+    write_text_atomic(build_report(data, grid=chosen, figures=figures), report)
     return Reproduction(out=folder, grid=chosen, studies=tuple(done), report=report,
                         seconds=time.perf_counter() - started, data=data)
 
@@ -456,7 +454,7 @@ def _statuses(data: Mapping[str, Any]) -> str:
     return ", ".join(f"{count} {status}" for status, count in sorted(counts.items()))
 
 
-def build_report(data: Mapping[str, Mapping[str, Any]], *, grid: ReproductionGrid,
+def build_report(data: Mapping[str, Mapping[str, Any]], *, grid: StudyGrid,
                  figures: bool = True) -> str:
     """``report.md``: hitchtrack's numbers next to the paper's, and the claims checked.
 
@@ -466,7 +464,7 @@ def build_report(data: Mapping[str, Mapping[str, Any]], *, grid: ReproductionGri
         Study name → the study's JSON as :func:`reproduce` writes it (with its
         ``"reproduce"`` block: runs, seconds, notes). Studies missing here are listed as not
         run.
-    grid : ReproductionGrid
+    grid : StudyGrid
         The grid the simulation studies ran on (named in the report).
     figures : bool
         Link the figures.

@@ -2,9 +2,7 @@
 
 from __future__ import annotations
 
-import json
 import math
-import os
 from collections.abc import Sequence
 from typing import Any
 
@@ -14,14 +12,12 @@ from hitchtrack.experiments.running.grid_search import axis_value
 from hitchtrack.experiments.studies.compare import Comparison, RunRecord
 from hitchtrack.experiments.studies.equal_tuning import TuningRun
 from hitchtrack.experiments.studies.experiment_studies import STUDIES, StudyResult
-from hitchtrack.io._files import atomic_text_file
 
 __all__ = [
     "format_comparison_table",
     "format_evaluation_table",
     "format_study_table",
     "format_tuning_table",
-    "write_json_atomic",
 ]
 
 
@@ -108,26 +104,6 @@ def _find(records: Sequence[RunRecord], controller: str, mount_name: str) -> Run
         if record.controller == controller and record.mount == mount_name:
             return record
     return None
-
-
-def write_json_atomic(data: Any, file: str | os.PathLike[str]) -> None:
-    """Write ``data`` as indented JSON to ``file`` atomically (temporary file, then rename).
-
-    An interrupted write never leaves a truncated file behind. NaN is written as ``null``.
-    """
-    with atomic_text_file(file, suffix=".json") as stream:
-        json.dump(_null_nan(data), stream, indent=2)
-        stream.write("\n")
-
-
-def _null_nan(value: Any) -> Any:
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    if isinstance(value, dict):
-        return {key: _null_nan(item) for key, item in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_null_nan(item) for item in value]
-    return value
 
 
 def _study_cell(value: Any) -> str:

@@ -5,52 +5,48 @@ The five experiment studies of ``hitchtrack compare --study`` (``methods``, ``mo
 ``"field"``, :func:`run_experiment_study`) and the three simulation-section studies (``horizon``,
 ``speed``, ``offsets``, under their default
 :class:`~hitchtrack.experiments.studies.simulation_studies.SimulationConditions`,
-:func:`run_simulation_study`) on the grids of :class:`ReproductionGrid`. Each returns a
+:func:`run_simulation_study`) on the grids of
+:class:`~hitchtrack.experiments.studies.simulation_studies.StudyGrid`. Each returns a
 :class:`StudyOutcome`: the result, its JSON (with the study's conditions) and how many runs it
 took. :func:`hitchtrack.reports.reproduce.reproduce` writes their tables, figures and JSON and
 the report.
 
 Grids
 -----
-:data:`FULL_GRID` is the paper's protocol (the full ``horizon`` and ``offsets`` grids are
-hundreds of thousands of runs); :data:`QUICK_GRID` is a coarse first look (``--quick``).
+``simulation_studies.FULL_GRID`` is the paper's protocol (the full ``horizon`` and ``offsets``
+grids are hundreds of thousands of runs); ``simulation_studies.QUICK_GRID`` is a coarse first
+look (``--quick``), the same as ``hitchtrack compare --study NAME --quick``.
 """
 
 from __future__ import annotations
 
 import importlib.util
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any, TypedDict
 
-from hitchtrack.experiments.running.sweep import parse_range
 from hitchtrack.experiments.studies import simulation_studies as studies
 from hitchtrack.experiments.studies.experiment_studies import STUDIES, StudyResult, run_study
 from hitchtrack.experiments.studies.simulation_studies import (
     BASELINES,
     MOUNT_NAMES,
     OFFSETS_COARSE_STEP,
-    PAPER_HORIZONS,
-    PAPER_OFFSETS,
-    PAPER_SPEEDS,
-    WIDE_HORIZONS,
     HorizonStudy,
     OffsetsStudy,
     SimulationConditions,
     SpeedStudy,
+    StudyGrid,
+    first_paths,
 )
 from hitchtrack.paths import evaluation_paths, training_paths
 
 __all__ = [
     "EXPERIMENT_PARAMETER_SET",
     "EXPERIMENT_STUDIES",
-    "FULL_GRID",
     "MPC_STUDIES",
-    "QUICK_GRID",
     "REPRODUCED_STUDIES",
     "SIMULATION_STUDY_NAMES",
-    "ReproductionGrid",
     "StudyOutcome",
     "excluded_controllers",
     "mpc_available",
@@ -71,81 +67,9 @@ EXPERIMENT_PARAMETER_SET = "field"
 MPC_STUDIES = ("methods", "rear-mpc")
 
 
-@dataclass(frozen=True)
-class ReproductionGrid:
-    """The grids of the simulation studies.
-
-    Attributes
-    ----------
-    name : str
-        ``"full"`` (the paper's protocol) or ``"quick"``.
-    horizons : tuple of float
-        s_h search grid [m].
-    wide_horizons : tuple of float
-        Wider s_h searched for optima on an edge in ``horizon`` and ``speed`` [m] (empty:
-        never).
-    speeds : tuple of float
-        Speeds of ``horizon`` and ``speed`` [m/s].
-    offsets : tuple of float
-        I_s and I_y axis of ``offsets`` [m].
-    offsets_speed : float
-        Speed of ``offsets`` [m/s].
-    training_paths : int or None
-        How many of the training paths the s_h search uses (``None``: all five).
-    evaluation_paths : int or None
-        How many of the 17 evaluation paths ``speed`` and ``offsets`` use (``None``: all).
-    """
-
-    name: str
-    horizons: tuple[float, ...]
-    wide_horizons: tuple[float, ...]
-    speeds: tuple[float, ...]
-    offsets: tuple[float, ...]
-    offsets_speed: float = 1.0
-    training_paths: int | None = None
-    evaluation_paths: int | None = None
-
-    def to_json(self) -> dict[str, Any]:
-        """A JSON-serialisable dict (what a finished study must match to be kept)."""
-        return {"name": self.name, "horizons": list(self.horizons),
-                "wide_horizons": list(self.wide_horizons), "speeds": list(self.speeds),
-                "offsets": list(self.offsets), "offsets_speed": self.offsets_speed,
-                "training_paths": self.training_paths,
-                "evaluation_paths": self.evaluation_paths}
-
-    def describe(self) -> str:
-        """One line for the report."""
-        def span(values: Sequence[float], unit: str) -> str:
-            if len(values) < 2:
-                return f"{', '.join(f'{v:g}' for v in values)} {unit}"
-            return f"{values[0]:g}–{values[-1]:g} {unit} ({len(values)} values)"
-
-        paths = lambda count, total: f"{count or total} of {total}"  # noqa: E731
-        return (f"s_h {span(self.horizons, 'm')}; speeds {span(self.speeds, 'm/s')}; offsets "
-                f"{span(self.offsets, 'm')} on each axis at {self.offsets_speed:g} m/s; "
-                f"training paths {paths(self.training_paths, 5)}, evaluation paths "
-                f"{paths(self.evaluation_paths, 17)}; wider s_h on an edge: "
-                + (span(self.wide_horizons, "m") if self.wide_horizons else "none")
-                + f"; offsets' per-position s_h search coarse to fine "
-                f"({OFFSETS_COARSE_STEP:g} m, then the grid around the coarse optimum)")
-
-
-#: The paper's protocol (s_h 0.5–3 m every 1 cm, eight speeds, 25 × 25 offsets, all paths).
-FULL_GRID = ReproductionGrid("full", tuple(PAPER_HORIZONS), tuple(WIDE_HORIZONS),
-                             tuple(PAPER_SPEEDS), tuple(PAPER_OFFSETS))
-#: A coarse first look: s_h every 10 cm, three speeds, a 5 × 5 offsets grid, 3 training and
-#: 4 evaluation paths.
-QUICK_GRID = ReproductionGrid("quick", tuple(parse_range("0.5:3:0.1")), (), (0.5, 1.0, 1.5),
-                              (-2.0, -1.0, 0.0, 1.0, 2.0), training_paths=3, evaluation_paths=4)
-
-
 def mpc_available() -> bool:
     """Whether CasADi (the ``mpc`` extra) can be imported."""
     return importlib.util.find_spec("casadi") is not None
-
-
-def _first(paths: Mapping[str, Any], count: int | None) -> dict[str, Any]:
-    return dict(paths) if count is None else dict(list(paths.items())[:count])
 
 
 #: What :func:`run_simulation_study` runs: one of the three simulation studies.
@@ -183,12 +107,12 @@ def excluded_controllers(name: str, excluded: Sequence[str]) -> tuple[str, ...]:
     return tuple(excluded) if name in MPC_STUDIES else ()
 
 
-def _training(grid: ReproductionGrid) -> dict[str, Any]:
-    return _first(training_paths(), grid.training_paths)
+def _training(grid: StudyGrid) -> dict[str, Any]:
+    return first_paths(training_paths(), grid.training_paths)
 
 
-def _evaluation(grid: ReproductionGrid) -> dict[str, Any]:
-    return _first(evaluation_paths(), grid.evaluation_paths)
+def _evaluation(grid: StudyGrid) -> dict[str, Any]:
+    return first_paths(evaluation_paths(), grid.evaluation_paths)
 
 
 def run_experiment_study(name: str, *, workers: int = 1, progress: bool = False,
@@ -243,7 +167,7 @@ class _SimulationOptions(TypedDict):
     horizons: tuple[float, ...]
 
 
-def run_simulation_study(name: str, grid: ReproductionGrid, *, checkpoint: str | None = None,
+def run_simulation_study(name: str, grid: StudyGrid, *, checkpoint: str | None = None,
                          horizon_study: HorizonStudy | None = None, engine: str = "auto",
                          workers: int = 1, scheduler: str | None = None,
                          progress: bool = False) -> StudyOutcome:
@@ -253,7 +177,7 @@ def run_simulation_study(name: str, grid: ReproductionGrid, *, checkpoint: str |
     ----------
     name : str
         One of :data:`SIMULATION_STUDY_NAMES`.
-    grid : ReproductionGrid
+    grid : StudyGrid
         The grids and path counts.
     checkpoint : str, optional
         JSON-lines file of the finished runs (an interrupted study resumes from it).
@@ -308,7 +232,7 @@ def run_simulation_study(name: str, grid: ReproductionGrid, *, checkpoint: str |
     return StudyOutcome(name, result, data, runs)
 
 
-def planned_runs(name: str, grid: ReproductionGrid, *, excluded: Sequence[str] = (),
+def planned_runs(name: str, grid: StudyGrid, *, excluded: Sequence[str] = (),
                  horizon_reused: bool = False) -> str:
     """What study ``name`` will run, in words (e.g. ``"8 runs"``), for the progress lines.
 
@@ -316,7 +240,7 @@ def planned_runs(name: str, grid: ReproductionGrid, *, excluded: Sequence[str] =
     ----------
     name : str
         One of :data:`REPRODUCED_STUDIES`.
-    grid : ReproductionGrid
+    grid : StudyGrid
         The grids of the simulation studies.
     excluded : sequence of str
         Controllers left out of the MPC studies.
@@ -355,5 +279,6 @@ def _coarse_to_fine_scored(horizons: Sequence[float]) -> list[float]:
     first = horizons[0]
     coarse = [h for h in horizons if abs((h - first) / OFFSETS_COARSE_STEP
                                          - round((h - first) / OFFSETS_COARSE_STEP)) < 1e-6]
-    fine = 2 * round(OFFSETS_COARSE_STEP / (horizons[1] - horizons[0])) if len(horizons) > 1 else 0
+    fine = (2 * round(OFFSETS_COARSE_STEP / (horizons[1] - horizons[0]))
+            if len(horizons) > 1 else 0)
     return coarse + [math.nan] * max(0, min(fine, len(horizons) - len(coarse)))
