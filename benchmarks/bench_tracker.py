@@ -8,6 +8,9 @@ printed OK / SLOW (FAIL for the fuzz counts), never asserted in the unit tests:
   the median;
 * no growth of memory over 10⁶ steps: resident memory after the first 10⁵ steps and at the
   end differ by less than 1 MiB;
+* the first ``Tracker.step`` in a fresh process (numba's cache already written), measured in
+  a subprocess: ≤ 50 ms (the constructor warms the compiled kernels; a 10 Hz loop must not
+  miss its first ticks);
 * 10⁵ random measurements, finite and not (NaN, ±inf, huge values, wrong types, stale and
   lost fixes, time going backwards), many near the laws' singularities (heading error near
   ±π/2, curvature near 1/|I|, speed near 0): 0 NaN or infinite commands, 0 exceptions out of
@@ -200,6 +203,43 @@ def fuzz(count: int, seed: int = 0) -> dict[str, int]:
     return dict(counts)
 
 
+FIRST_STEP_TARGET_MS = 50.0
+#: Run in a fresh interpreter: construction and first step of the tracker, timed.
+_FIRST_STEP = """
+import time
+from hitchtrack.controllers import Predictive
+from hitchtrack.params import mount
+from hitchtrack.paths import validation_path
+from hitchtrack.runtime import Tracker
+path = validation_path()
+start = time.perf_counter()
+tracker = Tracker(path, Predictive(implement=mount("RR")))
+built = time.perf_counter()
+tracker.step(1.0, 0.1, 0.0, 1.0, 0.0, 0.0)
+stepped = time.perf_counter()
+tracker.step(1.1, 0.1, 0.0, 1.0, 0.0, 0.1)
+print(built - start, stepped - built, time.perf_counter() - stepped)
+"""
+
+
+def first_step(repeats: int = 3) -> dict[str, float]:
+    """Cost of the construction and of the first two steps in fresh processes [s]."""
+    import subprocess
+
+    subprocess.run([sys.executable, "-c", _FIRST_STEP], check=True, capture_output=True)
+    rows = []
+    for _ in range(repeats):  # the first run above wrote numba's cache
+        done = subprocess.run([sys.executable, "-c", _FIRST_STEP], check=True,
+                              capture_output=True, text=True)
+        rows.append([float(v) for v in done.stdout.split()])
+    built, first, second = (max(column) for column in zip(*rows))
+    print(f"tracker start    fresh process, worst of {repeats}: construction {built * 1e3:.0f} ms, "
+          f"first step {first * 1e3:.2f} ms, second {second * 1e3:.2f} ms"
+          f"   [{_verdict(first * 1e3 <= FIRST_STEP_TARGET_MS)}: first step "
+          f"≤ {FIRST_STEP_TARGET_MS:.0f} ms]")
+    return {"construction": built, "first_step": first, "second_step": second}
+
+
 def main(argv: list[str] | None = None) -> None:
     """Run the tracker benchmarks."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -207,6 +247,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--fuzz", type=int, default=100_000, help="fuzzed measurements (10⁵)")
     options = parser.parse_args(argv)
     print(f"tracker benchmarks on {os.cpu_count()} CPU(s), Python {sys.version.split()[0]}")
+    first_step()
     bench_step(options.steps)
     fuzz(options.fuzz)
 

@@ -258,6 +258,12 @@ def test_supervisor_params_are_checked():
         SupervisorParams(jump_confirmations=2.5)  # type: ignore[arg-type]
     with pytest.raises(ValueError, match="unknown"):
         from_mapping(SupervisorParams, {"max_jmp": 1.0})
+    with pytest.raises(ValueError, match="max_path_distance"):
+        SupervisorParams(max_path_distance=0.0)
+    with pytest.raises(ValueError, match="max_before_start"):
+        SupervisorParams(max_before_start=-1.0)
+    with pytest.raises(ValueError, match="max_reverse_speed"):
+        SupervisorParams(max_reverse_speed=-0.1)
 
 
 def test_gnss_fix_from_nmea_never_raises():

@@ -5,16 +5,17 @@ from __future__ import annotations
 import math
 import pathlib
 
+import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from conftest import EXACT
+from conftest import DISCRETE, EXACT
 from hitchtrack.controllers import Backstepping, Predictive, PredictiveParams
 from hitchtrack.geodesy import LocalFrame
 from hitchtrack.observers import NoSideslip
 from hitchtrack.params import ALPO, ImplementPoint, mount
-from hitchtrack.paths import Arc, Path, Straight, validation_path
+from hitchtrack.paths import Arc, Path, Straight, field_path, validation_path
 from hitchtrack.runtime import GnssFix, Tracker, localise
 from hitchtrack.types import Command, Observation
 
@@ -217,7 +218,8 @@ def test_from_geo_with_a_bad_fix_degrades_instead_of_raising():
     tracker = Tracker(path, Backstepping(implement=mount("FL")))
     lat, lon = path.frame.to_geodetic(10.0, -0.3)
     assert tracker.from_geo(lat, lon, 90.0, 1.0, 0.0, 0.0).status == "ok"
-    for bad in ((math.nan, lon), (lat, math.inf), (123.0, lon), ("x", lon)):
+    for bad in ((math.nan, lon), (lat, math.inf), (123.0, lon), (-90.5, lon), (lat, 400.0),
+                (lat, -180.5), ("x", lon)):
         command = tracker.from_geo(*bad, 90.0, 1.0, 0.0, 0.1)
         assert "pose-invalid" in command.reasons
         assert math.isfinite(command.steering)
@@ -265,3 +267,83 @@ def test_the_readme_tracker_example_runs_as_written(tmp_path, monkeypatch, capsy
     steering, status = capsys.readouterr().out.split()[:2]
     assert math.isfinite(float(steering))
     assert status == "ok"
+
+
+def test_construction_runs_nothing_on_the_given_controller_and_estimator():
+    # The constructor's warm-up tick runs on copies: what the caller gave sees no tick.
+    controller = RecordingController(mount("FL"))
+    estimator = RecordingEstimator()
+    tracker = Tracker(LINE, controller, sideslip=estimator)
+    assert controller.seen == []
+    assert estimator.steps == []
+    fresh = [tracker.step(5.0 + 0.1 * k, 0.2, 0.01, 1.0, 0.02, 0.1 * k) for k in range(5)]
+    seen = list(controller.seen)
+    tracker.reset()
+    again = [tracker.step(5.0 + 0.1 * k, 0.2, 0.01, 1.0, 0.02, 0.1 * k) for k in range(5)]
+    assert again == fresh
+    assert controller.seen == seen
+
+
+def _nearest_on_path(path: Path, x: float, y: float, spacing: float = 0.005) -> float:
+    """Brute-force distance of (x, y) [m] from the path between its start and end [m]."""
+    samples = path.sample(spacing)
+    return float(np.min(np.hypot(samples.x - x, samples.y - y)))
+
+
+def test_a_pose_far_before_the_start_is_off_path_with_its_distance():
+    tracker = Tracker(LINE, Predictive(implement=mount("RR")))
+    command = tracker.step(-1000.0, 0.0, 0.0, 1.0, 0.0, 0.0)
+    assert command.status == "stop" and command.reason == "off-path"
+    assert command.rear_abscissa == pytest.approx(0.0, abs=EXACT)
+    assert abs(command.lateral_error) == pytest.approx(1000.0, abs=EXACT)
+    implement = mount("RR")
+    assert abs(command.implement_error) == pytest.approx(
+        math.hypot(-1000.0 + implement.forward, implement.left), abs=EXACT)
+
+
+def test_a_pose_on_the_start_line_a_few_metres_back_is_before_start():
+    params = Tracker(LINE, Predictive(implement=mount("RR"))).supervisor.params
+    implement = mount("RR")
+    # The implement just beyond max_before_start behind the start, O well within the path
+    # distance: before-start, with the abscissae of the start line's extension.
+    x = -params.max_before_start - implement.forward - 0.5
+    tracker = Tracker(LINE, Predictive(implement=implement))
+    command = tracker.step(x, 0.0, 0.0, 1.0, 0.0, 0.0)
+    assert command.reasons == ("before-start",) and command.status == "stop"
+    assert command.implement_abscissa == pytest.approx(x + implement.forward, abs=EXACT)
+    # Within it: steered onto the path.
+    tracker.reset()
+    command = tracker.step(-1.0, 0.0, 0.0, 1.0, 0.0, 0.0)
+    assert command.status == "ok"
+    assert command.rear_abscissa == pytest.approx(-1.0, abs=EXACT)
+
+
+@pytest.mark.parametrize("offset", [-935.0, -10.0, 935.0])
+def test_a_pose_off_the_middle_of_a_curved_path_gets_its_true_distance(offset):
+    # Far from the middle of the field path, the straight extensions are nearer than the path
+    # itself: the tracker must neither match them (end-of-path) nor report their distance.
+    path = field_path()
+    s = 0.5 * path.length
+    x, y = (float(v) for v in path.position(s, offset))
+    heading = float(path.heading_at(s))
+    tracker = Tracker(path, Predictive(implement=mount("RR")))
+    command = tracker.step(x, y, heading, 1.0, 0.0, 0.0)
+    distance = _nearest_on_path(path, x, y)
+    assert 0.0 <= command.rear_abscissa <= path.length
+    assert abs(command.lateral_error) == pytest.approx(distance, abs=DISCRETE)
+    assert "end-of-path" not in command.reasons
+    if abs(offset) > tracker.supervisor.params.max_path_distance:
+        assert command.status == "stop" and command.reason == "off-path"
+    else:
+        assert "off-path" not in command.reasons
+
+
+def test_reversing_is_a_stop_and_speed_noise_at_standstill_is_not():
+    tracker = Tracker(LINE, Predictive(implement=mount("RR")))
+    limit = tracker.supervisor.params.max_reverse_speed
+    command = tracker.step(20.0, 0.0, 0.0, -1.0, 0.0, 0.0)
+    assert command.status == "stop" and command.reason == "reversing"
+    assert math.isfinite(command.steering)
+    tracker.reset()
+    command = tracker.step(20.0, 0.0, 0.0, -0.5 * limit, 0.0, 0.0)
+    assert "reversing" not in command.reasons

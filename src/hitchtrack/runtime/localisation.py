@@ -6,16 +6,30 @@ curvature under O and at the controller's preview distance, in one compiled call
 path's own kernels (:func:`hitchtrack.paths.projection.project_point` and
 :func:`~hitchtrack.paths.projection.evaluate_path`, the engine behind :meth:`Path.project`),
 so the numbers are those of ``Path.project``, ``heading_at`` and ``curvature_at``.
+
+The projection runs on the path and its straight extensions (a robot approaching the start
+along the first tangent is matched before it, at a negative abscissa). Far from the path a
+point is often nearer to an extension than to the path itself; the call then also gives the
+point's nearest point on the path proper (abscissa in [0, length]) and its true distance, which
+the tracker's ``"off-path"`` check uses.
 """
 
 from __future__ import annotations
 
+import math
 from typing import Any, NamedTuple
 
+from hitchtrack.laws._numeric import kernel
 from hitchtrack.paths import Path
 from hitchtrack.paths.projection import evaluate_path, project_point
 
-__all__ = ["Localisation", "localise"]
+__all__ = ["END_TOLERANCE", "Localisation", "localise"]
+
+#: A point matched on a straight extension of the path is kept there when its nearest point on
+#: the path itself is within this of that extension's end [m]; otherwise the extension is a
+#: shortcut and the nearest path point is the match.
+END_TOLERANCE = 1e-6
+
 
 
 class Localisation(NamedTuple):
@@ -40,6 +54,14 @@ class Localisation(NamedTuple):
     rear_on_bound : bool
         Whether O's warm-started match sits on a bound of its search window (the warm start
         failed: the robot left the window, re-localise globally).
+    rear_proper_abscissa, implement_proper_abscissa : float
+        Abscissa of O's, I's nearest point on the path proper, in [0, length] [m]: equal to
+        ``rear_abscissa``, ``implement_abscissa`` when those are in [0, length].
+    rear_distance, implement_distance : float
+        Signed distance of O, I from that nearest point [m], + left of the path (+ when the
+        point lies on the path's normal line through an end): equal to ``lateral_error``,
+        ``implement_error`` when the matches are in [0, length], larger in magnitude when they
+        are on an extension.
     """
 
     rear_abscissa: float
@@ -50,13 +72,52 @@ class Localisation(NamedTuple):
     implement_abscissa: float
     implement_error: float
     rear_on_bound: bool
+    rear_proper_abscissa: float
+    rear_distance: float
+    implement_proper_abscissa: float
+    implement_distance: float
+
+
+@kernel
+def _proper(pieces: Any, poses: Any, table: Any, length: float, table_step: float, nodes: Any,
+            weights: Any, x: float, y: float, s: float, d: float) -> tuple[float, float]:
+    """(abscissa in [0, length] [m], signed distance [m]) of (x, y)'s nearest path point.
+
+    ``(s, d)`` is the projection on the extended path; kept when ``s`` is in [0, length].
+    """
+    if 0.0 <= s <= length:
+        return s, d
+    half = 0.5 * length
+    s, _ = project_point(pieces, poses, table, length, table_step, nodes, weights, x, y,
+                         half, True, half)
+    px, py, heading, _ = evaluate_path(pieces, poses, length, nodes, weights, s)
+    dx = x - px
+    dy = y - py
+    distance = math.sqrt(dx * dx + dy * dy)
+    if dy * math.cos(heading) - dx * math.sin(heading) < 0.0:
+        distance = -distance
+    return s, distance
+
+
+@kernel
+def _spurious(s: float, proper: float, length: float) -> bool:
+    """Whether a match ``s`` [m] on an extension is not next to the point's nearest path point.
+
+    ``proper`` is the abscissa of that nearest point, in [0, length] [m].
+    """
+    if s < 0.0:
+        return proper > END_TOLERANCE
+    if s > length:
+        return proper < length - END_TOLERANCE
+    return False
 
 
 def _localise(pieces: Any, poses: Any, table: Any, length: float, table_step: float,
               nodes: Any, weights: Any, rear_x: float, rear_y: float, rear_hint: float,
               implement_x: float, implement_y: float, implement_hint: float, has_hint: bool,
               window: float, preview: float
-              ) -> tuple[float, float, float, float, float, float, float, bool]:
+              ) -> tuple[float, float, float, float, float, float, float, bool, float, float,
+                         float, float]:
     """Kernel of :func:`localise` (compiled by numba when it is installed)."""
     rear_s, rear_d = project_point(pieces, poses, table, length, table_step, nodes, weights,
                                    rear_x, rear_y, rear_hint, has_hint, window)
@@ -66,11 +127,23 @@ def _localise(pieces: Any, poses: Any, table: Any, length: float, table_step: fl
     implement_s, implement_d = project_point(pieces, poses, table, length, table_step, nodes,
                                              weights, implement_x, implement_y, implement_hint,
                                              has_hint, window)
+    rear_proper, rear_distance = _proper(pieces, poses, table, length, table_step, nodes,
+                                         weights, rear_x, rear_y, rear_s, rear_d)
+    implement_proper, implement_distance = _proper(pieces, poses, table, length, table_step,
+                                                   nodes, weights, implement_x, implement_y,
+                                                   implement_s, implement_d)
+    # A match on an extension whose point's nearest path point is not that extension's end
+    # is a shortcut across the plane (a point far off the middle of a curved path can be
+    # nearer to the straight extensions than to the path): match the path itself instead.
+    if _spurious(rear_s, rear_proper, length):
+        rear_s, rear_d = rear_proper, rear_distance
+    if _spurious(implement_s, implement_proper, length):
+        implement_s, implement_d = implement_proper, implement_distance
     _, _, heading, curvature = evaluate_path(pieces, poses, length, nodes, weights, rear_s)
     _, _, _, curvature_ahead = evaluate_path(pieces, poses, length, nodes, weights,
                                              rear_s + preview)
     return (rear_s, rear_d, heading, curvature, curvature_ahead, implement_s, implement_d,
-            on_bound)
+            on_bound, rear_proper, rear_distance, implement_proper, implement_distance)
 
 
 try:

@@ -12,8 +12,10 @@ first). The supervisor never raises and never lets a NaN out:
   is dead-reckoned for up to :attr:`SupervisorParams.dead_reckoning_time`, then the tracker
   asks for a stop;
 * the implement error above :attr:`SupervisorParams.max_implement_error` for longer than
-  :attr:`SupervisorParams.implement_error_time`, hypothesis H5 broken under the robot, or the
-  implement at the end of the path ask for a stop;
+  :attr:`SupervisorParams.implement_error_time`, hypothesis H5 broken under the robot, the
+  robot farther than :attr:`SupervisorParams.max_path_distance` from the path, the implement
+  more than :attr:`SupervisorParams.max_before_start` before its start or at its end, or the
+  robot reversing (the laws assume forward motion) ask for a stop;
 * in ``"stop"`` the steering ramps to 0 at :attr:`SupervisorParams.steering_rate`; when the
   law cannot run (no pose yet, the law failed) it is held; back to the law's command, it ramps
   again (bumpless transfer), and the status returns to ``"ok"`` once the measurements are good.
@@ -50,12 +52,17 @@ TRACKER_STATUSES = ("ok", "degraded", "stop")
 #: * ``"internal-error"``: an unexpected exception inside the tracker (a bug: please report);
 #: * ``"no-pose"``: no usable pose has been received yet;
 #: * ``"localisation-lost"``: no usable pose for longer than the dead-reckoning time;
+#: * ``"off-path"``: the robot is farther than the limit from the path (from its nearest point
+#:   between the start and the end; the command then reports that point and that distance);
+#: * ``"before-start"``: the implement is farther than the limit before the path's start
+#:   (behind the start line, on the first tangent's extension);
+#: * ``"reversing"``: the measured speed is backwards (the laws assume forward motion);
 #: * ``"h5"``: hypothesis H5 is broken under the robot (the implement is farther from O than
 #:   the radius of curvature): the law is undefined;
 #: * ``"implement-error"``: |implement error| above the limit for longer than the allowed time;
 #: * ``"end-of-path"``: the implement reached the end of the path.
-STOP_REASONS = ("internal-error", "no-pose", "localisation-lost", "h5", "implement-error",
-                "end-of-path")
+STOP_REASONS = ("internal-error", "no-pose", "localisation-lost", "off-path", "before-start",
+                "reversing", "h5", "implement-error", "end-of-path")
 
 #: Reasons that make a command ``"degraded"`` (unless a stop reason is present too).
 #:
@@ -218,6 +225,17 @@ class SupervisorParams:
     nominal_period : float
         Tick period assumed when the measured one is unusable (first tick, time not
         increasing) [s], > 0. Default 0.1 s.
+    max_path_distance : float
+        The robot (O) farther than this from the path's nearest point between its start and
+        its end is ``"off-path"`` [m], > 0. Default 10 m (the ``implement-error`` stop comes
+        3 s after 0.75 m anyway; this one is immediate, and says why).
+    max_before_start : float
+        The implement's abscissa below −``max_before_start`` (behind the start line, on the
+        first tangent's extension) is ``"before-start"`` [m], ≥ 0. Default 5 m (a robot set
+        down a few metres before the start is steered onto it).
+    max_reverse_speed : float
+        A measured speed below −``max_reverse_speed`` is ``"reversing"`` [m/s], ≥ 0. Default
+        0.1 m/s (speed noise at a standstill passes).
     compensate_latency : bool
         Move a fix measured at ``fix.time`` < t forward to t along the robot's motion
         (dead reckoning over the fix's age). Default True.
@@ -244,6 +262,9 @@ class SupervisorParams:
     max_time_gap: float = 1.0
     nominal_period: float = 0.1
     compensate_latency: bool = True
+    max_path_distance: float = 10.0
+    max_before_start: float = 5.0
+    max_reverse_speed: float = 0.1
 
     def __post_init__(self) -> None:
         owner = type(self).__name__
@@ -251,13 +272,15 @@ class SupervisorParams:
                     "max_speed": "m/s", "max_yaw_rate": "rad/s",
                     "steering_time_constant": "s", "stuck_time": "s",
                     "stuck_disagreement": "rad", "max_implement_error": "m",
-                    "steering_rate": "rad/s", "max_time_gap": "s", "nominal_period": "s"}
+                    "steering_rate": "rad/s", "max_time_gap": "s", "nominal_period": "s",
+                    "max_path_distance": "m"}
         for name, unit in positive.items():
             require_range(owner, name, getattr(self, name), low=0.0, high=1e6,
                           low_inclusive=False, unit=unit)
         non_negative = {"dead_reckoning_drift": "", "dead_reckoning_time": "s",
                         "steering_tolerance": "rad", "stuck_tolerance": "rad",
-                        "implement_error_time": "s", "h5_lookahead": "m"}
+                        "implement_error_time": "s", "h5_lookahead": "m",
+                        "max_before_start": "m", "max_reverse_speed": "m/s"}
         for name, unit in non_negative.items():
             require_range(owner, name, getattr(self, name), low=0.0, high=1e6, unit=unit)
         if self.min_fix_quality not in _QUALITY_RANK or self.min_fix_quality == "none":
@@ -383,6 +406,42 @@ class Supervisor:
         self._steering_model = measured
         self._has_model = True
         return measured
+
+    def speed_check(self, speed: float, reasons: list[str]) -> None:
+        """Append ``"reversing"`` when the speed [m/s] is below −``max_reverse_speed``."""
+        if speed < -self.params.max_reverse_speed:
+            reasons.append("reversing")
+
+    def path_check(self, rear_distance: float, implement_abscissa: float, length: float,
+                   reasons: list[str]) -> bool:
+        """Where the robot is along the path; append the matching reason.
+
+        Parameters
+        ----------
+        rear_distance : float
+            Distance of O from its nearest point on the path between start and end [m].
+        implement_abscissa : float
+            Abscissa of the implement's match on the extended path [m].
+        length : float
+            Length of the path [m].
+        reasons : list of str
+            This tick's reasons, appended to.
+
+        Returns
+        -------
+        bool
+            Whether the robot is ``"off-path"`` (the other two checks are then skipped: the
+            extended path's abscissa says nothing so far from it).
+        """
+        params = self.params
+        if not abs(rear_distance) <= params.max_path_distance:
+            reasons.append("off-path")
+            return True
+        if implement_abscissa >= length:
+            reasons.append("end-of-path")
+        elif implement_abscissa < -params.max_before_start:
+            reasons.append("before-start")
+        return False
 
     def implement_error_check(self, error: float, dt: float, reasons: list[str]) -> None:
         """Time |``error``| [m] above the limit; append the matching reason."""

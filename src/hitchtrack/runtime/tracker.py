@@ -13,6 +13,7 @@ returns NaN.
 from __future__ import annotations
 
 import bisect
+import copy
 import math
 from typing import NamedTuple
 
@@ -38,7 +39,8 @@ from hitchtrack.runtime.supervisor import (
 )
 from hitchtrack.types import Observation
 
-__all__ = ["H5_SAMPLE_SPACING", "MATCH_WINDOW", "MAX_HEADING", "Tracker", "TrackerCommand"]
+__all__ = ["H5_SAMPLE_SPACING", "MATCH_WINDOW", "MAX_HEADING", "MAX_LATITUDE", "MAX_LONGITUDE",
+           "Tracker", "TrackerCommand"]
 
 #: Half-width of the warm-started projection window around the previous match [m] (as the
 #: simulator's :data:`hitchtrack.simulation.MATCH_WINDOW`). A match on its bound means the
@@ -46,6 +48,10 @@ __all__ = ["H5_SAMPLE_SPACING", "MATCH_WINDOW", "MAX_HEADING", "Tracker", "Track
 MATCH_WINDOW = 3.0
 #: Largest |heading| accepted as a measurement [rad] (headings may come unwrapped).
 MAX_HEADING = 1e4
+#: Largest |latitude| and |longitude| accepted by :meth:`Tracker.from_geo` [deg]: beyond, the
+#: fix is an invalid measurement (``"pose-invalid"``).
+MAX_LATITUDE = 90.0
+MAX_LONGITUDE = 180.0
 #: Spacing of the samples where H5 is checked along the path at construction [m].
 H5_SAMPLE_SPACING = 0.05
 _ZERO_SLIP = (0.0, 0.0)
@@ -220,6 +226,7 @@ class Tracker:
         self._fast_observer = (sideslip.update_measured if type(sideslip) is SideslipObserver
                                else None)
         self._h5_breaks = self._h5_intervals()
+        self._warm_up()
         self.reset()
 
     # -- construction helpers --------------------------------------------------------------
@@ -242,6 +249,31 @@ class Tracker:
                 starts.append(max(0.0, float(samples.s[broken[a]]) - step))
                 ends.append(float(samples.s[broken[b]]) + step)
         return starts, ends
+
+    def _warm_up(self) -> None:
+        """Run one tick on the path's start pose, so that the first real tick is fast.
+
+        The compiled kernels (projection, observer, law) load from numba's cache or compile on
+        their first call, which costs 0.5–1 s in a fresh process: a 10 Hz loop would miss its
+        first ticks. The tick runs on copies of the controller and of the sideslip estimator,
+        so that they see nothing of it; the caller resets the tracker's own state afterwards.
+        """
+        saved = self.controller, self.sideslip, self._fast_observer
+        try:
+            controller = copy.deepcopy(self.controller)
+            sideslip = copy.deepcopy(self.sideslip)
+        except Exception:  # not copyable: no warm-up (the first tick pays)
+            return
+        self.controller, self.sideslip = controller, sideslip
+        self._fast_observer = (sideslip.update_measured if type(sideslip) is SideslipObserver
+                               else None)
+        try:
+            self.reset()
+            x, y = self.path.position(0.0)
+            heading = float(self.path.heading_at(0.0))
+            self.step(float(x), float(y), heading, 1.0, 0.0, 0.0, 0.0)
+        finally:
+            self.controller, self.sideslip, self._fast_observer = saved
 
     def _h5_breaks_within(self, start: float, stop: float) -> bool:
         starts, ends = self._h5_breaks
@@ -350,7 +382,9 @@ class Tracker:
         Parameters
         ----------
         latitude, longitude : float
-            Position of O (or of the antenna) [deg].
+            Position of O (or of the antenna) [deg]. A latitude beyond ±90°, a longitude
+            beyond ±180° or a value that is not finite is an invalid measurement
+            (``"pose-invalid"``: the pose is dead-reckoned), not an error.
         heading : float
             Heading, clockwise from true north [deg].
         speed, steering, t, yaw_rate, fix
@@ -369,7 +403,7 @@ class Tracker:
         try:
             lat = _number(latitude)
             lon = _number(longitude)
-            if math.isfinite(lat) and math.isfinite(lon) and abs(lat) <= 90.0:
+            if abs(lat) <= MAX_LATITUDE and abs(lon) <= MAX_LONGITUDE:  # NaN fails too
                 east, north = frame.to_local(lat, lon)
                 local_heading = frame.heading_from_north(lat, lon, _number(heading))
             else:
@@ -430,6 +464,7 @@ class Tracker:
         else:
             reasons.append("speed-invalid")
             speed = self._speed
+        supervisor.speed_check(speed, reasons)
         steering = supervisor.steering_angle(steering, dt, reasons)
         gyro: float | None = None
         if yaw_rate is not None:
@@ -477,8 +512,11 @@ class Tracker:
                 reasons.append("h5")
             elif self._h5_breaks_within(rear_s, rear_s + params.h5_lookahead):
                 reasons.append("h5-ahead")
-            if found.implement_abscissa >= self.path.length:
-                reasons.append("end-of-path")
+            if supervisor.path_check(found.rear_distance, found.implement_abscissa,
+                                     self.path.length, reasons):
+                # Report the nearest points of the path itself and the true distances.
+                self._report = (found.rear_proper_abscissa, found.rear_distance, heading_error,
+                                found.implement_proper_abscissa, found.implement_distance)
             if localised:
                 supervisor.implement_error_check(found.implement_error, dt, reasons)
             # 7. The law.
