@@ -3,7 +3,11 @@
 from __future__ import annotations
 
 import json
+import os
 import pathlib
+import signal
+import subprocess
+import sys
 import time
 
 import pytest
@@ -302,3 +306,67 @@ def test_a_fully_checkpointed_run_does_not_contact_the_scheduler(tmp_path):
     # No scheduler listens there (and dask need not be installed): nothing is left to send.
     assert run_tasks(_square, TASKS, checkpoint=checkpoint,
                      scheduler="tcp://127.0.0.1:1") == expected
+
+
+#: The script of the orphan test: a run of 2 local workers whose tasks record their pid and
+#: then sleep for a minute.
+_ORPHAN_SCRIPT = '''
+import os, pathlib, sys, time
+from hitchtrack.experiments.parallel import run_tasks
+
+def task(directory):
+    (pathlib.Path(directory) / f"worker-{os.getpid()}").write_text("")
+    time.sleep(60.0)
+    return 0
+
+if __name__ == "__main__":
+    if sys.argv[2] == "poll":  # as on a system without prctl: only the polling thread
+        sys.platform = "other"
+    run_tasks(task, [sys.argv[1], sys.argv[1] + "/."], workers=2, chunk_size=1)
+'''
+#: How long the workers may outlive their killed parent [s] (the poll period is 0.5 s).
+ORPHAN_GRACE = 5.0
+
+
+def _alive(pid: int) -> bool:
+    """Whether process ``pid`` runs (a zombie waiting to be reaped does not)."""
+    try:
+        with open(f"/proc/{pid}/stat", encoding="ascii") as stream:
+            return stream.read().rsplit(")", 1)[1].split()[0] != "Z"
+    except FileNotFoundError:
+        return False
+    except OSError:  # pragma: no cover - no /proc: ask the kernel
+        try:
+            os.kill(pid, 0)
+        except ProcessLookupError:
+            return False
+        return True
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("watch", ["prctl", "poll"])
+def test_local_workers_exit_when_their_parent_is_killed(tmp_path, watch):
+    script = tmp_path / "orphans.py"
+    script.write_text(_ORPHAN_SCRIPT, encoding="utf-8")
+    parent = subprocess.Popen([sys.executable, str(script), str(tmp_path), watch],
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.monotonic() + 120.0  # imports and the pool's start on a loaded machine
+        while len(list(tmp_path.glob("worker-*"))) < 2:
+            assert parent.poll() is None, "the run ended before its workers started"
+            assert time.monotonic() < deadline, "the workers did not start"
+            time.sleep(0.05)
+        workers = [int(file.name.split("-")[1]) for file in tmp_path.glob("worker-*")]
+        assert all(_alive(pid) for pid in workers)
+        parent.send_signal(signal.SIGKILL)
+        parent.wait()
+        deadline = time.monotonic() + ORPHAN_GRACE
+        while any(_alive(pid) for pid in workers) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert not [pid for pid in workers if _alive(pid)]
+    finally:
+        parent.kill()
+        for file in tmp_path.glob("worker-*"):  # never leave a worker behind
+            pid = int(file.name.split("-")[1])
+            if _alive(pid):
+                os.kill(pid, signal.SIGKILL)

@@ -57,7 +57,9 @@ still running, which are waited for; on a cluster, those already back), and the 
 raised with its original type, the worker's traceback as its cause. Ctrl-C does the same (the
 local worker processes are interrupted too, so their running chunks are redone). Each chunk's
 lines are written in one call, so an interruption cannot leave a line half written in the
-middle of the file.
+middle of the file. A parent killed outright (SIGKILL) takes its local worker processes with
+it: they exit within :data:`PARENT_POLL_PERIOD` seconds (on Linux at once); a re-run resumes
+from the checkpoint.
 """
 
 from __future__ import annotations
@@ -178,12 +180,56 @@ class _RemoteTraceback(Exception):
 
 #: In a local worker process: the parent's "stop" event (set on an error or a Ctrl-C).
 _stop_event: Any = None
+#: How often a local worker checks that its parent is alive [s] (where the OS cannot tell it).
+PARENT_POLL_PERIOD = 0.5
+#: prctl option asking Linux to send a signal to this process when its parent dies.
+_PR_SET_PDEATHSIG = 1
 
 
-def _init_worker(stop_event: Any) -> None:
-    """Initialise a local worker process with the parent's stop event."""
+def _exit_with_parent(parent: int | None) -> None:
+    """End this worker process as soon as its parent process is gone.
+
+    ``parent`` is the pid the parent should have (the process that started the pool), or
+    ``None`` when the worker comes from an intermediary (the ``forkserver`` start method: the
+    server, which exits with the pool's process, is then the parent watched).
+
+    A parent killed outright (SIGKILL, the OOM killer) cannot shut its pool down, and its
+    workers would otherwise run (and wait) forever. On Linux the kernel sends SIGKILL to this
+    process when its parent dies (``prctl(PR_SET_PDEATHSIG)``); everywhere, a daemon thread
+    also polls the parent's pid every :data:`PARENT_POLL_PERIOD` seconds.
+    """
+    import signal
+    import sys
+    import threading
+    import time
+
+    if sys.platform.startswith("linux"):
+        try:
+            import ctypes
+
+            libc = ctypes.CDLL(None, use_errno=True)
+            libc.prctl(_PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0)
+        except (OSError, AttributeError):  # pragma: no cover - no libc prctl: the thread does
+            pass
+    if parent is None:
+        parent = os.getppid()
+    elif os.getppid() != parent:  # the parent died before the signal was armed
+        os._exit(1)
+
+    def watch() -> None:
+        while True:
+            time.sleep(PARENT_POLL_PERIOD)
+            if os.getppid() != parent:
+                os._exit(1)
+
+    threading.Thread(target=watch, name="hitchtrack-parent-watch", daemon=True).start()
+
+
+def _init_worker(stop_event: Any, parent: int | None) -> None:
+    """Initialise a local worker process: the parent's stop event, exit when it dies."""
     global _stop_event
     _stop_event = stop_event
+    _exit_with_parent(parent)
 
 
 class _Stopped(Exception):
@@ -420,7 +466,9 @@ def _run_in_processes(workers: int, function: Callable[[Any], Any] | None,
     context = multiprocessing.get_context()
     stop = context.Event()
     pool = ProcessPoolExecutor(max_workers=min(workers, len(chunks)), mp_context=context,
-                               initializer=_init_worker, initargs=(stop,))
+                               initializer=_init_worker,
+                               initargs=(stop, None if context.get_start_method() == "forkserver"
+                                         else os.getpid()))
     futures: dict[Future[Any], list[int]] = {}
     try:
         for indices in chunks:
