@@ -191,7 +191,8 @@ def plot_comparison(comparison: Comparison, *, title: str | None = None) -> Figu
     Row 1 shows the reference path and each controller's implement trace; row 2 zooms on the
     two transitions where the errors peak (6 m × 6 m windows); row 3 shows |implement error|
     along the path with the transitions marked; row 4 holds box plots (median, quartiles,
-    1.5 IQR whiskers) of |error| for every run.
+    whiskers from the smallest to the largest |error|: the top of each whisker is the run's
+    max, as in the tables) of |error| for every run.
 
     Parameters
     ----------
@@ -264,7 +265,8 @@ def plot_comparison(comparison: Comparison, *, title: str | None = None) -> Figu
         inside = (result.trace.implement_s >= 0.0) & (result.trace.implement_s <= path.length)
         data.append(np.abs(result.trace.implement_error[inside]))
         labels.append(f"{_group(record)}\n{_label(record)}")
-    boxes = box_ax.boxplot(data, showfliers=False, patch_artist=True)
+    # Whiskers to the extremes (percentiles 0 and 100): the peak errors are the point.
+    boxes = box_ax.boxplot(data, whis=(0.0, 100.0), showfliers=False, patch_artist=True)
     box_ax.set_xticks(range(1, len(labels) + 1), labels, fontsize=8)
     for patch, colour in zip(boxes["boxes"], colours):
         patch.set_facecolor(colour)

@@ -1,4 +1,8 @@
-"""Figure of a set of reference paths: one small equal-aspect panel per path.
+"""Figure of a set of reference paths: one small equal-aspect panel per path, or one panel for rows.
+
+Parallel rows (the ``rows=`` of a guidance-line spec: copies of one line shifted sideways) are
+drawn together in one panel, each labelled with its name, since one panel per row would show a
+lone line in a mostly empty frame.
 
 Built with matplotlib's object API (no pyplot, no global state, no ``show()``); the caller saves
 the figure (``FigureHandle.save``).
@@ -17,7 +21,7 @@ from matplotlib.lines import Line2D
 from hitchtrack.paths import Path
 from hitchtrack.plots.compare import FigureHandle
 
-__all__ = ["SEGMENT_COLOURS", "plot_path_set"]
+__all__ = ["PARALLEL_TOLERANCE", "SEGMENT_COLOURS", "are_parallel_rows", "plot_path_set"]
 
 #: Colour of each segment kind, stable across figures.
 SEGMENT_COLOURS = {
@@ -32,6 +36,13 @@ MAX_COLUMNS = 5
 _PANEL_SIZE = (3.2, 3.0)
 #: Sampling step of the drawn paths [m].
 _DRAW_SPACING = 0.1
+#: Paths are parallel rows when the distance of each one's points from the first path varies
+#: by less than this fraction of its mean (dimensionless).
+PARALLEL_TOLERANCE = 0.02
+#: Points of each path compared with the first path by :func:`are_parallel_rows`.
+_PARALLEL_SAMPLES = 64
+#: Height of the rows panel [in] (its width follows the rows' aspect ratio).
+_ROWS_HEIGHT = 6.0
 
 
 def _draw_one(ax: Axes, path: Path) -> None:
@@ -53,12 +64,88 @@ def _draw_one(ax: Axes, path: Path) -> None:
             zorder=4)
 
 
+def are_parallel_rows(paths: Mapping[str, Path]) -> bool:
+    """Whether the paths are rows: parallels of the first path, each at its own distance.
+
+    Parameters
+    ----------
+    paths : mapping of str to Path
+        Named paths.
+
+    Returns
+    -------
+    bool
+        True when there are at least two paths and every path after the first lies entirely on
+        one side of the first, at a distance that varies by less than
+        :data:`PARALLEL_TOLERANCE` of its mean (straight or curved parallels), the distances
+        of the paths all different.
+    """
+    items = list(paths.values())
+    if len(items) < 2:
+        return False
+    first = items[0]
+    offsets = [0.0]
+    for path in items[1:]:
+        along = np.linspace(0.0, path.length, _PARALLEL_SAMPLES)
+        _, lateral = first.project_many(path.position(along))
+        mean = float(np.mean(lateral))
+        if mean == 0.0 or float(np.ptp(lateral)) > PARALLEL_TOLERANCE * abs(mean):
+            return False
+        offsets.append(mean)
+    gaps = np.diff(np.sort(offsets))
+    return bool(np.all(gaps > PARALLEL_TOLERANCE * np.max(np.abs(offsets))))
+
+
+def _plot_rows(paths: Mapping[str, Path], title: str | None) -> FigureHandle:
+    """All the rows in one equal-aspect panel, each named at its start."""
+    points = np.concatenate([path.position(np.linspace(0.0, path.length, _PARALLEL_SAMPLES))
+                             for path in paths.values()])
+    span_x, span_y = (max(float(v), 1.0) for v in np.ptp(points, axis=0))
+    width = min(16.0, max(6.0, _ROWS_HEIGHT * span_x / span_y))
+    figure = Figure(figsize=(width, _ROWS_HEIGHT + 0.8), layout="constrained")
+    ax = figure.add_subplot(1, 1, 1)
+    for name, path in paths.items():
+        _draw_one(ax, path)
+        start = path.position(0.0)
+        ax.annotate(name, (float(start[0]), float(start[1])), xytext=(4, -10),
+                    textcoords="offset points", fontsize=7)
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.margins(0.08)
+    ax.grid(True, alpha=0.3)
+    ax.tick_params(labelsize=8)
+    lengths = [path.length for path in paths.values()]
+    ax.set_title(f"{len(lengths)} parallel rows, {min(lengths):.1f}–{max(lengths):.1f} m"
+                 if max(lengths) - min(lengths) >= 0.05 else
+                 f"{len(lengths)} parallel rows of {lengths[0]:.1f} m", fontsize=9)
+    ax.set_xlabel("x [m]", fontsize=8)
+    ax.set_ylabel("y [m]", fontsize=8)
+    _legend(figure, paths)
+    if title:
+        figure.suptitle(title)
+    return FigureHandle(figure=figure, axes=dict.fromkeys(paths, ax))
+
+
+def _legend(figure: Figure, paths: Mapping[str, Path]) -> None:
+    """The segment kinds, the start and the transition markers, below the panels."""
+    kinds = list(dict.fromkeys(span.kind for path in paths.values() for span in path.segments))
+    handles = [Line2D([], [], color=SEGMENT_COLOURS.get(kind, "0.5"), linewidth=1.4, label=kind)
+               for kind in kinds]
+    handles.append(Line2D([], [], linestyle="none", marker=(3, 0, -90), markersize=8,
+                          color="#2ca02c", label="start"))
+    handles.append(Line2D([], [], linestyle="none", marker="o", markersize=4,
+                          markerfacecolor="white", markeredgecolor="#d62728",
+                          label="curvature transition"))
+    figure.legend(handles=handles, loc="outside lower center", ncols=len(handles), fontsize=8,
+                  frameon=False)
+
+
 def plot_path_set(paths: Mapping[str, Path], *, title: str | None = None) -> FigureHandle:
-    """Draw each path of a set in its own small equal-aspect panel.
+    """Draw each path of a set in its own small equal-aspect panel, or rows in one panel.
 
     Segments are coloured by kind (:data:`SEGMENT_COLOURS`), the start is a green triangle
     pointing along the start heading, curvature transitions are open red circles; each panel
-    is titled with the path's name, length and number of transitions.
+    is titled with the path's name, length and number of transitions. Parallel rows
+    (:func:`are_parallel_rows`) share one panel instead, each named at its start.
 
     Parameters
     ----------
@@ -71,7 +158,7 @@ def plot_path_set(paths: Mapping[str, Path], *, title: str | None = None) -> Fig
     Returns
     -------
     FigureHandle
-        The figure and its panels keyed by path name.
+        The figure and its panels keyed by path name (rows: every name keys the one panel).
 
     Raises
     ------
@@ -80,6 +167,8 @@ def plot_path_set(paths: Mapping[str, Path], *, title: str | None = None) -> Fig
     """
     if not paths:
         raise ValueError("no path to plot: the mapping is empty")
+    if are_parallel_rows(paths):
+        return _plot_rows(paths, title)
     columns = min(MAX_COLUMNS, len(paths))
     rows = math.ceil(len(paths) / columns)
     figure = Figure(figsize=(_PANEL_SIZE[0] * columns, _PANEL_SIZE[1] * rows + 0.6),
@@ -100,16 +189,7 @@ def plot_path_set(paths: Mapping[str, Path], *, title: str | None = None) -> Fig
         if index >= len(paths) - columns:
             ax.set_xlabel("x [m]", fontsize=8)
         axes[name] = ax
-    kinds = list(dict.fromkeys(span.kind for path in paths.values() for span in path.segments))
-    handles = [Line2D([], [], color=SEGMENT_COLOURS.get(kind, "0.5"), linewidth=1.4, label=kind)
-               for kind in kinds]
-    handles.append(Line2D([], [], linestyle="none", marker=(3, 0, -90), markersize=8,
-                          color="#2ca02c", label="start"))
-    handles.append(Line2D([], [], linestyle="none", marker="o", markersize=4,
-                          markerfacecolor="white", markeredgecolor="#d62728",
-                          label="curvature transition"))
-    figure.legend(handles=handles, loc="outside lower center", ncols=len(handles), fontsize=8,
-                  frameon=False)
+    _legend(figure, paths)
     if title:
         figure.suptitle(title)
     return FigureHandle(figure=figure, axes=axes)

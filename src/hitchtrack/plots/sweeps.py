@@ -6,6 +6,7 @@ import math
 from collections.abc import Sequence
 
 import numpy as np
+from matplotlib.colors import Normalize
 from matplotlib.figure import Figure
 from matplotlib.patches import Patch
 
@@ -143,7 +144,9 @@ def _edges(values: Sequence[float]) -> np.ndarray:
 def plot_offsets_study(study: OffsetsStudy, *, title: str | None = None) -> FigureHandle:
     """Colormaps of the median and the IQR of |e| vs implement position, one row per controller.
 
-    I_s on x, I_y on y, a red cross at the origin (the rear-axle centre). Points whose runs did
+    I_s on x, I_y on y, a red cross at the origin (the rear-axle centre). The median panels of
+    all controllers share one colour scale, the IQR panels another (one colour bar per column),
+    so that the controllers compare by colour. Points whose runs did
     not all complete (H5, infeasible path, divergence) are grey and hatched, with a legend
     entry per status: they are shown, never dropped.
 
@@ -158,14 +161,26 @@ def plot_offsets_study(study: OffsetsStudy, *, title: str | None = None) -> Figu
     x_edges, y_edges = _edges(study.forward), _edges(study.left)
     axes = {}
     hatches = {"h5": "xx", "infeasible": "//", "diverged": "\\\\", "timeout": ".."}
+    statistics = ("median", "iqr")
+    norms = {}
+    for statistic in statistics:
+        stacked = np.stack([np.asarray(study.grid(controller, statistic)[0], dtype=float)
+                            for controller in controllers])
+        finite = stacked[np.isfinite(stacked)]
+        low, high = ((float(finite.min()), float(finite.max())) if finite.size
+                     else (0.0, 1.0))
+        norms[statistic] = Normalize(vmin=low, vmax=high if high > low else low + 1e-9)
     for row, controller in enumerate(controllers):
-        for column, statistic in enumerate(("median", "iqr")):
+        for column, statistic in enumerate(statistics):
             ax = layout[row][column]
             axes[f"{controller} {statistic}"] = ax
             values, status = study.grid(controller, statistic)
             mesh = ax.pcolormesh(x_edges, y_edges, np.ma.masked_invalid(values),
-                                 cmap="viridis", shading="flat")
-            figure.colorbar(mesh, ax=ax, label=f"{statistic} |$e_I$| [m]")
+                                 cmap="viridis", norm=norms[statistic], shading="flat")
+            if row == 0:
+                figure.colorbar(mesh, ax=list(layout[:, column]), shrink=0.8,
+                                label=f"{'median' if statistic == 'median' else 'IQR'} "
+                                      f"|$e_I$| [m]")
             seen = set()
             for i in range(len(study.left)):
                 for j in range(len(study.forward)):
