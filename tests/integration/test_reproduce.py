@@ -66,9 +66,41 @@ def test_without_casadi_the_mpc_cases_are_skipped_with_a_note(tmp_path, monkeypa
     monkeypatch.setattr(module, "mpc_available", lambda: False)
     result = module.reproduce(tmp_path, only=["rear-mpc"], figures=False)
     (study,) = result.studies
-    assert study.runs == 2 and "CasADi is not installed" in study.notes[0]
+    # 2 runs with the field gains, 2 more with the simulation gains (the predictive law's differ).
+    assert study.runs == 4 and "CasADi is not installed" in study.notes[0]
+    assert "parameter set `simulation` for predictive" in study.notes[1]
     rows = result.data["rear-mpc"]["runs"]
     assert {row["controller"] for row in rows} == {"predictive"}
     report = open(result.report, encoding="utf-8").read()
     assert "CasADi is not installed" in report
     assert "– With the implement at the rear the MPC fails to converge" in report
+
+
+def test_the_report_says_why_and_what_the_simulation_gains_give(tmp_path):
+    from hitchtrack.experiments import paper
+    from hitchtrack.experiments import reproduce as module
+
+    result = module.reproduce(tmp_path, only=["mounts"], figures=False)
+    study = result.data["mounts"]
+    field_rows = study["runs"]
+    simulation_rows = study["alternative_parameter_set"]["runs"]
+    assert [row["mount"] for row in simulation_rows] == [row["mount"] for row in field_rows]
+    assert all(a["params"] != b["params"] for a, b in zip(field_rows, simulation_rows))
+
+    def counts(data):
+        numbers = [number for number in paper.PAPER_NUMBERS if number.study == "mounts"]
+        agree = 0
+        for number in numbers:
+            row = paper.find_row(data["runs"], number.select)
+            agree += paper.agrees(paper.metric_value(row, number.metric), number.value)
+        checks = paper.check_claims("mounts", data)
+        return agree, len(numbers), sum(c.holds is True for _, c in checks), len(checks)
+
+    agree, numbers, hold, claims = counts({"runs": simulation_rows})
+    field_agree, _, field_hold, _ = counts(study)
+    report = open(result.report, encoding="utf-8").read()
+    summary = report.split("## mounts")[0]
+    assert "- Why: the experiment studies (mounts) run the paper's *experimental* gains" in summary
+    assert (f"(`--params simulation`) the same studies give {agree} of {numbers} numbers and "
+            f"{hold} of {claims} claims (`field`: {field_agree} of {numbers} and {field_hold} "
+            f"of {claims})") in summary.replace("\n", " ")

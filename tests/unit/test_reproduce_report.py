@@ -178,8 +178,13 @@ def test_load_finished_needs_the_same_grid(tmp_path):
 
     for suffix in ("_table.txt", ".png"):
         (tmp_path / f"mounts{suffix}").write_text("x")
-    write_json_atomic({"runs": [], "reproduce": {"grid": QUICK_GRID.to_json(), "runs": 0,
-                                                 "seconds": 0.0}}, tmp_path / "mounts.json")
+    finished = {"runs": [], "reproduce": {"grid": QUICK_GRID.to_json(), "runs": 0,
+                                          "seconds": 0.0}}
+    # An experiment study is finished once it also ran with the simulation gains.
+    write_json_atomic(finished, tmp_path / "mounts.json")
+    assert load_finished(tmp_path, "mounts", QUICK_GRID) is None
+    finished["alternative_parameter_set"] = {"parameter_set": "simulation", "runs": []}
+    write_json_atomic(finished, tmp_path / "mounts.json")
     assert load_finished(tmp_path, "mounts", QUICK_GRID) is not None
     assert load_finished(tmp_path, "mounts", FULL_GRID) is None
     (tmp_path / "mounts.png").unlink()

@@ -8,7 +8,10 @@ simulation-section studies (``horizon``, ``speed``, ``offsets``, under their def
 ``DIR``, per study, ``NAME_table.txt``, ``NAME.png`` and ``NAME.json``, then ``report.md``
 (:func:`build_report`): hitchtrack's numbers next to the paper's
 (:data:`hitchtrack.experiments.paper.PAPER_NUMBERS`) and the paper's claims checked on the
-results (:data:`hitchtrack.experiments.paper.CLAIMS`).
+results (:data:`hitchtrack.experiments.paper.CLAIMS`). The experiment studies also run the
+controllers whose gains differ with the paper's simulation gains (parameter set
+``"simulation"``, :data:`ALTERNATIVE_PARAMETER_SET`); the report's summary says why the field
+gains miss on this simulator and what the simulation gains give, from those runs.
 
 Resuming
 --------
@@ -55,6 +58,7 @@ from hitchtrack.experiments.simulation_studies import (
 from hitchtrack.experiments.sweep import parse_range
 
 __all__ = [
+    "ALTERNATIVE_PARAMETER_SET",
     "EXPERIMENT_STUDIES",
     "FULL_GRID",
     "QUICK_GRID",
@@ -80,6 +84,9 @@ REPRODUCED_STUDIES = (*EXPERIMENT_STUDIES, *SIMULATION_STUDY_NAMES)
 REPORT_NAME = "report.md"
 #: Parameter set of the experiment studies: the paper's experimental Tables.
 EXPERIMENT_PARAMETER_SET = "field"
+#: The other parameter set the experiment studies also run with (the paper's simulation
+#: gains), for the controllers whose gains differ: the report compares the two.
+ALTERNATIVE_PARAMETER_SET = "simulation"
 _MPC_STUDIES = ("methods", "rear-mpc")
 
 
@@ -233,8 +240,8 @@ def load_finished(out: str | os.PathLike[str], name: str, grid: ReproductionGrid
     meta = data.get("reproduce") if isinstance(data, dict) else None
     if not isinstance(meta, dict) or meta.get("grid") != grid.to_json():
         return None
-    if name in EXPERIMENT_STUDIES and list(meta.get("excluded_controllers", [])) != list(
-            excluded):
+    if name in EXPERIMENT_STUDIES and (list(meta.get("excluded_controllers", [])) != list(
+            excluded) or not isinstance(data.get(_ALTERNATIVE_KEY), dict)):
         return None
     return data
 
@@ -288,6 +295,13 @@ def _experiment(name: str, ctx: _Context) -> tuple[dict[str, Any], int, list[str
             os.path.join(ctx.out, f"{name}.png"))
     data = study.to_json()
     rows = data["runs"]
+    runs, controllers, extra = _alternative_runs(name, rows, ctx, excluded)
+    data[_ALTERNATIVE_KEY] = {"parameter_set": ALTERNATIVE_PARAMETER_SET,
+                              "rerun_controllers": controllers, "runs": runs}
+    if controllers:
+        notes.append(f"Also run with parameter set `{ALTERNATIVE_PARAMETER_SET}` for "
+                     f"{', '.join(controllers)} (its gains differ): {extra} more runs, "
+                     "compared in the summary.")
     data["conditions"] = {
         "parameter_set": EXPERIMENT_PARAMETER_SET,
         "speed": sorted({row["speed"] for row in rows}),
@@ -297,7 +311,51 @@ def _experiment(name: str, ctx: _Context) -> tuple[dict[str, Any], int, list[str
         "path": "field" if name == "field" else "validation",
         "gnss_noise": None,
     }
-    return data, len(rows), notes
+    return data, len(rows) + extra, notes
+
+
+#: Key of an experiment study's JSON holding its rows with :data:`ALTERNATIVE_PARAMETER_SET`.
+_ALTERNATIVE_KEY = "alternative_parameter_set"
+
+
+def _alternative_runs(name: str, rows: list[dict[str, Any]], ctx: _Context,
+                      excluded: Sequence[str]) -> tuple[list[dict[str, Any]], list[str], int]:
+    """The study's rows with :data:`ALTERNATIVE_PARAMETER_SET`: (rows, controllers rerun, runs).
+
+    Only the controllers whose parameters differ between the two sets for a case run again;
+    the other rows are those of ``rows`` (the same parameters give the same run).
+    """
+    from hitchtrack.experiments.parameter_sets import (
+        PARAMETERISED_CONTROLLERS,
+        parameter_set_params,
+    )
+    from hitchtrack.experiments.studies import STUDIES, run_study
+
+    cases = [c for c in STUDIES[name].cases(None, None) if c.controller not in excluded]
+    differ = sorted({case.controller for case in cases
+                     if case.params is None and case.controller in PARAMETERISED_CONTROLLERS
+                     and parameter_set_params(case.controller, case.implement,
+                                              ALTERNATIVE_PARAMETER_SET)
+                     != parameter_set_params(case.controller, case.implement,
+                                             EXPERIMENT_PARAMETER_SET)})
+    if not differ:
+        return [dict(row) for row in rows], [], 0
+    others = sorted({case.controller for case in cases} - set(differ))
+    study = run_study(name, parameter_set=ALTERNATIVE_PARAMETER_SET, workers=ctx.workers,
+                      progress=ctx.progress, exclude_controllers=(*excluded, *others))
+    rerun = iter(study.to_json()["runs"])
+    merged = []
+    for row in rows:
+        if row["controller"] not in differ:
+            merged.append(dict(row))
+            continue
+        other = next(rerun)
+        if (other["controller"], other["mount"]) != (row["controller"], row["mount"]):
+            raise RuntimeError(f"study {name!r}: the {ALTERNATIVE_PARAMETER_SET} runs do not "
+                               f"follow the cases' order ({other['controller']} "
+                               f"{other['mount']} for {row['controller']} {row['mount']})")
+        merged.append(other)
+    return merged, differ, len(study.records)
 
 
 def _horizon_paths(ctx: _Context) -> dict[str, Any]:
@@ -670,6 +728,80 @@ def _statuses(data: Mapping[str, Any]) -> str:
     return ", ".join(f"{count} {status}" for status, count in sorted(counts.items()))
 
 
+class _Tally(TypedDict):
+    numbers: int
+    agree: int
+    claims: int
+    hold: int
+    holding: list[str]
+
+
+def _tally(names: Sequence[str], data: Mapping[str, Mapping[str, Any]],
+           rows_of: Callable[[Mapping[str, Any]], Mapping[str, Any] | None]) -> _Tally:
+    """Numbers that agree and claims that hold over the studies ``names`` found in ``data``.
+
+    ``rows_of(study)`` gives the JSON the numbers are read from (``None``: study skipped);
+    ``holding`` lists ``"study: claim"`` of the claims that hold.
+    """
+    tally: _Tally = {"numbers": 0, "agree": 0, "claims": 0, "hold": 0, "holding": []}
+    for name in names:
+        study = rows_of(data[name]) if name in data else None
+        if study is None:
+            continue
+        compared = _compared(name, study)
+        tally["numbers"] += len(compared)
+        tally["agree"] += sum(ok for *_, ok in compared)
+        for claim, check in paper.check_claims(name, study):
+            tally["claims"] += 1
+            if check.holds is True:
+                tally["hold"] += 1
+                tally["holding"].append(f"{name}: {claim.text}")
+    return tally
+
+
+def _why(data: Mapping[str, Mapping[str, Any]]) -> list[str]:
+    """Why the numbers differ, and what the alternative parameter set gives (from ``data``)."""
+    experiments = [name for name in EXPERIMENT_STUDIES
+                   if isinstance(data.get(name, {}).get(_ALTERNATIVE_KEY), dict)]
+    if not experiments:
+        return []
+    field = _tally(experiments, data, lambda study: study)
+    other = _tally(experiments, data, lambda study: study[_ALTERNATIVE_KEY])
+    simulation = _tally(SIMULATION_STUDY_NAMES, data, lambda study: study)
+    per_study = []
+    for name in experiments:
+        mine = _tally([name], data, lambda study: study)
+        alternative = _tally([name], data, lambda study: study[_ALTERNATIVE_KEY])
+        per_study.append(f"{name} {alternative['agree']} of {alternative['numbers']} numbers, "
+                         f"{alternative['hold']} of {alternative['claims']} claims "
+                         f"(`{EXPERIMENT_PARAMETER_SET}`: {mine['agree']} and {mine['hold']})")
+    lines = [
+        f"- Why: the experiment studies ({', '.join(experiments)}) run the paper's "
+        f"*experimental* gains (parameter set `{EXPERIMENT_PARAMETER_SET}`, the Tables of its "
+        "field trials, tuned by hand on the paper's real robot) on hitchtrack's simulator, "
+        "which is not that robot: its plant, terrain and actuator are models "
+        "(`docs/studies.md`), so gains tuned on the robot need not give the robot's errors "
+        "here. With the paper's *simulation* gains "
+        f"(`--params {ALTERNATIVE_PARAMETER_SET}`) the same studies give {other['agree']} of "
+        f"{other['numbers']} numbers and {other['hold']} of {other['claims']} claims "
+        f"(`{EXPERIMENT_PARAMETER_SET}`: {field['agree']} of {field['numbers']} and "
+        f"{field['hold']} of {field['claims']}); per study: " + "; ".join(per_study)
+        + (f". The simulation studies, which use the simulation gains already: "
+           f"{simulation['agree']} of {simulation['numbers']} numbers, {simulation['hold']} "
+           f"of {simulation['claims']} claims." if simulation["numbers"] or
+           simulation["claims"] else "."),
+    ]
+    gained = [item for item in other["holding"] if item not in field["holding"]]
+    lost = [item for item in field["holding"] if item not in other["holding"]]
+    if gained:
+        lines.append(f"- Claims that hold with `--params {ALTERNATIVE_PARAMETER_SET}` and not "
+                     f"with `{EXPERIMENT_PARAMETER_SET}`: " + "; ".join(gained) + ".")
+    if lost:
+        lines.append(f"- Claims that hold with `{EXPERIMENT_PARAMETER_SET}` and not with "
+                     f"`--params {ALTERNATIVE_PARAMETER_SET}`: " + "; ".join(lost) + ".")
+    return lines
+
+
 def build_report(data: Mapping[str, Mapping[str, Any]], *, grid: ReproductionGrid,
                  figures: bool = True) -> str:
     """``report.md``: hitchtrack's numbers next to the paper's, and the claims checked.
@@ -777,6 +909,7 @@ def build_report(data: Mapping[str, Mapping[str, Any]], *, grid: ReproductionGri
         f"{paper.RELATIVE_TOLERANCE:.0%}).",
         f"- Claims: {totals['hold']} of {totals['claims']} hold"
         + (f", {totals['undecided']} cannot be checked" if totals["undecided"] else "") + ".",
+        *_why(data),
         f"- Studies: {len(data)} of {len(REPRODUCED_STUDIES)} finished, {totals['runs']} runs, "
         f"{totals['seconds']:.1f} s of wall time in total (sum over the studies).",
         "",
