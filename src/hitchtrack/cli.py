@@ -939,8 +939,7 @@ def _reproduce(options: argparse.Namespace) -> int:
                        engine=options.engine, figures=not options.no_figure,
                        progress=_progress(options),
                        log=lambda line: print(line, flush=True))
-    print(f"\n{len(result.studies)} studies in {result.seconds:.1f} s "
-          f"({result.grid.name} grid); wrote {result.report}")
+    print(f"\n{result.summary()}")
     return 0
 
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import re
 
 import pytest
 
@@ -31,6 +32,8 @@ def test_reproduce_quick_writes_everything_and_resumes(tmp_path, capsys):
         assert f"{name}: starting" in first and f"{name}: done" in first
     report = open(os.path.join(out, "report.md"), encoding="utf-8").read()
     assert "**Quick run**" in report
+    total = sum(int(found) for found in re.findall(r": done, (\d+) runs", first))
+    assert f"{len(REPRODUCED_STUDIES)} studies, {total} runs in " in first
     for name in REPRODUCED_STUDIES:
         assert f"## {name}" in report
     if not mpc_available():
@@ -56,6 +59,7 @@ def test_reproduce_quick_writes_everything_and_resumes(tmp_path, capsys):
     assert main(["reproduce", "--quick", "--out", out, "--only", "offsets", "--quiet"]) == 0
     third = capsys.readouterr().out
     assert f"{checkpoints['offsets']} already in its checkpoint" in third
+    assert "1 study, " in third and "7 kept from an earlier call" in third
     assert {name: _lines(os.path.join(out, f"{name}_checkpoint.jsonl"))
             for name in SIMULATION_STUDY_NAMES} == checkpoints
 
@@ -99,6 +103,7 @@ def test_the_report_says_why_and_what_the_simulation_gains_give(tmp_path):
     agree, numbers, hold, claims = counts({"runs": simulation_rows})
     field_agree, _, field_hold, _ = counts(study)
     report = open(result.report, encoding="utf-8").read()
+    assert result.summary().startswith(f"1 study, {4 + 4} runs in ")
     summary = report.split("## mounts")[0]
     assert "- Why: the experiment studies (mounts) run the paper's *experimental* gains" in summary
     assert (f"(`--params simulation`) the same studies give {agree} of {numbers} numbers and "

@@ -211,6 +211,20 @@ class Reproduction:
     seconds: float = 0.0
     data: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
 
+    @property
+    def runs(self) -> int:
+        """Simulation runs this call ran (the studies kept from earlier calls not counted)."""
+        return sum(study.runs for study in self.studies if not study.kept)
+
+    def summary(self) -> str:
+        """One line: studies, runs, wall time [s], grid and report (what the CLI prints)."""
+        kept = [study for study in self.studies if study.kept]
+        earlier = (f", {len(kept)} kept from an earlier call "
+                   f"({sum(study.runs for study in kept)} runs)" if kept else "")
+        count = len(self.studies)
+        return (f"{count} stud{'y' if count == 1 else 'ies'}, {self.runs} runs in {self.seconds:.1f} s of wall "
+                f"time ({self.grid.name} grid{earlier}); wrote {self.report}")
+
 
 def mpc_available() -> bool:
     """Whether CasADi (the ``mpc`` extra) can be imported."""
