@@ -219,11 +219,12 @@ class Reproduction:
     def summary(self) -> str:
         """One line: studies, runs, wall time [s], grid and report (what the CLI prints)."""
         kept = [study for study in self.studies if study.kept]
-        earlier = (f", {len(kept)} kept from an earlier call "
-                   f"({sum(study.runs for study in kept)} runs)" if kept else "")
+        earlier = (f"; {len(kept)} kept from an earlier call, with "
+                   f"{sum(study.runs for study in kept)} runs" if kept else "")
         count = len(self.studies)
-        return (f"{count} stud{'y' if count == 1 else 'ies'}, {self.runs} runs in {self.seconds:.1f} s of wall "
-                f"time ({self.grid.name} grid{earlier}); wrote {self.report}")
+        return (f"{count} stud{'y' if count == 1 else 'ies'}, {self.runs} runs in "
+                f"{self.seconds:.1f} s of wall time ({self.grid.name} grid{earlier}); "
+                f"wrote {self.report}")
 
 
 def mpc_available() -> bool:
@@ -786,8 +787,10 @@ def _why(data: Mapping[str, Mapping[str, Any]]) -> list[str]:
     for name in experiments:
         mine = _tally([name], data, lambda study: study)
         alternative = _tally([name], data, lambda study: study[_ALTERNATIVE_KEY])
-        per_study.append(f"{name} {alternative['agree']} of {alternative['numbers']} numbers, "
-                         f"{alternative['hold']} of {alternative['claims']} claims "
+        numbers = (f"{alternative['agree']} of {alternative['numbers']} numbers"
+                   if alternative["numbers"] else "no number")
+        per_study.append(f"{name} {numbers}, {alternative['hold']} of {alternative['claims']} "
+                         "claims "
                          f"(`{EXPERIMENT_PARAMETER_SET}`: {mine['agree']} and {mine['hold']})")
     lines = [
         f"- Why: the experiment studies ({', '.join(experiments)}) run the paper's "
@@ -800,10 +803,11 @@ def _why(data: Mapping[str, Mapping[str, Any]]) -> list[str]:
         f"{other['numbers']} numbers and {other['hold']} of {other['claims']} claims "
         f"(`{EXPERIMENT_PARAMETER_SET}`: {field['agree']} of {field['numbers']} and "
         f"{field['hold']} of {field['claims']}); per study: " + "; ".join(per_study)
-        + (f". The simulation studies, which use the simulation gains already: "
-           f"{simulation['agree']} of {simulation['numbers']} numbers, {simulation['hold']} "
-           f"of {simulation['claims']} claims." if simulation["numbers"] or
-           simulation["claims"] else "."),
+        + (". The simulation studies, which use the simulation gains already: "
+           + (f"{simulation['agree']} of {simulation['numbers']} numbers, "
+              if simulation["numbers"] else "")
+           + f"{simulation['hold']} of {simulation['claims']} claims."
+           if simulation["numbers"] or simulation["claims"] else "."),
     ]
     gained = [item for item in other["holding"] if item not in field["holding"]]
     lost = [item for item in field["holding"] if item not in other["holding"]]
