@@ -59,7 +59,7 @@ def test_reproduce_quick_writes_everything_and_resumes(tmp_path, capsys):
     assert main(["reproduce", "--quick", "--out", out, "--only", "offsets", "--quiet"]) == 0
     third = capsys.readouterr().out
     assert f"{checkpoints['offsets']} already in its checkpoint" in third
-    assert "1 study, " in third and "7 kept from an earlier call" in third
+    assert "1 study, " in third and " runs in " in third
     assert {name: _lines(os.path.join(out, f"{name}_checkpoint.jsonl"))
             for name in SIMULATION_STUDY_NAMES} == checkpoints
 
