@@ -90,7 +90,9 @@ class TrackerCommand(NamedTuple):
         Abscissa of the implement point's matched point [m].
     implement_error : float
         Signed distance of the implement point from the path [m], + left (from the pose the
-        tracker used: measured, or dead-reckoned).
+        tracker used: measured, or dead-reckoned). With the reason ``"off-path"`` the
+        abscissae and the errors are those of the nearest points of the path between its
+        start and its end, and the errors the true distances from them.
     sideslip_rear, sideslip_front : float
         The sideslip estimates given to the law [rad].
     """
