@@ -257,8 +257,9 @@ class Tracker:
 
         The compiled kernels (projection, observer, law) load from numba's cache or compile on
         their first call, which costs 0.5–1 s in a fresh process: a 10 Hz loop would miss its
-        first ticks. The tick runs on copies of the controller and of the sideslip estimator,
-        so that they see nothing of it; the caller resets the tracker's own state afterwards.
+        first ticks. With a geodetic frame the tick goes through :meth:`from_geo`. It runs on
+        copies of the controller and of the sideslip estimator, so that they see nothing of
+        it; the caller resets the tracker's own state afterwards.
         """
         saved = self.controller, self.sideslip, self._fast_observer
         try:
@@ -271,9 +272,16 @@ class Tracker:
                                else None)
         try:
             self.reset()
-            x, y = self.path.position(0.0)
+            x, y = (float(v) for v in self.path.position(0.0))
             heading = float(self.path.heading_at(0.0))
-            self.step(float(x), float(y), heading, 1.0, 0.0, 0.0, 0.0)
+            if self.frame is None:
+                self.step(x, y, heading, 1.0, 0.0, 0.0, 0.0)
+            else:  # the geodetic conversion's first call is slow too
+                latitude, longitude = self.frame.to_geodetic(x, y)
+                self.from_geo(float(latitude), float(longitude),
+                              90.0 - math.degrees(heading), 1.0, 0.0, 0.0, 0.0)
+        except Exception:  # a warm-up that fails costs only the first tick's time
+            pass
         finally:
             self.controller, self.sideslip, self._fast_observer = saved
 
