@@ -31,11 +31,14 @@ import os
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, TypedDict
 
 import hitchtrack.experiments.studies.paper as paper
 from hitchtrack.experiments.studies.experiment_studies import StudyResult
 from hitchtrack.experiments.studies.reproduce import (
+    ALTERNATIVE_KEY,
+    ALTERNATIVE_PARAMETER_SET,
+    EXPERIMENT_PARAMETER_SET,
     EXPERIMENT_STUDIES,
     REPRODUCED_STUDIES,
     SIMULATION_STUDY_NAMES,
@@ -125,6 +128,21 @@ class Reproduction:
     seconds: float = 0.0
     data: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
 
+    @property
+    def runs(self) -> int:
+        """Simulation runs this call ran (the studies kept from earlier calls not counted)."""
+        return sum(study.runs for study in self.studies if not study.kept)
+
+    def summary(self) -> str:
+        """One line: studies, runs, wall time [s], grid and report (what the CLI prints)."""
+        kept = [study for study in self.studies if study.kept]
+        earlier = (f"; {len(kept)} kept from an earlier call, with "
+                   f"{sum(study.runs for study in kept)} runs" if kept else "")
+        count = len(self.studies)
+        return (f"{count} stud{'y' if count == 1 else 'ies'}, {self.runs} runs in "
+                f"{self.seconds:.1f} s of wall time ({self.grid.name} grid{earlier}); "
+                f"wrote {self.report}")
+
 
 def _files(name: str, figures: bool) -> tuple[str, ...]:
     return (f"{name}_table.txt", *((f"{name}.png",) if figures else ()), f"{name}.json")
@@ -149,8 +167,8 @@ def load_finished(out: str | os.PathLike[str], name: str, grid: StudyGrid, *,
     meta = data.get("reproduce") if isinstance(data, dict) else None
     if not isinstance(meta, dict) or meta.get("grid") != grid.to_json():
         return None
-    if name in EXPERIMENT_STUDIES and list(meta.get("excluded_controllers", [])) != list(
-            excluded):
+    if name in EXPERIMENT_STUDIES and (list(meta.get("excluded_controllers", [])) != list(
+            excluded) or not isinstance(data.get(ALTERNATIVE_KEY), dict)):
         return None
     return data
 
@@ -454,6 +472,83 @@ def _statuses(data: Mapping[str, Any]) -> str:
     return ", ".join(f"{count} {status}" for status, count in sorted(counts.items()))
 
 
+class _Tally(TypedDict):
+    numbers: int
+    agree: int
+    claims: int
+    hold: int
+    holding: list[str]
+
+
+def _tally(names: Sequence[str], data: Mapping[str, Mapping[str, Any]],
+           rows_of: Callable[[Mapping[str, Any]], Mapping[str, Any] | None]) -> _Tally:
+    """Numbers that agree and claims that hold over the studies ``names`` found in ``data``.
+
+    ``rows_of(study)`` gives the JSON the numbers are read from (``None``: study skipped);
+    ``holding`` lists ``"study: claim"`` of the claims that hold.
+    """
+    tally: _Tally = {"numbers": 0, "agree": 0, "claims": 0, "hold": 0, "holding": []}
+    for name in names:
+        study = rows_of(data[name]) if name in data else None
+        if study is None:
+            continue
+        compared = _compared(name, study)
+        tally["numbers"] += len(compared)
+        tally["agree"] += sum(ok for *_, ok in compared)
+        for claim, check in paper.check_claims(name, study):
+            tally["claims"] += 1
+            if check.holds is True:
+                tally["hold"] += 1
+                tally["holding"].append(f"{name}: {claim.text}")
+    return tally
+
+
+def _why(data: Mapping[str, Mapping[str, Any]]) -> list[str]:
+    """Why the numbers differ, and what the alternative parameter set gives (from ``data``)."""
+    experiments = [name for name in EXPERIMENT_STUDIES
+                   if isinstance(data.get(name, {}).get(ALTERNATIVE_KEY), dict)]
+    if not experiments:
+        return []
+    field = _tally(experiments, data, lambda study: study)
+    other = _tally(experiments, data, lambda study: study[ALTERNATIVE_KEY])
+    simulation = _tally(SIMULATION_STUDY_NAMES, data, lambda study: study)
+    per_study = []
+    for name in experiments:
+        mine = _tally([name], data, lambda study: study)
+        alternative = _tally([name], data, lambda study: study[ALTERNATIVE_KEY])
+        numbers = (f"{alternative['agree']} of {alternative['numbers']} numbers"
+                   if alternative["numbers"] else "no number")
+        per_study.append(f"{name} {numbers}, {alternative['hold']} of {alternative['claims']} "
+                         "claims "
+                         f"(`{EXPERIMENT_PARAMETER_SET}`: {mine['agree']} and {mine['hold']})")
+    lines = [
+        f"- Why: the experiment studies ({', '.join(experiments)}) run the paper's "
+        f"*experimental* gains (parameter set `{EXPERIMENT_PARAMETER_SET}`, the Tables of its "
+        "field trials, tuned by hand on the paper's real robot) on hitchtrack's simulator, "
+        "which is not that robot: its plant, terrain and actuator are models "
+        "(`docs/studies.md`), so gains tuned on the robot need not give the robot's errors "
+        "here. With the paper's *simulation* gains "
+        f"(`--params {ALTERNATIVE_PARAMETER_SET}`) the same studies give {other['agree']} of "
+        f"{other['numbers']} numbers and {other['hold']} of {other['claims']} claims "
+        f"(`{EXPERIMENT_PARAMETER_SET}`: {field['agree']} of {field['numbers']} and "
+        f"{field['hold']} of {field['claims']}); per study: " + "; ".join(per_study)
+        + (". The simulation studies, which use the simulation gains already: "
+           + (f"{simulation['agree']} of {simulation['numbers']} numbers, "
+              if simulation["numbers"] else "")
+           + f"{simulation['hold']} of {simulation['claims']} claims."
+           if simulation["numbers"] or simulation["claims"] else "."),
+    ]
+    gained = [item for item in other["holding"] if item not in field["holding"]]
+    lost = [item for item in field["holding"] if item not in other["holding"]]
+    if gained:
+        lines.append(f"- Claims that hold with `--params {ALTERNATIVE_PARAMETER_SET}` and not "
+                     f"with `{EXPERIMENT_PARAMETER_SET}`: " + "; ".join(gained) + ".")
+    if lost:
+        lines.append(f"- Claims that hold with `{EXPERIMENT_PARAMETER_SET}` and not with "
+                     f"`--params {ALTERNATIVE_PARAMETER_SET}`: " + "; ".join(lost) + ".")
+    return lines
+
+
 def build_report(data: Mapping[str, Mapping[str, Any]], *, grid: StudyGrid,
                  figures: bool = True) -> str:
     """``report.md``: hitchtrack's numbers next to the paper's, and the claims checked.
@@ -561,6 +656,7 @@ def build_report(data: Mapping[str, Mapping[str, Any]], *, grid: StudyGrid,
         f"{paper.RELATIVE_TOLERANCE:.0%}).",
         f"- Claims: {totals['hold']} of {totals['claims']} hold"
         + (f", {totals['undecided']} cannot be checked" if totals["undecided"] else "") + ".",
+        *_why(data),
         f"- Studies: {len(data)} of {len(REPRODUCED_STUDIES)} finished, {totals['runs']} runs, "
         f"{totals['seconds']:.1f} s of wall time in total (sum over the studies).",
         "",

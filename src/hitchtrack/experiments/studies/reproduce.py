@@ -42,6 +42,8 @@ from hitchtrack.experiments.studies.simulation_studies import (
 from hitchtrack.paths import evaluation_paths, training_paths
 
 __all__ = [
+    "ALTERNATIVE_KEY",
+    "ALTERNATIVE_PARAMETER_SET",
     "EXPERIMENT_PARAMETER_SET",
     "EXPERIMENT_STUDIES",
     "MPC_STUDIES",
@@ -65,6 +67,11 @@ REPRODUCED_STUDIES = (*EXPERIMENT_STUDIES, *SIMULATION_STUDY_NAMES)
 EXPERIMENT_PARAMETER_SET = "field"
 #: The studies with MPC cases (left out without CasADi).
 MPC_STUDIES = ("methods", "rear-mpc")
+#: The other parameter set the experiment studies also run with (the paper's simulation
+#: gains), for the controllers whose gains differ: the report compares the two.
+ALTERNATIVE_PARAMETER_SET = "simulation"
+#: Key of an experiment study's JSON with its rows under :data:`ALTERNATIVE_PARAMETER_SET`.
+ALTERNATIVE_KEY = "alternative_parameter_set"
 
 
 def mpc_available() -> bool:
@@ -143,6 +150,14 @@ def run_experiment_study(name: str, *, workers: int = 1, progress: bool = False,
                       progress=progress, exclude_controllers=left_out)
     data = study.to_json()
     rows = data["runs"]
+    runs, controllers, extra = _alternative_runs(name, rows, workers=workers, progress=progress,
+                                                 excluded=left_out)
+    data[ALTERNATIVE_KEY] = {"parameter_set": ALTERNATIVE_PARAMETER_SET,
+                             "rerun_controllers": controllers, "runs": runs}
+    if controllers:
+        notes.append(f"Also run with parameter set `{ALTERNATIVE_PARAMETER_SET}` for "
+                     f"{', '.join(controllers)} (its gains differ): {extra} more runs, "
+                     "compared in the summary.")
     data["conditions"] = {
         "parameter_set": EXPERIMENT_PARAMETER_SET,
         "speed": sorted({row["speed"] for row in rows}),
@@ -152,7 +167,46 @@ def run_experiment_study(name: str, *, workers: int = 1, progress: bool = False,
         "path": "field" if name == "field" else "validation",
         "gnss_noise": None,
     }
-    return StudyOutcome(name, study, data, len(rows), tuple(notes))
+    return StudyOutcome(name, study, data, len(rows) + extra, tuple(notes))
+
+
+def _alternative_runs(name: str, rows: list[dict[str, Any]], *, workers: int, progress: bool,
+                      excluded: Sequence[str]) -> tuple[list[dict[str, Any]], list[str], int]:
+    """The study's rows with :data:`ALTERNATIVE_PARAMETER_SET`: (rows, controllers rerun, runs).
+
+    Only the controllers whose parameters differ between the two sets for a case run again;
+    the other rows are those of ``rows`` (the same parameters give the same run).
+    """
+    from hitchtrack.experiments.parameter_sets import (
+        PARAMETERISED_CONTROLLERS,
+        parameter_set_params,
+    )
+
+    cases = [c for c in STUDIES[name].cases(None, None) if c.controller not in excluded]
+    differ = sorted({case.controller for case in cases
+                     if case.params is None and case.controller in PARAMETERISED_CONTROLLERS
+                     and parameter_set_params(case.controller, case.implement,
+                                              ALTERNATIVE_PARAMETER_SET)
+                     != parameter_set_params(case.controller, case.implement,
+                                             EXPERIMENT_PARAMETER_SET)})
+    if not differ:
+        return [dict(row) for row in rows], [], 0
+    others = sorted({case.controller for case in cases} - set(differ))
+    study = run_study(name, parameter_set=ALTERNATIVE_PARAMETER_SET, workers=workers,
+                      progress=progress, exclude_controllers=(*excluded, *others))
+    rerun = iter(study.to_json()["runs"])
+    merged = []
+    for row in rows:
+        if row["controller"] not in differ:
+            merged.append(dict(row))
+            continue
+        other = next(rerun)
+        if (other["controller"], other["mount"]) != (row["controller"], row["mount"]):
+            raise RuntimeError(f"study {name!r}: the {ALTERNATIVE_PARAMETER_SET} runs do not "
+                               f"follow the cases' order ({other['controller']} "
+                               f"{other['mount']} for {row['controller']} {row['mount']})")
+        merged.append(other)
+    return merged, differ, len(study.records)
 
 
 class _SimulationOptions(TypedDict):
