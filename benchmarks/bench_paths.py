@@ -1,19 +1,41 @@
-"""Time Path.project (scalar, the simulator's hot path) and Path.project_many.
+"""Time Path.project (scalar, the simulator's hot path), Path.project_many and the path readers.
 
-Run ``python benchmarks/bench_paths.py``; prints µs per call (best of several repeats).
+Run ``python benchmarks/bench_paths.py``; prints µs per call (best of several repeats), then
+the time and peak memory of reading a generated field path of :data:`FILE_POINTS` points in
+each file format (CSV, GeoJSON, KML; latitude/longitude), each read in a fresh process so that
+the peak resident memory is its own, printed OK / SLOW against :data:`FILE_TIME_TARGET` and
+:data:`FILE_MEMORY_TARGET`. ``--points N`` reads files of N points instead (1.3·10⁶ points
+make a 50 MB CSV file); ``--files-only`` skips the projection timings.
 """
 
 from __future__ import annotations
 
+import argparse
 import math
+import os
+import resource
+import subprocess
+import sys
+import tempfile
+import time
 import timeit
 
 import numpy as np
 
+from hitchtrack.geodesy import LocalFrame
 from hitchtrack.paths import Arc, Clothoid, Path, Straight
 
 REPEATS = 5
 CALLS = 20_000
+#: Points of the generated path files.
+FILE_POINTS = 100_000
+#: Reading one file of FILE_POINTS points: at most this long [s] …
+FILE_TIME_TARGET = 5.0
+#: … and a peak resident memory of at most this [bytes] (interpreter and libraries included:
+#: about 150 MB before the file is read).
+FILE_MEMORY_TARGET = 400 * 2**20
+#: Longest path the generated files hold [m] (the readers' cap is 30 km).
+FILE_PATH_LENGTH = 25_000.0
 
 
 def paths() -> dict[str, Path]:
@@ -60,14 +82,104 @@ def time_path(path: Path, rng: np.random.Generator) -> tuple[float, float, float
     )
 
 
-def main() -> None:
-    """Print the timings of every benchmark path."""
-    rng = np.random.default_rng(0)
-    print(f"{'path':<12} {'project, hint':>14} {'project, global':>16} {'many, hint':>11} "
-          f"{'many, global':>13}   [µs per point, {CALLS} points]")
-    for name, path in paths().items():
-        hint, global_, many_hint, many_global = time_path(path, rng)
-        print(f"{name:<12} {hint:>14.2f} {global_:>16.2f} {many_hint:>11.2f} {many_global:>13.2f}")
+def field_points(count: int) -> tuple[np.ndarray, np.ndarray]:
+    """Latitudes and longitudes [deg] of ``count`` points along a serpentine coverage path.
+
+    Rows of 200 m, 6 m apart, joined by half-circle headland turns of radius 3 m, near
+    45° N 3° E; the path is :data:`FILE_PATH_LENGTH` long at most, the points evenly spaced
+    (0.25 m for 10⁵ points). A little noise (1 cm) keeps the samples from being exact.
+    """
+    spacing = min(0.25, FILE_PATH_LENGTH / count)
+    rows = math.ceil(count * spacing / (200.0 + 3.0 * math.pi))
+    segments = []
+    for row in range(rows):
+        segments.append(Straight(200.0))
+        segments.append(Arc(3.0 if row % 2 == 0 else -3.0, math.pi))
+    field = Path.from_segments(segments)
+    s = spacing * np.arange(count)
+    x, y = field.position(s).T
+    noise = np.random.default_rng(1).normal(0.0, 0.01, (2, count))
+    frame = LocalFrame(45.0, 3.0)
+    latitude, longitude = frame.to_geodetic(x + noise[0], y + noise[1])
+    return np.asarray(latitude), np.asarray(longitude)
+
+
+def write_field_file(kind: str, count: int, directory: str) -> str:
+    """Write the :func:`field_points` path as a ``kind`` ("csv", "geojson", "kml") file."""
+    latitude, longitude = field_points(count)
+    pairs = zip(latitude.tolist(), longitude.tolist(), strict=True)
+    name = os.path.join(directory, f"field.{kind}")
+    with open(name, "w", encoding="utf-8") as file:
+        if kind == "csv":
+            file.write("lat,lon\n")
+            file.writelines(f"{lat!r},{lon!r}\n" for lat, lon in pairs)
+        elif kind == "geojson":
+            file.write('{"type":"Feature","properties":{"name":"field"},"geometry":'
+                       '{"type":"LineString","coordinates":[')
+            file.write(",".join(f"[{lon!r},{lat!r}]" for lat, lon in pairs))
+            file.write("]}}\n")
+        else:
+            file.write('<?xml version="1.0" encoding="UTF-8"?>\n<kml xmlns="http://www.opengis.'
+                       'net/kml/2.2"><Document><Placemark><name>field</name><LineString>\n'
+                       '<coordinates>\n')
+            file.writelines(f"{lon!r},{lat!r},0\n" for lat, lon in pairs)
+            file.write("</coordinates></LineString></Placemark></Document></kml>\n")
+    return name
+
+
+def _read_one(name: str) -> None:
+    """Read one path file and print its time [s] and this process's peak RSS [bytes]."""
+    from hitchtrack.io import read_path
+
+    start = time.perf_counter()
+    read_path(name)
+    elapsed = time.perf_counter() - start
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024  # Linux: KiB
+    print(f"{elapsed} {peak}")
+
+
+def time_files(count: int) -> bool:
+    """Print the read time and peak memory per format; True if all meet the targets."""
+    ok = True
+    print(f"\nreading a {count}-point field path (lat/lon), one process per file; targets "
+          f"for {FILE_POINTS} points: {FILE_TIME_TARGET:g} s, "
+          f"{FILE_MEMORY_TARGET / 2**20:.0f} MiB peak RSS")
+    print(f"{'format':<8} {'size [MB]':>9} {'time [s]':>9} {'peak [MiB]':>11}")
+    scale = count / FILE_POINTS
+    with tempfile.TemporaryDirectory() as directory:
+        for kind in ("csv", "geojson", "kml"):
+            name = write_field_file(kind, count, directory)
+            result = subprocess.run(
+                [sys.executable, os.path.abspath(__file__), "--read-one", name],
+                capture_output=True, text=True, check=True)
+            elapsed, peak = (float(v) for v in result.stdout.split())
+            fine = (elapsed <= FILE_TIME_TARGET * max(1.0, scale)
+                    and peak <= FILE_MEMORY_TARGET * max(1.0, scale))
+            ok &= fine
+            print(f"{kind:<8} {os.path.getsize(name) / 1e6:>9.1f} {elapsed:>9.2f} "
+                  f"{peak / 2**20:>11.0f}  {'OK' if fine else 'SLOW'}")
+    return ok
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Print the timings of every benchmark path, then of the path file readers."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--points", type=int, default=FILE_POINTS)
+    parser.add_argument("--files-only", action="store_true")
+    parser.add_argument("--read-one", help=argparse.SUPPRESS)
+    arguments = parser.parse_args(argv)
+    if arguments.read_one:
+        _read_one(arguments.read_one)
+        return
+    if not arguments.files_only:
+        rng = np.random.default_rng(0)
+        print(f"{'path':<12} {'project, hint':>14} {'project, global':>16} {'many, hint':>11} "
+              f"{'many, global':>13}   [µs per point, {CALLS} points]")
+        for name, path in paths().items():
+            hint, global_, many_hint, many_global = time_path(path, rng)
+            print(f"{name:<12} {hint:>14.2f} {global_:>16.2f} {many_hint:>11.2f} "
+                  f"{many_global:>13.2f}")
+    time_files(arguments.points)
 
 
 if __name__ == "__main__":

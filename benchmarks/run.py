@@ -10,7 +10,8 @@ Targets (checked here, printed as OK / SLOW, never asserted in the unit tests):
 * the tuning grid search (``hitchtrack tune``'s engine) at least 5 training-path runs per second
   per worker for a closed-form controller (the full ``hitchtrack tune`` is 8 250 runs).
 
-Path projection timings come from ``benchmarks/bench_paths.py``, the batch engine's from
+Path projection timings come from ``benchmarks/bench_paths.py`` (with the
+time and peak memory of reading a 10⁵-point path file of each format), the batch engine's from
 ``benchmarks/bench_batch.py``, the tracking bound's (``hitchtrack bound``) from
 ``benchmarks/bench_bound.py``, the tracker's (step cost, memory over 10⁶ steps, fuzz
 run) from ``benchmarks/bench_tracker.py``, the preview controller's (in the tracker and alone,
@@ -188,7 +189,7 @@ def main(argv: list[str] | None = None) -> None:
     bench_compare()
     bench_tuning()
     print()
-    bench_paths.main()
+    bench_paths.main(["--points", "10000"] if options.quick else [])
     print()
     bench_batch.main([])
     print()

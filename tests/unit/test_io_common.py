@@ -15,6 +15,7 @@ from hitchtrack.io._files import atomic_text_file, decode_utf8, write_text
 from hitchtrack.io._geo_common import (
     MULTI_LINE_MODES,
     GeoLine,
+    PointLabels,
     check_multi,
     fit_lines,
     join_parts,
@@ -34,8 +35,9 @@ def _named(text: str, name: str) -> io.StringIO:
 
 
 def _line(where: str, points: list[tuple[float, float]], name: str = "a") -> GeoLine:
-    return GeoLine(name, where, [lon for lon, _ in points], [lat for _, lat in points],
-                   [f"position {index}" for index in range(1, len(points) + 1)])
+    return GeoLine(name, where, np.array([lon for lon, _ in points]),
+                   np.array([lat for _, lat in points]),
+                   PointLabels.counting("position", len(points)))
 
 
 def _multiline(parts: list[list[list[float]]]) -> str:
@@ -50,8 +52,8 @@ def test_join_parts_takes_a_shared_joint_once_and_qualifies_labels() -> None:
     second = _line("feature 1, part 2", [(3.001, 45.0), (3.002, 45.0)])
     joined = join_parts([first, second], "rows", "feature 1", qualify_labels=True)
     assert (joined.name, joined.where) == ("rows", "feature 1")
-    assert joined.longitude == [3.0, 3.001, 3.002]
-    assert joined.latitude == [45.0, 45.0, 45.0]
+    assert joined.longitude.tolist() == [3.0, 3.001, 3.002]
+    assert joined.latitude.tolist() == [45.0, 45.0, 45.0]
     assert joined.labels == ["part 1, position 1", "part 1, position 2", "part 2, position 2"]
 
 
@@ -59,7 +61,7 @@ def test_join_parts_keeps_every_point_of_parts_with_a_gap() -> None:
     first = _line("placemark 1, LineString 1", [(3.0, 45.0), (3.001, 45.0)])
     second = _line("placemark 1, LineString 2", [(3.0015, 45.0), (3.002, 45.0)])
     joined = join_parts([first, second], "A", "placemark 1", qualify_labels=False)
-    assert joined.longitude == [3.0, 3.001, 3.0015, 3.002]
+    assert joined.longitude.tolist() == [3.0, 3.001, 3.0015, 3.002]
     assert joined.labels == ["position 1", "position 2", "position 1", "position 2"]
 
 

@@ -10,9 +10,12 @@ fits a path through each (:func:`~hitchtrack.io._path_input.fit_path`).
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
-from typing import Literal
+from typing import Literal, overload
+
+import numpy as np
+from numpy.typing import ArrayLike
 
 from hitchtrack.geodesy import LocalFrame
 from hitchtrack.io._path_input import fit_path, local_points
@@ -25,6 +28,69 @@ MULTI_LINE_MODES = ("parts", "join")
 MultiLine = Literal["parts", "join"]
 
 
+class PointLabels(Sequence[str]):
+    """The place of each position of a line in its file, made into text only when asked.
+
+    Label ``i`` is ``f"{word} {numbers[i]}"`` (``"line 12"``, ``"position 5"``), prefixed by
+    ``f"{places[owners[i]]}, "`` when ``owners`` is given (``"part 2, position 1"``). Holding
+    integers rather than one string per position keeps a line of 10⁶ positions small.
+
+    Parameters
+    ----------
+    word : str
+        What a number counts (``"line"``, ``"position"``).
+    numbers : array_like of int, shape (N,)
+        The number of each position.
+    places : sequence of str, optional
+        The prefixes.
+    owners : array_like of int, shape (N,), optional
+        Index into ``places`` of each position.
+    """
+
+    __slots__ = ("numbers", "owners", "places", "word")
+
+    def __init__(self, word: str, numbers: ArrayLike, places: Sequence[str] = (),
+                 owners: ArrayLike | None = None) -> None:
+        self.word = word
+        self.numbers = np.asarray(numbers, dtype=np.int64).reshape(-1)
+        self.places = tuple(places)
+        self.owners = None if owners is None else np.asarray(owners, dtype=np.int64).reshape(-1)
+
+    @classmethod
+    def counting(cls, word: str, count: int) -> PointLabels:
+        """Labels ``word 1`` … ``word count``."""
+        return cls(word, np.arange(1, count + 1))
+
+    def __len__(self) -> int:
+        return int(self.numbers.size)
+
+    @overload
+    def __getitem__(self, index: int) -> str: ...
+    @overload
+    def __getitem__(self, index: slice) -> PointLabels: ...
+    def __getitem__(self, index: int | slice) -> str | PointLabels:
+        if isinstance(index, slice):
+            return PointLabels(self.word, self.numbers[index], self.places,
+                               None if self.owners is None else self.owners[index])
+        text = f"{self.word} {int(self.numbers[index])}"
+        if self.owners is not None:
+            text = f"{self.places[int(self.owners[index])]}, {text}"
+        return text
+
+    def __iter__(self) -> Iterator[str]:
+        return (self[index] for index in range(len(self)))
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, Sequence):
+            return NotImplemented
+        return list(self) == list(other)
+
+    __hash__ = None  # type: ignore[assignment]
+
+    def __repr__(self) -> str:
+        return f"PointLabels({self.word!r}, {len(self)} positions)"
+
+
 @dataclass(frozen=True)
 class GeoLine:
     """One line of a file, before conversion.
@@ -35,17 +101,17 @@ class GeoLine:
         The name of the path it becomes.
     where : str
         Its place in the file, for messages (``"feature 2, part 1"``).
-    longitude, latitude : list of float
+    longitude, latitude : ndarray of float, shape (N,)
         Its positions [deg, WGS84], in file order.
-    labels : list of str
+    labels : PointLabels
         The place of each position in the file (``"position 5"``, ``"line 12"``).
     """
 
     name: str
     where: str
-    longitude: list[float]
-    latitude: list[float]
-    labels: list[str]
+    longitude: np.ndarray
+    latitude: np.ndarray
+    labels: PointLabels
 
 
 def check_multi(multi: str) -> None:
@@ -75,20 +141,28 @@ def join_parts(parts: Sequence[GeoLine], name: str, where: str, *,
     GeoLine
         The joined line.
     """
-    longitude: list[float] = []
-    latitude: list[float] = []
-    labels: list[str] = []
-    for part in parts:
-        start = int(bool(longitude) and bool(part.longitude)
-                    and (part.longitude[0], part.latitude[0]) == (longitude[-1], latitude[-1]))
-        longitude += part.longitude[start:]
-        latitude += part.latitude[start:]
-        if qualify_labels:
-            place = part.where.rsplit(", ", 1)[-1]
-            labels += [f"{place}, {label}" for label in part.labels[start:]]
-        else:
-            labels += part.labels[start:]
-    return GeoLine(name, where, longitude, latitude, labels)
+    longitude: list[np.ndarray] = []
+    latitude: list[np.ndarray] = []
+    numbers: list[np.ndarray] = []
+    owners: list[np.ndarray] = []
+    places = [part.where.rsplit(", ", 1)[-1] for part in parts]
+    for index, part in enumerate(parts):
+        start = int(bool(longitude) and part.longitude.size > 0
+                    and (part.longitude[0], part.latitude[0]) == (longitude[-1][-1],
+                                                                  latitude[-1][-1]))
+        if part.longitude.size - start > 0:
+            longitude.append(part.longitude[start:])
+            latitude.append(part.latitude[start:])
+            numbers.append(part.labels.numbers[start:])
+            owners.append(np.full(part.longitude.size - start, index))
+    word = parts[0].labels.word if parts else "position"
+    labels = (PointLabels(word, _joined(numbers, np.int64), places, _joined(owners, np.int64))
+              if qualify_labels else PointLabels(word, _joined(numbers, np.int64)))
+    return GeoLine(name, where, _joined(longitude, float), _joined(latitude, float), labels)
+
+
+def _joined(arrays: list[np.ndarray], dtype: type) -> np.ndarray:
+    return np.concatenate(arrays) if arrays else np.zeros(0, dtype=dtype)
 
 
 def fit_lines(

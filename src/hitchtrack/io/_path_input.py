@@ -36,6 +36,8 @@ MAX_TURN_DEG = 179.0
 #: Longer point sets are usually unit errors or outliers; :meth:`Path.from_points` builds
 #: longer paths from arrays.
 MAX_PATH_LENGTH = 30_000.0
+#: Size of the pieces a file is read in [bytes].
+_READ_CHUNK = 1 << 20
 #: How many offending points or segment pairs an error message lists.
 SHOWN = 3
 #: How many names a message about too many paths lists.
@@ -56,9 +58,9 @@ def read_bytes(file: str | os.PathLike[str] | IO[Any], source: str) -> bytes:
     try:
         if isinstance(file, (str, os.PathLike)):
             with open(file, "rb") as binary:
-                data = binary.read(MAX_FILE_BYTES + 1)
+                data = _read_at_most(binary, MAX_FILE_BYTES + 1)
         else:
-            content = file.read(MAX_FILE_BYTES + 1)
+            content = _read_at_most(file, MAX_FILE_BYTES + 1)
             data = content.encode("utf-8") if isinstance(content, str) else bytes(content)
     except OSError as error:
         raise PathError(f"{source}: cannot read the file: {error.strerror or error}") from None
@@ -68,6 +70,24 @@ def read_bytes(file: str | os.PathLike[str] | IO[Any], source: str) -> bytes:
         raise PathError(f"{source}: the file is larger than {MAX_FILE_BYTES // 2**20} MiB; "
                         "a path file is a few megabytes at most")
     return data
+
+
+def _read_at_most(stream: IO[Any], limit: int) -> Any:
+    """Up to ``limit`` bytes (or characters) of ``stream``, read in chunks.
+
+    ``stream.read(limit)`` would allocate ``limit`` bytes at once, however short the file.
+    """
+    chunks = []
+    size = 0
+    while size < limit:
+        chunk = stream.read(min(_READ_CHUNK, limit - size))
+        if not chunk:
+            break
+        chunks.append(chunk)
+        size += len(chunk)
+    if not chunks:
+        return stream.read(0)
+    return chunks[0] if len(chunks) == 1 else chunks[0][:0].join(chunks)
 
 
 def number(value: object) -> float | None:

@@ -37,6 +37,7 @@ from hitchtrack.io._geo_common import (
     MULTI_LINE_MODES,
     GeoLine,
     MultiLine,
+    PointLabels,
     check_multi,
     fit_lines,
     join_parts,
@@ -62,27 +63,56 @@ def _kind(value: object) -> str:
 
 
 def _positions(coordinates: object, where: str, source: str
-               ) -> tuple[list[float], list[float], list[str]]:
+               ) -> tuple[np.ndarray, np.ndarray, PointLabels]:
     if not isinstance(coordinates, list):
         raise PathError(f"{source}: {where}: 'coordinates' must be an array of positions, "
                         f"got {type(coordinates).__name__}")
-    lon: list[float] = []
-    lat: list[float] = []
-    labels: list[str] = []
-    for index, position in enumerate(coordinates, start=1):
-        here = f"{where}, position {index}"
-        if not isinstance(position, list) or not 2 <= len(position) <= 3:
-            shown = json.dumps(position)[:60] if _dumpable(position) else repr(position)[:60]
-            raise PathError(f"{source}: {here}: expected [longitude, latitude] or [longitude, "
-                            f"latitude, altitude] in degrees, found {shown}")
-        values = [number(value) for value in position]
-        for axis, value, raw in zip(("longitude", "latitude", "altitude"), values, position):
-            if value is None:
-                raise PathError(f"{source}: {here}: {axis} {raw!r} is not a number")
-        lon.append(float(values[0]))  # type: ignore[arg-type]
-        lat.append(float(values[1]))  # type: ignore[arg-type]
-        labels.append(f"position {index}")
-    return lon, lat, labels
+    positions = _position_array(coordinates)
+    if positions is None:
+        for index, position in enumerate(coordinates, start=1):
+            _check_position(position, f"{where}, position {index}", source)
+        positions = np.array([[number(value) for value in position[:2]]
+                              for position in coordinates], dtype=float)
+    return positions[:, 0].copy(), positions[:, 1].copy(), PointLabels.counting(
+        "position", len(coordinates))
+
+
+def _position_array(coordinates: list[Any]) -> np.ndarray | None:
+    """The (N, 2) longitudes and latitudes if every position is 2 or 3 JSON numbers, else None.
+
+    numpy converts the nested lists in C; the per-position check (:func:`_check_position`)
+    is only needed when this fails, or when a boolean (which numpy takes as 0 or 1) or an
+    integer too large for a float is among them.
+    """
+    if not coordinates:
+        return np.zeros((0, 2))
+    width = len(coordinates[0]) if isinstance(coordinates[0], list) else 0
+    if width not in (2, 3):
+        return None
+    try:
+        array = np.array(coordinates, dtype=object)
+    except (ValueError, TypeError):
+        return None
+    if array.ndim != 2 or array.shape[1] != width:
+        return None
+    flat = array.ravel()
+    kinds = set(map(type, flat))
+    if not kinds <= {float, int}:
+        return None
+    try:
+        return array[:, :2].astype(float)
+    except OverflowError:  # an integer beyond the float range: number() gives inf
+        return None
+
+
+def _check_position(position: object, here: str, source: str) -> None:
+    if not isinstance(position, list) or not 2 <= len(position) <= 3:
+        shown = json.dumps(position)[:60] if _dumpable(position) else repr(position)[:60]
+        raise PathError(f"{source}: {here}: expected [longitude, latitude] or [longitude, "
+                        f"latitude, altitude] in degrees, found {shown}")
+    for axis, raw in zip(("longitude", "latitude", "altitude"), position):
+        if number(raw) is None:
+            raise PathError(f"{source}: {here}: {axis} {raw!r} is not a number")
 
 
 def _dumpable(value: object) -> bool:

@@ -32,8 +32,17 @@ from dataclasses import dataclass, field
 from typing import IO, Any
 from xml.parsers import expat
 
+import numpy as np
+
 from hitchtrack.geodesy import LocalFrame
-from hitchtrack.io._geo_common import GeoLine, MultiLine, check_multi, fit_lines, join_parts
+from hitchtrack.io._geo_common import (
+    GeoLine,
+    MultiLine,
+    PointLabels,
+    check_multi,
+    fit_lines,
+    join_parts,
+)
 from hitchtrack.io._path_input import only_path, read_bytes, source_name
 from hitchtrack.paths import Path, PathError
 
@@ -165,13 +174,16 @@ def _parse(data: bytes, source: str) -> _Collector:
 
 
 def _tuples(coordinates: _Coordinates, where: str, source: str
-            ) -> tuple[list[float], list[float], list[str]]:
+            ) -> tuple[np.ndarray, np.ndarray, PointLabels]:
     text = "".join(coordinates.text)
     lon: list[float] = []
     lat: list[float] = []
-    labels: list[str] = []
+    lines: list[int] = []
+    line = coordinates.line
+    counted = 0  # text[:counted] holds line - coordinates.line newlines
     for match in _NUMBER.finditer(text):
-        line = coordinates.line + text.count("\n", 0, match.start())
+        line += text.count("\n", counted, match.start())
+        counted = match.start()
         token = match.group()
         cells = token.split(",")
         if not 2 <= len(cells) <= 3:
@@ -186,8 +198,9 @@ def _tuples(coordinates: _Coordinates, where: str, source: str
                                 "a number") from None
         lon.append(values[0])
         lat.append(values[1])
-        labels.append(f"line {line}")
-    return lon, lat, labels
+        lines.append(line)
+    return (np.array(lon, dtype=float), np.array(lat, dtype=float),
+            PointLabels("line", np.array(lines, dtype=np.int64)))
 
 
 def _lines(collector: _Collector, source: str, multi: str) -> list[GeoLine]:

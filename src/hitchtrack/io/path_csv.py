@@ -29,6 +29,8 @@ from __future__ import annotations
 
 import io
 import os
+import warnings
+from array import array
 from collections.abc import Iterable, Iterator
 from typing import IO
 
@@ -102,7 +104,7 @@ def _header(first: tuple[int, str], source: str) -> tuple[list[str], list[int], 
                     f"{header_text!r} (missing column(s) {absent})")
 
 
-def _parse(lines: Iterable[str], source: str) -> tuple[np.ndarray, list[int], bool]:
+def _parse(lines: Iterable[str], source: str) -> tuple[np.ndarray, np.ndarray, bool]:
     """Coordinates (x, y or lat, lon), their line numbers and whether they are geodetic."""
     content = _content_lines(lines)
     first = next(content, None)
@@ -110,8 +112,9 @@ def _parse(lines: Iterable[str], source: str) -> tuple[np.ndarray, list[int], bo
         raise PathError(f"{source}: the file is empty; expected {_EXPECTED}")
     names, columns, geodetic = _header(first, source)
     labels = ("lat", "lon") if geodetic else METRIC_COLUMNS
-    rows: list[tuple[float, float]] = []
-    line_numbers: list[int] = []
+    first_values = array("d")
+    second_values = array("d")
+    line_numbers = array("q")
     for number, text in content:
         cells = [cell.strip() for cell in text.split(",")]
         if len(cells) != len(names):
@@ -127,9 +130,49 @@ def _parse(lines: Iterable[str], source: str) -> tuple[np.ndarray, list[int], bo
                 raise PathError(
                     f"{source}: line {number}: {name} = {cells[column]!r} is not a number"
                 ) from None
-        rows.append((values[0], values[1]))
+        first_values.append(values[0])
+        second_values.append(values[1])
         line_numbers.append(number)
-    return np.array(rows, dtype=float).reshape(-1, 2), line_numbers, geodetic
+    points = np.column_stack((np.frombuffer(first_values, dtype=float),
+                              np.frombuffer(second_values, dtype=float))).reshape(-1, 2)
+    return points, np.frombuffer(line_numbers, dtype=np.int64), geodetic
+
+
+def _parse_plain(text: str, data: bytes, source: str
+                 ) -> tuple[np.ndarray, np.ndarray, bool] | None:
+    r""":func:`_parse` of the usual file, without a Python object per line; None for others.
+
+    The usual file: the header on line 1, then one row of numbers per line, as many cells
+    as the header, no blank or comment line, line ends ``\n`` or ``\r\n``. numpy's
+    ``loadtxt`` reads the coordinates; anything else (or anything ``loadtxt`` refuses) goes
+    to :func:`_parse`, which gives the errors their line numbers.
+    """
+    end = data.find(b"\n")
+    if end < 0 or b"#" in data or data.count(b"\r") != data.count(b"\r\n"):
+        return None
+    first = text.split("\n", 1)[0].lstrip("\ufeff").strip()
+    if not first:
+        return None
+    names, columns, geodetic = _header((1, first), source)
+    body = data[end + 1:]
+    raw = np.frombuffer(body, dtype=np.uint8)
+    ends = np.flatnonzero(raw == ord("\n"))
+    if body and body[-1:] != b"\n":
+        ends = np.append(ends, len(body))
+    commas = np.bincount(np.searchsorted(ends, np.flatnonzero(raw == ord(","))),
+                         minlength=ends.size)
+    if ends.size == 0 or commas.size != ends.size or np.any(commas != len(names) - 1):
+        return None
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            points = np.loadtxt(io.BytesIO(body), delimiter=",", usecols=columns, dtype=float,
+                                comments=None, ndmin=2, encoding="utf-8")
+    except (ValueError, TypeError, OverflowError):
+        return None
+    if points.shape != (ends.size, 2):
+        return None
+    return points, np.arange(2, ends.size + 2, dtype=np.int64), geodetic
 
 
 def read_path_csv(
@@ -176,13 +219,19 @@ def read_path_csv(
     """
     source = source_name(file)
     if isinstance(file, (str, os.PathLike)):
-        text = decode_utf8(read_bytes(file, source), source, "CSV")
-        points, line_numbers, geodetic = _parse(io.StringIO(text, newline=""), source)
+        data = read_bytes(file, source)
+        text = decode_utf8(data, source, "CSV")
+        parsed = _parse_plain(text, data, source)
+        del data
+        if parsed is None:
+            parsed = _parse(io.StringIO(text, newline=""), source)
+        del text
+        points, line_numbers, geodetic = parsed
     else:
         points, line_numbers, geodetic = _parse(file, source)
 
     def label(index: int) -> str:
-        return f"line {line_numbers[index]}"
+        return f"line {int(line_numbers[index])}"
 
     used = None
     if geodetic:

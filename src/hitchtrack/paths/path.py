@@ -214,20 +214,16 @@ class Path:
         self._span_starts = [span.start for span in self._spans]
         self._transitions = tuple(float(v) for v in transitions)
         self._length = float(self._spans[-1].end)
-        # Scalar access: one tuple per piece (list indexing is much cheaper than numpy's).
-        self._piece_starts = [float(v) for v in pieces.start]
-        self._piece_rows = [
-            (float(s0), float(x0), float(y0), float(th0), float(c0), float(a), int(order))
-            for s0, x0, y0, th0, c0, a, order in zip(
-                pieces.start, pieces.x0, pieces.y0, pieces.th0, pieces.c0, pieces.a,
-                pieces.order, strict=True,
-            )
-        ]
+        # Scalar access: a tuple of Python numbers per piece (cheaper to use than numpy
+        # scalars), made when the piece is first evaluated: made for all pieces at once, they
+        # would hold about 300 bytes per piece (150 MB for a 25 km sampled path).
+        self._piece_starts = pieces.start.tolist()
+        self._piece_rows: dict[int, tuple[float, float, float, float, float, float, int]] = {}
         end_c = pieces.c0 + pieces.a * pieces.length
         self._max_abs_curvature = float(max(np.max(np.abs(pieces.c0)), np.max(np.abs(end_c))))
         # End poses, for the straight extensions.
         x_start, y_start, th_start = float(pieces.x0[0]), float(pieces.y0[0]), float(pieces.th0[0])
-        s0, x0, y0, th0, c0, a, order = self._piece_rows[-1]
+        s0, x0, y0, th0, c0, a, order = self._piece_row(len(self._piece_starts) - 1)
         x_end, y_end, th_end, _ = advance(x0, y0, th0, c0, a, order, self._length - s0)
         self._start_pose = (x_start, y_start, th_start, math.cos(th_start), math.sin(th_start))
         self._end_pose = (x_end, y_end, th_end, math.cos(th_end), math.sin(th_end))
@@ -510,8 +506,19 @@ class Path:
             u = s - self._length
             return x + u * cos_th, y + u * sin_th, th, 0.0
         index = bisect_right(self._piece_starts, s) - 1
-        s0, x0, y0, th0, c0, a, order = self._piece_rows[index]
+        row = self._piece_rows.get(index)
+        if row is None:
+            row = self._piece_row(index)
+        s0, x0, y0, th0, c0, a, order = row
         return advance(x0, y0, th0, c0, a, order, s - s0)
+
+    def _piece_row(self, index: int) -> tuple[float, float, float, float, float, float, int]:
+        """Piece ``index`` as Python numbers (s0, x0, y0, θ0, c0, a, order), kept for reuse."""
+        p = self._pieces
+        row = (self._piece_starts[index], float(p.x0[index]), float(p.y0[index]),
+               float(p.th0[index]), float(p.c0[index]), float(p.a[index]), int(p.order[index]))
+        self._piece_rows[index] = row
+        return row
 
     def _eval_many(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Vectorised :meth:`_eval` on a 1-D array of abscissae [m]."""

@@ -47,6 +47,8 @@ MIN_POINT_SPACING = 1e-9
 _MIN_SPEED = 1e-3
 #: Gauss–Legendre rule for the arc length of one sub-interval.
 _GL_NODES, _GL_WEIGHTS = np.polynomial.legendre.leggauss(6)
+#: Sub-intervals whose arc length is integrated at once (bounds the quadrature's memory).
+_QUADRATURE_BLOCK = 1 << 16
 #: Transitions must exceed this many robust standard deviations of J (see detect_transitions).
 NOISE_FACTOR = 6.0
 _MAD_TO_STD = 1.4826
@@ -298,19 +300,28 @@ def fit_points(
     owner = np.repeat(np.arange(gaps.size), splits)
     within = np.arange(owner.size) - np.repeat(np.cumsum(splits) - splits, splits)
     nodes = np.concatenate((t[owner] + gaps[owner] * within / splits[owner], [t[-1]]))
+    del owner, within
 
-    # Arc length of each sub-interval by Gauss–Legendre quadrature of the speed |r'(t)|.
+    # Arc length of each sub-interval by Gauss–Legendre quadrature of the speed |r'(t)|,
+    # :data:`_QUADRATURE_BLOCK` sub-intervals at a time (all at once, the quadrature points
+    # of a long path would take hundreds of megabytes).
     half = 0.5 * np.diff(nodes)
     centre = 0.5 * (nodes[:-1] + nodes[1:])
-    quad_t = centre[:, None] + half[:, None] * _GL_NODES[None, :]
-    quad_speed = np.linalg.norm(first(quad_t.ravel()), axis=1).reshape(quad_t.shape)
-    piece_length = half * (quad_speed @ _GL_WEIGHTS)
+    piece_length = np.empty_like(half)
+    slowest = math.inf
+    for low in range(0, half.size, _QUADRATURE_BLOCK):
+        high = min(low + _QUADRATURE_BLOCK, half.size)
+        quad_t = centre[low:high, None] + half[low:high, None] * _GL_NODES[None, :]
+        quad_speed = np.linalg.norm(first(quad_t.ravel()), axis=1).reshape(quad_t.shape)
+        piece_length[low:high] = half[low:high] * (quad_speed @ _GL_WEIGHTS)
+        slowest = min(slowest, float(quad_speed.min()))
     s = np.concatenate(([0.0], np.cumsum(piece_length)))
+    del half, centre
 
     velocity = first(nodes)
     acceleration = second(nodes)
     speed = np.linalg.norm(velocity, axis=1)
-    slowest = min(float(speed.min()), float(quad_speed.min()))
+    slowest = min(float(speed.min()), slowest)
     if slowest < _MIN_SPEED:
         where = float(s[int(np.argmin(speed))])
         raise PathError(

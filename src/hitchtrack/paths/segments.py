@@ -206,6 +206,10 @@ MAX_PIECE_PHASE = 1.0
 _GL_ORDERS = ((0.02, 4), (0.4, 6), (MAX_PIECE_PHASE, 8))
 
 
+#: Clothoid points :func:`advance_many` integrates at once (bounds its memory).
+_ADVANCE_BLOCK = 1 << 16
+
+
 def _gauss_legendre_01(order: int) -> tuple[tuple[float, ...], tuple[float, ...]]:
     nodes, weights = np.polynomial.legendre.leggauss(order)
     return tuple(float(v) for v in 0.5 * (nodes + 1.0)), tuple(float(v) for v in 0.5 * weights)
@@ -233,6 +237,31 @@ def quadrature_order(phase: float) -> int:
 def piece_phase(c0: float, a: float, length: float) -> float:
     """Phase variation max|c|·h + |a|·h² [rad] of a piece of length ``length`` [m]."""
     return max(abs(c0), abs(c0 + a * length)) * length + abs(a) * length * length
+
+
+def quadrature_orders(c0: np.ndarray, a: np.ndarray, length: np.ndarray) -> np.ndarray:
+    """Vectorised :func:`quadrature_order` of :func:`piece_phase`; 0 where ``a == 0``.
+
+    Parameters
+    ----------
+    c0, a, length : ndarray, shape (P,)
+        Start curvature [1/m], curvature rate [1/m²] and length [m] of each piece.
+
+    Returns
+    -------
+    ndarray of int64, shape (P,)
+        The Gauss–Legendre order of each piece.
+    """
+    curved = a != 0.0
+    phase = (np.maximum(np.abs(c0), np.abs(c0 + a * length)) * length
+             + np.abs(a) * length * length)
+    limits = np.array([limit for limit, _ in _GL_ORDERS])
+    orders = np.array([order for _, order in _GL_ORDERS] + [0], dtype=np.int64)
+    slot = np.searchsorted(limits, phase, side="left")
+    beyond = np.flatnonzero(curved & (slot == limits.size))
+    if beyond.size:
+        quadrature_order(float(phase[beyond[0]]))  # raises the ValueError
+    return np.where(curved, orders[slot], 0)
 
 
 def advance(
@@ -318,14 +347,16 @@ def advance_many(
     x = x0 + chord * np.cos(mid)
     y = y0 + chord * np.sin(mid)
     for value in np.unique(order[a != 0.0]):
-        mask = (order == value) & (a != 0.0)
         nodes, weights = GAUSS_01[int(value)]
-        uu = u[mask][:, None]
-        v = uu * np.asarray(nodes)[None, :]
-        phase = th0[mask][:, None] + v * (c0[mask][:, None] + 0.5 * a[mask][:, None] * v)
         w = np.asarray(weights)
-        x[mask] = x0[mask] + u[mask] * (np.cos(phase) @ w)
-        y[mask] = y0[mask] + u[mask] * (np.sin(phase) @ w)
+        chosen = np.flatnonzero((order == value) & (a != 0.0))
+        # A block at a time: the (points × nodes) phases of 10⁶ points would take 100s of MB.
+        for low in range(0, chosen.size, _ADVANCE_BLOCK):
+            index = chosen[low:low + _ADVANCE_BLOCK]
+            v = u[index][:, None] * np.asarray(nodes)[None, :]
+            phase = th0[index][:, None] + v * (c0[index][:, None] + 0.5 * a[index][:, None] * v)
+            x[index] = x0[index] + u[index] * (np.cos(phase) @ w)
+            y[index] = y0[index] + u[index] * (np.sin(phase) @ w)
     return x, y, theta, curvature
 
 
@@ -397,10 +428,7 @@ class PieceTable:
         length = np.asarray(length, dtype=float)
         c0 = np.asarray(c0, dtype=float)
         a = np.asarray(a, dtype=float)
-        order = np.zeros(length.shape, dtype=np.int64)
-        curved = a != 0.0
-        for index in np.flatnonzero(curved):
-            order[index] = quadrature_order(piece_phase(c0[index], a[index], length[index]))
+        order = quadrature_orders(c0, a, length)
         turn = length * (c0 + 0.5 * a * length)
         th0 = start_heading + np.concatenate(([0.0], np.cumsum(turn[:-1])))
         zeros = np.zeros_like(length)

@@ -1,0 +1,140 @@
+"""Path files as a new user meets them: large files, tiny units, paths read back from files.
+
+The readers' fast paths (numpy instead of a Python object per point) must read exactly what
+the line-by-line parsers read and name the same lines in their errors.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from hitchtrack.io import read_path, read_path_csv
+from hitchtrack.io.geojson import read_path_geojson
+from hitchtrack.io.kml import read_path_kml
+from hitchtrack.paths import PathError
+
+#: Points read by two parsers of the same numbers are the same floats.
+SAME = 0.0
+
+
+def _xy_rows(count: int) -> list[tuple[float, float]]:
+    s = np.linspace(0.0, 30.0, count)
+    return list(zip(s.tolist(), (0.5 * np.sin(s / 5.0)).tolist(), strict=True))
+
+
+def _lonlat_rows(count: int) -> list[tuple[float, float]]:
+    return [(3.0 + x * 1e-5, 45.0 + y * 1e-5) for x, y in _xy_rows(count)]
+
+
+# -- CSV: the numpy reader and the line parser agree -----------------------------------------
+
+def test_csv_plain_file_reads_as_the_same_file_with_a_comment(tmp_path) -> None:
+    rows = _xy_rows(200)
+    plain = tmp_path / "plain.csv"
+    plain.write_text("x,y,speed\n" + "".join(f"{x!r},{y!r},1\n" for x, y in rows))
+    commented = tmp_path / "commented.csv"
+    commented.write_text("# from the robot\nx,y,speed\n"
+                         + "".join(f"{x!r},{y!r},1\n" for x, y in rows))
+    a = read_path_csv(plain, smoothing=0.0).sample(0.5)
+    b = read_path_csv(commented, smoothing=0.0).sample(0.5)
+    np.testing.assert_allclose(a.x, b.x, atol=SAME)
+    np.testing.assert_allclose(a.y, b.y, atol=SAME)
+
+
+def test_csv_plain_file_errors_name_the_right_line(tmp_path) -> None:
+    rows = _xy_rows(50)
+    rows[10] = rows[9]  # the point of line 11 (the header is line 1) repeated on line 12
+    file = tmp_path / "repeat.csv"
+    file.write_text("x,y\r\n" + "".join(f"{x!r},{y!r}\r\n" for x, y in rows))
+    with pytest.raises(PathError, match=r"line 11 and line 12 are both"):
+        read_path_csv(file)
+
+
+@pytest.mark.parametrize(("body", "message"), [
+    ("0,0\n1,0,5\n", r"line 3: expected 2 cells"),
+    ("0,0\n1,east\n", r"line 3: y = 'east' is not a number"),
+    ("0,0\n\n1,\n", r"line 4: y = '' is not a number"),
+    ("0,0\n1_0,1\n2,2\n", None),  # Python's float() reads 1_0; so does the reader
+])
+def test_csv_files_the_numpy_reader_refuses_get_the_line_parser(tmp_path, body, message) -> None:
+    file = tmp_path / "f.csv"
+    file.write_text("x,y\n" + body)
+    if message is None:
+        assert read_path_csv(file, smoothing=0.0).length > 0.0
+    else:
+        with pytest.raises(PathError, match=message):
+            read_path_csv(file)
+
+
+# -- GeoJSON: the array conversion and the per-position check agree --------------------------
+
+def _geojson(positions: list) -> str:
+    return json.dumps({"type": "Feature", "properties": {"name": "a"},
+                       "geometry": {"type": "LineString", "coordinates": positions}})
+
+
+def test_geojson_mixed_altitudes_read_as_without_them(tmp_path) -> None:
+    rows = _lonlat_rows(100)
+    plain = tmp_path / "plain.geojson"
+    plain.write_text(_geojson([[lon, lat] for lon, lat in rows]))
+    mixed = tmp_path / "mixed.geojson"
+    mixed.write_text(_geojson([[lon, lat, 100.0] if i % 2 else [lon, lat]
+                               for i, (lon, lat) in enumerate(rows)]))
+    a = read_path_geojson(plain, smoothing=0.0).sample(0.5)
+    b = read_path_geojson(mixed, smoothing=0.0).sample(0.5)
+    np.testing.assert_allclose(a.x, b.x, atol=SAME)
+    np.testing.assert_allclose(a.y, b.y, atol=SAME)
+
+
+@pytest.mark.parametrize(("bad", "message"), [
+    (True, r"position 7: latitude True is not a number"),
+    ("45.0", r"position 7: latitude '45.0' is not a number"),
+    (10**400, r"position 7 = \(lat inf"),
+])
+def test_geojson_positions_numpy_would_take_are_refused(tmp_path, bad, message) -> None:
+    positions: list = [[lon, lat] for lon, lat in _lonlat_rows(20)]
+    positions[6] = [positions[6][0], bad]
+    file = tmp_path / "bad.geojson"
+    file.write_text(_geojson(positions))
+    with pytest.raises(PathError, match=message):
+        read_path_geojson(file)
+
+
+# -- KML: line numbers counted once through the coordinates ----------------------------------
+
+def test_kml_errors_name_the_line_of_the_tuple_far_into_the_coordinates(tmp_path) -> None:
+    rows = _lonlat_rows(3000)
+    tuples = [f"{lon!r},{lat!r}" for lon, lat in rows]
+    tuples[2500] = "3.0,north"
+    # Three tuples a line from line 3 on: tuple 2500 (0-based) is on line 3 + 2500 // 3.
+    lines = [" ".join(tuples[i:i + 3]) for i in range(0, len(tuples), 3)]
+    text = ("<?xml version='1.0'?>\n<kml><Placemark><name>a</name>\n<LineString><coordinates>"
+            + "\n".join(lines) + "</coordinates></LineString></Placemark></kml>\n")
+    file = tmp_path / "far.kml"
+    file.write_text(text)
+    with pytest.raises(PathError, match=rf"line {3 + 2500 // 3}: placemark 1 \('a'\): "
+                                        r"latitude 'north' is not a number"):
+        read_path_kml(file)
+    tuples[2500] = tuples[2499]
+    file.write_text(text.replace("3.0,north", tuples[2499]))
+    with pytest.raises(PathError, match=rf"line {3 + 2500 // 3} and line {3 + 2500 // 3} "
+                                        r"are both"):
+        read_path(file)
+
+
+def test_kml_reads_the_points_the_geojson_reader_reads(tmp_path) -> None:
+    rows = _lonlat_rows(500)
+    kml = tmp_path / "a.kml"
+    kml.write_text("<kml><Placemark><LineString><coordinates>\n"
+                   + "\n".join(f"{lon!r},{lat!r},0" for lon, lat in rows)
+                   + "\n</coordinates></LineString></Placemark></kml>")
+    geo = tmp_path / "a.geojson"
+    geo.write_text(_geojson([[lon, lat] for lon, lat in rows]))
+    a = read_path(kml, smoothing=0.0).sample(0.5)
+    b = read_path(geo, smoothing=0.0).sample(0.5)
+    assert math.isclose(a.s[-1], b.s[-1], abs_tol=SAME)
+    np.testing.assert_allclose(a.x, b.x, atol=SAME)
