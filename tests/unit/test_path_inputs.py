@@ -13,9 +13,10 @@ import numpy as np
 import pytest
 
 from hitchtrack.io import read_path, read_path_csv
+from hitchtrack.io._path_input import MIN_PATH_LENGTH
 from hitchtrack.io.geojson import read_path_geojson
 from hitchtrack.io.kml import read_path_kml
-from hitchtrack.paths import PathError
+from hitchtrack.paths import Arc, Path, PathError, Straight
 
 #: Points read by two parsers of the same numbers are the same floats.
 SAME = 0.0
@@ -138,3 +139,25 @@ def test_kml_reads_the_points_the_geojson_reader_reads(tmp_path) -> None:
     b = read_path(geo, smoothing=0.0).sample(0.5)
     assert math.isclose(a.s[-1], b.s[-1], abs_tol=SAME)
     np.testing.assert_allclose(a.x, b.x, atol=SAME)
+
+
+# -- a path in the wrong unit ------------------------------------------------------------------
+
+def test_a_path_scaled_to_micrometres_is_too_short_at_once(tmp_path) -> None:
+    path = Path.from_segments([Straight(20.0), Arc(radius=8.0, angle=1.57), Straight(20.0)])
+    samples = path.sample(0.25)
+    file = tmp_path / "scaled.csv"
+    rows = zip((samples.x * 1e-7).tolist(), (samples.y * 1e-7).tolist(), strict=True)
+    file.write_text("x,y\n" + "".join(f"{x!r},{y!r}\n" for x, y in rows))
+    with pytest.raises(PathError) as error:
+        read_path(file)
+    message = str(error.value)
+    assert message.startswith(f"{file}: path too short: the points run 5.26e-06 m, less than "
+                              f"the {MIN_PATH_LENGTH:g} m")
+    assert f"from line 2 to line {samples.s.size + 1}" in message
+
+
+def test_a_path_just_longer_than_the_minimum_is_read(tmp_path) -> None:
+    file = tmp_path / "short.csv"
+    file.write_text(f"x,y\n0,0\n{MIN_PATH_LENGTH * 1.01!r},0\n")
+    assert read_path(file).length == pytest.approx(MIN_PATH_LENGTH * 1.01, rel=1e-12)

@@ -36,6 +36,10 @@ MAX_TURN_DEG = 179.0
 #: Longer point sets are usually unit errors or outliers; :meth:`Path.from_points` builds
 #: longer paths from arrays.
 MAX_PATH_LENGTH = 30_000.0
+#: Shortest path a file may hold, as the summed distance of its points [m]: shorter than a
+#: robot, so a file of shorter paths is in the wrong unit (millimetres read as metres, a
+#: scaled export) and would fail later in a less clear way (curvature beyond any robot's).
+MIN_PATH_LENGTH = 1.0
 #: Size of the pieces a file is read in [bytes].
 _READ_CHUNK = 1 << 20
 #: How many offending points or segment pairs an error message lists.
@@ -264,8 +268,8 @@ def fit_path(
     ------
     PathError
         As :func:`hitchtrack.paths.sampled.validate_points`, :func:`check_simple` and
-        :meth:`Path.from_points`, and for points running more than :data:`MAX_PATH_LENGTH`;
-        the message starts with ``source``.
+        :meth:`Path.from_points`, and for points running more than :data:`MAX_PATH_LENGTH`
+        or less than :data:`MIN_PATH_LENGTH`; the message starts with ``source``.
     """
     checked = validate_points(points, label=label, what=source)
     with np.errstate(over="ignore", invalid="ignore"):
@@ -278,6 +282,13 @@ def fit_path(
             f"{MAX_PATH_LENGTH / 1000.0:g} km a path file may hold (the longest step is "
             f"{float(gaps[worst]) / 1000.0:.4g} km, from {label(worst)} to {label(worst + 1)}): "
             "check the units and that point; build longer paths with Path.from_points"
+        )
+    if total < MIN_PATH_LENGTH:
+        raise PathError(
+            f"{source}: path too short: the points run {total:.3g} m, less than the "
+            f"{MIN_PATH_LENGTH:g} m a path file must hold ({checked.shape[0]} points from "
+            f"{label(0)} to {label(checked.shape[0] - 1)}): check the units (x, y are metres, "
+            "lat, lon degrees)"
         )
     check_simple(checked, label=label, source=source, allow_crossings=allow_crossings)
     try:
