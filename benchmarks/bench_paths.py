@@ -87,7 +87,8 @@ def field_points(count: int) -> tuple[np.ndarray, np.ndarray]:
 
     Rows of 200 m, 6 m apart, joined by half-circle headland turns of radius 3 m, near
     45° N 3° E; the path is :data:`FILE_PATH_LENGTH` long at most, the points evenly spaced
-    (0.25 m for 10⁵ points). A little noise (1 cm) keeps the samples from being exact.
+    (0.25 m for 10⁵ points). A little noise (4 % of the spacing, 1 cm for 10⁵ points) keeps
+    the samples from being exact.
     """
     spacing = min(0.25, FILE_PATH_LENGTH / count)
     rows = math.ceil(count * spacing / (200.0 + 3.0 * math.pi))
@@ -98,7 +99,7 @@ def field_points(count: int) -> tuple[np.ndarray, np.ndarray]:
     field = Path.from_segments(segments)
     s = spacing * np.arange(count)
     x, y = field.position(s).T
-    noise = np.random.default_rng(1).normal(0.0, 0.01, (2, count))
+    noise = np.random.default_rng(1).normal(0.0, 0.04 * spacing, (2, count))
     frame = LocalFrame(45.0, 3.0)
     latitude, longitude = frame.to_geodetic(x + noise[0], y + noise[1])
     return np.asarray(latitude), np.asarray(longitude)
@@ -151,7 +152,11 @@ def time_files(count: int) -> bool:
             name = write_field_file(kind, count, directory)
             result = subprocess.run(
                 [sys.executable, os.path.abspath(__file__), "--read-one", name],
-                capture_output=True, text=True, check=True)
+                capture_output=True, text=True, check=False)
+            if result.returncode:
+                print(f"{kind:<8} failed: {result.stderr.strip().splitlines()[-1]}")
+                ok = False
+                continue
             elapsed, peak = (float(v) for v in result.stdout.split())
             fine = (elapsed <= FILE_TIME_TARGET * max(1.0, scale)
                     and peak <= FILE_MEMORY_TARGET * max(1.0, scale))

@@ -12,11 +12,12 @@ import math
 import numpy as np
 import pytest
 
-from hitchtrack.io import read_path, read_path_csv
+from hitchtrack.experiments.metrics import segment_medians, transition_labels
+from hitchtrack.io import read_path, read_path_csv, summarize_paths, write_path_csv
 from hitchtrack.io._path_input import MIN_PATH_LENGTH
 from hitchtrack.io.geojson import read_path_geojson
 from hitchtrack.io.kml import read_path_kml
-from hitchtrack.paths import Arc, Path, PathError, Straight
+from hitchtrack.paths import Arc, Clothoid, Path, PathError, Straight
 
 #: Points read by two parsers of the same numbers are the same floats.
 SAME = 0.0
@@ -161,3 +162,68 @@ def test_a_path_just_longer_than_the_minimum_is_read(tmp_path) -> None:
     file = tmp_path / "short.csv"
     file.write_text(f"x,y\n0,0\n{MIN_PATH_LENGTH * 1.01!r},0\n")
     assert read_path(file).length == pytest.approx(MIN_PATH_LENGTH * 1.01, rel=1e-12)
+
+
+# -- a path read back from a file: its transitions, segments and radius ------------------------
+
+#: Smallest radius of an arc read from a file against the arc's, relative (measured: 0.14 %
+#: smoothed with the default 0.5 m, 0.03 % interpolated).
+FILE_RADIUS_RTOL = 5e-3
+#: Transitions found in a file against the path's [m] (measured: 0.04 m at 0.5 m spacing).
+FILE_TRANSITION_ABS = 0.1
+
+
+def _line_arc_line() -> Path:
+    return Path.from_segments([Straight(20.0), Arc(radius=8.0, angle=1.57), Straight(20.0)])
+
+
+@pytest.mark.parametrize("spacing", [0.1, 0.25, 0.5])
+@pytest.mark.parametrize("smoothing", [0.0, 0.5])
+def test_a_file_of_a_known_path_reports_its_transitions_and_radius(tmp_path, spacing,
+                                                                   smoothing) -> None:
+    exact = _line_arc_line()
+    file = tmp_path / "turn.csv"
+    write_path_csv(exact, file, spacing=spacing)
+    path = read_path(file, smoothing=smoothing)
+    assert path.transitions == pytest.approx(exact.transitions, abs=FILE_TRANSITION_ABS)
+    assert [span.name for span in path.segments] == ["S1", "S2", "S3"]
+    assert transition_labels(path) == transition_labels(exact) == ["S1→S2", "S2→S3"]
+    assert path.smallest_radius == pytest.approx(8.0, rel=FILE_RADIUS_RTOL)
+    (summary,) = summarize_paths({"turn": path})
+    assert summary.min_radius == pytest.approx(8.0, rel=FILE_RADIUS_RTOL)
+    assert [item.label for item in summary.transitions] == ["S1→S2", "S2→S3"]
+    # The overshoot of the fit is still there (what max_abs_curvature reports) …
+    assert 1.0 / path.max_abs_curvature < 8.0 * (1.0 - 2.0 * FILE_RADIUS_RTOL)
+    # … and one row per stretch in the per-segment statistics.
+    s = np.linspace(0.0, path.length, 200)
+    medians, _ = segment_medians(s, np.full(s.size, 0.01), path)
+    assert list(medians) == ["S1", "S2", "S3"]
+
+
+def test_a_short_arc_read_from_a_file_keeps_a_safe_radius(tmp_path) -> None:
+    exact = Path.from_segments([Straight(20.0), Arc(radius=3.0, angle=1.5), Straight(20.0)])
+    file = tmp_path / "short.csv"
+    write_path_csv(exact, file, spacing=0.25)
+    path = read_path(file)
+    assert 1.0 / path.max_abs_curvature <= path.smallest_radius <= 3.0
+
+
+def test_a_sampled_path_without_steps_keeps_its_largest_curvature() -> None:
+    exact = Path.from_segments([Straight(10.0), Clothoid(10.0, 0.0, 0.2), Arc(5.0, 1.0),
+                                Clothoid(10.0, 0.2, 0.0), Straight(10.0)])
+    samples = exact.sample(0.25)
+    path = Path.from_points(np.column_stack((samples.x, samples.y)),
+                            split_at_transitions=True)
+    assert path.transitions == ()
+    assert path.smallest_radius == 1.0 / path.max_abs_curvature
+    assert path.smallest_radius == pytest.approx(5.0, rel=FILE_RADIUS_RTOL)
+
+
+def test_from_points_keeps_one_segment_unless_asked() -> None:
+    samples = _line_arc_line().sample(0.25)
+    points = np.column_stack((samples.x, samples.y))
+    assert [span.name for span in Path.from_points(points).segments] == ["S1"]
+    named = Path.from_points(points, name="row", split_at_transitions=True)
+    assert [span.name for span in named.segments] == ["row.1", "row.2", "row.3"]
+    with pytest.raises(PathError, match="split_at_transitions must be True or False"):
+        Path.from_points(points, split_at_transitions="yes")

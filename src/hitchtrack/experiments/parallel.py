@@ -48,7 +48,11 @@ Checkpoint
 One JSON line ``{"key": KEY, "result": RESULT}`` per finished task, appended when its chunk
 comes back (in this process without ``chunk_function``: when the task finishes). A re-run
 reuses these lines and sends only the missing tasks; a chunk cut by an interruption or an
-error is redone for its missing tasks only.
+error is redone for its missing tasks only. With ``validate``, every reused result is checked
+first: a line that fails (valid JSON, but a field missing or a value out of range) is skipped
+with a :class:`CheckpointWarning` giving its line number, and its task runs again. A resumed
+run says how many tasks it took from the checkpoint: on the progress bar (``progress=True``)
+and as an INFO message of the ``hitchtrack.experiments.parallel`` logger.
 
 When one task raises, the tasks of its chunk that finished before it are still recorded
 (unless a ``chunk_function`` processes the chunk as a whole), the jobs not started yet are
@@ -64,10 +68,13 @@ from __future__ import annotations
 
 import concurrent.futures
 import json
+import logging
 import math
 import multiprocessing
 import os
+import sys
 import traceback
+import warnings
 from collections.abc import Callable, Hashable, Iterator, Sequence
 from concurrent.futures import Future, ProcessPoolExecutor, as_completed
 from contextlib import contextmanager
@@ -81,6 +88,7 @@ if TYPE_CHECKING:  # pragma: no cover - typing only
 __all__ = [
     "CHUNKS_PER_WORKER",
     "MAX_DEFAULT_CHUNK_SIZE",
+    "CheckpointWarning",
     "default_chunk_size",
     "default_workers",
     "run_tasks",
@@ -92,6 +100,8 @@ Task = TypeVar("Task")
 CHUNKS_PER_WORKER = 4
 #: Largest default chunk size [tasks] (bounds the work an interruption can lose).
 MAX_DEFAULT_CHUNK_SIZE = 64
+
+_LOG = logging.getLogger(__name__)
 
 _DIST_MISSING = ('running tasks on a Dask cluster needs dask.distributed: '
                  'pip install "hitchtrack[dist]"')
@@ -129,7 +139,12 @@ def default_chunk_size(tasks: int, workers: int) -> int:
     return max(1, min(MAX_DEFAULT_CHUNK_SIZE, size))
 
 
-def _load_checkpoint(file: str) -> dict[str, Any]:
+class CheckpointWarning(UserWarning):
+    """A checkpoint line was skipped (its task runs again): the message says where and why."""
+
+
+def _load_checkpoint(file: str,
+                     validate: Callable[[Any], None] | None = None) -> dict[str, Any]:
     done: dict[str, Any] = {}
     if not os.path.exists(file):
         return done
@@ -145,6 +160,14 @@ def _load_checkpoint(file: str) -> dict[str, Any]:
                 continue
             if not isinstance(entry, dict) or "key" not in entry or "result" not in entry:
                 raise ValueError(f"{file}:{number}: not a hitchtrack checkpoint line")
+            if validate is not None:
+                try:
+                    validate(entry["result"])
+                except (ValueError, TypeError, KeyError) as error:
+                    warnings.warn(f"{file}: line {number} skipped, its run is done again: "
+                                  f"{error}", CheckpointWarning, stacklevel=3)
+                    done.pop(str(entry["key"]), None)
+                    continue
             done[str(entry["key"])] = entry["result"]
     return done
 
@@ -259,6 +282,7 @@ def run_tasks(
     scheduler: str | Client | None = None,
     chunk_size: int | None = None,
     chunk_function: Callable[[list[Task]], list[Any]] | None = None,
+    validate: Callable[[Any], None] | None = None,
 ) -> list[Any]:
     """Apply ``function`` to every task and return the results in task order.
 
@@ -295,6 +319,11 @@ def run_tasks(
         ``chunk_function(chunk_tasks)`` → the list of the chunk's results, in the chunk's
         order; replaces ``[function(task) for task in chunk_tasks]`` (e.g. to simulate a
         chunk of runs at once). Module-level (picklable) outside this process.
+    validate : callable, optional
+        ``validate(result)`` raises ValueError (TypeError, KeyError) for a checkpointed
+        result that is not one a task could have returned (a missing field, a value out of
+        range, an edited line). Such a line is skipped with a :class:`CheckpointWarning`
+        naming the file, the line and the reason, and its task runs again.
 
     Returns
     -------
@@ -324,9 +353,12 @@ def run_tasks(
     keys = [str(identify(task)) for task in tasks]
     if len(set(keys)) != len(keys):
         raise ValueError("task keys must be unique")
-    done = _load_checkpoint(os.fspath(checkpoint)) if checkpoint is not None else {}
+    done = (_load_checkpoint(os.fspath(checkpoint), validate) if checkpoint is not None
+            else {})
     results: dict[int, Any] = {i: done[k] for i, k in enumerate(keys) if k in done}
     pending = [i for i in range(len(tasks)) if i not in results]
+    resumed = (f"{os.fspath(checkpoint)}: resuming, {len(results)} of {len(tasks)} {desc} "
+               "taken from the checkpoint" if results else None)
     sink = _open_checkpoint(os.fspath(checkpoint)) if checkpoint is not None else None
 
     def record(indices: Sequence[int], values: Sequence[Any]) -> None:
@@ -358,6 +390,10 @@ def run_tasks(
 
     bar = tqdm(total=len(tasks), initial=len(tasks) - len(pending), desc=desc, unit="run",
                disable=not progress, leave=False)
+    if resumed is not None:
+        _LOG.info(resumed)
+        if progress:
+            bar.write(resumed, file=sys.stderr)
     try:
         if not pending:
             pass

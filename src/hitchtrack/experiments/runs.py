@@ -203,6 +203,62 @@ class RunOutcome:
         return row
 
     @classmethod
+    def check_dict(cls, row: object) -> None:
+        """Refuse a row that :meth:`to_dict` of a run cannot have written (a checkpoint line).
+
+        Parameters
+        ----------
+        row : object
+            A decoded JSON row.
+
+        Raises
+        ------
+        ValueError
+            Naming the first problem: not an object, a field missing or unknown, a status
+            not in :data:`STATUSES`, an engine other than ``"batch"`` / ``"scalar"``, a count
+            that is not an integer >= 0, an error statistic (``median``, ``iqr``, ``rmse``,
+            ``max``, each ``transition_max``) that is negative, infinite, NaN although the run
+            has samples, or a max below the median, a negative or non-finite end time.
+        """
+        if not isinstance(row, dict):
+            raise ValueError(f"a run's outcome must be a JSON object, got {type(row).__name__}")
+        fields = [item.name for item in dataclasses.fields(cls)]
+        missing = [name for name in fields if name not in row]
+        unknown = [name for name in row if name not in fields]
+        if missing or unknown:
+            raise ValueError("the outcome " + "; ".join(
+                part for part in (f"lacks {', '.join(missing)}" if missing else "",
+                                  f"has unknown {', '.join(unknown)}" if unknown else "")
+                if part))
+        if row["status"] not in STATUSES:
+            raise ValueError(f"status {row['status']!r} is not one of {STATUSES}")
+        if row["engine"] not in ("batch", "scalar"):
+            raise ValueError(f"engine {row['engine']!r} is not 'batch' or 'scalar'")
+        samples = row["samples"]
+        if isinstance(samples, bool) or not isinstance(samples, int) or samples < 0:
+            raise ValueError(f"samples = {samples!r} is not an integer >= 0")
+        if not isinstance(row["transition_max"], list):
+            raise ValueError("transition_max must be a list of numbers [m]")
+        statistics = [(name, row[name]) for name in ("median", "iqr", "rmse", "max")]
+        statistics += [(f"transition_max[{index}]", value)
+                       for index, value in enumerate(row["transition_max"])]
+        statistics.append(("sum_squares", row["sum_squares"]))
+        for name, value in statistics:
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise ValueError(f"{name} = {value!r} is not a number")
+            if math.isnan(value):
+                if samples > 0 and not name.startswith("transition_max"):
+                    raise ValueError(f"{name} is NaN although the run has {samples} samples")
+            elif not 0.0 <= value < math.inf:
+                raise ValueError(f"{name} = {value!r} is not a finite number >= 0")
+        if row["max"] < row["median"]:
+            raise ValueError(f"max = {row['max']!r} is below median = {row['median']!r}")
+        end_time = row["end_time"]
+        if isinstance(end_time, bool) or not isinstance(end_time, (int, float)) \
+                or not 0.0 <= end_time < math.inf:
+            raise ValueError(f"end_time = {end_time!r} is not a finite time >= 0 [s]")
+
+    @classmethod
     def from_dict(cls, row: dict[str, Any]) -> RunOutcome:
         """Inverse of :meth:`to_dict`."""
         values = dict(row)

@@ -327,7 +327,7 @@ def run_specs(
     threads = max(1, default_workers() // workers) if scheduler is None else 1
     rows = run_tasks(None, list(specs), key=RunSpec.key, workers=workers, progress=progress,
                      desc=desc, checkpoint=checkpoint, scheduler=scheduler,
-                     chunk_size=chunk_size,
+                     chunk_size=chunk_size, validate=RunOutcome.check_dict,
                      chunk_function=functools.partial(_outcome_rows, engine=engine,
                                                       threads=threads))
     return [RunOutcome.from_dict(row) for row in rows]

@@ -292,7 +292,8 @@ def fit_path(
         )
     check_simple(checked, label=label, source=source, allow_crossings=allow_crossings)
     try:
-        path = Path.from_points(checked, smoothing=smoothing, max_curvature=max_curvature)
+        path = Path.from_points(checked, smoothing=smoothing, max_curvature=max_curvature,
+                                split_at_transitions=True)
     except PathError as error:
         raise PathError(f"{source}: {error}") from error
     return path.with_frame(frame) if frame is not None else path

@@ -186,7 +186,9 @@ class PathSummary:
     length : float
         Arc length [m].
     min_radius : float
-        Smallest radius of curvature 1 / max|c| [m]; ``inf`` for a straight path.
+        Smallest radius of curvature [m] (:attr:`hitchtrack.paths.Path.smallest_radius`: 1 /
+        max|c|, without a fitted path's overshoot at curvature steps); ``inf`` for a straight
+        path.
     transitions : tuple of TransitionInfo
         The curvature transitions, in order.
     """
@@ -226,12 +228,11 @@ def summarize_paths(paths: Mapping[str, Path]) -> list[PathSummary]:
 
     summaries = []
     for name, path in paths.items():
-        curvature = path.max_abs_curvature
         labels = transition_labels(path)
         summaries.append(PathSummary(
             name=name,
             length=path.length,
-            min_radius=1.0 / curvature if curvature > 0.0 else math.inf,
+            min_radius=path.smallest_radius,
             transitions=tuple(TransitionInfo(s, label)
                               for s, label in zip(path.transitions, labels, strict=True)),
         ))

@@ -13,6 +13,7 @@ tangents: positions and headings are extrapolated and the curvature is 0 there.
 from __future__ import annotations
 
 import copy
+import itertools
 import math
 from bisect import bisect_right
 from collections.abc import Iterable, Sequence
@@ -221,6 +222,8 @@ class Path:
         self._piece_rows: dict[int, tuple[float, float, float, float, float, float, int]] = {}
         end_c = pieces.c0 + pieces.a * pieces.length
         self._max_abs_curvature = float(max(np.max(np.abs(pieces.c0)), np.max(np.abs(end_c))))
+        self._smallest_radius = (1.0 / self._max_abs_curvature if self._max_abs_curvature > 0.0
+                                 else math.inf)
         # End poses, for the straight extensions.
         x_start, y_start, th_start = float(pieces.x0[0]), float(pieces.y0[0]), float(pieces.th0[0])
         s0, x0, y0, th0, c0, a, order = self._piece_row(len(self._piece_starts) - 1)
@@ -369,6 +372,7 @@ class Path:
         name: str | None = None,
         transition_threshold: float = 0.02,
         transition_length: float = 2.0,
+        split_at_transitions: bool = False,
     ) -> Path:
         """Build a smooth path through sampled points.
 
@@ -401,16 +405,24 @@ class Path:
             If given, largest allowed |curvature| [1/m] of the fitted path; a sharper fit
             raises :class:`PathError` giving the curvature, where it occurs and the limit.
         name : str or None
-            Name of the single ``"sampled"`` segment; ``"S1"`` by default.
+            Name of the single ``"sampled"`` segment; ``"S1"`` by default (see
+            ``split_at_transitions``).
         transition_threshold : float
             Smallest curvature change [1/m] reported in :attr:`transitions` (see Notes), > 0.
         transition_length : float
             Length ℓ_t [m] within which a curvature change must happen to count as abrupt, > 0.
+        split_at_transitions : bool
+            Make the segments end at the transitions found: ``S1``, ``S2`` … (``NAME.1``,
+            ``NAME.2`` … with ``name``), all of kind ``"sampled"``, so that the transitions
+            are labelled ``S1→S2`` … and per-segment statistics have a row per stretch, as
+            for the path the points were taken from. The path readers of
+            :mod:`hitchtrack.io` do so.
 
         Returns
         -------
         Path
-            A path with one segment of kind ``"sampled"``.
+            A path with one segment of kind ``"sampled"`` (or one per stretch between
+            transitions, with ``split_at_transitions``).
 
         Raises
         ------
@@ -437,6 +449,9 @@ class Path:
         limit = _check_max_curvature(max_curvature)
         if name is not None and (not isinstance(name, str) or not name):
             raise PathError(f"name must be a non-empty string or None, got {name!r}")
+        if not isinstance(split_at_transitions, bool):
+            raise PathError(f"split_at_transitions must be True or False, got "
+                            f"{split_at_transitions!r}")
         fitted = fit_points(
             xy,
             smoothing=smoothing,
@@ -444,8 +459,15 @@ class Path:
             transition_length=transition_length,
         )
         pieces = fitted.pieces
-        span = SegmentSpan(name or "S1", "sampled", 0.0, fitted.length)
-        path = cls(pieces, [span], fitted.transitions)
+        if split_at_transitions and fitted.transitions:
+            ends = (0.0, *fitted.transitions, fitted.length)
+            spans = [SegmentSpan(f"{name}.{index}" if name else f"S{index}", "sampled",
+                                 start, end)
+                     for index, (start, end) in enumerate(itertools.pairwise(ends), start=1)]
+        else:
+            spans = [SegmentSpan(name or "S1", "sampled", 0.0, fitted.length)]
+        path = cls(pieces, spans, fitted.transitions)
+        path._smallest_radius = max(fitted.smallest_radius, path._smallest_radius)
         if limit is not None and path.max_abs_curvature > limit:
             curvature = np.concatenate(
                 (pieces.c0, [pieces.c0[-1] + pieces.a[-1] * pieces.length[-1]])
@@ -487,6 +509,18 @@ class Path:
     def max_abs_curvature(self) -> float:
         """Largest |curvature| along the path [1/m] (the extensions, of curvature 0, aside)."""
         return self._max_abs_curvature
+
+    @property
+    def smallest_radius(self) -> float:
+        """Smallest radius of curvature the path stands for [m]; ``inf`` for a straight path.
+
+        1 / :attr:`max_abs_curvature` for a path of segments. For a path fitted to points
+        (:meth:`from_points`), the fit overshoots each curvature step by about 6 % (an 8 m arc
+        between two straights peaks at 1/7.58 1/m); this is the radius of the sampled curve
+        without that overshoot (:func:`hitchtrack.paths.sampled.smallest_radius`): the points
+        of an arc of radius R give R within 0.5 % (``tests/unit/test_path_inputs.py``).
+        """
+        return self._smallest_radius
 
     def __repr__(self) -> str:
         names = ", ".join(f"{span.name}:{span.kind}" for span in self._spans)

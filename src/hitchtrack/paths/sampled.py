@@ -16,7 +16,8 @@ Pipeline:
    the spline's; positions are the exact integral of the headings (continuous by
    construction) and stay within micrometres of the spline. The curvature may jump by a
    negligible O(h²·κ'') between pieces.
-5. :func:`detect_transitions` finds abrupt curvature changes.
+5. :func:`detect_transitions` finds abrupt curvature changes, and :func:`smallest_radius` the
+   smallest radius without the fit's ringing at them.
 """
 
 from __future__ import annotations
@@ -36,7 +37,8 @@ from hitchtrack.paths.segments import (
     PieceTable,
 )
 
-__all__ = ["PIECE_SPACING", "FittedPoints", "detect_transitions", "fit_points", "validate_points"]
+__all__ = ["PIECE_SPACING", "FittedPoints", "detect_transitions", "fit_points", "smallest_radius",
+           "validate_points"]
 
 #: Largest length of a piece of a sampled path, in chord-length parameter [m].
 PIECE_SPACING = 0.05
@@ -47,6 +49,11 @@ MIN_POINT_SPACING = 1e-9
 _MIN_SPEED = 1e-3
 #: Gauss–Legendre rule for the arc length of one sub-interval.
 _GL_NODES, _GL_WEIGHTS = np.polynomial.legendre.leggauss(6)
+#: The fit rings within RINGING_TRANSITIONS transition lengths, or RINGING_SMOOTHING smoothing
+#: lengths, of a curvature step (see :func:`smallest_radius`); measured: ringing below 0.1 %
+#: of the step beyond 8 smoothing lengths.
+RINGING_TRANSITIONS = 2.0
+RINGING_SMOOTHING = 8.0
 #: Sub-intervals whose arc length is integrated at once (bounds the quadrature's memory).
 _QUADRATURE_BLOCK = 1 << 16
 #: Transitions must exceed this many robust standard deviations of J (see detect_transitions).
@@ -74,11 +81,15 @@ class FittedPoints:
         Arc length of the fitted curve [m].
     transitions : tuple of float
         Abscissae of abrupt curvature changes [m].
+    smallest_radius : float
+        The smallest radius of the sampled curve, without the fit's ringing at the
+        transitions (:func:`smallest_radius`) [m]; ``inf`` for a straight line.
     """
 
     pieces: PieceTable
     length: float
     transitions: tuple[float, ...]
+    smallest_radius: float = math.inf
 
 
 def _row_label(index: int) -> str:
@@ -354,7 +365,58 @@ def fit_points(
     transitions = detect_transitions(
         s, theta, threshold=float(transition_threshold), length=float(transition_length)
     )
-    return FittedPoints(pieces=pieces, length=length, transitions=transitions)
+    radius = smallest_radius(s, kappa, transitions,
+                             margin=max(RINGING_TRANSITIONS * float(transition_length),
+                                        RINGING_SMOOTHING * float(smoothing)))
+    return FittedPoints(pieces=pieces, length=length, transitions=transitions,
+                        smallest_radius=radius)
+
+
+def smallest_radius(s: np.ndarray, kappa: np.ndarray, transitions: tuple[float, ...], *,
+                    margin: float) -> float:
+    """Smallest radius of a fitted curve [m], its ringing at curvature steps left out.
+
+    Parameters
+    ----------
+    s, kappa : ndarray, shape (M,)
+        Abscissae [m] and curvatures [1/m] of the fitted curve.
+    transitions : tuple of float
+        The detected curvature steps [m].
+    margin : float
+        How far from a step the fit rings [m].
+
+    Returns
+    -------
+    float
+        1 / max|κ| over the points farther than ``margin`` from every transition, and over
+        every stretch between transitions (or the ends) shorter than 2 ``margin``; ``inf`` if
+        that is 0.
+
+    Notes
+    -----
+    A smoothing spline (like any cubic fit) overshoots a curvature step (line → arc) by about
+    6 % within a few smoothing lengths of it, so 1 / max|κ| reports an 8 m arc as 7.58 m.
+    Farther from the steps the fit keeps the curvature of an arc (to 0.1 %). A stretch too
+    short to have points that far keeps its overshoot: its radius is then underestimated (on
+    the safe side: by about 5 % smoothed, 12 % interpolated with ``smoothing=0``), never
+    overestimated.
+    """
+    steps = np.asarray(transitions, dtype=float)
+    curvature = np.abs(kappa)
+    if steps.size:
+        ends = np.concatenate(([float(s[0])], steps, [float(s[-1])]))
+        stretch = np.clip(np.searchsorted(steps, s), 0, steps.size)  # stretch of each point
+        distance = np.minimum(np.abs(s - ends[stretch]), np.abs(s - ends[stretch + 1]))
+        at_step = np.zeros(ends.size, dtype=bool)
+        at_step[1:-1] = True
+        # Distance to the nearest transition (an end of the path is not one).
+        distance = np.minimum(np.where(at_step[stretch], np.abs(s - ends[stretch]), np.inf),
+                              np.where(at_step[stretch + 1], np.abs(s - ends[stretch + 1]),
+                                       np.inf))
+        short = np.diff(ends) <= 2.0 * margin
+        curvature = curvature[(distance > margin) | short[stretch]]
+    largest = float(curvature.max()) if curvature.size else 0.0
+    return 1.0 / largest if largest > 0.0 else math.inf
 
 
 def detect_transitions(
