@@ -41,9 +41,12 @@ __all__ = [
     "END_TOLERANCE",
     "LOG_CONTROLLER",
     "LOG_STATUSES",
+    "MAX_PATH_DISTANCE",
     "PoseLog",
     "PosePoint",
     "RunEvaluation",
+    "check_log_units",
+    "check_on_path",
     "evaluate_log",
     "project_track",
 ]
@@ -58,6 +61,86 @@ LOG_STATUSES = ("completed", "partial")
 #: A log whose implement came this close to the end of the path has completed it: the last
 #: pose of a 10 Hz log at up to 5 m/s is at most this far from the end [m].
 END_TOLERANCE = 0.5
+
+#: The implement of a log that never comes closer than this to the path was not following it
+#: [m]: the log and the path are in different frames (or the wrong path was given).
+MAX_PATH_DISTANCE = 20.0
+#: A run longer than this is not one run in seconds [s] (2 days): the times are in ms, µs or
+#: ns.
+MAX_LOG_DURATION = 2 * 86_400.0
+#: A median time between poses longer than this is not a pose log in seconds [s].
+MAX_POSE_INTERVAL = 60.0
+
+
+def check_log_units(log: PoseLog) -> None:
+    """Refuse a log whose times look like the wrong unit.
+
+    (Headings are checked by the readers, on the values as logged:
+    :func:`hitchtrack.io.logs.check_heading_unit`.)
+
+    Parameters
+    ----------
+    log : PoseLog
+        The log.
+
+    Raises
+    ------
+    ValueError
+        If the log spans more than :data:`MAX_LOG_DURATION` or its median time step exceeds
+        :data:`MAX_POSE_INTERVAL` (times in ms, µs or ns: the message gives the unit that
+        makes the run plausible).
+    """
+    duration = log.duration
+    step = float(np.median(np.diff(log.time)))
+    if duration > MAX_LOG_DURATION or step > MAX_POSE_INTERVAL:
+        guesses = [(unit, factor) for unit, factor in (("ms", 1e3), ("µs", 1e6), ("ns", 1e9))
+                   if duration / factor <= MAX_LOG_DURATION and step / factor <= 10.0]
+        unit = (f"; in {guesses[0][0]} it would be a {duration / guesses[0][1]:.4g} s run, "
+                f"a pose every {step / guesses[0][1]:.3g} s" if guesses else "")
+        raise ValueError(
+            f"{log.source}: the times span {duration:.4g} s with a pose every {step:.4g} s "
+            f"(median): not seconds{unit}. Give the times in seconds (divide the t column "
+            "by 1e3 for ms, 1e9 for ns)")
+
+
+def check_on_path(log: PoseLog, s: np.ndarray, d: np.ndarray, path: Path,
+                  path_name: str) -> None:
+    """Refuse a log whose implement never follows the path (another frame, another path).
+
+    Parameters
+    ----------
+    log : PoseLog
+        The log (for its name and pose count).
+    s, d : ndarray
+        Abscissa [m] and signed distance [m] of the implement at each pose.
+    path : Path
+        The path.
+    path_name : str
+        Its name, for the message.
+
+    Raises
+    ------
+    ValueError
+        If the implement is never within :data:`MAX_PATH_DISTANCE` of the path while along
+        it (0 ≤ s ≤ length); the message gives the distance and hints at the frames.
+    """
+    along = (s >= 0.0) & (s <= path.length)
+    near = along & (np.abs(d) <= MAX_PATH_DISTANCE)
+    if near.any():
+        return
+    distance = np.hypot(np.minimum(s, 0.0) + np.maximum(s - path.length, 0.0), d)
+    hint = ("the log and the path are not in one frame: for a lat/lon log give the path's "
+            "origin (--origin LAT LON, or a path file with latitudes and longitudes); a "
+            "metric log must be in the path's x, y")
+    if log.geodetic and log.frame is not None:
+        hint += (f" (the log was converted with the frame at lat {log.frame.latitude:g}, "
+                 f"lon {log.frame.longitude:g})")
+    raise ValueError(
+        f"{log.source}: 0 of {log.samples} poses on the path {path_name!r}: the implement "
+        f"never comes closer than {float(np.min(distance)):.4g} m to it (median "
+        f"{float(np.median(distance)):.4g} m; at most {MAX_PATH_DISTANCE:g} m expected); "
+        f"{hint}")
+
 
 #: Logs longer than this show a progress bar while they are projected (when asked) [samples].
 _PROGRESS_SAMPLES = 20_000
@@ -332,6 +415,12 @@ def evaluate_log(
         implement came within :data:`END_TOLERANCE` of the end of the path, ``"partial"``
         otherwise.
 
+    Raises
+    ------
+    ValueError
+        For times in the wrong unit (:func:`check_log_units`) and for a log whose implement
+        never follows the path (:func:`check_on_path`).
+
     Examples
     --------
     A robot driving 0.1 m left of a straight path: its rear implement is 0.1 m left of it.
@@ -345,6 +434,7 @@ def evaluate_log(
     >>> round(run.summary.median, 6), run.record.status
     (0.1, 'completed')
     """
+    check_log_units(log)
     point = pose_point if pose_point is not None else PosePoint()
     cos_heading = np.cos(log.heading)
     sin_heading = np.sin(log.heading)
@@ -353,6 +443,7 @@ def evaluate_log(
     implement_x, implement_y = body_point(rear_x, rear_y, cos_heading, sin_heading,
                                           implement.forward, implement.left)
     s, d = project_track(path, implement_x, implement_y, progress=progress)
+    check_on_path(log, s, d, path, path_name)
     summary = summarize_errors(s, d, path, window=window)
     # Progress along the path per second: unlike the length of the logged track, it does not
     # grow with the pose noise.

@@ -28,6 +28,7 @@ import csv
 import io
 import math
 import os
+import warnings
 from collections.abc import Sequence
 from typing import IO
 
@@ -41,7 +42,9 @@ __all__ = [
     "HEADING_CONVENTIONS",
     "MAX_HEADING_GAP",
     "LogError",
+    "LogUnitWarning",
     "align_headings",
+    "check_heading_unit",
     "east_ccw_heading",
     "frame_heading",
     "is_bag",
@@ -65,6 +68,68 @@ _GEODETIC = (("lat", "latitude"), ("lon", "longitude"))
 
 class LogError(ValueError):
     """A pose log that cannot be read: the message names the file and line, or the topic."""
+
+
+#: Headings in radians beyond ±(2π + this) [rad] are not radians of one turn: degrees read
+#: as radians, or unwrapped headings of a log that turns several times.
+HEADING_MARGIN = 0.2
+#: A yaw rate no field robot reaches [rad/s]: headings in radians that change faster (95th
+#: percentile of the pose-to-pose rates) are degrees.
+MAX_YAW_RATE = 5.0
+
+
+class LogUnitWarning(UserWarning):
+    """Headings that may be in degrees though read as radians (unwrapped ones are fine)."""
+
+
+def check_heading_unit(values: np.ndarray, time: np.ndarray, convention: str,
+                       source: str) -> None:
+    """Refuse headings read as radians that are degrees; warn where they may be either.
+
+    Parameters
+    ----------
+    values : ndarray, shape (N,)
+        Headings as logged.
+    time : ndarray, shape (N,)
+        Their times [s], non-decreasing.
+    convention : str
+        The convention they are read with (:data:`HEADING_CONVENTIONS`).
+    source : str
+        The file or bag and topic, for messages.
+
+    Raises
+    ------
+    LogError
+        For a radian convention, when the headings reach beyond ±(2π + :data:`HEADING_MARGIN`)
+        and turn faster than :data:`MAX_YAW_RATE` (95th percentile): degrees; the message
+        names ``--heading-convention``.
+
+    Warns
+    -----
+    LogUnitWarning
+        When they reach beyond ±(2π + margin) but turn plausibly slowly: unwrapped radians
+        (fine), or the degrees of a robot that hardly turns.
+    """
+    if not convention.endswith("-rad") or values.size < 2:
+        return
+    largest = float(np.max(np.abs(values)))
+    if not largest > 2.0 * math.pi + HEADING_MARGIN:
+        return
+    steps = np.diff(np.asarray(time, dtype=float))
+    moving = steps > 0.0
+    if not moving.any():
+        return
+    rate = float(np.percentile(np.abs(np.diff(values))[moving] / steps[moving], 95))
+    degrees = convention.replace("-rad", "-deg")
+    text = f"{source}: headings reach {largest:.4g} rad, beyond ±2π"
+    hint = (f"if they are degrees, say so with --heading-convention {degrees} "
+            f"(heading_convention={degrees!r})")
+    if rate > MAX_YAW_RATE:
+        raise LogError(f"{text}, and turn at {rate:.3g} rad/s (95th percentile), faster than "
+                       f"any robot ({MAX_YAW_RATE:g} rad/s): they are probably degrees; "
+                       f"{hint}")
+    warnings.warn(f"{text}: unwrapped headings are fine, but {hint}", LogUnitWarning,
+                  stacklevel=3)
 
 
 def east_ccw_heading(values: np.ndarray, convention: str) -> np.ndarray:
@@ -297,6 +362,7 @@ def read_pose_csv(
     data = np.array(rows, dtype=float)
     convention = heading_convention or ("north-cw-deg" if geodetic else "east-ccw-rad")
     east_ccw = east_ccw_heading(data[:, 3], convention)
+    check_heading_unit(data[:, 3], data[:, 0], convention, source)
     if geodetic:
         for number, lat, lon in zip(lines, data[:, 1].tolist(), data[:, 2].tolist()):
             if not (-90.0 <= lat <= 90.0 and -180.0 <= lon <= 180.0):

@@ -40,6 +40,7 @@ from hitchtrack.io.logs import (
     MAX_HEADING_GAP,
     LogError,
     align_headings,
+    check_heading_unit,
     east_ccw_heading,
     frame_heading,
 )
@@ -391,7 +392,10 @@ def read_pose_bag(
         heading_order = np.argsort(heading_stamps, kind="stable")
         heading_seconds = (heading_stamps[heading_order] - start) * 1e-9
         if heading_type in _SCALAR_HEADINGS:
-            east_ccw = east_ccw_heading(raw[heading_order], heading_convention or "north-cw-deg")
+            convention = heading_convention or "north-cw-deg"
+            east_ccw = east_ccw_heading(raw[heading_order], convention)
+            check_heading_unit(raw[heading_order], heading_seconds, convention,
+                               f"{name}: {chosen_heading}")
         else:
             east_ccw = raw[heading_order]
         aligned = align_headings(seconds, heading_seconds, east_ccw, max_heading_gap)
