@@ -19,6 +19,12 @@ Poses come from one topic of :data:`POSE_MESSAGE_TYPES`:
 
 When a topic is not given and exactly one topic of the bag fits, it is taken; otherwise the
 error lists the bag's topics with their types and message counts.
+
+Messages are decoded with the message definitions of a fixed type store
+(:data:`TYPE_STORE`, rosbags' ROS 2 Humble types), never with types built from the
+definitions a bag stores: the stored definition (and type hash) of every topic read must be
+the store's, or the bag is refused (:class:`~hitchtrack.io.logs.LogError` naming the topic and
+the type).
 """
 
 from __future__ import annotations
@@ -53,6 +59,7 @@ __all__ = [
     "POSE_MESSAGE_TYPES",
     "STORAGES",
     "TIME_SOURCES",
+    "TYPE_STORE",
     "ExampleBag",
     "bag_topics",
     "read_pose_bag",
@@ -92,15 +99,87 @@ EXAMPLE_POSE_TOPIC = "/gnss/fix"
 EXAMPLE_HEADING_TOPIC = "/gnss/heading"
 
 
+#: The message types are those of this ROS 2 distribution, as rosbags ships them.
+TYPE_STORE = "ROS2_HUMBLE"
+
+
 def _rosbags() -> tuple[Any, Any, Any, Any]:
     try:
-        from rosbags.highlevel import AnyReader
-        from rosbags.rosbag2 import StoragePlugin, Writer
+        from rosbags.rosbag2 import Reader, StoragePlugin, Writer
         from rosbags.typesys import Stores, get_typestore
     except ImportError as error:  # pragma: no cover - the extra is installed in CI
         raise ImportError("reading or writing ROS 2 bags needs rosbags: "
                           "pip install 'hitchtrack[ros]'") from error
-    return AnyReader, Writer, StoragePlugin, get_typestore(Stores.ROS2_HUMBLE)
+    return Reader, Writer, StoragePlugin, get_typestore(getattr(Stores, TYPE_STORE))
+
+
+class _FixedTypesReader:
+    """A bag whose messages are decoded with the fixed type store, never with the bag's types.
+
+    rosbags' ``AnyReader`` builds Python types from the message definitions stored in the bag;
+    here the definitions of the topics read are only compared with the store's (parsed as
+    data), and a topic whose definition differs is refused: a crafted bag cannot change how
+    its messages are decoded.
+    """
+
+    def __init__(self, reader: Any, typestore: Any, source: str) -> None:
+        self._reader = reader
+        self._typestore = typestore
+        self._source = source
+
+    @property
+    def topics(self) -> Any:
+        return self._reader.topics
+
+    @property
+    def connections(self) -> Any:
+        return self._reader.connections
+
+    def messages(self, connections: Any) -> Any:
+        return self._reader.messages(connections=connections)
+
+    def deserialize(self, raw: bytes, msgtype: str) -> Any:
+        return self._typestore.deserialize_cdr(raw, msgtype)
+
+    def check(self, connections: Any) -> None:
+        """Refuse connections whose stored type differs from the store's (LogError)."""
+        from rosbags.interfaces import MessageDefinitionFormat
+        from rosbags.typesys import get_types_from_idl, get_types_from_msg
+
+        store = self._typestore
+        for connection in connections:
+            where = f"{self._source}: topic {connection.topic} ({connection.msgtype})"
+            if connection.msgtype not in store.fielddefs:
+                raise LogError(f"{where}: not a type of the {TYPE_STORE} type store")
+            serialization = getattr(connection.ext, "serialization_format", "cdr")
+            if serialization != "cdr":
+                raise LogError(f"{where}: serialized as {serialization!r}, not CDR")
+            digest = connection.digest or ""
+            if digest.startswith("RIHS01_") and digest != store.hash_rihs01(connection.msgtype):
+                raise LogError(f"{where}: the bag's type hash {digest} differs from the "
+                               f"{TYPE_STORE} definition's; hitchtrack decodes messages with "
+                               "its own definitions only")
+            definition = connection.msgdef
+            if definition.format == MessageDefinitionFormat.NONE or not definition.data:
+                continue
+            try:
+                if definition.format == MessageDefinitionFormat.MSG:
+                    stored = get_types_from_msg(definition.data, connection.msgtype)
+                else:
+                    stored = {}
+                    for part in definition.data.split("=" * 80 + "\n"):
+                        text = part.split("\n", 1)[1] if part.startswith("IDL: ") else part
+                        if text.strip():
+                            stored.update(get_types_from_idl(text))
+            except Exception as error:
+                raise LogError(f"{where}: the bag's message definition cannot be parsed: "
+                               f"{error}") from None
+            for name, fields in stored.items():
+                if store.fielddefs.get(name) != fields:
+                    raise LogError(f"{where}: the bag defines {name} differently from the "
+                                   f"{TYPE_STORE} type store; hitchtrack decodes messages with "
+                                   "its own definitions only (re-record the bag with standard "
+                                   "message types)")
 
 
 def _bag_folder(source: str) -> pathlib.Path:
@@ -115,15 +194,15 @@ def _bag_folder(source: str) -> pathlib.Path:
 
 @contextmanager
 def _opened(source: str) -> Iterator[Any]:
-    any_reader, _, _, typestore = _rosbags()
+    bag_reader, _, _, typestore = _rosbags()
     folder = _bag_folder(source)
     try:
-        reader = any_reader([folder], default_typestore=typestore)
+        reader = bag_reader(folder)
         reader.open()
     except Exception as error:
         raise LogError(f"{source}: cannot open the bag: {error}") from None
     try:
-        yield reader
+        yield _FixedTypesReader(reader, typestore, source)
     finally:
         reader.close()
 
@@ -202,6 +281,7 @@ class _Samples:
 def _read_topic(reader: Any, source: str, connections: Any, extract: Any) -> _Samples:
     samples = _Samples([], [], [], {})
     topic = connections[0].topic
+    reader.check(connections)
     try:
         for connection, timestamp, raw in reader.messages(connections=connections):
             message = reader.deserialize(raw, connection.msgtype)
