@@ -5,7 +5,8 @@ the time and peak memory of reading a generated field path of :data:`FILE_POINTS
 each file format (CSV, GeoJSON, KML; latitude/longitude), each read in a fresh process so that
 the peak resident memory is its own, printed OK / SLOW against :data:`FILE_TIME_TARGET` and
 :data:`FILE_MEMORY_TARGET`. ``--points N`` reads files of N points instead (1.3·10⁶ points
-make a 50 MB CSV file); ``--files-only`` skips the projection timings.
+make a 50 MB CSV file); ``--formats`` picks formats; ``--files-only`` skips the projection
+timings.
 """
 
 from __future__ import annotations
@@ -139,7 +140,7 @@ def _read_one(name: str) -> None:
     print(f"{elapsed} {peak}")
 
 
-def time_files(count: int) -> bool:
+def time_files(count: int, formats: tuple[str, ...] = ("csv", "geojson", "kml")) -> bool:
     """Print the read time and peak memory per format; True if all meet the targets."""
     ok = True
     print(f"\nreading a {count}-point field path (lat/lon), one process per file; targets "
@@ -148,7 +149,7 @@ def time_files(count: int) -> bool:
     print(f"{'format':<8} {'size [MB]':>9} {'time [s]':>9} {'peak [MiB]':>11}")
     scale = count / FILE_POINTS
     with tempfile.TemporaryDirectory() as directory:
-        for kind in ("csv", "geojson", "kml"):
+        for kind in formats:
             name = write_field_file(kind, count, directory)
             result = subprocess.run(
                 [sys.executable, os.path.abspath(__file__), "--read-one", name],
@@ -171,6 +172,8 @@ def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--points", type=int, default=FILE_POINTS)
     parser.add_argument("--files-only", action="store_true")
+    parser.add_argument("--formats", nargs="+", choices=("csv", "geojson", "kml"),
+                        default=("csv", "geojson", "kml"))
     parser.add_argument("--read-one", help=argparse.SUPPRESS)
     arguments = parser.parse_args(argv)
     if arguments.read_one:
@@ -184,7 +187,7 @@ def main(argv: list[str] | None = None) -> None:
             hint, global_, many_hint, many_global = time_path(path, rng)
             print(f"{name:<12} {hint:>14.2f} {global_:>16.2f} {many_hint:>11.2f} "
                   f"{many_global:>13.2f}")
-    time_files(arguments.points)
+    time_files(arguments.points, tuple(arguments.formats))
 
 
 if __name__ == "__main__":
