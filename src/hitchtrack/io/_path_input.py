@@ -36,6 +36,12 @@ MAX_TURN_DEG = 179.0
 #: Longer point sets are usually unit errors or outliers; :meth:`Path.from_points` builds
 #: longer paths from arrays.
 MAX_PATH_LENGTH = 30_000.0
+#: Shortest path a file may hold, as the summed distance of its points [m]: shorter than a
+#: robot, so a file of shorter paths is in the wrong unit (millimetres read as metres, a
+#: scaled export) and would fail later in a less clear way (curvature beyond any robot's).
+MIN_PATH_LENGTH = 1.0
+#: Size of the pieces a file is read in [bytes].
+_READ_CHUNK = 1 << 20
 #: How many offending points or segment pairs an error message lists.
 SHOWN = 3
 #: How many names a message about too many paths lists.
@@ -56,9 +62,9 @@ def read_bytes(file: str | os.PathLike[str] | IO[Any], source: str) -> bytes:
     try:
         if isinstance(file, (str, os.PathLike)):
             with open(file, "rb") as binary:
-                data = binary.read(MAX_FILE_BYTES + 1)
+                data = _read_at_most(binary, MAX_FILE_BYTES + 1)
         else:
-            content = file.read(MAX_FILE_BYTES + 1)
+            content = _read_at_most(file, MAX_FILE_BYTES + 1)
             data = content.encode("utf-8") if isinstance(content, str) else bytes(content)
     except OSError as error:
         raise PathError(f"{source}: cannot read the file: {error.strerror or error}") from None
@@ -68,6 +74,24 @@ def read_bytes(file: str | os.PathLike[str] | IO[Any], source: str) -> bytes:
         raise PathError(f"{source}: the file is larger than {MAX_FILE_BYTES // 2**20} MiB; "
                         "a path file is a few megabytes at most")
     return data
+
+
+def _read_at_most(stream: IO[Any], limit: int) -> Any:
+    """Up to ``limit`` bytes (or characters) of ``stream``, read in chunks.
+
+    ``stream.read(limit)`` would allocate ``limit`` bytes at once, however short the file.
+    """
+    chunks = []
+    size = 0
+    while size < limit:
+        chunk = stream.read(min(_READ_CHUNK, limit - size))
+        if not chunk:
+            break
+        chunks.append(chunk)
+        size += len(chunk)
+    if not chunks:
+        return stream.read(0)
+    return chunks[0] if len(chunks) == 1 else chunks[0][:0].join(chunks)
 
 
 def number(value: object) -> float | None:
@@ -244,8 +268,8 @@ def fit_path(
     ------
     PathError
         As :func:`hitchtrack.paths.sampled.validate_points`, :func:`check_simple` and
-        :meth:`Path.from_points`, and for points running more than :data:`MAX_PATH_LENGTH`;
-        the message starts with ``source``.
+        :meth:`Path.from_points`, and for points running more than :data:`MAX_PATH_LENGTH`
+        or less than :data:`MIN_PATH_LENGTH`; the message starts with ``source``.
     """
     checked = validate_points(points, label=label, what=source)
     with np.errstate(over="ignore", invalid="ignore"):
@@ -259,9 +283,17 @@ def fit_path(
             f"{float(gaps[worst]) / 1000.0:.4g} km, from {label(worst)} to {label(worst + 1)}): "
             "check the units and that point; build longer paths with Path.from_points"
         )
+    if total < MIN_PATH_LENGTH:
+        raise PathError(
+            f"{source}: path too short: the points run {total:.3g} m, less than the "
+            f"{MIN_PATH_LENGTH:g} m a path file must hold ({checked.shape[0]} points from "
+            f"{label(0)} to {label(checked.shape[0] - 1)}): check the units (x, y are metres, "
+            "lat, lon degrees)"
+        )
     check_simple(checked, label=label, source=source, allow_crossings=allow_crossings)
     try:
-        path = Path.from_points(checked, smoothing=smoothing, max_curvature=max_curvature)
+        path = Path.from_points(checked, smoothing=smoothing, max_curvature=max_curvature,
+                                split_at_transitions=True)
     except PathError as error:
         raise PathError(f"{source}: {error}") from error
     return path.with_frame(frame) if frame is not None else path

@@ -13,6 +13,7 @@ tangents: positions and headings are extrapolated and the curvature is 0 there.
 from __future__ import annotations
 
 import copy
+import itertools
 import math
 from bisect import bisect_right
 from collections.abc import Iterable, Sequence
@@ -214,20 +215,18 @@ class Path:
         self._span_starts = [span.start for span in self._spans]
         self._transitions = tuple(float(v) for v in transitions)
         self._length = float(self._spans[-1].end)
-        # Scalar access: one tuple per piece (list indexing is much cheaper than numpy's).
-        self._piece_starts = [float(v) for v in pieces.start]
-        self._piece_rows = [
-            (float(s0), float(x0), float(y0), float(th0), float(c0), float(a), int(order))
-            for s0, x0, y0, th0, c0, a, order in zip(
-                pieces.start, pieces.x0, pieces.y0, pieces.th0, pieces.c0, pieces.a,
-                pieces.order, strict=True,
-            )
-        ]
+        # Scalar access: a tuple of Python numbers per piece (cheaper to use than numpy
+        # scalars), made when the piece is first evaluated: made for all pieces at once, they
+        # would hold about 300 bytes per piece (150 MB for a 25 km sampled path).
+        self._piece_starts = pieces.start.tolist()
+        self._piece_rows: dict[int, tuple[float, float, float, float, float, float, int]] = {}
         end_c = pieces.c0 + pieces.a * pieces.length
         self._max_abs_curvature = float(max(np.max(np.abs(pieces.c0)), np.max(np.abs(end_c))))
+        self._smallest_radius = (1.0 / self._max_abs_curvature if self._max_abs_curvature > 0.0
+                                 else math.inf)
         # End poses, for the straight extensions.
         x_start, y_start, th_start = float(pieces.x0[0]), float(pieces.y0[0]), float(pieces.th0[0])
-        s0, x0, y0, th0, c0, a, order = self._piece_rows[-1]
+        s0, x0, y0, th0, c0, a, order = self._piece_row(len(self._piece_starts) - 1)
         x_end, y_end, th_end, _ = advance(x0, y0, th0, c0, a, order, self._length - s0)
         self._start_pose = (x_start, y_start, th_start, math.cos(th_start), math.sin(th_start))
         self._end_pose = (x_end, y_end, th_end, math.cos(th_end), math.sin(th_end))
@@ -373,6 +372,7 @@ class Path:
         name: str | None = None,
         transition_threshold: float = 0.02,
         transition_length: float = 2.0,
+        split_at_transitions: bool = False,
     ) -> Path:
         """Build a smooth path through sampled points.
 
@@ -405,16 +405,24 @@ class Path:
             If given, largest allowed |curvature| [1/m] of the fitted path; a sharper fit
             raises :class:`PathError` giving the curvature, where it occurs and the limit.
         name : str or None
-            Name of the single ``"sampled"`` segment; ``"S1"`` by default.
+            Name of the single ``"sampled"`` segment; ``"S1"`` by default (see
+            ``split_at_transitions``).
         transition_threshold : float
             Smallest curvature change [1/m] reported in :attr:`transitions` (see Notes), > 0.
         transition_length : float
             Length ℓ_t [m] within which a curvature change must happen to count as abrupt, > 0.
+        split_at_transitions : bool
+            Make the segments end at the transitions found: ``S1``, ``S2`` … (``NAME.1``,
+            ``NAME.2`` … with ``name``), all of kind ``"sampled"``, so that the transitions
+            are labelled ``S1→S2`` … and per-segment statistics have a row per stretch, as
+            for the path the points were taken from. The path readers of
+            :mod:`hitchtrack.io` do so.
 
         Returns
         -------
         Path
-            A path with one segment of kind ``"sampled"``.
+            A path with one segment of kind ``"sampled"`` (or one per stretch between
+            transitions, with ``split_at_transitions``).
 
         Raises
         ------
@@ -441,6 +449,9 @@ class Path:
         limit = _check_max_curvature(max_curvature)
         if name is not None and (not isinstance(name, str) or not name):
             raise PathError(f"name must be a non-empty string or None, got {name!r}")
+        if not isinstance(split_at_transitions, bool):
+            raise PathError(f"split_at_transitions must be True or False, got "
+                            f"{split_at_transitions!r}")
         fitted = fit_points(
             xy,
             smoothing=smoothing,
@@ -448,8 +459,15 @@ class Path:
             transition_length=transition_length,
         )
         pieces = fitted.pieces
-        span = SegmentSpan(name or "S1", "sampled", 0.0, fitted.length)
-        path = cls(pieces, [span], fitted.transitions)
+        if split_at_transitions and fitted.transitions:
+            ends = (0.0, *fitted.transitions, fitted.length)
+            spans = [SegmentSpan(f"{name}.{index}" if name else f"S{index}", "sampled",
+                                 start, end)
+                     for index, (start, end) in enumerate(itertools.pairwise(ends), start=1)]
+        else:
+            spans = [SegmentSpan(name or "S1", "sampled", 0.0, fitted.length)]
+        path = cls(pieces, spans, fitted.transitions)
+        path._smallest_radius = max(fitted.smallest_radius, path._smallest_radius)
         if limit is not None and path.max_abs_curvature > limit:
             curvature = np.concatenate(
                 (pieces.c0, [pieces.c0[-1] + pieces.a[-1] * pieces.length[-1]])
@@ -492,6 +510,18 @@ class Path:
         """Largest |curvature| along the path [1/m] (the extensions, of curvature 0, aside)."""
         return self._max_abs_curvature
 
+    @property
+    def smallest_radius(self) -> float:
+        """Smallest radius of curvature the path stands for [m]; ``inf`` for a straight path.
+
+        1 / :attr:`max_abs_curvature` for a path of segments. For a path fitted to points
+        (:meth:`from_points`), the fit overshoots each curvature step by about 6 % (an 8 m arc
+        between two straights peaks at 1/7.58 1/m); this is the radius of the sampled curve
+        without that overshoot (:func:`hitchtrack.paths.sampled.smallest_radius`): the points
+        of an arc of radius R give R within 0.5 % (``tests/unit/test_path_inputs.py``).
+        """
+        return self._smallest_radius
+
     def __repr__(self) -> str:
         names = ", ".join(f"{span.name}:{span.kind}" for span in self._spans)
         return f"Path(length={self._length:.6g} m, segments=[{names}])"
@@ -510,8 +540,19 @@ class Path:
             u = s - self._length
             return x + u * cos_th, y + u * sin_th, th, 0.0
         index = bisect_right(self._piece_starts, s) - 1
-        s0, x0, y0, th0, c0, a, order = self._piece_rows[index]
+        row = self._piece_rows.get(index)
+        if row is None:
+            row = self._piece_row(index)
+        s0, x0, y0, th0, c0, a, order = row
         return advance(x0, y0, th0, c0, a, order, s - s0)
+
+    def _piece_row(self, index: int) -> tuple[float, float, float, float, float, float, int]:
+        """Piece ``index`` as Python numbers (s0, x0, y0, θ0, c0, a, order), kept for reuse."""
+        p = self._pieces
+        row = (self._piece_starts[index], float(p.x0[index]), float(p.y0[index]),
+               float(p.th0[index]), float(p.c0[index]), float(p.a[index]), int(p.order[index]))
+        self._piece_rows[index] = row
+        return row
 
     def _eval_many(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Vectorised :meth:`_eval` on a 1-D array of abscissae [m]."""
