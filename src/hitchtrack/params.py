@@ -19,10 +19,14 @@ from hitchtrack._validation import from_mapping, require_range
 
 T = TypeVar("T")
 
+#: Longest steering dead time an actuator may have [s].
+MAX_DEAD_TIME = 0.5
+
 __all__ = [
     "ALPO",
     "ALPO_ACTUATOR",
     "FIRST_ORDER_1S",
+    "MAX_DEAD_TIME",
     "MOUNTS",
     "NO_TOOL",
     "TERRAINS",
@@ -135,11 +139,28 @@ class SteeringActuatorParams:
     max_rate : float or None
         Largest steering rate [rad/s], > 0, or ``None`` for no rate limit. The Alpo robot's
         actuator is limited to 0.2433 rad/s.
+    dead_time : float
+        Transport delay between a command and the actuator acting on it [s], in [0, 0.5]: a
+        command sent at t is held and reaches the actuator at t + dead_time, exactly.
+    deadband : float
+        Half-width of the actuator's dead zone [rad], in [0, 0.1]: the wheel does not move
+        while |δ_c − δ_m| ≤ deadband, and beyond it the actuator acts on the error less the
+        deadband (a continuous dead zone), so it settles within ±deadband of the command.
+    sensor_offset : float
+        Error of the steering-angle sensor [rad], in [−0.1, 0.1]: the measured angle is
+        δ_m = δ + sensor_offset, and the actuator closes its loop on δ_m (a mis-zeroed
+        wheel-angle sensor), so the wheel settles at δ_c − sensor_offset.
+
+    With ``dead_time = deadband = sensor_offset = 0`` (the defaults) the actuator is the
+    paper's first-order lag. ``docs/robots.md`` describes the model.
     """
 
     time_constant: float = 1.0
     max_angle: float = 0.73
     max_rate: float | None = None
+    dead_time: float = 0.0
+    deadband: float = 0.0
+    sensor_offset: float = 0.0
 
     def __post_init__(self) -> None:
         owner = type(self).__name__
@@ -160,6 +181,15 @@ class SteeringActuatorParams:
             require_range(
                 owner, "max_rate", self.max_rate, low=0.0, low_inclusive=False, unit="rad/s"
             )
+        require_range(owner, "dead_time", self.dead_time, low=0.0, high=MAX_DEAD_TIME, unit="s")
+        require_range(owner, "deadband", self.deadband, low=0.0, high=0.1, unit="rad")
+        require_range(owner, "sensor_offset", self.sensor_offset, low=-0.1, high=0.1,
+                      unit="rad")
+
+    @property
+    def rate_limit(self) -> float:
+        """The rate limit as a number [rad/s]: ``max_rate``, or ``inf`` when there is none."""
+        return math.inf if self.max_rate is None else self.max_rate
 
 
 #: The paper's simulated actuator: 1 s first-order lag, 0.73 rad saturation, no rate limit.

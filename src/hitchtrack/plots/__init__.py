@@ -4,6 +4,7 @@ from hitchtrack.plots.bound import plot_bound
 from hitchtrack.plots.compare import FigureHandle, colour_of, plot_comparison, plot_run
 from hitchtrack.plots.evaluate import plot_evaluation
 from hitchtrack.plots.faults import plot_fault_study
+from hitchtrack.plots.identify import plot_identification
 from hitchtrack.plots.limit import plot_limit_study
 from hitchtrack.plots.paths import plot_path_set
 from hitchtrack.plots.tuning import plot_tuning
@@ -15,6 +16,7 @@ __all__ = [
     "plot_comparison",
     "plot_evaluation",
     "plot_fault_study",
+    "plot_identification",
     "plot_limit_study",
     "plot_path_set",
     "plot_run",
