@@ -29,6 +29,8 @@ LAYERS = (
     "_validation",
     "types",
     "params",
+    # One description of a robot (plant or model), its files and populations.
+    "robots",
     "geodesy",
     "laws",
     "models",

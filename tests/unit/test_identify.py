@@ -7,7 +7,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from hitchtrack.experiments.identify import identify
+from hitchtrack.experiments.analyses.identify import identify
 from hitchtrack.io.drive_log import DriveLog, DriveLogError, read_drive_log, write_drive_log
 from hitchtrack.models.actuator import actuator_response
 from hitchtrack.robots import Robot, sample_robots

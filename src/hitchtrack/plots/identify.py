@@ -7,7 +7,7 @@ import math
 import numpy as np
 from matplotlib.figure import Figure
 
-from hitchtrack.experiments.identify import Identification
+from hitchtrack.experiments.analyses.identify import Identification
 from hitchtrack.io.drive_log import DriveLog
 from hitchtrack.plots.compare import FigureHandle
 
@@ -31,7 +31,7 @@ def plot_identification(log: DriveLog, found: Identification, *,
     log : DriveLog
         The drive that was identified.
     found : Identification
-        Result of :func:`hitchtrack.experiments.identify.identify` on ``log``.
+        Result of :func:`hitchtrack.experiments.analyses.identify.identify` on ``log``.
     title : str, optional
         Figure title (the log's name by default).
 
