@@ -220,7 +220,26 @@ def build_parser() -> argparse.ArgumentParser:
     _add_reproduce_parser(command)
     _add_bound_parser(command)
     _add_evaluate_parser(command)
+    _add_identify_parser(command)
     return parser
+
+
+def _add_identify_parser(command: Callable[..., argparse.ArgumentParser]) -> None:
+    identify = command(
+        "identify", "the robot's steering actuator, sensor offset and wheelbase from a drive log",
+        "Fit the steering actuator (lag, dead time, dead zone, rate limit) to the commanded "
+        "and measured steering angles of a drive log, and the steering sensor's offset and the "
+        "wheelbase to the gyro yaw rate; print the values with one standard deviation and what "
+        "the log does not excite (and how to drive to get it). The log is a CSV with the "
+        "columns t,x,y,heading,speed,steering_command,steering,yaw_rate, one row per control "
+        "tick (docs/robots.md). --json writes a robot file that --model and --robot read.")
+    identify.add_argument("log", metavar="LOG", help="the drive log (CSV)")
+    identify.add_argument("--json", metavar="MODEL",
+                          help="write the identified robot file (JSON, with its uncertainty "
+                          "under 'uncertainty')")
+    identify.add_argument("--plot", metavar="FILE",
+                          help="write a figure of measured against predicted steering and "
+                          "yaw rate")
 
 
 def _add_tune_parser(command: Callable[..., argparse.ArgumentParser]) -> None:

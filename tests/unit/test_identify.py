@@ -102,3 +102,21 @@ def test_the_identification_figure_shows_measured_and_predicted(tmp_path):
     np.testing.assert_allclose(lines[2].get_ydata(), np.degrees(found.predicted_steering))
     handle.save(str(tmp_path / "identify.png"))
     assert (tmp_path / "identify.png").stat().st_size > 10_000
+
+
+@pytest.mark.slow
+def test_the_identify_command_writes_a_robot_file_the_model_option_reads(tmp_path, capsys):
+    from hitchtrack.cli import main
+    from hitchtrack.robots import load_robot
+
+    robot = Robot(steering_time_constant=1.2, steering_dead_time=0.15)
+    write_drive_log(_log(robot, np.full_like(TIMES, 1.0)), tmp_path / "drive.csv")
+    status = main(["identify", str(tmp_path / "drive.csv"), "--json",
+                   str(tmp_path / "model.json"), "--plot", str(tmp_path / "fit")])
+    assert status == 0
+    printed = capsys.readouterr().out
+    assert "steering_dead_time" in printed and "not excited: steering_max_rate" in printed
+    assert f"wrote {tmp_path / 'fit.png'}" in printed
+    model = load_robot(tmp_path / "model.json")
+    assert model.steering_time_constant == pytest.approx(1.2, rel=NOISE_FREE)
+    assert model.steering_dead_time == pytest.approx(0.15, rel=NOISE_FREE)

@@ -83,6 +83,34 @@ class Identification:
     predicted_steering: np.ndarray
     predicted_yaw_rate: np.ndarray
 
+    def format(self) -> str:
+        """A table of the identified parameters, their uncertainty and what was not excited."""
+        from hitchtrack.robots import robot_to_mapping
+
+        units = {"steering_time_constant": "s", "steering_dead_time": "s",
+                 "steering_deadband": "rad", "steering_offset": "rad",
+                 "steering_max_rate": "rad/s", "wheelbase": "m"}
+        values = robot_to_mapping(self.robot)
+        lines = [f"{'parameter':<24} {'value':>10} {'± 1 sd':>10}  unit"]
+        for name, unit in units.items():
+            value = values[name]
+            shown = "none" if value is None else f"{value:.5g}"
+            std = self.uncertainty.get(name)
+            spread = "-" if std is None else f"{std:.2g}"
+            note = "  (not excited)" if name in self.excitation else ""
+            lines.append(f"{name:<24} {shown:>10} {spread:>10}  {unit}{note}")
+        if self.notes.get("wheelbase_effective"):
+            lines.append(f"wheelbase is effective at {self.notes['wheelbase_speed']:.2f} m/s "
+                         "(wheelbase plus understeer)")
+        elif "understeer" in self.notes:
+            lines.append(f"understeer gradient {self.notes['understeer']:.4g} rad s²/m")
+        lines.append(f"residual RMS: steering {self.notes['steering_residual_rms']:.2g} rad"
+                     + (f", yaw rate {self.notes['yaw_rate_residual_rms']:.2g} rad/s"
+                        if "yaw_rate_residual_rms" in self.notes else ""))
+        for name, why in self.excitation.items():
+            lines.append(f"not excited: {name}: {why}")
+        return "\n".join(lines)
+
     def robot_file(self) -> dict[str, Any]:
         """The robot file's content.
 
@@ -183,8 +211,8 @@ def identify_actuator(log: DriveLog, *, base: SteeringActuatorParams | None = No
     improves = limited.cost < 0.8 * free.cost
     if binds and improves:
         result, rate = limited, float(limited.x[3])
-        names: tuple[str, ...] = ("steering_time_constant", "steering_dead_time", "steering_deadband",
-                 "steering_max_rate")
+        names: tuple[str, ...] = ("steering_time_constant", "steering_dead_time",
+                                  "steering_deadband", "steering_max_rate")
         predicted = fitted_limited
     else:
         result, rate = free, math.inf
