@@ -1,12 +1,17 @@
 """Projection of world points on a path: the one engine behind :meth:`Path.project`.
 
 The path's pieces, its coarse lookup table and its end poses are packed into plain arrays
-(:class:`PathGeometry`), and the projection is a scalar kernel over them: the closest table
-entry within the search window, refined by Newton iterations on
-f(s) = (xy − p(s))·τ(s), f'(s) = c(s)·d − 1, plus the straight extensions beyond the ends in
-closed form. :meth:`Path.project`, :meth:`Path.project_many`, the scalar simulator and the
-batch engine (:mod:`hitchtrack.simulation.batch`) all run this kernel, compiled by numba when
-it is installed.
+(:class:`PathGeometry`), and the projection is a scalar kernel over them. With a hint (the
+simulator's previous match), Newton iterations on the foot-point condition
+f(s) = (xy − p(s))·τ(s) = 0, f'(s) = c(s)·d − 1, start from the hint itself; their root is
+kept only when it is certified to be the closest point of the whole search window (see
+:func:`_hint_newton`), which is the case for every point near the path. Otherwise (no hint,
+far from the path, several competing foot points, a root outside the window) the window is
+scanned: the closest table entry, refined by the same Newton iterations kept within one table
+step, plus the straight extensions beyond the ends in closed form. :meth:`Path.project`,
+:meth:`Path.project_many`, the scalar simulator and the batch engine
+(:mod:`hitchtrack.simulation.batch`) all run this kernel, compiled by numba when it is
+installed.
 """
 
 from __future__ import annotations
@@ -19,11 +24,25 @@ import numpy as np
 from hitchtrack.laws._numeric import kernel
 from hitchtrack.paths.segments import advance_kernel
 
-__all__ = ["PathGeometry", "evaluate_path", "project_point", "project_points"]
+__all__ = ["PathGeometry", "evaluate_path", "project_point", "project_points", "scan_point"]
 
 #: Newton iterations of the projection stop once the step is below this [m].
 NEWTON_STEP_TOL = 1e-8
 NEWTON_MAX_ITER = 16
+
+#: Newton iterations from the hint stop once the error left in s and d is below this [m]
+#: (or the step below it plus the round-off of the coordinates,
+#: :data:`HINT_ROUND_OFF` · (|x| + |y|)).
+HINT_STEP_TOL = 1e-13
+#: Relative round-off allowance of the hint iterations' stopping step (dimensionless).
+HINT_ROUND_OFF = 16.0 * 2.220446049250313e-16
+#: Newton evaluations from the hint before falling back to the scan.
+HINT_MAX_ITER = 8
+#: The hint's root is trusted only while |d|·κ ≤ this, κ the largest |curvature| [1/m] over
+#: the window (dimensionless): farther from the path, foot points may compete and the scan
+#: decides. Below 0.6 the scan's closest table entry is also within one table step of the
+#: root, so both agree.
+HINT_CURVATURE_RATIO = 0.5
 
 # Rows of PathGeometry.pieces.
 _START, _X0, _Y0, _TH0, _C0, _A, _ORDER = range(7)
@@ -105,9 +124,19 @@ def evaluate_frame(pieces: Any, poses: Any, length: float, nodes: Any, weights: 
         u = s - length
         return (poses[1, 0] + u * poses[1, 3], poses[1, 1] + u * poses[1, 4], poses[1, 3],
                 poses[1, 4], 0.0)
-    index = _piece_index(pieces, s)
+    return _piece_frame(pieces, nodes, weights, _piece_index(pieces, s), s)
+
+
+@kernel
+def _piece_frame(pieces: Any, nodes: Any, weights: Any, index: int,
+                 s: float) -> tuple[float, float, float, float, float]:
+    """:func:`evaluate_frame` on piece ``index`` at abscissa ``s`` [m] (within that piece)."""
     u = s - pieces[_START, index]
     c0 = pieces[_C0, index]
+    if c0 == 0.0 and pieces[_A, index] == 0.0:  # a straight: the general formula, 2 trig
+        cos_th = math.cos(pieces[_TH0, index])
+        sin_th = math.sin(pieces[_TH0, index])
+        return pieces[_X0, index] + u * cos_th, pieces[_Y0, index] + u * sin_th, cos_th, sin_th, c0
     if pieces[_A, index] != 0.0:
         order = int(pieces[_ORDER, index])
         px, py, th, c = advance_kernel(pieces[_X0, index], pieces[_Y0, index],
@@ -161,12 +190,129 @@ def _newton(pieces: Any, poses: Any, length: float, nodes: Any, weights: Any, x:
 
 
 @kernel
+def _window_curvature(pieces: Any, length: float, low: float, high: float) -> float:
+    """Largest |c(s)| [1/m] over the pieces meeting [low, high] [m] (0 on the extensions)."""
+    if high < 0.0 or low > length:
+        return 0.0
+    first = _piece_index(pieces, max(low, 0.0))
+    last = _piece_index(pieces, min(high, length))
+    largest = 0.0
+    for index in range(first, last):  # branch-free, so that it vectorises
+        c0 = pieces[_C0, index]
+        c1 = c0 + pieces[_A, index] * (pieces[_START, index + 1] - pieces[_START, index])
+        largest = max(largest, max(abs(c0), abs(c1)))
+    end = pieces[_START, last + 1] if last + 1 < pieces.shape[1] else length
+    c0 = pieces[_C0, last]
+    c1 = c0 + pieces[_A, last] * (end - pieces[_START, last])
+    return max(largest, max(abs(c0), abs(c1)))
+
+
+@kernel
+def _hint_newton(pieces: Any, poses: Any, length: float, nodes: Any, weights: Any, x: float,
+                 y: float, hint: float, low: float, high: float) -> tuple[bool, float, float]:
+    """Newton from ``hint`` [m] on f(s) = (xy − p(s))·τ(s); returns (certified, s, d).
+
+    ``certified`` is true only when the root s is the unique closest point to (x, y) of the
+    extended path over the whole window [low, high] [m], which is what the scan finds:
+
+    * the iterations converged without leaving the window, within :data:`HINT_MAX_ITER`
+      evaluations: the step fell below :data:`HINT_STEP_TOL` (plus round-off), or the Taylor
+      bound on the error left by the step, ``|f''|·e²/(2|f'|)`` with f'' = a·d − c²·f on a
+      piece of curvature c + a·u, is below it in s and in d (one evaluation on a straight);
+    * with κ ≥ |c| over the window, κ·|d| ≤ :data:`HINT_CURVATURE_RATIO` and
+      κ·max(s − low, high − s) ≤ π·(1 − κ·|d|/2).
+
+    Why the second condition suffices: the heading is κ-Lipschitz (the pieces join with a
+    continuous tangent), so at arc distance u ≤ π/κ from the root the along-track
+    displacement is w(u) ≥ sin(κu)/κ and, for κu ≤ π/2, the normal one |h(u)| ≤ (1 − cos κu)/κ.
+    Hence for κu ≤ π/2 the path stays outside the disk of radius 1/κ tangent at the root on
+    the side of the point, which contains the disk of radius |d| about the point; and for
+    π/2 ≤ κu ≤ π − asin(κ|d|) its distance to the point is ≥ w(u) > |d|. asin(r) ≤ π·r/2
+    gives the bound used. Everywhere else (no convergence, beyond the centre of curvature,
+    far from the path, a loop within the window) the caller scans.
+    """
+    count = pieces.shape[1]
+    noise = HINT_STEP_TOL + HINT_ROUND_OFF * (abs(x) + abs(y))
+    s = hint
+    d = 0.0
+    index = 0
+    piece_low = math.inf  # [piece_low, piece_high): abscissae of the cached piece
+    piece_high = -math.inf
+    converged = False
+    for _ in range(HINT_MAX_ITER):
+        if 0.0 <= s <= length:
+            if not piece_low <= s < piece_high:
+                index = _piece_index(pieces, s)
+                piece_low = pieces[_START, index]
+                piece_high = pieces[_START, index + 1] if index + 1 < count else length
+            px, py, cos_th, sin_th, c = _piece_frame(pieces, nodes, weights, index, s)
+            sharpness = pieces[_A, index]
+            smooth_low = piece_low
+            smooth_high = piece_high
+        else:  # on a straight extension
+            px, py, cos_th, sin_th, c = evaluate_frame(pieces, poses, length, nodes, weights, s)
+            sharpness = 0.0
+            smooth_low = -math.inf if s < 0.0 else length
+            smooth_high = 0.0 if s < 0.0 else math.inf
+        dx = x - px
+        dy = y - py
+        f = dx * cos_th + dy * sin_th
+        d = dy * cos_th - dx * sin_th
+        slope = c * d - 1.0
+        if slope > -1e-3:  # at or beyond the centre of curvature
+            return False, s, d
+        step = -f / slope
+        size = abs(step)
+        if size <= noise:
+            converged = True
+        elif smooth_low <= s - 2.0 * size and s + 2.0 * size <= smooth_high:
+            # The root is within 2·size of s, on this piece: bound the errors left in s and d.
+            curvature = abs(c) + 2.0 * size * abs(sharpness)
+            error_s = ((abs(sharpness) * (abs(d) + 2.0 * size) + curvature * curvature * abs(f))
+                       * 2.0 * size * size / -slope)
+            error_d = curvature * abs(f) * 2.0 * size
+            converged = error_s <= HINT_STEP_TOL and error_d <= HINT_STEP_TOL
+        s += step
+        if not low <= s <= high:
+            return False, s, d
+        if converged:
+            break
+    if not converged:
+        return False, s, d
+    curvature = _window_curvature(pieces, length, low, high)
+    ratio = curvature * abs(d)
+    reach = curvature * max(s - low, high - s)
+    return ratio <= HINT_CURVATURE_RATIO and reach <= math.pi * (1.0 - 0.5 * ratio), s, d
+
+
+@kernel
 def project_point(pieces: Any, poses: Any, table: Any, length: float, table_step: float,
                   nodes: Any, weights: Any, x: float, y: float, hint: float, has_hint: bool,
                   window: float) -> tuple[float, float]:
     """Frenet coordinates (s [m], d [m]) of (x, y) [m]; see :meth:`Path.project`.
 
-    With ``has_hint`` only abscissae in [hint − window, hint + window] are searched.
+    With ``has_hint`` only abscissae in [hint − window, hint + window] are searched: Newton
+    from the hint (:func:`_hint_newton`) when its root is certified to be the window's
+    closest point, else the scan (:func:`scan_point`), whose result it equals to round-off.
+    """
+    if has_hint:
+        certified, s, d = _hint_newton(pieces, poses, length, nodes, weights, x, y, hint,
+                                       hint - window, hint + window)
+        if certified:
+            return s, d
+    return scan_point(pieces, poses, table, length, table_step, nodes, weights, x, y, hint,
+                      has_hint, window)
+
+
+@kernel
+def scan_point(pieces: Any, poses: Any, table: Any, length: float, table_step: float,
+               nodes: Any, weights: Any, x: float, y: float, hint: float, has_hint: bool,
+               window: float) -> tuple[float, float]:
+    """:func:`project_point` by a scan of the table over the window (or the whole path).
+
+    The closest table entry within [hint − window, hint + window] (everywhere without
+    ``has_hint``), refined by Newton iterations kept within one table step of it, and the
+    straight extensions in closed form.
     """
     count = table.shape[1]
     if not has_hint:
@@ -263,3 +409,23 @@ def project_one(geometry: PathGeometry, x: float, y: float, hint: float | None,
     return _compiled_point(geometry.pieces, geometry.poses, geometry.table, geometry.length,
                            geometry.table_step, geometry.nodes, geometry.weights, x, y,
                            0.0 if hint is None else hint, hint is not None, window)
+
+
+_compiled_scan: Any = None
+
+
+def scan_one(geometry: PathGeometry, x: float, y: float, hint: float | None,
+             window: float) -> tuple[float, float]:
+    """:func:`project_one` by the scan alone (:func:`scan_point`, compiled on first use).
+
+    The reference the Newton iterations from the hint are checked against; returns (s, d).
+    """
+    global _compiled_scan
+    if _compiled_scan is None:
+        if _compiled_point is project_point:  # no numba
+            _compiled_scan = scan_point
+        else:
+            _compiled_scan = _numba.njit(cache=True)(_numeric.tagged_copy(scan_point, _TAG))
+    return _compiled_scan(geometry.pieces, geometry.poses, geometry.table, geometry.length,
+                          geometry.table_step, geometry.nodes, geometry.weights, x, y,
+                          0.0 if hint is None else hint, hint is not None, window)
