@@ -26,18 +26,15 @@ from hitchtrack.paths.segments import advance_kernel
 
 __all__ = ["PathGeometry", "evaluate_path", "project_point", "project_points", "scan_point"]
 
-#: Newton iterations of the projection stop once the step is below this [m].
-NEWTON_STEP_TOL = 1e-8
+#: Newton iterations stop once the errors left in s and d are below this [m] (Taylor bound),
+#: or the step is below it plus the round-off of the coordinates, :data:`ROUND_OFF`·(|x| + |y|).
+NEWTON_TOL = 1e-13
+#: Relative round-off allowance of the stopping step (dimensionless).
+ROUND_OFF = 16.0 * 2.220446049250313e-16
+#: Newton evaluations before giving up (the scan keeps its last iterate; the hint's
+#: iterations fall back to the scan).
 NEWTON_MAX_ITER = 16
 
-#: Newton iterations from the hint stop once the error left in s and d is below this [m]
-#: (or the step below it plus the round-off of the coordinates,
-#: :data:`HINT_ROUND_OFF` · (|x| + |y|)).
-HINT_STEP_TOL = 1e-13
-#: Relative round-off allowance of the hint iterations' stopping step (dimensionless).
-HINT_ROUND_OFF = 16.0 * 2.220446049250313e-16
-#: Newton evaluations from the hint before falling back to the scan.
-HINT_MAX_ITER = 8
 #: The hint's root is trusted only while |d|·κ ≤ this, κ the largest |curvature| [1/m] over
 #: the window (dimensionless): farther from the path, foot points may compete and the scan
 #: decides. Below 0.6 the scan's closest table entry is also within one table step of the
@@ -159,34 +156,90 @@ def _piece_frame(pieces: Any, nodes: Any, weights: Any, index: int,
 
 
 @kernel
+def _frame_near(pieces: Any, poses: Any, length: float, nodes: Any, weights: Any, s: float,
+                index: int) -> tuple[float, float, float, float, float, float, float, float,
+                                     int]:
+    """:func:`evaluate_frame` at ``s`` [m], reusing piece ``index`` when ``s`` lies in it.
+
+    Returns the frame (x, y, cos, sin, c), the curvature rate a [1/m²] and the abscissae
+    [low, high] [m] over which c(s) stays affine (the piece, or the straight extension), and
+    the index of the piece used (−1 on the extensions).
+    """
+    count = pieces.shape[1]
+    if not 0.0 <= s <= length:
+        px, py, cos_th, sin_th, c = evaluate_frame(pieces, poses, length, nodes, weights, s)
+        if s < 0.0:
+            return px, py, cos_th, sin_th, c, 0.0, -math.inf, 0.0, -1
+        return px, py, cos_th, sin_th, c, 0.0, length, math.inf, -1
+    if index < 0 or not pieces[_START, index] <= s < (
+            pieces[_START, index + 1] if index + 1 < count else math.inf):
+        index = _piece_index(pieces, s)
+    px, py, cos_th, sin_th, c = _piece_frame(pieces, nodes, weights, index, s)
+    high = pieces[_START, index + 1] if index + 1 < count else length
+    return px, py, cos_th, sin_th, c, pieces[_A, index], pieces[_START, index], high, index
+
+
+@kernel
+def _step_is_last(s: float, step: float, f: float, d: float, c: float, sharpness: float,
+                  slope: float, smooth_low: float, smooth_high: float) -> bool:
+    """Whether the Newton step ``step`` [m] from ``s`` [m] leaves errors ≤ :data:`NEWTON_TOL`.
+
+    True when the root is on the stretch [smooth_low, smooth_high] [m] where the curvature
+    c(s) = c + a·(s − s₀) is affine and the Taylor bounds on the errors left are below the
+    tolerance: |f''|·e²/(2|f'|) in s, with f'' = a·d − c²·f and |e| ≤ 2·|step|, and
+    |c|·|f|·|e| in d (d, from the previous iterate, moves by d' = −c·f). One evaluation then
+    suffices on a straight.
+    """
+    size = abs(step)
+    if not smooth_low <= s - 2.0 * size or not s + 2.0 * size <= smooth_high:
+        return False
+    curvature = abs(c) + 2.0 * size * abs(sharpness)
+    error_s = ((abs(sharpness) * (abs(d) + 2.0 * size) + curvature * curvature * abs(f))
+               * 2.0 * size * size / abs(slope))
+    return error_s <= NEWTON_TOL and curvature * abs(f) * 2.0 * size <= NEWTON_TOL
+
+
+@kernel
 def _newton(pieces: Any, poses: Any, length: float, nodes: Any, weights: Any, x: float,
-            y: float, s: float, low: float, high: float) -> tuple[float, float, float]:
-    """Root of f(s) = (xy − p(s))·τ(s) in [low, high] from ``s``: returns (s, d, dist²)."""
+            y: float, s: float, low: float, high: float,
+            clamp: bool) -> tuple[bool, float, float, float]:
+    """Root of f(s) = (xy − p(s))·τ(s) in [low, high] [m] from ``s``.
+
+    Returns (converged, s, d, dist²). With ``clamp`` the iterates are kept in [low, high]
+    (the scan); without, leaving it, or reaching the centre of curvature, stops with
+    ``converged`` false (the hint's iterations). dist² [m²] is d² plus the along-track
+    residual left by a clamp (from the linear model f(s + step) ≈ f + f'·step).
+    """
+    noise = NEWTON_TOL + ROUND_OFF * (abs(x) + abs(y))
+    index = -1
     d = 0.0
     dist2 = math.inf
     for _ in range(NEWTON_MAX_ITER):
-        px, py, cos_th, sin_th, c = evaluate_frame(pieces, poses, length, nodes, weights, s)
+        px, py, cos_th, sin_th, c, sharpness, smooth_low, smooth_high, index = _frame_near(
+            pieces, poses, length, nodes, weights, s, index)
         dx = x - px
         dy = y - py
         f = dx * cos_th + dy * sin_th
         d = dy * cos_th - dx * sin_th
         slope = c * d - 1.0
-        if slope > -1e-3:  # beyond the centre of curvature: fall back to a gradient step
-            slope = -1.0
-        target = s - f / slope
-        if target < low:
-            target = low
-        elif target > high:
-            target = high
+        newton = slope <= -1e-3
+        if not newton:  # beyond the centre of curvature
+            if not clamp:
+                return False, s, d, dist2
+            slope = -1.0  # a gradient step
+        free = s - f / slope
+        target = min(max(free, low), high)
+        if target != free and not clamp:
+            return False, free, d, dist2
         step = target - s
+        last = abs(step) <= noise or (newton and target == free and _step_is_last(
+            s, step, f, d, c, sharpness, slope, smooth_low, smooth_high))
         s = target
-        # Squared distance at the new s: d² plus the along-track residual (0 unless the
-        # step was clamped), from the linear model f(s + step) ≈ f + f'·step.
         residual = f + slope * step
         dist2 = d * d + residual * residual
-        if -NEWTON_STEP_TOL < step < NEWTON_STEP_TOL:
-            break
-    return s, d, dist2
+        if last:
+            return True, s, d, dist2
+    return False, s, d, dist2
 
 
 @kernel
@@ -215,10 +268,8 @@ def _hint_newton(pieces: Any, poses: Any, length: float, nodes: Any, weights: An
     ``certified`` is true only when the root s is the unique closest point to (x, y) of the
     extended path over the whole window [low, high] [m], which is what the scan finds:
 
-    * the iterations converged without leaving the window, within :data:`HINT_MAX_ITER`
-      evaluations: the step fell below :data:`HINT_STEP_TOL` (plus round-off), or the Taylor
-      bound on the error left by the step, ``|f''|·e²/(2|f'|)`` with f'' = a·d − c²·f on a
-      piece of curvature c + a·u, is below it in s and in d (one evaluation on a straight);
+    * the iterations (:func:`_newton`) converged to :data:`NEWTON_TOL` without leaving the
+      window or reaching a centre of curvature;
     * with κ ≥ |c| over the window, κ·|d| ≤ :data:`HINT_CURVATURE_RATIO` and
       κ·max(s − low, high − s) ≤ π·(1 − κ·|d|/2).
 
@@ -231,52 +282,8 @@ def _hint_newton(pieces: Any, poses: Any, length: float, nodes: Any, weights: An
     gives the bound used. Everywhere else (no convergence, beyond the centre of curvature,
     far from the path, a loop within the window) the caller scans.
     """
-    count = pieces.shape[1]
-    noise = HINT_STEP_TOL + HINT_ROUND_OFF * (abs(x) + abs(y))
-    s = hint
-    d = 0.0
-    index = 0
-    piece_low = math.inf  # [piece_low, piece_high): abscissae of the cached piece
-    piece_high = -math.inf
-    converged = False
-    for _ in range(HINT_MAX_ITER):
-        if 0.0 <= s <= length:
-            if not piece_low <= s < piece_high:
-                index = _piece_index(pieces, s)
-                piece_low = pieces[_START, index]
-                piece_high = pieces[_START, index + 1] if index + 1 < count else length
-            px, py, cos_th, sin_th, c = _piece_frame(pieces, nodes, weights, index, s)
-            sharpness = pieces[_A, index]
-            smooth_low = piece_low
-            smooth_high = piece_high
-        else:  # on a straight extension
-            px, py, cos_th, sin_th, c = evaluate_frame(pieces, poses, length, nodes, weights, s)
-            sharpness = 0.0
-            smooth_low = -math.inf if s < 0.0 else length
-            smooth_high = 0.0 if s < 0.0 else math.inf
-        dx = x - px
-        dy = y - py
-        f = dx * cos_th + dy * sin_th
-        d = dy * cos_th - dx * sin_th
-        slope = c * d - 1.0
-        if slope > -1e-3:  # at or beyond the centre of curvature
-            return False, s, d
-        step = -f / slope
-        size = abs(step)
-        if size <= noise:
-            converged = True
-        elif smooth_low <= s - 2.0 * size and s + 2.0 * size <= smooth_high:
-            # The root is within 2·size of s, on this piece: bound the errors left in s and d.
-            curvature = abs(c) + 2.0 * size * abs(sharpness)
-            error_s = ((abs(sharpness) * (abs(d) + 2.0 * size) + curvature * curvature * abs(f))
-                       * 2.0 * size * size / -slope)
-            error_d = curvature * abs(f) * 2.0 * size
-            converged = error_s <= HINT_STEP_TOL and error_d <= HINT_STEP_TOL
-        s += step
-        if not low <= s <= high:
-            return False, s, d
-        if converged:
-            break
+    converged, s, d, _ = _newton(pieces, poses, length, nodes, weights, x, y, hint, low, high,
+                                 False)
     if not converged:
         return False, s, d
     curvature = _window_curvature(pieces, length, low, high)
@@ -338,9 +345,15 @@ def scan_point(pieces: Any, poses: Any, table: Any, length: float, table_step: f
             if dist2 < nearest:
                 nearest = dist2
                 index = k
-        best_s, best_d, best_dist2 = _newton(
+        _, best_s, best_d, best_dist2 = _newton(
             pieces, poses, length, nodes, weights, x, y, index * table_step,
-            max(low, (index - 1) * table_step), min(high, (index + 1) * table_step))
+            max(low, (index - 1) * table_step), min(high, (index + 1) * table_step), True)
+    elif low < length and high > 0.0:  # a window narrower than the table step: no entry
+        low_in = max(low, 0.0)
+        high_in = min(high, length)
+        _, best_s, best_d, best_dist2 = _newton(pieces, poses, length, nodes, weights, x, y,
+                                                0.5 * (low_in + high_in), low_in, high_in,
+                                                True)
     if low < 0.0:  # straight extension before the start
         along = (x - poses[0, 0]) * poses[0, 3] + (y - poses[0, 1]) * poses[0, 4]
         foot = min(max(along, low), min(high, 0.0))
