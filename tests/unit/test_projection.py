@@ -20,6 +20,7 @@ from hitchtrack.io import read_path_csv, write_path_csv
 from hitchtrack.paths import Arc, Clothoid, Path, Straight, evaluation_paths
 from hitchtrack.paths.projection import (
     HINT_CURVATURE_RATIO,
+    HINT_PIECES_PER_ENTRY,
     _hint_newton,
     project_one,
     project_point,
@@ -41,11 +42,17 @@ def certified(path: Path, x: float, y: float, hint: float, window: float) -> boo
 
 
 def assert_matches_scan(path: Path, x: float, y: float, hint: float, window: float) -> None:
-    """The compiled projection with a hint equals the compiled scan to :data:`AGREEMENT`."""
-    fast = project_one(path.geometry, x, y, hint, window)
-    scan = scan_one(path.geometry, x, y, hint, window)
-    assert abs(fast[0] - scan[0]) <= AGREEMENT, (fast, scan)
-    assert abs(fast[1] - scan[1]) <= AGREEMENT, (fast, scan)
+    """The compiled projection with a hint, and the Newton root from the hint wherever it is
+    certified (also on paths that :func:`project_point` always scans), equal the compiled
+    scan to :data:`AGREEMENT`."""
+    g = path.geometry
+    scan = scan_one(g, x, y, hint, window)
+    fast = project_one(g, x, y, hint, window)
+    trusted, s, d = _hint_newton(g.pieces, g.poses, g.length, g.nodes, g.weights, x, y, hint,
+                                 hint - window, hint + window)
+    for found in (fast, (s, d)) if trusted else (fast,):
+        assert abs(found[0] - scan[0]) <= AGREEMENT, (found, scan)
+        assert abs(found[1] - scan[1]) <= AGREEMENT, (found, scan)
 
 
 segments = st.one_of(
@@ -156,6 +163,18 @@ def test_newton_from_the_hint_equals_the_scan_on_a_path_read_from_a_file(
     assert taken >= 150  # the short cut is the common case
 
 
+def test_sampled_paths_are_scanned(rng: np.random.Generator) -> None:
+    """Pieces as dense as the table: bounding the curvature would cost what the scan does."""
+    path = evaluation_paths()["E15-sine-row"]
+    g = path.geometry
+    assert g.pieces.shape[1] > HINT_PIECES_PER_ENTRY * g.table.shape[1]
+    s = rng.uniform(0.0, path.length, 20)
+    xy = path.position(s, rng.uniform(-1.0, 1.0, 20))
+    for row in range(20):
+        x, y, hint = float(xy[row, 0]), float(xy[row, 1]), float(s[row]) + 0.02
+        assert project_one(g, x, y, hint, 3.0) == scan_one(g, x, y, hint, 3.0)
+
+
 @pytest.mark.parametrize("name", sorted(evaluation_paths()))
 def test_near_the_path_the_newton_root_is_taken(name: str, rng: np.random.Generator) -> None:
     """On the evaluation paths, within 0.3 m and a step's hint, Newton's root is used."""
@@ -167,7 +186,9 @@ def test_near_the_path_the_newton_root_is_taken(name: str, rng: np.random.Genera
         x, y = float(xy[row, 0]), float(xy[row, 1])
         hint = float(s[row]) + 0.02
         assert certified(path, x, y, hint, 3.0), (s[row], offsets[row])
-        found = project_one(path.geometry, x, y, hint, 3.0)
+        g = path.geometry
+        found = _hint_newton(g.pieces, g.poses, g.length, g.nodes, g.weights, x, y, hint,
+                             hint - 3.0, hint + 3.0)[1:]
         assert found == (pytest.approx(s[row], abs=1e-9), pytest.approx(offsets[row], abs=1e-9))
         assert_matches_scan(path, x, y, hint, 3.0)
 

@@ -40,6 +40,10 @@ NEWTON_MAX_ITER = 16
 #: decides. Below 0.6 the scan's closest table entry is also within one table step of the
 #: root, so both agree.
 HINT_CURVATURE_RATIO = 0.5
+#: Newton from the hint is tried on paths with at most this many pieces per table entry
+#: (dimensionless): the curvature bound walks the window's pieces, which costs about what
+#: the scan's walk over the window's table entries does when pieces are as dense.
+HINT_PIECES_PER_ENTRY = 0.25
 
 # Rows of PathGeometry.pieces.
 _START, _X0, _Y0, _TH0, _C0, _A, _ORDER = range(7)
@@ -202,10 +206,11 @@ def _step_is_last(s: float, step: float, f: float, d: float, c: float, sharpness
 @kernel
 def _newton(pieces: Any, poses: Any, length: float, nodes: Any, weights: Any, x: float,
             y: float, s: float, low: float, high: float,
-            clamp: bool) -> tuple[bool, float, float, float]:
+            clamp: bool) -> tuple[bool, float, float, float, int]:
     """Root of f(s) = (xy − p(s))·τ(s) in [low, high] [m] from ``s``.
 
-    Returns (converged, s, d, dist²). With ``clamp`` the iterates are kept in [low, high]
+    Returns (converged, s, d, dist², index of the last piece evaluated, −1 on the
+    extensions). With ``clamp`` the iterates are kept in [low, high]
     (the scan); without, leaving it, or reaching the centre of curvature, stops with
     ``converged`` false (the hint's iterations). dist² [m²] is d² plus the along-track
     residual left by a clamp (from the linear model f(s + step) ≈ f + f'·step).
@@ -225,12 +230,12 @@ def _newton(pieces: Any, poses: Any, length: float, nodes: Any, weights: Any, x:
         newton = slope <= -1e-3
         if not newton:  # beyond the centre of curvature
             if not clamp:
-                return False, s, d, dist2
+                return False, s, d, dist2, index
             slope = -1.0  # a gradient step
         free = s - f / slope
         target = min(max(free, low), high)
         if target != free and not clamp:
-            return False, free, d, dist2
+            return False, free, d, dist2, index
         step = target - s
         last = abs(step) <= noise or (newton and target == free and _step_is_last(
             s, step, f, d, c, sharpness, slope, smooth_low, smooth_high))
@@ -238,26 +243,31 @@ def _newton(pieces: Any, poses: Any, length: float, nodes: Any, weights: Any, x:
         residual = f + slope * step
         dist2 = d * d + residual * residual
         if last:
-            return True, s, d, dist2
-    return False, s, d, dist2
+            return True, s, d, dist2, index
+    return False, s, d, dist2, index
 
 
 @kernel
 def _window_curvature(pieces: Any, length: float, low: float, high: float) -> float:
-    """Largest |c(s)| [1/m] over the pieces meeting [low, high] [m] (0 on the extensions)."""
+    """Largest |c(s)| [1/m] over the pieces meeting [low, high] [m] (0 on the extensions).
+
+    c is affine on each piece, so the largest |c| of a piece is at one of its ends.
+    """
     if high < 0.0 or low > length:
         return 0.0
-    first = _piece_index(pieces, max(low, 0.0))
-    last = _piece_index(pieces, min(high, length))
+    count = pieces.shape[1]
+    index = _piece_index(pieces, max(low, 0.0))
+    start = pieces[_START, index]
     largest = 0.0
-    for index in range(first, last):  # branch-free, so that it vectorises
+    while True:
+        end = pieces[_START, index + 1] if index + 1 < count else length
         c0 = pieces[_C0, index]
-        c1 = c0 + pieces[_A, index] * (pieces[_START, index + 1] - pieces[_START, index])
-        largest = max(largest, max(abs(c0), abs(c1)))
-    end = pieces[_START, last + 1] if last + 1 < pieces.shape[1] else length
-    c0 = pieces[_C0, last]
-    c1 = c0 + pieces[_A, last] * (end - pieces[_START, last])
-    return max(largest, max(abs(c0), abs(c1)))
+        c1 = c0 + pieces[_A, index] * (end - start)
+        largest = max(largest, abs(c0), abs(c1))
+        index += 1
+        if index == count or end > high:
+            return largest
+        start = end
 
 
 @kernel
@@ -282,8 +292,8 @@ def _hint_newton(pieces: Any, poses: Any, length: float, nodes: Any, weights: An
     gives the bound used. Everywhere else (no convergence, beyond the centre of curvature,
     far from the path, a loop within the window) the caller scans.
     """
-    converged, s, d, _ = _newton(pieces, poses, length, nodes, weights, x, y, hint, low, high,
-                                 False)
+    converged, s, d, _, _ = _newton(pieces, poses, length, nodes, weights, x, y, hint, low,
+                                    high, False)
     if not converged:
         return False, s, d
     curvature = _window_curvature(pieces, length, low, high)
@@ -301,8 +311,11 @@ def project_point(pieces: Any, poses: Any, table: Any, length: float, table_step
     With ``has_hint`` only abscissae in [hint − window, hint + window] are searched: Newton
     from the hint (:func:`_hint_newton`) when its root is certified to be the window's
     closest point, else the scan (:func:`scan_point`), whose result it equals to round-off.
+    Paths with more than :data:`HINT_PIECES_PER_ENTRY` pieces per table entry (sampled
+    paths) are always scanned: bounding their curvature over the window costs as much as the
+    scan.
     """
-    if has_hint:
+    if has_hint and pieces.shape[1] <= HINT_PIECES_PER_ENTRY * table.shape[1]:
         certified, s, d = _hint_newton(pieces, poses, length, nodes, weights, x, y, hint,
                                        hint - window, hint + window)
         if certified:
@@ -345,13 +358,13 @@ def scan_point(pieces: Any, poses: Any, table: Any, length: float, table_step: f
             if dist2 < nearest:
                 nearest = dist2
                 index = k
-        _, best_s, best_d, best_dist2 = _newton(
+        _, best_s, best_d, best_dist2, _ = _newton(
             pieces, poses, length, nodes, weights, x, y, index * table_step,
             max(low, (index - 1) * table_step), min(high, (index + 1) * table_step), True)
     elif low < length and high > 0.0:  # a window narrower than the table step: no entry
         low_in = max(low, 0.0)
         high_in = min(high, length)
-        _, best_s, best_d, best_dist2 = _newton(pieces, poses, length, nodes, weights, x, y,
+        _, best_s, best_d, best_dist2, _ = _newton(pieces, poses, length, nodes, weights, x, y,
                                                 0.5 * (low_in + high_in), low_in, high_in,
                                                 True)
     if low < 0.0:  # straight extension before the start
