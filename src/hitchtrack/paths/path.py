@@ -757,12 +757,13 @@ class Path:
         Notes
         -----
         The window is an interval of abscissa on the extended path: it may reach below 0 or
-        beyond the length, where the straight extensions are searched (in closed form). Inside
-        [0, length] the closest entry of a precomputed table (spacing ≤ 0.05 m, and ≤ a quarter
-        of the smallest radius) is found, then refined by Newton iterations on
-        f(s) = (xy − p(s))·τ(s), f'(s) = c(s)·d − 1, kept within one table step of it and
-        within the window; all evaluations are exact. About 6–9 µs per call with a hint
-        (``benchmarks/bench_paths.py``); a global search scans the whole table.
+        beyond the length, where the straight extensions are searched (in closed form). With a
+        hint, Newton iterations on f(s) = (xy − p(s))·τ(s), f'(s) = c(s)·d − 1 start from it,
+        and their root is kept when a curvature bound proves it the window's unique closest
+        point (:func:`hitchtrack.paths.projection.project_point`); otherwise, and on sampled
+        paths, the closest entry of a precomputed table (spacing ≤ 0.05 m, and ≤ a quarter of
+        the smallest radius) is found and refined the same way. All evaluations are exact; a
+        global search scans the whole table. ``benchmarks/bench_paths.py`` prints the cost.
         """
         x = _query_point(xy[0], "x")
         y = _query_point(xy[1], "y")

@@ -1,12 +1,17 @@
 """Projection of world points on a path: the one engine behind :meth:`Path.project`.
 
 The path's pieces, its coarse lookup table and its end poses are packed into plain arrays
-(:class:`PathGeometry`), and the projection is a scalar kernel over them: the closest table
-entry within the search window, refined by Newton iterations on
-f(s) = (xy − p(s))·τ(s), f'(s) = c(s)·d − 1, plus the straight extensions beyond the ends in
-closed form. :meth:`Path.project`, :meth:`Path.project_many`, the scalar simulator and the
-batch engine (:mod:`hitchtrack.simulation.batch`) all run this kernel, compiled by numba when
-it is installed.
+(:class:`PathGeometry`), and the projection is a scalar kernel over them. With a hint (the
+simulator's previous match), Newton iterations on the foot-point condition
+f(s) = (xy − p(s))·τ(s) = 0, f'(s) = c(s)·d − 1, start from the hint itself; their root is
+kept only when it is certified to be the closest point of the whole search window (see
+:func:`_hint_newton`), which is the case for every point near the path. Otherwise (no hint,
+far from the path, several competing foot points, a root outside the window) the window is
+scanned: the closest table entry, refined by the same Newton iterations kept within one table
+step, plus the straight extensions beyond the ends in closed form. :meth:`Path.project`,
+:meth:`Path.project_many`, the scalar simulator and the batch engine
+(:mod:`hitchtrack.simulation.batch`) all run this kernel, compiled by numba when it is
+installed.
 """
 
 from __future__ import annotations
@@ -19,11 +24,26 @@ import numpy as np
 from hitchtrack.laws._numeric import kernel
 from hitchtrack.paths.segments import advance_kernel
 
-__all__ = ["PathGeometry", "evaluate_path", "project_point", "project_points"]
+__all__ = ["PathGeometry", "evaluate_path", "project_point", "project_points", "scan_point"]
 
-#: Newton iterations of the projection stop once the step is below this [m].
-NEWTON_STEP_TOL = 1e-8
+#: Newton iterations stop once the errors left in s and d are below this [m] (Taylor bound),
+#: or the step is below it plus the round-off of the coordinates, :data:`ROUND_OFF`·(|x| + |y|).
+NEWTON_TOL = 1e-13
+#: Relative round-off allowance of the stopping step (dimensionless).
+ROUND_OFF = 16.0 * 2.220446049250313e-16
+#: Newton evaluations before giving up (the scan keeps its last iterate; the hint's
+#: iterations fall back to the scan).
 NEWTON_MAX_ITER = 16
+
+#: The hint's root is trusted only while |d|·κ ≤ this, κ the largest |curvature| [1/m] over
+#: the window (dimensionless): farther from the path, foot points may compete and the scan
+#: decides. Below 0.6 the scan's closest table entry is also within one table step of the
+#: root, so both agree.
+HINT_CURVATURE_RATIO = 0.5
+#: Newton from the hint is tried on paths with at most this many pieces per table entry
+#: (dimensionless): the curvature bound walks the window's pieces, which costs about what
+#: the scan's walk over the window's table entries does when pieces are as dense.
+HINT_PIECES_PER_ENTRY = 0.25
 
 # Rows of PathGeometry.pieces.
 _START, _X0, _Y0, _TH0, _C0, _A, _ORDER = range(7)
@@ -105,9 +125,19 @@ def evaluate_frame(pieces: Any, poses: Any, length: float, nodes: Any, weights: 
         u = s - length
         return (poses[1, 0] + u * poses[1, 3], poses[1, 1] + u * poses[1, 4], poses[1, 3],
                 poses[1, 4], 0.0)
-    index = _piece_index(pieces, s)
+    return _piece_frame(pieces, nodes, weights, _piece_index(pieces, s), s)
+
+
+@kernel
+def _piece_frame(pieces: Any, nodes: Any, weights: Any, index: int,
+                 s: float) -> tuple[float, float, float, float, float]:
+    """:func:`evaluate_frame` on piece ``index`` at abscissa ``s`` [m] (within that piece)."""
     u = s - pieces[_START, index]
     c0 = pieces[_C0, index]
+    if c0 == 0.0 and pieces[_A, index] == 0.0:  # a straight: the general formula, 2 trig
+        cos_th = math.cos(pieces[_TH0, index])
+        sin_th = math.sin(pieces[_TH0, index])
+        return pieces[_X0, index] + u * cos_th, pieces[_Y0, index] + u * sin_th, cos_th, sin_th, c0
     if pieces[_A, index] != 0.0:
         order = int(pieces[_ORDER, index])
         px, py, th, c = advance_kernel(pieces[_X0, index], pieces[_Y0, index],
@@ -130,34 +160,146 @@ def evaluate_frame(pieces: Any, poses: Any, length: float, nodes: Any, weights: 
 
 
 @kernel
+def _frame_near(pieces: Any, poses: Any, length: float, nodes: Any, weights: Any, s: float,
+                index: int) -> tuple[float, float, float, float, float, float, float, float,
+                                     int]:
+    """:func:`evaluate_frame` at ``s`` [m], reusing piece ``index`` when ``s`` lies in it.
+
+    Returns the frame (x, y, cos, sin, c), the curvature rate a [1/m²] and the abscissae
+    [low, high] [m] over which c(s) stays affine (the piece, or the straight extension), and
+    the index of the piece used (−1 on the extensions).
+    """
+    count = pieces.shape[1]
+    if not 0.0 <= s <= length:
+        px, py, cos_th, sin_th, c = evaluate_frame(pieces, poses, length, nodes, weights, s)
+        if s < 0.0:
+            return px, py, cos_th, sin_th, c, 0.0, -math.inf, 0.0, -1
+        return px, py, cos_th, sin_th, c, 0.0, length, math.inf, -1
+    if index < 0 or not pieces[_START, index] <= s < (
+            pieces[_START, index + 1] if index + 1 < count else math.inf):
+        index = _piece_index(pieces, s)
+    px, py, cos_th, sin_th, c = _piece_frame(pieces, nodes, weights, index, s)
+    high = pieces[_START, index + 1] if index + 1 < count else length
+    return px, py, cos_th, sin_th, c, pieces[_A, index], pieces[_START, index], high, index
+
+
+@kernel
+def _step_is_last(s: float, step: float, f: float, d: float, c: float, sharpness: float,
+                  slope: float, smooth_low: float, smooth_high: float) -> bool:
+    """Whether the Newton step ``step`` [m] from ``s`` [m] leaves errors ≤ :data:`NEWTON_TOL`.
+
+    True when the root is on the stretch [smooth_low, smooth_high] [m] where the curvature
+    c(s) = c + a·(s − s₀) is affine and the Taylor bounds on the errors left are below the
+    tolerance: |f''|·e²/(2|f'|) in s, with f'' = a·d − c²·f and |e| ≤ 2·|step|, and
+    |c|·|f|·|e| in d (d, from the previous iterate, moves by d' = −c·f). One evaluation then
+    suffices on a straight.
+    """
+    size = abs(step)
+    if not smooth_low <= s - 2.0 * size or not s + 2.0 * size <= smooth_high:
+        return False
+    curvature = abs(c) + 2.0 * size * abs(sharpness)
+    error_s = ((abs(sharpness) * (abs(d) + 2.0 * size) + curvature * curvature * abs(f))
+               * 2.0 * size * size / abs(slope))
+    return error_s <= NEWTON_TOL and curvature * abs(f) * 2.0 * size <= NEWTON_TOL
+
+
+@kernel
 def _newton(pieces: Any, poses: Any, length: float, nodes: Any, weights: Any, x: float,
-            y: float, s: float, low: float, high: float) -> tuple[float, float, float]:
-    """Root of f(s) = (xy − p(s))·τ(s) in [low, high] from ``s``: returns (s, d, dist²)."""
+            y: float, s: float, low: float, high: float,
+            clamp: bool) -> tuple[bool, float, float, float, int]:
+    """Root of f(s) = (xy − p(s))·τ(s) in [low, high] [m] from ``s``.
+
+    Returns (converged, s, d, dist², index of the last piece evaluated, −1 on the
+    extensions). With ``clamp`` the iterates are kept in [low, high]
+    (the scan); without, leaving it, or reaching the centre of curvature, stops with
+    ``converged`` false (the hint's iterations). dist² [m²] is d² plus the along-track
+    residual left by a clamp (from the linear model f(s + step) ≈ f + f'·step).
+    """
+    noise = NEWTON_TOL + ROUND_OFF * (abs(x) + abs(y))
+    index = -1
     d = 0.0
     dist2 = math.inf
     for _ in range(NEWTON_MAX_ITER):
-        px, py, cos_th, sin_th, c = evaluate_frame(pieces, poses, length, nodes, weights, s)
+        px, py, cos_th, sin_th, c, sharpness, smooth_low, smooth_high, index = _frame_near(
+            pieces, poses, length, nodes, weights, s, index)
         dx = x - px
         dy = y - py
         f = dx * cos_th + dy * sin_th
         d = dy * cos_th - dx * sin_th
         slope = c * d - 1.0
-        if slope > -1e-3:  # beyond the centre of curvature: fall back to a gradient step
-            slope = -1.0
-        target = s - f / slope
-        if target < low:
-            target = low
-        elif target > high:
-            target = high
+        newton = slope <= -1e-3
+        if not newton:  # beyond the centre of curvature
+            if not clamp:
+                return False, s, d, dist2, index
+            slope = -1.0  # a gradient step
+        free = s - f / slope
+        target = min(max(free, low), high)
+        if target != free and not clamp:
+            return False, free, d, dist2, index
         step = target - s
+        last = abs(step) <= noise or (newton and target == free and _step_is_last(
+            s, step, f, d, c, sharpness, slope, smooth_low, smooth_high))
         s = target
-        # Squared distance at the new s: d² plus the along-track residual (0 unless the
-        # step was clamped), from the linear model f(s + step) ≈ f + f'·step.
         residual = f + slope * step
         dist2 = d * d + residual * residual
-        if -NEWTON_STEP_TOL < step < NEWTON_STEP_TOL:
-            break
-    return s, d, dist2
+        if last:
+            return True, s, d, dist2, index
+    return False, s, d, dist2, index
+
+
+@kernel
+def _window_curvature(pieces: Any, length: float, low: float, high: float) -> float:
+    """Largest |c(s)| [1/m] over the pieces meeting [low, high] [m] (0 on the extensions).
+
+    c is affine on each piece, so the largest |c| of a piece is at one of its ends.
+    """
+    if high < 0.0 or low > length:
+        return 0.0
+    count = pieces.shape[1]
+    index = _piece_index(pieces, max(low, 0.0))
+    start = pieces[_START, index]
+    largest = 0.0
+    while True:
+        end = pieces[_START, index + 1] if index + 1 < count else length
+        c0 = pieces[_C0, index]
+        c1 = c0 + pieces[_A, index] * (end - start)
+        largest = max(largest, abs(c0), abs(c1))
+        index += 1
+        if index == count or end > high:
+            return largest
+        start = end
+
+
+@kernel
+def _hint_newton(pieces: Any, poses: Any, length: float, nodes: Any, weights: Any, x: float,
+                 y: float, hint: float, low: float, high: float) -> tuple[bool, float, float]:
+    """Newton from ``hint`` [m] on f(s) = (xy − p(s))·τ(s); returns (certified, s, d).
+
+    ``certified`` is true only when the root s is the unique closest point to (x, y) of the
+    extended path over the whole window [low, high] [m], which is what the scan finds:
+
+    * the iterations (:func:`_newton`) converged to :data:`NEWTON_TOL` without leaving the
+      window or reaching a centre of curvature;
+    * with κ ≥ |c| over the window, κ·|d| ≤ :data:`HINT_CURVATURE_RATIO` and
+      κ·max(s − low, high − s) ≤ π·(1 − κ·|d|/2).
+
+    Why the second condition suffices: the heading is κ-Lipschitz (the pieces join with a
+    continuous tangent), so at arc distance u ≤ π/κ from the root the along-track
+    displacement is w(u) ≥ sin(κu)/κ and, for κu ≤ π/2, the normal one |h(u)| ≤ (1 − cos κu)/κ.
+    Hence for κu ≤ π/2 the path stays outside the disk of radius 1/κ tangent at the root on
+    the side of the point, which contains the disk of radius |d| about the point; and for
+    π/2 ≤ κu ≤ π − asin(κ|d|) its distance to the point is ≥ w(u) > |d|. asin(r) ≤ π·r/2
+    gives the bound used. Everywhere else (no convergence, beyond the centre of curvature,
+    far from the path, a loop within the window) the caller scans.
+    """
+    converged, s, d, _, _ = _newton(pieces, poses, length, nodes, weights, x, y, hint, low,
+                                    high, False)
+    if not converged:
+        return False, s, d
+    curvature = _window_curvature(pieces, length, low, high)
+    ratio = curvature * abs(d)
+    reach = curvature * max(s - low, high - s)
+    return ratio <= HINT_CURVATURE_RATIO and reach <= math.pi * (1.0 - 0.5 * ratio), s, d
 
 
 @kernel
@@ -166,7 +308,31 @@ def project_point(pieces: Any, poses: Any, table: Any, length: float, table_step
                   window: float) -> tuple[float, float]:
     """Frenet coordinates (s [m], d [m]) of (x, y) [m]; see :meth:`Path.project`.
 
-    With ``has_hint`` only abscissae in [hint − window, hint + window] are searched.
+    With ``has_hint`` only abscissae in [hint − window, hint + window] are searched: Newton
+    from the hint (:func:`_hint_newton`) when its root is certified to be the window's
+    closest point, else the scan (:func:`scan_point`), whose result it equals to round-off.
+    Paths with more than :data:`HINT_PIECES_PER_ENTRY` pieces per table entry (sampled
+    paths) are always scanned: bounding their curvature over the window costs as much as the
+    scan.
+    """
+    if has_hint and pieces.shape[1] <= HINT_PIECES_PER_ENTRY * table.shape[1]:
+        certified, s, d = _hint_newton(pieces, poses, length, nodes, weights, x, y, hint,
+                                       hint - window, hint + window)
+        if certified:
+            return s, d
+    return scan_point(pieces, poses, table, length, table_step, nodes, weights, x, y, hint,
+                      has_hint, window)
+
+
+@kernel
+def scan_point(pieces: Any, poses: Any, table: Any, length: float, table_step: float,
+               nodes: Any, weights: Any, x: float, y: float, hint: float, has_hint: bool,
+               window: float) -> tuple[float, float]:
+    """:func:`project_point` by a scan of the table over the window (or the whole path).
+
+    The closest table entry within [hint − window, hint + window] (everywhere without
+    ``has_hint``), refined by Newton iterations kept within one table step of it, and the
+    straight extensions in closed form.
     """
     count = table.shape[1]
     if not has_hint:
@@ -192,9 +358,15 @@ def project_point(pieces: Any, poses: Any, table: Any, length: float, table_step
             if dist2 < nearest:
                 nearest = dist2
                 index = k
-        best_s, best_d, best_dist2 = _newton(
+        _, best_s, best_d, best_dist2, _ = _newton(
             pieces, poses, length, nodes, weights, x, y, index * table_step,
-            max(low, (index - 1) * table_step), min(high, (index + 1) * table_step))
+            max(low, (index - 1) * table_step), min(high, (index + 1) * table_step), True)
+    elif low < length and high > 0.0:  # a window narrower than the table step: no entry
+        low_in = max(low, 0.0)
+        high_in = min(high, length)
+        _, best_s, best_d, best_dist2, _ = _newton(pieces, poses, length, nodes, weights, x, y,
+                                                0.5 * (low_in + high_in), low_in, high_in,
+                                                True)
     if low < 0.0:  # straight extension before the start
         along = (x - poses[0, 0]) * poses[0, 3] + (y - poses[0, 1]) * poses[0, 4]
         foot = min(max(along, low), min(high, 0.0))
@@ -263,3 +435,23 @@ def project_one(geometry: PathGeometry, x: float, y: float, hint: float | None,
     return _compiled_point(geometry.pieces, geometry.poses, geometry.table, geometry.length,
                            geometry.table_step, geometry.nodes, geometry.weights, x, y,
                            0.0 if hint is None else hint, hint is not None, window)
+
+
+_compiled_scan: Any = None
+
+
+def scan_one(geometry: PathGeometry, x: float, y: float, hint: float | None,
+             window: float) -> tuple[float, float]:
+    """:func:`project_one` by the scan alone (:func:`scan_point`, compiled on first use).
+
+    The reference the Newton iterations from the hint are checked against; returns (s, d).
+    """
+    global _compiled_scan
+    if _compiled_scan is None:
+        if _compiled_point is project_point:  # no numba
+            _compiled_scan = scan_point
+        else:
+            _compiled_scan = _numba.njit(cache=True)(_numeric.tagged_copy(scan_point, _TAG))
+    return _compiled_scan(geometry.pieces, geometry.poses, geometry.table, geometry.length,
+                          geometry.table_step, geometry.nodes, geometry.weights, x, y,
+                          0.0 if hint is None else hint, hint is not None, window)
