@@ -15,6 +15,8 @@ import time
 from collections.abc import Sequence
 from typing import Any
 
+from hitchtrack.robot import cli as robot_cli
+
 __all__ = ["build_parser", "main"]
 
 DEFAULT_OUT = "hitchtrack-out"
@@ -172,6 +174,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_reproduce_parser(commands)
     _add_bound_parser(commands)
     _add_evaluate_parser(commands)
+    robot_cli.add_parsers(commands)
     return parser
 
 
@@ -186,7 +189,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     options = parser.parse_args(arguments)
     handlers = {"simulate": _simulate, "tune": _tune, "paths": _paths, "sweep": _sweep,
                 "reproduce": _reproduce, "check": _check, "bound": _bound,
-                "evaluate": _evaluate}
+                "evaluate": _evaluate, **robot_cli.HANDLERS}
     try:
         return handlers.get(options.command, _compare)(options)
     except (ValueError, TypeError, OSError, ImportError) as error:

@@ -221,6 +221,13 @@ class SupervisorParams:
     compensate_latency : bool
         Move a fix measured at ``fix.time`` < t forward to t along the robot's motion
         (dead reckoning over the fix's age). Default True.
+    gnss_timeout : float
+        Watchdog of a loop on the wire (:func:`hitchtrack.robot.drive`): no GNSS epoch for
+        this long (wall clock) and it commands a stop with zero steering [s], > 0.
+        Default 0.5 s (five missed fixes at 10 Hz).
+    steering_timeout : float
+        The same for the steering board's feedback: no measured wheel angle for this long
+        and the loop commands a stop with zero steering [s], > 0. Default 0.5 s.
     """
 
     max_fix_age: float = 0.5
@@ -244,6 +251,8 @@ class SupervisorParams:
     max_time_gap: float = 1.0
     nominal_period: float = 0.1
     compensate_latency: bool = True
+    gnss_timeout: float = 0.5
+    steering_timeout: float = 0.5
 
     def __post_init__(self) -> None:
         owner = type(self).__name__
@@ -251,7 +260,8 @@ class SupervisorParams:
                     "max_speed": "m/s", "max_yaw_rate": "rad/s",
                     "steering_time_constant": "s", "stuck_time": "s",
                     "stuck_disagreement": "rad", "max_implement_error": "m",
-                    "steering_rate": "rad/s", "max_time_gap": "s", "nominal_period": "s"}
+                    "steering_rate": "rad/s", "max_time_gap": "s", "nominal_period": "s",
+                    "gnss_timeout": "s", "steering_timeout": "s"}
         for name, unit in positive.items():
             require_range(owner, name, getattr(self, name), low=0.0, high=1e6,
                           low_inclusive=False, unit=unit)
