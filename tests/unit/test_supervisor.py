@@ -258,6 +258,11 @@ def test_supervisor_params_are_checked():
         SupervisorParams(jump_confirmations=2.5)  # type: ignore[arg-type]
     with pytest.raises(ValueError, match="unknown"):
         from_mapping(SupervisorParams, {"max_jmp": 1.0})
+    for name in ("gnss_timeout", "steering_timeout"):
+        with pytest.raises(ValueError, match=name):
+            SupervisorParams(**{name: 0.0})
+        with pytest.raises(ValueError, match=name):
+            SupervisorParams(**{name: math.nan})
 
 
 def test_gnss_fix_from_nmea_never_raises():

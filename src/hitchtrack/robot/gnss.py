@@ -310,7 +310,7 @@ class EpochAssembler:
     messages without a time (VTG, HDT, THS) join the open one, and NAV-RELPOSNED joins the
     epoch of its time. An epoch is complete, and given out once, as soon as it holds every kind
     of message the previous epoch held (learned from the stream; at the start: a position, a
-    heading and a speed), or when the next epoch opens (a receiver that skipped a message).
+    true heading and a speed), or when the next epoch opens (a receiver that skipped a message).
 
     Times go forward on one timeline: a time of day more than 12 h before the previous one is
     taken as the next day. Readings without a position before any epoch are dropped.
@@ -371,8 +371,9 @@ class EpochAssembler:
         kinds = {reading.kind for reading in epoch.readings}
         if self._expected is not None:
             return kinds >= self._expected
-        merged = self._merge(epoch)
-        return math.isfinite(merged.heading) and math.isfinite(merged.speed)
+        # Before the stream's set is known: a true heading (not only a course) and a speed.
+        return (any(math.isfinite(reading.heading) for reading in epoch.readings)
+                and any(math.isfinite(reading.speed) for reading in epoch.readings))
 
     @staticmethod
     def _merge(epoch: _Open) -> GnssEpoch:

@@ -258,9 +258,11 @@ def drive(
     watchdog_cause = ""
     speed = 0.0
 
+    def wire_speed() -> float:
+        return abs(speed) if abs(speed) <= params.max_speed else 0.0  # NaN: 0
+
     def stop_command() -> SteerCommand:
-        return SteerCommand(0.0, engaged=False, speed=abs(speed) if math.isfinite(speed)
-                            else 0.0)
+        return SteerCommand(0.0, engaged=False, speed=wire_speed())
 
     def read_reports(now: float) -> None:
         nonlocal last_report, measured
@@ -313,8 +315,7 @@ def drive(
                     summary.non_finite_commands += 1
                     engaged = False
                 sent = command.steering if engaged else 0.0
-                steer.send(SteerCommand(sent, engaged=engaged,
-                                        speed=abs(speed) if math.isfinite(speed) else 0.0,
+                steer.send(SteerCommand(sent, engaged=engaged, speed=wire_speed(),
                                         cross_track=command.implement_error))
                 latencies.append(time.perf_counter() - received)
                 summary.ticks += 1

@@ -189,14 +189,19 @@ def aog_frames(data: bytes) -> list[tuple[int, int, bytes]]:
     return frames
 
 
+def _clamped(value: float, low: int, high: int) -> int:
+    """``value`` rounded into [low, high] (clamped first: a huge float must not overflow)."""
+    return round(max(float(low), min(float(high), value)))
+
+
 def _int16(value: float) -> int:
-    return max(-_INT16, min(_INT16, round(value)))
+    return _clamped(value, -_INT16, _INT16)
 
 
 def _aog_command(command: SteerCommand) -> bytes:
-    speed = max(0, min(0xFFFF, round(abs(command.speed) * 3.6 * 10.0)))
+    speed = _clamped(abs(command.speed) * 36.0, 0, 0xFFFF)
     angle = _int16(math.degrees(command.steering) * 100.0) if command.engaged else 0
-    xte = max(-127, min(127, round(command.cross_track * 100.0)))
+    xte = _clamped(command.cross_track * 100.0, -127, 127)
     payload = struct.pack("<HBhbBB", speed, 1 if command.engaged else 0, angle, xte,
                           command.sections & 0xFF, command.sections >> 8)
     return aog_frame(SOURCE_GUIDANCE, PGN_STEER_DATA, payload)
@@ -204,11 +209,11 @@ def _aog_command(command: SteerCommand) -> bytes:
 
 def _aog_report(report: SteerReport) -> bytes:
     heading = (NO_IMU_HEADING if report.imu_heading is None or not math.isfinite(
-        report.imu_heading) else max(0, min(3599, round((report.imu_heading % 360.0) * 10.0))))
+        report.imu_heading) else _clamped((report.imu_heading % 360.0) * 10.0, 0, 3599))
     roll = (NO_IMU_ROLL if report.imu_roll is None or not math.isfinite(report.imu_roll)
             else _int16(report.imu_roll * 10.0))
     payload = struct.pack("<hHhBB", _int16(math.degrees(report.steering) * 100.0), heading,
-                          roll, report.switches & 0xFF, max(0, min(255, report.pwm)))
+                          roll, report.switches & 0xFF, _clamped(report.pwm, 0, 255))
     return aog_frame(SOURCE_BOARD, PGN_STEER_REPORT, payload)
 
 
