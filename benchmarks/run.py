@@ -14,13 +14,16 @@ Path projection timings come from ``benchmarks/bench_paths.py``, the batch engin
 ``benchmarks/bench_batch.py``, the tracking bound's (``hitchtrack bound``) from
 ``benchmarks/bench_bound.py``, the tracker's (step cost, memory over 10⁶ steps, fuzz
 run) from ``benchmarks/bench_tracker.py``, the preview controller's (in the tracker and alone,
-beside the MPC, issue #8) from ``benchmarks/bench_preview.py``. Last, ``benchmarks/fuzz_paths.py``
-reads 10⁴ fuzzed path files per format (CSV, GeoJSON, KML): only clear errors, no crash or hang
-(the exit status is 1 otherwise).
+beside the MPC, issue #8) from ``benchmarks/bench_preview.py``, the robot on the wire
+(``hitchtrack drive`` ↔ the simulated robot over 127.0.0.1: agreement with the in-process run,
+latency, lossy wire, GNSS silence, serial path) from ``benchmarks/bench_robot.py``. Last,
+``benchmarks/fuzz_paths.py`` reads 10⁴ fuzzed path files per format (CSV, GeoJSON, KML) and
+``benchmarks/fuzz_robot.py`` feeds 10⁵ damaged GNSS messages and steering datagrams per input
+through the loop: only clear errors, no crash or hang (the exit status is 1 otherwise).
 
 ``python benchmarks/run.py --quick`` gives small counts to the benchmarks that take counts (path
-fuzzing, tracker, preview controller): a check that they run, not a measurement; the others run
-as usual.
+and wire fuzzing, tracker, preview controller) and runs the robot's wire lock-step instead of in
+real time: a check that they run, not a measurement; the others run as usual.
 """
 
 from __future__ import annotations
@@ -40,8 +43,10 @@ import bench_batch
 import bench_bound
 import bench_paths
 import bench_preview
+import bench_robot
 import bench_tracker
 import fuzz_paths
+import fuzz_robot
 
 from hitchtrack.controllers import (
     PREDICTIVE_PRESETS,
@@ -195,14 +200,20 @@ def main(argv: list[str] | None = None) -> None:
     bench_bound.main([])
     if fuzz_paths.main(["--quiet", "--count", "200"] if options.quick else ["--quiet"]):
         sys.exit(1)
+    if fuzz_robot.main(["--count", "2000"] if options.quick else []):
+        sys.exit(1)
     if options.quick:
         bench_tracker.main(["--steps", "5000", "--fuzz", "2000"])
         print()
         bench_preview.main(["--steps", "5000", "--mpc-steps", "50"])
+        print()
+        bench_robot.main(["--quick"])
     else:
         bench_tracker.main([])
         print()
         bench_preview.main([])
+        print()
+        bench_robot.main([])
 
 
 if __name__ == "__main__":

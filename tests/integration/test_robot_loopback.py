@@ -86,7 +86,7 @@ def test_the_log_is_read_by_evaluate(over_udp):
 @pytest.mark.slow
 def test_the_serial_path_gives_the_udp_run(over_udp):
     wire, _, _ = over_udp
-    serial, summary = run_loopback(SCENARIO, _tracker(), serial=True)
+    serial, _ = run_loopback(SCENARIO, _tracker(), serial=True)
     assert serial.status == "completed" and serial.unanswered == 0
     np.testing.assert_allclose(serial.trace.implement_error, wire.trace.implement_error,
                                atol=EXACT)
