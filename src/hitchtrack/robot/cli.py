@@ -15,7 +15,8 @@ __all__ = ["HANDLERS", "add_parsers"]
 _GNSS_HELP = ("GNSS stream: udp://HOST:PORT (datagrams), serial:///dev/ttyX?baud=115200 or "
               "file://LOG.nmea?speed=1 (a recorded stream; speed=0: as fast as possible)")
 _STEER_HELP = ("the steering board's address: aog-udp://HOST:PORT (AgOpenGPS PGN 254/253) or "
-               "udp-json://HOST:PORT (JSON datagrams)")
+               "udp-json://HOST:PORT (JSON datagrams); with drive, ?listen=PORT reads the "
+               "board's reports on that port (AgOpenGPS boards send them to 9999)")
 
 
 def _implement_options(parser: argparse.ArgumentParser, *, required: bool) -> None:
@@ -64,6 +65,9 @@ def add_parsers(commands: argparse._SubParsersAction) -> None:
                        help="GNSS antenna position in the robot frame [m] (default: on the "
                        "rear-axle centre)")
     drive.add_argument("--log", metavar="FILE", help="CSV log of every tick")
+    drive.add_argument("--record", metavar="FILE",
+                       help="also write the GNSS stream as received (replay it with "
+                       "--gnss file://FILE)")
     drive.add_argument("--max-time", type=float, metavar="S",
                        help="end after this long [s] (default: at the end of the path, or "
                        "Ctrl-C)")
@@ -151,14 +155,16 @@ def _drive(options: argparse.Namespace) -> int:
     steer = SteerClient(options.steer)
     gnss = open_gnss_input(options.gnss)
     log = open(options.log, "w", encoding="utf-8") if options.log else None
+    record = open(options.record, "wb") if options.record else None
     print(f"drive: {options.controller}, implement {implement.label()}; GNSS {options.gnss}, "
           f"steering {options.steer}; Ctrl-C stops", file=sys.stderr)
     try:
         summary = drive(tracker, gnss, steer, frame=frame, log=log, max_time=options.max_time,
-                        idle_exit=options.idle_exit)
+                        idle_exit=options.idle_exit, record=record)
     finally:
-        if log is not None:
-            log.close()
+        for stream in (log, record):
+            if stream is not None:
+                stream.close()
         gnss.close()
         steer.close()
     latency = summary.latency

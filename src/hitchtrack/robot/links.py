@@ -119,7 +119,8 @@ def parse_url(text: str, schemes: tuple[str, ...]) -> Endpoint:
     if scheme not in schemes:
         raise ValueError(f"{text!r}: the scheme must be one of {', '.join(schemes)}")
     query = dict(urllib.parse.parse_qsl(parsed.query, keep_blank_values=True))
-    allowed = {"serial": {"baud"}, "file": {"speed"}}.get(scheme, set())
+    allowed = {"serial": {"baud"}, "file": {"speed"}, "aog-udp": {"listen"},
+               "udp-json": {"listen"}}.get(scheme, set())
     unknown = sorted(set(query) - allowed)
     if unknown:
         raise ValueError(f"{text!r}: unknown option(s) {', '.join(unknown)}"
@@ -379,15 +380,27 @@ class SteerClient:
     Parameters
     ----------
     url : str
-        ``aog-udp://HOST:PORT`` or ``udp-json://HOST:PORT``: the board's address.
+        ``aog-udp://HOST:PORT`` or ``udp-json://HOST:PORT``: the board's address. The reports
+        are read on the port the commands leave from: an ephemeral one, or the one of
+        ``?listen=PORT`` (a board that sends its reports to a fixed port, as AgOpenGPS boards
+        send to 9999).
     """
 
     def __init__(self, url: str) -> None:
         endpoint = parse_url(url, STEER_PROTOCOLS)
         self.protocol = endpoint.scheme
         self.address = endpoint.address
+        text = endpoint.options.get("listen", "0")
+        try:
+            listen = int(text)
+        except ValueError:
+            raise ValueError(f"{url!r}: listen must be a port number, got {text!r}") from None
+        require_range("steering link", "listen", listen, low=0, high=65535)
         self.socket = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-        self.socket.bind(("127.0.0.1" if endpoint.host.startswith("127.") else "", 0))
+        self.socket.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        if listen:
+            self.socket.setsockopt(socket.SOL_SOCKET, socket.SO_BROADCAST, 1)
+        self.socket.bind(("127.0.0.1" if endpoint.host.startswith("127.") else "", listen))
         self.socket.setblocking(False)
         self.rejected = 0
 
@@ -433,6 +446,8 @@ class SteerServer:
     def __init__(self, url: str, *, impair_in: Impairment | None = None,
                  impair_out: Impairment | None = None) -> None:
         endpoint = parse_url(url, STEER_PROTOCOLS)
+        if endpoint.options:
+            raise ValueError(f"{url!r}: the board's end takes no options")
         self.protocol = endpoint.scheme
         self.socket = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.socket.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)

@@ -199,6 +199,7 @@ def drive(
     on_tick: Callable[[GnssEpoch, object], None] | None = None,
     until: Callable[[], bool] | None = None,
     idle_exit: float | None = None,
+    record: IO[bytes] | None = None,
 ) -> DriveSummary:
     """Steer ``tracker``'s path from the GNSS on ``gnss`` through the board on ``steer``.
 
@@ -231,6 +232,8 @@ def drive(
     idle_exit : float, optional
         End the loop once the GNSS has been silent this long after the first tick [s]
         (``"gnss-ended"``); by default the loop runs on, the watchdog stopping the robot.
+    record : binary stream, optional
+        Where every byte read from the GNSS goes, as read (a stream ``file://`` replays).
 
     Returns
     -------
@@ -294,6 +297,8 @@ def drive(
             read_reports(now)
             epochs: list[GnssEpoch] = []
             for chunk in chunks:
+                if record is not None:
+                    record.write(chunk)
                 for reading in decoder.feed(chunk, final=gnss.datagram):
                     epochs.extend(assembler.feed(reading))
             if gnss.finished and not chunks:
