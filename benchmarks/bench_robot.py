@@ -64,6 +64,37 @@ def _stats(trace, path) -> np.ndarray:
     return np.array([summary.median, summary.iqr, summary.rmse, summary.max])
 
 
+def udp_floor(count: int = 300, period: float = 0.1) -> tuple[float, float]:
+    """p50 and p99 [s] of a bare UDP ping-pong between two processes at ``period``: the floor
+    of any latency between two processes on this machine (its load included)."""
+    import select
+
+    here = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    there = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    here.bind(("127.0.0.1", 0))
+    there.bind(("127.0.0.1", 0))
+    child = os.fork()
+    if child == 0:  # the echo
+        for _ in range(count):
+            if select.select([there], [], [], 5.0)[0]:
+                data, sender = there.recvfrom(64)
+                there.sendto(data, sender)
+        os._exit(0)
+    times = []
+    for _ in range(count):
+        start = time.perf_counter()
+        here.sendto(b"x", there.getsockname())
+        if select.select([here], [], [], 5.0)[0]:
+            here.recv(64)
+            times.append(time.perf_counter() - start)
+        time.sleep(period)
+    os.waitpid(child, 0)
+    here.close()
+    there.close()
+    p50, p99 = np.percentile(times, [50, 99])
+    return float(p50), float(p99)
+
+
 def wire_run(scenario: Scenario, options: WireSimOptions, *, serial: bool = False,
              loss: dict[str, float] | None = None):
     """One run: ``hitchtrack drive`` in a process, the robot here; returns the robot's side."""
@@ -141,6 +172,9 @@ def main(argv: list[str] | None = None) -> None:
           f"{p99 * 1e3:.2f} ms, max {worst * 1e3:.2f} ms   "
           f"[{_verdict(p99 <= LATENCY_P99_TARGET)}: p99 <= 5 ms]")
     print(f"                 {said.splitlines()[-1] if said else ''}")
+    floor50, floor99 = udp_floor(100 if options.quick else 300)
+    print(f"                 for scale, a bare UDP ping-pong between two processes here: "
+          f"median {floor50 * 1e3:.2f} ms, p99 {floor99 * 1e3:.2f} ms")
 
     udp, _ = wire_run(scenario, lockstep)
     serial, _ = wire_run(scenario, lockstep, serial=True)

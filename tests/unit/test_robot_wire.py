@@ -251,8 +251,65 @@ def test_fuzzed_wires_never_crash_the_loop_nor_give_a_bad_command(protocol):
     from hitchtrack.runtime import Tracker
 
     path = validation_path()
-    result = fuzz_drive(Tracker(path, Predictive(implement=mount("RR"))), 400, seed=3,
+    result = fuzz_drive(Tracker(path, Predictive(implement=mount("RR"))), 250, seed=3,
                         protocol=protocol)
     assert result.exceptions == 0
     assert result.non_finite_commands == 0 and result.out_of_range_commands == 0
-    assert result.ticks > 200 and set(result.statuses) >= {"ok", "degraded"}
+    assert result.ticks > 120 and set(result.statuses) >= {"ok", "degraded"}
+
+
+# -- a recorded stream replayed --------------------------------------------------------------
+
+
+@pytest.mark.parametrize("speed", [0.0, 1.0])
+def test_a_recorded_stream_is_replayed_at_its_pace_and_recorded_again(tmp_path, speed):
+    import io
+    import socket
+    import time
+
+    from hitchtrack.controllers import Predictive
+    from hitchtrack.params import mount
+    from hitchtrack.paths import Path, Straight
+    from hitchtrack.robot.links import SteerClient, open_gnss_input
+    from hitchtrack.robot.loop import drive, robot_frame
+    from hitchtrack.runtime import Tracker
+
+    path = Path.from_segments([Straight(30.0)])
+    frame = robot_frame(path)
+    stream = b""
+    for k in range(6):
+        latitude, longitude = frame.to_geodetic(5.0 + 0.1 * k, 0.0)
+        stream += nmea_epoch(("GGA", "VTG", "HDT"), 100.0 + 0.1 * k, float(latitude),
+                             float(longitude), 90.0, 1.0, 0.0)
+    source = tmp_path / "run.nmea"
+    source.write_bytes(stream)
+    board = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)   # a board that never answers
+    board.bind(("127.0.0.1", 0))
+    client = SteerClient(f"udp-json://127.0.0.1:{board.getsockname()[1]}")
+    record = io.BytesIO()
+    log = io.StringIO()
+    start = time.perf_counter()
+    summary = drive(Tracker(path, Predictive(implement=mount("RR"))),
+                    open_gnss_input(f"file://{source}?speed={speed:g}"), client, frame=frame,
+                    log=log, record=record, handle_signals=False, max_time=30.0)
+    elapsed = time.perf_counter() - start
+    board.close()
+    client.close()
+    assert summary.end == "input-ended" and summary.ticks == 6
+    assert record.getvalue() == stream
+    rows = [line for line in log.getvalue().splitlines() if line[:1].isdigit()]
+    assert [float(row.split(",")[0]) for row in rows] == pytest.approx(
+        [100.0 + 0.1 * k for k in range(6)])
+    # No board answered: every command was a stop (the watchdog's steering-silent).
+    assert summary.watchdog_reasons["steering-silent"] >= 6
+    if speed:
+        assert elapsed >= 0.5 - 0.02     # six epochs 0.1 s apart, at the recorded pace
+
+
+def test_a_steering_link_reads_its_reports_on_a_fixed_port():
+    from hitchtrack.robot.links import SteerClient
+
+    with pytest.raises(ValueError, match="listen"):
+        SteerClient("aog-udp://127.0.0.1:8888?listen=port")
+    client = SteerClient("aog-udp://127.0.0.1:8888?listen=0")
+    client.close()

@@ -20,6 +20,7 @@ import socket
 import time
 import urllib.parse
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -149,7 +150,7 @@ def _baud(endpoint: Endpoint) -> int:
     return baud
 
 
-def _wait_readable(handle: object, timeout: float) -> bool:
+def _wait_readable(handle: Any, timeout: float) -> bool:
     try:
         readable, _, _ = select.select([handle], [], [], max(0.0, timeout))
     except (OSError, ValueError):

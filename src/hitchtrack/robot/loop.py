@@ -28,7 +28,7 @@ from hitchtrack.models import body_point
 from hitchtrack.paths import Path
 from hitchtrack.robot.gnss import EpochAssembler, GnssDecoder, GnssEpoch
 from hitchtrack.robot.steering import SteerCommand
-from hitchtrack.runtime import GnssFix, Tracker
+from hitchtrack.runtime import GnssFix, Tracker, TrackerCommand
 
 __all__ = ["DEFAULT_ORIGIN", "LOG_COLUMNS", "STOP_REPEATS", "DriveSummary", "drive",
            "robot_frame"]
@@ -196,7 +196,7 @@ def drive(
     max_ticks: int | None = None,
     handle_signals: bool = True,
     stop_at_end: bool = True,
-    on_tick: Callable[[GnssEpoch, object], None] | None = None,
+    on_tick: Callable[[GnssEpoch, TrackerCommand], None] | None = None,
     until: Callable[[], bool] | None = None,
     idle_exit: float | None = None,
     record: IO[bytes] | None = None,
@@ -381,7 +381,7 @@ def _warm_up(tracker: Tracker, frame: LocalFrame) -> None:
 
 def _tick(tracker: Tracker, frame: LocalFrame, epoch: GnssEpoch, steering: float,
           antenna_forward: float, antenna_left: float
-          ) -> tuple[object, tuple[float, float, float] | None, float]:
+          ) -> tuple[TrackerCommand, tuple[float, float, float] | None, float]:
     """One tracker step on an epoch: (command, rear-axle pose for the log or None, speed)."""
     x = y = heading = math.nan
     if math.isfinite(epoch.latitude) and abs(epoch.latitude) <= 90.0 \

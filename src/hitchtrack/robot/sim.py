@@ -80,7 +80,7 @@ class WireSimOptions:
     time_scale: float = 1.0
     sentences: tuple[str, ...] = ("PANDA",)
     reply_timeout: float = 0.05
-    connect_timeout: float = 10.0
+    connect_timeout: float = 60.0
     start_time: float = 43200.0
     gnss_silence: tuple[float, float] | None = None
     board_silence: tuple[float, float] | None = None
