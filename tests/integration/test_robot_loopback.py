@@ -128,10 +128,11 @@ def test_a_gnss_silence_ends_in_a_stop_with_zero_steering():
 @pytest.mark.slow
 def test_a_silent_board_ends_in_a_stop_and_the_loop_recovers_when_it_answers_again():
     wire, summary = run_loopback(
-        SCENARIO, _tracker(steering_timeout=0.2),
-        options=WireSimOptions(time_scale=0.5, board_silence=(2.0, 1.0), stop_ends=False))
+        SCENARIO, _tracker(steering_timeout=0.1),
+        options=WireSimOptions(time_scale=0.25, board_silence=(2.0, 1.0), stop_ends=False))
     assert summary.watchdog_reasons["steering-silent"] >= 1
-    assert wire.stop_time == pytest.approx(2.0 + 0.2 / 0.5, abs=0.2 + WATCHDOG_SLACK / 0.5)
+    # The last report came at 1.9 s (simulated): the stop 0.1 s of wall clock = 0.4 s later.
+    assert wire.stop_time == pytest.approx(1.9 + 0.1 / 0.25, abs=0.2 + WATCHDOG_SLACK / 0.25)
     assert wire.status == "completed"      # steered again to the end once the board answered
 
 

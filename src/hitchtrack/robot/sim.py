@@ -147,6 +147,18 @@ def _inside(window: tuple[float, float] | None, t: float) -> bool:
     return window is not None and window[0] <= t < window[0] + window[1]
 
 
+def _reply(board: SteerServer, deadline: float, engaged_seen: bool) -> list:
+    """The commands received until one answers the epoch (steering, or a stop once steered)."""
+    received: list = []
+    for _ in range(1000):  # bounded: each turn waits, the deadline ends it
+        got = board.receive(max(0.0, deadline - time.perf_counter()))
+        received.extend(got)
+        if any(command.engaged or engaged_seen for command, _ in got) or \
+                time.perf_counter() >= deadline:
+            break
+    return received
+
+
 def robot_sim(scenario: Scenario, gnss: object, board: SteerServer, *, frame: LocalFrame,
               options: WireSimOptions | None = None) -> WireSimRun:
     """Run ``scenario``'s robot on the wire until the path's end or a stop.
@@ -237,9 +249,11 @@ def robot_sim(scenario: Scenario, gnss: object, board: SteerServer, *, frame: Lo
                 ticks += 1
                 sent = time.perf_counter()
                 gnss.send(data)  # type: ignore[attr-defined]
-                received = board.receive(options.reply_timeout)
-                if received:
-                    latencies.append(received[0][1] - sent)
+                received = _reply(board, sent + options.reply_timeout, engaged_seen)
+                answer = next((arrived for command, arrived in received
+                               if command.engaged or engaged_seen), None)
+                if answer is not None:
+                    latencies.append(answer - sent)
                 else:
                     unanswered += 1
                 if apply(received, t):
