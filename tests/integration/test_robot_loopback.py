@@ -100,6 +100,17 @@ def test_json_steering_gives_the_same_run_within_the_aog_rounding(over_udp):
 
 
 @pytest.mark.slow
+def test_standard_sentences_without_a_gyro_steer_as_well(in_process):
+    wire, summary = run_loopback(SCENARIO, _tracker(), protocol="udp-json",
+                                 options=WireSimOptions(time_scale=0.0,
+                                                        sentences=("GGA", "VTG", "HDT")))
+    assert wire.status == "completed" and summary.statuses["ok"] == summary.ticks
+    assert wire.unanswered == 0
+    # No yaw rate on these sentences: the tracker models the turn from the steering.
+    np.testing.assert_allclose(_stats(wire.trace), _stats(in_process.result.trace), atol=0.005)
+
+
+@pytest.mark.slow
 def test_a_lossy_wire_never_gives_a_nan_and_the_run_completes(in_process):
     loss = {"loss": 0.05, "reorder": 0.05, "duplicate": 0.02, "truncate": 0.01,
             "corrupt": 0.01}

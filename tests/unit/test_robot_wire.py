@@ -281,6 +281,10 @@ def test_a_recorded_stream_is_replayed_at_its_pace_and_recorded_again(tmp_path, 
         latitude, longitude = frame.to_geodetic(5.0 + 0.1 * k, 0.0)
         stream += nmea_epoch(("GGA", "VTG", "HDT"), 100.0 + 0.1 * k, float(latitude),
                              float(longitude), 90.0, 1.0, 0.0)
+    # The receiver restarts: its clock back at 3 s (replayed at once, given to the tracker).
+    latitude, longitude = frame.to_geodetic(5.6, 0.0)
+    stream += nmea_epoch(("GGA", "VTG", "HDT"), 3.0, float(latitude), float(longitude), 90.0,
+                         1.0, 0.0)
     source = tmp_path / "run.nmea"
     source.write_bytes(stream)
     board = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)   # a board that never answers
@@ -295,7 +299,8 @@ def test_a_recorded_stream_is_replayed_at_its_pace_and_recorded_again(tmp_path, 
     elapsed = time.perf_counter() - start
     board.close()
     client.close()
-    assert summary.end == "input-ended" and summary.ticks == 6
+    assert summary.end == "input-ended" and summary.ticks == 7
+    assert "time did not increase" in log.getvalue()
     assert record.getvalue() == stream
     rows = [line for line in log.getvalue().splitlines() if line[:1].isdigit()]
     assert [float(row.split(",")[0]) for row in rows] == pytest.approx(
@@ -304,6 +309,7 @@ def test_a_recorded_stream_is_replayed_at_its_pace_and_recorded_again(tmp_path, 
     assert summary.watchdog_reasons["steering-silent"] >= 6
     if speed:
         assert elapsed >= 0.5 - 0.02     # six epochs 0.1 s apart, at the recorded pace
+    assert elapsed < 5.0
 
 
 def test_a_steering_link_reads_its_reports_on_a_fixed_port():

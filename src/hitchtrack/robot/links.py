@@ -41,6 +41,7 @@ __all__ = [
     "GNSS_SCHEMES",
     "MAX_DATAGRAM",
     "MAX_DRAIN",
+    "MAX_REPLAY_GAP",
     "Endpoint",
     "FileGnssInput",
     "FileGnssOutput",
@@ -64,6 +65,9 @@ DEFAULT_BAUD = 115200
 MAX_DATAGRAM = 65535
 #: Most datagrams read by one non-blocking drain (bounds every receive loop).
 MAX_DRAIN = 1000
+#: Largest gap between two recorded epochs kept in a replay [s]: a longer one, or a time that
+#: goes back, is a jump in the recording, replayed at once.
+MAX_REPLAY_GAP = 5.0
 #: Most bytes read from a serial port or a file per call.
 _MAX_READ = 65536
 
@@ -240,6 +244,7 @@ class FileGnssInput:
         self._index = 0
         self._decoder = GnssDecoder()
         self._first: float | None = None
+        self._offset = 0.0
         self._started = time.monotonic()
         self.finished = not self._lines
 
@@ -251,10 +256,16 @@ class FileGnssInput:
         times = [reading.time for reading in readings if reading.time == reading.time]
         if not times:
             return 0.0
-        if self._first is None:
+        offset = (times[0] - self._first) % 86400.0 if self._first is not None else 0.0
+        if self._first is None or offset - self._offset > MAX_REPLAY_GAP or \
+                offset < self._offset:
+            # The first time, or a jump in the recording (a receiver restart, a time jump):
+            # replay on from here.
             self._first = times[0]
             self._started = time.monotonic()
-        return self._started + ((times[0] - self._first) % 86400.0) / self._speed
+            offset = 0.0
+        self._offset = offset
+        return self._started + offset / self._speed
 
     def read(self, timeout: float) -> list[bytes]:
         """The next lines due within ``timeout`` [s] (sleeps until they are due)."""
