@@ -13,7 +13,8 @@ import importlib
 import pytest
 
 #: Module whose docstring examples need an optional dependency → (dependency, marker).
-OPTIONAL_EXAMPLES = {"hitchtrack.controllers.mpc": ("casadi", "mpc")}
+OPTIONAL_EXAMPLES = {"hitchtrack.controllers.mpc": ("casadi", "mpc"),
+                     "hitchtrack.robot.gnss": ("pynmeagps", "robot")}
 
 
 def _importable(module: str) -> bool:
