@@ -46,6 +46,7 @@ def _common(parser: argparse.ArgumentParser, *, implement_required: bool) -> Non
 def add_parsers(commands: argparse._SubParsersAction) -> None:
     """Add ``drive`` and ``robot-sim`` to the sub-commands of the ``hitchtrack`` parser."""
     from hitchtrack.experiments.registry import CONTROLLERS
+    from hitchtrack.observers import SIDESLIP_SOURCES
     from hitchtrack.params import TERRAINS
     from hitchtrack.robot.gnss import EMITTED_SENTENCES
 
@@ -59,8 +60,10 @@ def add_parsers(commands: argparse._SubParsersAction) -> None:
         "robot with zero steering.")
     _common(drive, implement_required=True)
     drive.add_argument("--controller", required=True, choices=sorted(CONTROLLERS))
-    drive.add_argument("--observer", choices=("observer", "none"), default=None,
-                       help="sideslip source of the tracker (default: observer)")
+    drive.add_argument("--observer", default=None,
+                       choices=[name for name in SIDESLIP_SOURCES if name != "oracle"],
+                       help="sideslip source of the tracker (default: observer; the oracle "
+                       "needs the simulator's plant)")
     drive.add_argument("--antenna", nargs=2, type=float, metavar=("FORWARD", "LEFT"),
                        help="GNSS antenna position in the robot frame [m] (default: on the "
                        "rear-axle centre)")

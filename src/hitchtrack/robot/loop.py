@@ -12,6 +12,7 @@ end the loop with a stop and zero steering sent and the log closed. Every tick i
 
 from __future__ import annotations
 
+import gc
 import math
 import signal
 import threading
@@ -243,6 +244,10 @@ def drive(
     params = tracker.supervisor.params
     frame = frame if frame is not None else robot_frame(tracker.path, None)
     _warm_up(tracker, frame)
+    # What exists now (the path, the kernels, the libraries) is never garbage: keep the
+    # collector's full passes, which would walk it all, out of the ticks' latency.
+    gc.collect()
+    gc.freeze()
     antenna_forward, antenna_left = tracker.antenna
     decoder = GnssDecoder()
     assembler = EpochAssembler()
@@ -363,6 +368,7 @@ def drive(
         journal.comment(f"end: {summary.end or 'error'}; stop and zero steering sent")
         journal.close()
         signals.restore()
+        gc.unfreeze()
     summary.rejected_messages = decoder.rejected + getattr(steer, "rejected", 0)
     summary.latency = np.asarray(latencies, dtype=float)
     return summary
