@@ -1,12 +1,13 @@
 """Fuzzing the robot's wires: 10⁵ damaged messages per input, through the real loop.
 
 ``python benchmarks/fuzz_robot.py [--count N]`` (default 10⁵). Inputs: the GNSS stream (NMEA
-GGA, VTG, HDT, RMC, THS, PANDA, PAOGI epochs, half of them damaged: bit flips, truncations,
-missing or non-numeric fields with a valid checksum, bad checksums, random bytes, receiver
-restarts and time jumps) and the steering board's reports (AgOpenGPS PGN 253 and JSON, damaged
-the same way) through ``hitchtrack.robot.loop.drive``; the commands a simulated board receives
-(PGN 254 and JSON) through its decoder. Target, printed OK / FAIL: 0 exceptions, 0 commands
-that are not finite or beyond the steering range; the exit status is 1 otherwise.
+GGA, VTG, HDT, RMC, THS, PANDA, PAOGI epochs and UBX NAV-PVT + NAV-RELPOSNED ones, half of
+them damaged: bit flips, truncations, missing or non-numeric fields with a valid checksum, bad
+checksums, random bytes, receiver restarts and time jumps) and the steering board's reports
+(AgOpenGPS PGN 253 and JSON, damaged the same way) through ``hitchtrack.robot.loop.drive``;
+the commands a simulated board receives (PGN 254 and JSON) through its decoder. Target,
+printed OK / FAIL: 0 exceptions, 0 commands that are not finite or beyond the steering range;
+the exit status is 1 otherwise.
 """
 
 from __future__ import annotations

@@ -3,7 +3,8 @@
 :func:`fuzz_drive` runs :func:`hitchtrack.robot.loop.drive` on in-memory wires: a GNSS stream of
 epochs of a robot driving the path, of which a fraction is damaged (bit flips, truncations,
 fields deleted or replaced by NaN, huge or non-numeric values with a valid checksum, random
-bytes, receiver restarts and time jumps, UBX frames with bad checksums) and a board whose
+bytes, receiver restarts and time jumps; UBX NAV-PVT and NAV-RELPOSNED frames truncated,
+flipped or reversed) and a board whose
 reports are damaged the same way (AgOpenGPS frames or JSON). It counts what a robot must never
 see: an exception, a command that is not finite or beyond the steering range.
 """
@@ -15,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hitchtrack.robot.gnss import nmea_epoch
+from hitchtrack.robot.gnss import GPS_UTC_LEAP_SECONDS, nmea_epoch
 from hitchtrack.robot.loop import drive, robot_frame
 from hitchtrack.robot.steering import (
     SteerCommand,
@@ -152,6 +153,19 @@ class _Board:
         return decode_reports(self.protocol, data)
 
 
+def _ubx_epoch(time: float, latitude: float, longitude: float, heading: float) -> bytes:
+    """UBX NAV-PVT and NAV-RELPOSNED of one epoch (RTK fixed, 1 m/s), written by pyubx2."""
+    from pyubx2 import GET, UBXMessage
+
+    tow = round((time + GPS_UTC_LEAP_SECONDS) * 1000.0)
+    pvt = UBXMessage("NAV", "NAV-PVT", GET, iTOW=tow, lat=latitude, lon=longitude, fixType=3,
+                     gnssFixOk=1, carrSoln=2, hAcc=14, gSpeed=1000, headMot=heading)
+    relative = UBXMessage("NAV", "NAV-RELPOSNED", GET, version=1, iTOW=tow,
+                          relPosHeading=heading, relPosValid=1, relPosHeadingValid=1,
+                          gnssFixOK=1, carrSoln=2)
+    return pvt.serialize() + relative.serialize()
+
+
 def fuzz_drive(tracker: Tracker, count: int, *, seed: int = 0, protocol: str = "aog-udp",
                damaged: float = 0.5) -> FuzzResult:
     """Feed ``count`` GNSS messages and ``count`` board datagrams, ``damaged`` of them damaged.
@@ -187,10 +201,14 @@ def fuzz_drive(tracker: Tracker, count: int, *, seed: int = 0, protocol: str = "
     latitudes, longitudes = frame.to_geodetic(x[:, 0], x[:, 1])
     headings = (90.0 - np.degrees(np.asarray(path.heading_at(s), dtype=float))) % 360.0
     for k in range(count):
-        message = nmea_epoch(kinds[k % len(kinds)], 43200.0 + 0.1 * k,
-                             float(np.atleast_1d(latitudes)[k]),
-                             float(np.atleast_1d(longitudes)[k]), float(headings[k]), 1.0, 0.0,
-                             indicator=int(rng.choice([4, 4, 4, 5, 1, 0])))
+        latitude = float(np.atleast_1d(latitudes)[k])
+        longitude = float(np.atleast_1d(longitudes)[k])
+        if k % (len(kinds) + 1) == len(kinds):  # every fifth epoch from a u-blox receiver
+            message = _ubx_epoch(43200.0 + 0.1 * k, latitude, longitude, float(headings[k]))
+        else:
+            message = nmea_epoch(kinds[k % (len(kinds) + 1)], 43200.0 + 0.1 * k, latitude,
+                                 longitude, float(headings[k]), 1.0, 0.0,
+                                 indicator=int(rng.choice([4, 4, 4, 5, 1, 0])))
         chunks.append(damage(message, rng) if rng.random() < damaged else message)
         report = encode_report(protocol, SteerReport(float(rng.uniform(-0.5, 0.5))))
         reports.append(damage(report, rng) if rng.random() < damaged else report)
