@@ -148,6 +148,26 @@ def test_a_silent_board_ends_in_a_stop_and_the_loop_recovers_when_it_answers_aga
 
 
 @pytest.mark.slow
+def test_the_loop_steers_again_when_the_gnss_comes_back():
+    wire, summary = run_loopback(
+        SCENARIO, _tracker(gnss_timeout=0.1),
+        options=WireSimOptions(time_scale=0.25, gnss_silence=(2.0, 1.0), stop_ends=False))
+    assert summary.watchdog_reasons["gnss-silent"] >= 1
+    assert 2.0 <= wire.stop_time <= 3.0
+    assert wire.status == "completed"      # steered again to the end once the fixes came back
+
+
+@pytest.mark.slow
+def test_a_single_point_fix_is_not_steered_on():
+    wire, summary = run_loopback(SCENARIO, _tracker(),
+                                 options=WireSimOptions(time_scale=0.0, fix_indicator=1))
+    # No usable pose ever: every tick is a stop, and the board never got a steering command
+    # (the robot, left on its initial wheel angle, leaves the path in the turn).
+    assert summary.statuses["stop"] == summary.reasons["no-pose"] == summary.ticks > 0
+    assert math.isnan(wire.stop_time) and wire.status == "diverged"
+
+
+@pytest.mark.slow
 def test_sigterm_leaves_the_steering_at_zero_and_the_log_complete(tmp_path):
     board = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     board.bind(("127.0.0.1", 0))

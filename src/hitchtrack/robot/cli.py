@@ -97,6 +97,9 @@ def add_parsers(commands: argparse._SubParsersAction) -> None:
     sim.add_argument("--rate", type=float, metavar="HZ",
                      help="GNSS epochs per second (default: 10)")
     sim.add_argument("--seed", type=int, help="seed of the noise (default: 0)")
+    sim.add_argument("--fix-quality", type=int, metavar="INDICATOR",
+                     help="GGA fix-quality indicator sent, 0-8 (default: 4, RTK fixed; 5 RTK "
+                     "float, 1 single, 0 no fix)")
     sim.add_argument("--sentences", metavar="LIST",
                      help=f"NMEA sentences of each epoch, comma separated, among "
                      f"{','.join(EMITTED_SENTENCES)} (default: PANDA)")
@@ -209,7 +212,8 @@ def _robot_sim(options: argparse.Namespace) -> int:
         scenario_options["control_period"] = 1.0 / options.rate
     scenario = Scenario(path=path, implement=implement, **scenario_options)
     sim_options = _given(options, {"time_scale": "time_scale", "gnss_silence": "gnss_silence",
-                                   "board_silence": "board_silence"})
+                                   "board_silence": "board_silence",
+                                   "fix_quality": "fix_indicator"})
     for name in ("gnss_silence", "board_silence"):
         if name in sim_options:
             sim_options[name] = tuple(sim_options[name])

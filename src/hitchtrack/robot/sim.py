@@ -67,6 +67,9 @@ class WireSimOptions:
         Longest wait for the guidance computer's first datagram [s], > 0.
     start_time : float
         UTC time of day of the first epoch [s], in [0, 86400).
+    fix_indicator : int
+        GGA fix-quality indicator of every epoch, 0–8 (4: RTK fixed; 5: RTK float; 1: a
+        single-point fix, which the tracker does not use by default; 0: no fix).
     gnss_silence : tuple of float, optional
         (start, duration) [s, simulated]: no NMEA during this window (a dead receiver).
     board_silence : tuple of float, optional
@@ -82,6 +85,7 @@ class WireSimOptions:
     reply_timeout: float = 0.05
     connect_timeout: float = 60.0
     start_time: float = 43200.0
+    fix_indicator: int = 4
     gnss_silence: tuple[float, float] | None = None
     board_silence: tuple[float, float] | None = None
     stop_ends: bool = True
@@ -95,6 +99,10 @@ class WireSimOptions:
                           low_inclusive=False, unit="s")
         require_range(owner, "start_time", self.start_time, low=0.0, high=86400.0,
                       high_inclusive=False, unit="s")
+        if isinstance(self.fix_indicator, bool) or not isinstance(self.fix_indicator, int) \
+                or not 0 <= self.fix_indicator <= 8:
+            raise ValueError(f"{owner}.fix_indicator must be a GGA indicator 0-8, "
+                             f"got {self.fix_indicator!r}")
         if not self.sentences or any(kind not in EMITTED_SENTENCES for kind in self.sentences):
             raise ValueError(f"{owner}.sentences must be some of {EMITTED_SENTENCES}, "
                              f"got {self.sentences!r}")
@@ -245,7 +253,8 @@ def robot_sim(scenario: Scenario, gnss: object, board: SteerServer, *, frame: Lo
                 compass = math.degrees(frame.heading_from_north(latitude, longitude, 0.0)
                                        - measured[2]) % 360.0
                 data = nmea_epoch(options.sentences, options.start_time + t, float(latitude),
-                                  float(longitude), compass, plant.speed, plant.yaw_rate(x))
+                                  float(longitude), compass, plant.speed, plant.yaw_rate(x),
+                                  options.fix_indicator)
                 ticks += 1
                 sent = time.perf_counter()
                 gnss.send(data)  # type: ignore[attr-defined]
