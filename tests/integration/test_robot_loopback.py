@@ -137,24 +137,19 @@ def test_a_gnss_silence_ends_in_a_stop_with_zero_steering():
 
 
 @pytest.mark.slow
-def test_a_silent_board_ends_in_a_stop_and_the_loop_recovers_when_it_answers_again():
+@pytest.mark.parametrize(("silent", "timeout", "reason"), [
+    ("board_silence", "steering_timeout", "steering-silent"),
+    ("gnss_silence", "gnss_timeout", "gnss-silent"),
+])
+def test_a_silence_ends_in_a_stop_and_the_loop_steers_again_when_it_ends(silent, timeout,
+                                                                         reason):
     wire, summary = run_loopback(
-        SCENARIO, _tracker(steering_timeout=0.1),
-        options=WireSimOptions(time_scale=0.25, board_silence=(2.0, 1.0), stop_ends=False))
-    assert summary.watchdog_reasons["steering-silent"] >= 1
-    # The last report came at 1.9 s (simulated): the stop 0.1 s of wall clock = 0.4 s later.
+        SCENARIO, _tracker(**{timeout: 0.1}),
+        options=WireSimOptions(time_scale=0.25, stop_ends=False, **{silent: (2.0, 1.0)}))
+    assert summary.watchdog_reasons[reason] >= 1
+    # The last message came at 1.9 s (simulated): the stop 0.1 s of wall clock = 0.4 s later.
     assert wire.stop_time == pytest.approx(1.9 + 0.1 / 0.25, abs=0.2 + WATCHDOG_SLACK / 0.25)
-    assert wire.status == "completed"      # steered again to the end once the board answered
-
-
-@pytest.mark.slow
-def test_the_loop_steers_again_when_the_gnss_comes_back():
-    wire, summary = run_loopback(
-        SCENARIO, _tracker(gnss_timeout=0.1),
-        options=WireSimOptions(time_scale=0.25, gnss_silence=(2.0, 1.0), stop_ends=False))
-    assert summary.watchdog_reasons["gnss-silent"] >= 1
-    assert 2.0 <= wire.stop_time <= 3.0
-    assert wire.status == "completed"      # steered again to the end once the fixes came back
+    assert wire.status == "completed"      # steered again to the end once it came back
 
 
 @pytest.mark.slow
