@@ -18,6 +18,7 @@ from typing import Any
 
 from hitchtrack import cli_options as opt
 from hitchtrack.cli_options import build_parser
+from hitchtrack.cli_robot import HANDLERS as ROBOT_HANDLERS
 
 __all__ = ["build_parser", "main"]
 
@@ -37,7 +38,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     options = parser.parse_args(arguments)
     handlers = {"simulate": _simulate, "tune": _tune, "paths": _paths, "sweep": _sweep,
                 "reproduce": _reproduce, "check": _check, "bound": _bound,
-                "evaluate": _evaluate, "identify": _identify}
+                "evaluate": _evaluate, "identify": _identify, **ROBOT_HANDLERS}
     try:
         _check_destinations(options)
         return handlers.get(options.command, _compare)(options)
@@ -55,7 +56,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 # ---- reading options: outputs, implement, paths, workers, progress --------------------------
 
 #: Options naming an output file, checked before anything is computed.
-_OUTPUT_FILES = ("json", "csv", "geojson", "checkpoint", "write_presets")
+_OUTPUT_FILES = ("json", "csv", "geojson", "checkpoint", "write_presets", "log", "record")
 #: Options naming an output folder.
 _OUTPUT_FOLDERS = ("out", "example_bag")
 

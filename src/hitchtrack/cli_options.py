@@ -221,6 +221,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_bound_parser(command)
     _add_evaluate_parser(command)
     _add_identify_parser(command)
+    _add_robot_parsers(commands)
     return parser
 
 
@@ -548,3 +549,92 @@ def _add_evaluate_parser(command: Callable[..., argparse.ArgumentParser]) -> Non
                           "RR mount, validation path) to FOLDER, to try this command")
     evaluate.add_argument("--storage", choices=STORAGES, default="mcap",
                           help="with --example-bag: the bag's storage (default: mcap)")
+
+
+_GNSS_HELP = ("GNSS stream: udp://HOST:PORT (datagrams), serial:///dev/ttyX?baud=115200 or "
+              "file://LOG.nmea?speed=1 (a recorded stream; speed=0: as fast as possible)")
+_STEER_HELP = ("the steering board's address: aog-udp://HOST:PORT (AgOpenGPS PGN 254/253) or "
+               "udp-json://HOST:PORT (JSON datagrams); with drive, ?listen=PORT reads the "
+               "board's reports on that port (AgOpenGPS boards send them to 9999)")
+
+
+def _add_wire_options(parser: argparse.ArgumentParser, *, implement_required: bool) -> None:
+    parser.add_argument("--gnss", required=True, metavar="URL", help=_GNSS_HELP)
+    parser.add_argument("--steer", required=True, metavar="URL", help=_STEER_HELP)
+    add_path_option(parser, "--path", nargs=None,
+                    what="reference path (default: the validation path)")
+    add_implement_options(parser, required=implement_required)
+    parser.add_argument("--origin", nargs=2, type=float, metavar=("LAT", "LON"),
+                        help="geodetic origin of a metric path [deg] (default: the path's "
+                        "own, else 45.2 3.1); drive and robot-sim must agree on it")
+
+
+def _add_robot_parsers(commands: argparse._SubParsersAction) -> None:
+    """Add ``drive`` and ``robot-sim`` to the sub-commands of the ``hitchtrack`` parser."""
+    from hitchtrack.experiments.registry import CONTROLLERS
+    from hitchtrack.observers import SIDESLIP_SOURCES
+    from hitchtrack.params import TERRAINS
+    from hitchtrack.wire.gnss import EMITTED_SENTENCES
+
+    drive = commands.add_parser(
+        "drive", help="steer a robot: GNSS in, steering board out (real time)",
+        description="The real-time loop: one tracker step per GNSS epoch read from --gnss, "
+        "the command sent to the steering board at --steer, whose measured wheel angle "
+        "comes back; a watchdog stops the robot with zero steering when the GNSS or the board "
+        "goes silent. Every tick goes to --log as CSV (t,x,y,heading,speed,steering_command,"
+        "steering,yaw_rate), which 'hitchtrack evaluate' reads. Ctrl-C or SIGTERM stop the "
+        "robot with zero steering.")
+    _add_wire_options(drive, implement_required=True)
+    drive.add_argument("--controller", required=True, choices=sorted(CONTROLLERS))
+    drive.add_argument("--observer", default=None,
+                       choices=[name for name in SIDESLIP_SOURCES if name != "oracle"],
+                       help="sideslip source of the tracker (default: observer; the oracle "
+                       "needs the simulator's plant)")
+    drive.add_argument("--antenna", nargs=2, type=float, metavar=("FORWARD", "LEFT"),
+                       help="GNSS antenna position in the robot frame [m] (default: on the "
+                       "rear-axle centre)")
+    drive.add_argument("--log", metavar="FILE", help="CSV log of every tick")
+    drive.add_argument("--record", metavar="FILE",
+                       help="also write the GNSS stream as received (replay it with "
+                       "--gnss file://FILE)")
+    drive.add_argument("--max-time", type=float, metavar="S",
+                       help="end after this long [s] (default: at the end of the path, or "
+                       "Ctrl-C)")
+    drive.add_argument("--idle-exit", type=float, metavar="S",
+                       help="end once the GNSS has been silent this long after the first "
+                       "epoch [s] (default: run on, stopped by the watchdog)")
+    drive.add_argument("--gnss-timeout", type=float, metavar="S",
+                       help="watchdog: GNSS silence before a stop [s] (default 0.5)")
+    drive.add_argument("--steering-timeout", type=float, metavar="S",
+                       help="watchdog: steering-board silence before a stop [s] (default 0.5)")
+
+    sim = commands.add_parser(
+        "robot-sim", help="the simulator as a robot on the wire (NMEA out, a steering board)",
+        description="Run the simulated robot in real time: it sends NMEA epochs to --gnss "
+        "(with the GNSS noise and rate asked for) and answers the steering protocol at "
+        "--steer as a steering board would; it ends when the implement reaches the end of "
+        "the path or a stop is commanded, and prints the true implement error.")
+    _add_wire_options(sim, implement_required=False)
+    sim.add_argument("--speed", type=float, help="forward speed [m/s] (default: 1)")
+    sim.add_argument("--terrain", choices=sorted(TERRAINS),
+                     help="ground preset (default: wet-soil)")
+    sim.add_argument("--gnss-noise", nargs=2, type=float, metavar=("POS_STD", "HEAD_STD"),
+                     help="GNSS noise: position std [m] and heading std [rad]")
+    sim.add_argument("--rate", type=float, metavar="HZ",
+                     help="GNSS epochs per second (default: 10)")
+    sim.add_argument("--seed", type=int, help="seed of the noise (default: 0)")
+    sim.add_argument("--fix-quality", type=int, metavar="INDICATOR",
+                     help="GGA fix-quality indicator sent, 0-8 (default: 4, RTK fixed; 5 RTK "
+                     "float, 1 single, 0 no fix)")
+    sim.add_argument("--sentences", metavar="LIST",
+                     help=f"NMEA sentences of each epoch, comma separated, among "
+                     f"{','.join(EMITTED_SENTENCES)} (default: PANDA)")
+    sim.add_argument("--time-scale", type=float, metavar="K",
+                     help="wall seconds per simulated second (default: 1, real time; 0: as "
+                     "fast as the guidance answers)")
+    sim.add_argument("--gnss-silence", nargs=2, type=float, metavar=("START", "DURATION"),
+                     help="no NMEA during this window [s]")
+    sim.add_argument("--board-silence", nargs=2, type=float, metavar=("START", "DURATION"),
+                     help="the board stops reporting during this window [s]")
+    sim.add_argument("--loss", type=float, metavar="P",
+                     help="lose this fraction of the datagrams each way (default: 0)")

@@ -41,6 +41,8 @@ LAYERS = (
     "controllers",
     "runtime",
     "simulation",
+    # On the robot's wires: GNSS and steering-board protocols, the drive loop, robot-sim.
+    "wire",
     # experiments: the registry and parameter sets, then analyses < running < studies.
     "experiments",
     "experiments.analyses",
@@ -53,6 +55,7 @@ LAYERS = (
     "testing",
     # The argument parsers, then the commands that call the library.
     "cli_options",
+    "cli_robot",
     "cli",
 )
 

@@ -201,7 +201,7 @@ def test_every_path_option_lists_the_same_accepted_forms():
             if action.dest in ("path", "items", "paths", "training_paths"):
                 with_paths.setdefault(name, []).append(action)
     assert set(with_paths) == {"compare", "simulate", "paths", "sweep", "check", "bound",
-                               "evaluate"}
+                               "evaluate", "drive", "robot-sim"}
     for name, actions in with_paths.items():
         for action in actions:
             assert PATH_FORMS in action.help, (name, action.dest)

@@ -264,6 +264,11 @@ def test_supervisor_params_are_checked():
         SupervisorParams(max_before_start=-1.0)
     with pytest.raises(ValueError, match="max_reverse_speed"):
         SupervisorParams(max_reverse_speed=-0.1)
+    for name in ("gnss_timeout", "steering_timeout"):
+        with pytest.raises(ValueError, match=name):
+            SupervisorParams(**{name: 0.0})
+        with pytest.raises(ValueError, match=name):
+            SupervisorParams(**{name: math.nan})
 
 
 def test_gnss_fix_from_nmea_never_raises():
