@@ -84,3 +84,17 @@ def test_the_figure_marks_failed_runs_and_maps_the_ratios():
     # Only the validation path: no ratio map.
     only = LimitStudy(tuple(row for row in rows if row.path == "validation"))
     assert "ratio" not in plot_limit_study(only).axes
+
+
+def test_the_table_keeps_its_columns_for_long_names_and_failed_runs():
+    rows = tuple(_row("paper", path, controller, mount, worst, status)
+                 for path in ("validation", "E08-tightening-20-7")
+                 for controller, worst, status in (("preview", 0.0051, "completed"),
+                                                   ("mpc", 5.0093, "diverged"),
+                                                   ("stanley", math.nan, "completed"))
+                 for mount in MOUNTS)
+    table = format_limit_table(LimitStudy(rows))
+    lines = [line for line in table.splitlines() if line.startswith(("E08", "validation"))]
+    assert lines and len({len(line) for line in lines}) == 1  # one width: columns line up
+    assert all(line.startswith(("E08-tightening-20-7  ", "validation  ")) for line in lines)
+    assert "diverged 5.0093" in table and "nan" not in table

@@ -18,10 +18,10 @@ def plot_limit_study(study: LimitStudy, *, title: str | None = None) -> FigureHa
     """Bars of the worst transition peak [m] on the validation path, one panel per condition.
 
     The limit (the bound, when computed) and every controller per mount, on a log scale so
-    that millimetres and decimetres read on one axis; the issue's targets as dashed lines;
+    that millimetres and decimetres read on one axis; the accuracy targets as dashed lines;
     runs that did not complete hatched and marked ×. When the study has evaluation paths, a
     last panel maps the preview controller's worst transition over the predictive law's per
-    path and mount (the issue's 0.25 target).
+    path and mount (the 0.25 target).
 
     Parameters
     ----------

@@ -1,6 +1,6 @@
 """Study ``limit``: how close each controller comes to the physical limit of implement tracking.
 
-``hitchtrack compare --study limit`` runs, for the four mounts at 1 m/s (issue #8):
+``hitchtrack compare --study limit`` runs, for the four mounts at 1 m/s:
 
 * ``paper`` conditions (the paper's simulations: wet soil, sideslip observer): the validation
   path and the 17 evaluation paths;
@@ -13,9 +13,9 @@ with the preview controller, the predictive law (the ``"simulation"`` set), the 
 (``MPC_PRESETS["expe3-actuator"]``), backstepping and Stanley, and beside them the limit:
 :func:`hitchtrack.experiments.analyses.bound.tracking_bound` (the offline optimal control over the
 whole path, replayed open-loop), when CasADi is installed. The table gives the worst
-transition peak and the RMSE of every run; :func:`limit_targets` checks the issue's targets on
-the measured numbers. The ``field`` scenario (both tools) is the ``field`` study, which runs the
-preview controller too.
+transition peak and the RMSE of every run; :func:`limit_targets` checks the preview
+controller's accuracy targets on the measured numbers. The ``field`` scenario (both tools)
+is the ``field`` study, which runs the preview controller too.
 """
 
 from __future__ import annotations
@@ -253,7 +253,7 @@ def _bounds(paths: dict[str, Path], quick: bool, notes: list[str],
 
 @dataclass(frozen=True)
 class Target:
-    """One of the issue's targets, checked on the measured numbers."""
+    """One of the preview controller's accuracy targets, checked on the measured numbers."""
 
     name: str
     measured: float
@@ -269,7 +269,7 @@ class Target:
 
 
 def limit_targets(study: LimitStudy) -> list[Target]:
-    """The issue's targets that this study measures, each with the worst measured value."""
+    """The accuracy targets this study measures, each with the worst measured value."""
     targets = []
     for condition, limit, label in (("paper", 0.02, "validation, wet soil + observer"),
                                     ("rtk", 0.05, "validation, damp grass + observer + RTK")):
@@ -307,6 +307,10 @@ def limit_targets(study: LimitStudy) -> list[Target]:
     return targets
 
 
+#: Width of a cell of the limit table (status, worst transition peak / RMSE) [characters].
+CELL = 26
+
+
 def format_limit_table(study: LimitStudy) -> str:
     """Worst transition peak [m] / RMSE [m] per controller and mount, per condition."""
     lines = []
@@ -318,8 +322,10 @@ def format_limit_table(study: LimitStudy) -> str:
         lines.append(f"{condition}: worst transition peak / RMSE [m], 1 m/s "
                      f"({CONDITIONS[condition][0]}, {CONDITIONS[condition][1]}"
                      f"{', GNSS noise' if CONDITIONS[condition][2] else ''})")
-        lines.append(f"{'path':<12}{'controller':<14}" + "".join(f"{m:>18}" for m in MOUNTS))
         path_names = list(dict.fromkeys(row.path for row in rows))
+        width = max(len("path"), *(len(name) for name in path_names)) + 2
+        lines.append(f"{'path':<{width}}{'controller':<14}"
+                     + "".join(f"{m:>{CELL}}" for m in MOUNTS))
         for path_name in path_names:
             for name in names:
                 cells = []
@@ -327,15 +333,17 @@ def format_limit_table(study: LimitStudy) -> str:
                     found = study.select(condition=condition, path=path_name, controller=name,
                                          mount=mount_name)
                     if not found:
-                        cells.append(f"{'—':>18}")
+                        cells.append(f"{'—':>{CELL}}")
                         continue
                     row = found[0]
-                    text = f"{row.worst_transition:.4f} / {row.rmse:.4f}"
+                    worst, rmse = ("—" if math.isnan(value) else f"{value:.4f}"
+                                   for value in (row.worst_transition, row.rmse))
+                    text = f"{worst} / {rmse}"
                     if row.status not in ("completed", "Solve_Succeeded"):
                         text = f"{row.status[:9]} {text}"
-                    cells.append(f"{text:>18}")
+                    cells.append(f"{text:>{CELL}}")
                 if any(cell.strip() != "—" for cell in cells):
-                    lines.append(f"{path_name:<12}{name:<14}" + "".join(cells))
+                    lines.append(f"{path_name:<{width}}{name:<14}" + "".join(cells))
         lines.append("")
     speeds = study.select(condition="speeds")
     if speeds:
