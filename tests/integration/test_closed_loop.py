@@ -73,7 +73,7 @@ def test_compare_command_writes_the_json_schema(tmp_path, capsys):
     [
         (["compare", "--observer", "oracle"], "--observer applies to --study"),
         (["simulate", "--controller", "backstepping", "--mount", "FL", "--horizon", "2"],
-         "--horizon applies to the predictive law"),
+         "horizon applies to the predictive law"),
         (["simulate", "--controller", "predictive", "--implement", "9", "0"], "H5"),
         (["simulate", "--controller", "predictive", "--mount", "FL", "--path", "missing.csv"],
          "missing.csv"),

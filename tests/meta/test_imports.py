@@ -7,6 +7,7 @@ or inside a function (an ``ast`` walk): a lazy import is still a dependency.
 from __future__ import annotations
 
 import ast
+import os
 import pathlib
 import subprocess
 import sys
@@ -199,9 +200,60 @@ def test_the_checker_finds_an_upward_import_and_a_circle(tmp_path):
     assert _circle({"a": frozenset({"b"}), "b": frozenset()}) is None
 
 
+#: Imports each module of argv in a child forked from one interpreter that has loaded only the
+#: third-party libraries: each child starts with no hitchtrack module, as a fresh interpreter
+#: would, without paying the libraries' start-up once per module. Prints "module<TAB>error"
+#: for each module that fails.
+_FORKED_IMPORTS = r"""
+import os, sys, traceback
+import numpy, scipy, scipy.optimize, numba, matplotlib, matplotlib.figure, tqdm
+for module in sys.argv[1:]:
+    read, write = os.pipe()
+    child = os.fork()
+    if child == 0:
+        os.close(read)
+        try:
+            __import__(module)
+        except BaseException:
+            os.write(write, traceback.format_exc().encode())
+            os._exit(1)
+        os._exit(0)
+    os.close(write)
+    with os.fdopen(read, "rb") as stream:
+        message = stream.read().decode()
+    _, status = os.waitpid(child, 0)
+    if status != 0:
+        print(module + "\t" + (message or f"exit status {status}").replace("\n", "\\n"))
+"""
+
+
+@pytest.fixture(scope="module")
+def import_failures() -> dict[str, str]:
+    """Module → traceback of every module that does not import on its own."""
+    completed = subprocess.run([sys.executable, "-c", _FORKED_IMPORTS, *MODULES],
+                               capture_output=True, text=True, timeout=900, check=False)
+    assert completed.returncode == 0, completed.stderr
+    failures = {}
+    for line in completed.stdout.splitlines():
+        module, _, message = line.partition("\t")
+        failures[module] = message.replace("\\n", "\n")
+    return failures
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("module", MODULES)
-def test_each_module_imports_alone(module):
-    completed = subprocess.run([sys.executable, "-c", f"import {module}"], capture_output=True,
-                               text=True, timeout=120, check=False)
+def test_each_module_imports_alone(module, import_failures):
+    assert module not in import_failures, import_failures.get(module)
+
+
+@pytest.mark.slow
+def test_the_import_check_catches_a_module_that_does_not_import(tmp_path):
+    (tmp_path / "broken_module_for_the_check.py").write_text("import no_such_module_here\n")
+    completed = subprocess.run(
+        [sys.executable, "-c", _FORKED_IMPORTS, "json", "broken_module_for_the_check"],
+        capture_output=True, text=True, timeout=120, check=False,
+        env={**os.environ, "PYTHONPATH": f"{tmp_path}{os.pathsep}"
+             + os.environ.get("PYTHONPATH", "")})
     assert completed.returncode == 0, completed.stderr
+    assert completed.stdout.startswith("broken_module_for_the_check\t")
+    assert "no_such_module_here" in completed.stdout

@@ -404,7 +404,7 @@ def run_tasks(
     results: dict[int, Any] = {i: done[k] for i, k in enumerate(keys) if k in done}
     pending = [i for i in range(len(tasks)) if i not in results]
     resumed = (f"{os.fspath(checkpoint)}: resuming, {len(results)} of {len(tasks)} {desc} "
-               "taken from the checkpoint" if results else None)
+               "taken from the checkpoint" if results and checkpoint is not None else None)
     sink = _open_checkpoint(os.fspath(checkpoint)) if checkpoint is not None else None
 
     def record(indices: Sequence[int], values: Sequence[Any]) -> None:
