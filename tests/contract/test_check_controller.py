@@ -24,7 +24,9 @@ IMPLEMENTS = [*MOUNTS.values(), ImplementPoint(0.0, 0.0), ImplementPoint(3.0, -2
 
 
 @pytest.mark.parametrize("implement", IMPLEMENTS, ids=lambda i: i.label())
-@pytest.mark.parametrize("name", sorted(CONTROLLERS))
+# The MPC solves an NLP per tick: its cases belong to the slow tier.
+@pytest.mark.parametrize("name", [pytest.param(name, marks=pytest.mark.slow) if name == "mpc"
+                                  else name for name in sorted(CONTROLLERS)])
 def test_registered_controllers_pass_the_contract(name, implement):
     if name == "mpc":
         pytest.importorskip("casadi")

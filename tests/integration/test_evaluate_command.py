@@ -31,6 +31,7 @@ def exact_validation_log(name: str, lateral: float = 0.0) -> PoseLog:
     return PoseLog(s, rear_x, rear_y, heading)
 
 
+@pytest.mark.slow
 def test_a_csv_log_gives_the_table_the_figure_and_the_json(tmp_path, capsys):
     log_file = tmp_path / "run.csv"
     write_pose_csv(exact_validation_log("FL", lateral=0.05), log_file)
@@ -84,6 +85,7 @@ def test_bad_evaluate_arguments_are_clear_errors(tmp_path, capsys, arguments, me
     assert message in capsys.readouterr().err
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("storage", ["mcap", "sqlite3"])
 def test_the_example_bag_evaluates_as_the_readme_says(tmp_path, capsys, storage):
     bag = tmp_path / "example-run"

@@ -177,6 +177,7 @@ def test_the_input_formats_import_no_study_nor_report():
     assert not wrong, "\n".join(wrong)
 
 
+@pytest.mark.slow
 def test_only_the_plots_import_matplotlib():
     wrong = []
     for module in MODULES:

@@ -109,6 +109,7 @@ def _check_row(row, steps):
     assert 0.0 < row["median_us"] <= row["p99_us"] <= row["p999_us"] <= row["max_us"]
 
 
+@pytest.mark.slow
 def test_a_run_without_the_mpc_writes_its_numbers(tmp_path):
     out = tmp_path / "numbers.json"
     bench_preview.main(["--steps", "30", "--mpc-steps", "0", "--mounts", "RR",
@@ -125,6 +126,7 @@ def test_a_run_without_the_mpc_writes_its_numbers(tmp_path):
     assert rows["observations"] == rows["recording_ticks"] > 30
 
 
+@pytest.mark.slow
 @pytest.mark.mpc
 def test_a_small_run_writes_valid_json_with_every_mount_and_row(tmp_path):
     pytest.importorskip("casadi")

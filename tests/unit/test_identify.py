@@ -90,6 +90,7 @@ def test_drive_logs_round_trip_and_bad_logs_are_named(tmp_path):
         read_drive_log(tmp_path / "back.csv")
 
 
+@pytest.mark.slow
 def test_the_identification_figure_shows_measured_and_predicted(tmp_path):
     from hitchtrack.plots import plot_identification
 

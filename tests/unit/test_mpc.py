@@ -109,6 +109,7 @@ def test_controllers_import_without_casadi():
 # ----------------------------------------------------------------------------------------------
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["FL", "RR"])
 def test_check_controller_passes(path, name):
     check_controller(MPC(implement=mount(name), path=path))

@@ -237,6 +237,7 @@ def test_table_and_json_describe_the_paths() -> None:
     json.dumps(data, allow_nan=False)
 
 
+@pytest.mark.slow
 def test_cli_writes_the_figure_and_the_json(tmp_path, capsys) -> None:
     figure, description = tmp_path / "paths.png", tmp_path / "paths.json"
     status = main(["paths", "--set", "evaluation", "--plot", str(figure),

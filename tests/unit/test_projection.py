@@ -83,6 +83,7 @@ hint_offsets = st.one_of(st.floats(-0.05, 0.05), st.floats(-2.9, 2.9))
 @given(data=st.data(), parts=st.lists(segments, min_size=1, max_size=5),
        heading=st.floats(-math.pi, math.pi), offset=st.floats(-3.0, 3.0),
        hint_offset=hint_offsets, window=st.sampled_from(WINDOWS))
+@pytest.mark.slow
 def test_newton_from_the_hint_equals_the_scan_on_segment_paths(
         data: st.DataObject, parts: list, heading: float, offset: float, hint_offset: float,
         window: float) -> None:

@@ -302,6 +302,7 @@ measurement = st.fixed_dictionaries({
 @settings(max_examples=150, deadline=None)
 @given(sequence=st.lists(measurement, min_size=1, max_size=30),
        controller=st.sampled_from(["predictive", "backstepping"]))
+@pytest.mark.slow
 def test_any_measurement_gives_a_finite_command_and_no_exception(sequence, controller):
     implement = mount("FL")
     law = (Predictive(implement=implement) if controller == "predictive"
