@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import math
 
+from numba.extending import overload as _overload
+
 __all__ = ["wrap_angle"]
 
 _TWO_PI = 2.0 * math.pi
@@ -15,24 +17,18 @@ def wrap_angle(angle: float) -> float:
     return math.pi if wrapped == -math.pi else wrapped
 
 
-try:  # numba has no math.remainder: compiled code wraps by the nearest whole turn instead
-    from numba.extending import overload as _overload
-except ImportError:  # pragma: no cover - exercised only without numba
-    _overload = None  # type: ignore[assignment]
+# numba has no math.remainder: compiled code wraps by the nearest whole turn instead.
+@_overload(wrap_angle)
+def _wrap_angle_compiled(angle):  # type: ignore[no-untyped-def]
+    def implementation(angle):  # type: ignore[no-untyped-def]
+        # Equal to math.remainder(angle, 2π) up to one rounding of the subtraction.
+        if not math.isfinite(angle):
+            return angle - angle
+        wrapped = angle - _TWO_PI * math.floor(angle / _TWO_PI + 0.5)
+        if wrapped <= -math.pi:
+            wrapped += _TWO_PI
+        elif wrapped > math.pi:
+            wrapped -= _TWO_PI
+        return wrapped
 
-if _overload is not None:
-
-    @_overload(wrap_angle)
-    def _wrap_angle_compiled(angle):  # type: ignore[no-untyped-def]
-        def implementation(angle):  # type: ignore[no-untyped-def]
-            # Equal to math.remainder(angle, 2π) up to one rounding of the subtraction.
-            if not math.isfinite(angle):
-                return angle - angle
-            wrapped = angle - _TWO_PI * math.floor(angle / _TWO_PI + 0.5)
-            if wrapped <= -math.pi:
-                wrapped += _TWO_PI
-            elif wrapped > math.pi:
-                wrapped -= _TWO_PI
-            return wrapped
-
-        return implementation
+    return implementation

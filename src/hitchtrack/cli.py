@@ -23,6 +23,8 @@ DEFAULT_OUT = "hitchtrack-out"
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``hitchtrack`` command."""
     from hitchtrack import __version__
+    from hitchtrack.controllers.parameter_sets import PARAMETER_SETS
+    from hitchtrack.controllers.registry import CONTROLLERS
     from hitchtrack.experiments.compare import MOUNT_NAMES
     from hitchtrack.experiments.equal_tuning import (
         CLOSED_FORM_EXTENSIONS,
@@ -30,8 +32,6 @@ def build_parser() -> argparse.ArgumentParser:
         TUNED_CONTROLLERS,
         TUNING_CONDITIONS,
     )
-    from hitchtrack.experiments.parameter_sets import PARAMETER_SETS
-    from hitchtrack.experiments.registry import CONTROLLERS
     from hitchtrack.experiments.runs import ENGINES
     from hitchtrack.experiments.simulation_studies import SIMULATION_STUDIES
     from hitchtrack.experiments.studies import STUDIES
@@ -431,8 +431,8 @@ def _compare(options: argparse.Namespace) -> int:
 def _simulate(options: argparse.Namespace) -> int:
     from dataclasses import replace
 
+    from hitchtrack.controllers.parameter_sets import parameter_set_params
     from hitchtrack.experiments.compare import run_case
-    from hitchtrack.experiments.parameter_sets import parameter_set_params
     from hitchtrack.io.paths import resolve_path
     from hitchtrack.observers import make_sideslip
     from hitchtrack.params import terrain, tool
@@ -660,8 +660,8 @@ def _check(options: argparse.Namespace) -> int:
 
 
 def _add_sweep_parser(commands: argparse._SubParsersAction) -> None:
+    from hitchtrack.controllers.registry import CONTROLLERS
     from hitchtrack.experiments.compare import MOUNT_NAMES
-    from hitchtrack.experiments.registry import CONTROLLERS
     from hitchtrack.experiments.runs import ENGINES
     from hitchtrack.experiments.sweep import PATH_SETS
 

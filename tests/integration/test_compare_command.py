@@ -8,7 +8,7 @@ import json
 import pytest
 
 from hitchtrack.cli import main
-from hitchtrack.experiments.parameter_sets import parameter_set_params
+from hitchtrack.controllers.parameter_sets import parameter_set_params
 from hitchtrack.params import mount
 
 

@@ -130,7 +130,7 @@ def tuned():
 def test_tuned_studies_use_the_shipped_presets(tuned):
     import dataclasses
 
-    from hitchtrack.experiments.parameter_sets import tuned_params
+    from hitchtrack.controllers.parameter_sets import tuned_params
     from hitchtrack.params import mount
 
     assert tuned["methods"].to_json()["parameter_set"] == "tuned"

@@ -82,7 +82,7 @@ def test_stanley_raises_value_error_for_huge_inputs(bend, changes):
 
 def test_mpc_raises_value_error_for_huge_inputs(bend):
     pytest.importorskip("casadi")
-    from hitchtrack.experiments.registry import make_controller
+    from hitchtrack.controllers.registry import make_controller
 
     controller = make_controller("mpc", mount("FL"), path=bend)
     with pytest.raises(ValueError, match=r"Path\.project"):

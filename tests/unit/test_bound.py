@@ -12,6 +12,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from hitchtrack.controllers import PreviewParams
+from hitchtrack.controllers.registry import make_controller
 from hitchtrack.experiments import summarize
 from hitchtrack.experiments.bound import (
     BoundSettings,
@@ -19,7 +20,6 @@ from hitchtrack.experiments.bound import (
     replay_steering,
     tracking_bound,
 )
-from hitchtrack.experiments.registry import make_controller
 from hitchtrack.params import ALPO, ALPO_ACTUATOR, FIRST_ORDER_1S, ImplementPoint, mount
 from hitchtrack.paths import Arc, Path, Straight, validation_path
 from hitchtrack.simulation import Scenario, simulate

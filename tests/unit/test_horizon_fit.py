@@ -5,13 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from hitchtrack.controllers.parameter_sets import parameter_set_params
 from hitchtrack.experiments.horizon_fit import (
     HORIZON_OPTIMA,
     fit_horizon,
     fitted_horizon,
     with_fitted_horizon,
 )
-from hitchtrack.experiments.parameter_sets import parameter_set_params
 from hitchtrack.params import mount
 
 #: Largest error of the fit against a grid optimum [m] (docs/choices.md reports it).

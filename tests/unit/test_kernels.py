@@ -8,6 +8,7 @@ import math
 import numpy as np
 import pytest
 
+from hitchtrack import _compiled
 from hitchtrack.laws import _numeric
 from hitchtrack.laws.offset import implement_error_kernel
 
@@ -26,20 +27,58 @@ def test_only_registered_kernels_are_vectorised():
         _numeric.vectorised(math.hypot)
 
 
-def test_source_tag_changes_when_a_tagged_file_changes(tmp_path):
-    file = tmp_path / "some_kernels.py"
-    file.write_text("def f(x):\n    return x + 1.0\n")
-    spec = importlib.util.spec_from_file_location("some_kernels", file)
+def _load(path, name):
+    spec = importlib.util.spec_from_file_location(name, path)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
-    before = _numeric.source_tag(module)
-    assert before == _numeric.source_tag(module)
-    file.write_text("def f(x):\n    return x + 2.0\n")
-    assert _numeric.source_tag(module) != before
+    return module
 
 
-def test_tagged_copy_keeps_behaviour_and_renames():
-    copy = _numeric.tagged_copy(implement_error_kernel, "abc")
-    assert copy.__qualname__.endswith("_abc")
+def test_source_tag_follows_the_files_of_the_kernels_a_kernel_calls(tmp_path):
+    callee = tmp_path / "callee_kernels.py"
+    callee.write_text("def g(x):\n    return x + 1.0\n")
+    caller = tmp_path / "caller_kernels.py"
+    caller.write_text("import callee_kernels\nfrom callee_kernels import g\n\n"
+                      "def f(x):\n    return g(x) + callee_kernels.g(x)\n")
+    import sys
+
+    sys.path.insert(0, str(tmp_path))
+    try:
+        _load(callee, "callee_kernels")
+        module = _load(caller, "caller_kernels")
+        assert _compiled.reachable_sources(module.f) == sorted([str(callee), str(caller)])
+        before = _compiled.source_tag(module.f)
+        assert before == _compiled.source_tag(module.f)
+        callee.write_text("def g(x):\n    return x + 2.0\n")
+        assert _compiled.source_tag(module.f) != before
+    finally:
+        sys.path.remove(str(tmp_path))
+        sys.modules.pop("callee_kernels", None)
+
+
+def test_compiled_copy_keeps_behaviour_and_is_named_after_its_tag():
+    kernel = _compiled.compiled(implement_error_kernel)
+    tag = _compiled.source_tag(implement_error_kernel)
+    assert kernel.py_func.__qualname__ == f"implement_error_kernel_{tag}"
     assert implement_error_kernel.__qualname__ == "implement_error_kernel"
-    assert copy(0.1, 0.2, 0.05, 2.0, 0.5) == implement_error_kernel(0.1, 0.2, 0.05, 2.0, 0.5)
+    assert kernel(0.1, 0.2, 0.05, 2.0, 0.5) == pytest.approx(
+        implement_error_kernel(0.1, 0.2, 0.05, 2.0, 0.5), rel=1e-15)
+
+
+def test_a_rebound_kernel_calls_the_function_it_was_given():
+    def double(x):
+        return 2.0 * x
+
+    _compiled.jitable(double)
+    probe = _compiled.rebound(_uses_tick, _tick=double)
+    kernel = _compiled.compiled(_wraps, namespace={"_probe": probe}, name="double")
+    assert kernel(3.0) == 6.0
+    assert str(__file__) in _compiled.reachable_sources(_wraps, {"_probe": probe})
+
+
+def _uses_tick(x):
+    return _tick(x)  # noqa: F821 - bound by rebound()
+
+
+def _wraps(x):
+    return _probe(x)  # noqa: F821 - bound by compiled(namespace=...)

@@ -87,7 +87,7 @@ def test_controllers_without_preview_accept_no_curvature_ahead():
                                               ("RL", "expe2-rear"), ("RR", "expe2-rear")])
 def test_backstepping_without_params_takes_the_gains_of_its_mount(name, preset):
     from hitchtrack.controllers import BACKSTEPPING_PRESETS, backstepping_preset_for
-    from hitchtrack.experiments.parameter_sets import field_params
+    from hitchtrack.controllers.parameter_sets import field_params
 
     controller = Backstepping(implement=mount(name))
     assert backstepping_preset_for(mount(name)) == preset

@@ -18,6 +18,14 @@ from hitchtrack.controllers import (
     StanleyParams,
 )
 from hitchtrack.controllers.mpc import MPCParams
+from hitchtrack.controllers.parameter_sets import (
+    load_tuned_presets,
+    parameter_set_params,
+    params_from_json,
+    params_to_json,
+    tuned_params,
+)
+from hitchtrack.controllers.registry import CONTROLLERS, make_controller, paper_params
 from hitchtrack.experiments.equal_tuning import TUNED_CONTROLLERS, TUNING_GRIDS
 from hitchtrack.experiments.grid_search import (
     axis_value,
@@ -26,14 +34,6 @@ from hitchtrack.experiments.grid_search import (
     grid_search,
     horizon_grid_search,
 )
-from hitchtrack.experiments.parameter_sets import (
-    load_tuned_presets,
-    parameter_set_params,
-    params_from_json,
-    params_to_json,
-    tuned_params,
-)
-from hitchtrack.experiments.registry import CONTROLLERS, make_controller, paper_params
 from hitchtrack.experiments.runs import RunOutcome
 from hitchtrack.params import ImplementPoint, mount, terrain
 from hitchtrack.paths import Arc, Path, Straight
@@ -503,7 +503,7 @@ def test_tune_command_writes_table_presets_and_figure(tmp_path, capsys):
 
 
 def test_every_registered_controller_has_its_parameter_sets():
-    from hitchtrack.experiments.parameter_sets import PARAMETERISED_CONTROLLERS, field_params
+    from hitchtrack.controllers.parameter_sets import PARAMETERISED_CONTROLLERS, field_params
 
     assert set(PARAMETERISED_CONTROLLERS) == set(CONTROLLERS)
     for name in CONTROLLERS:

@@ -3,14 +3,33 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
 
 from hitchtrack._validation import require_range
 from hitchtrack.controllers.base import checked_params, previewed_curvature
+from hitchtrack.controllers.kernel import (
+    CURVATURE,
+    CURVATURE_AHEAD,
+    FIRST_PARAM,
+    HEADING_ERROR,
+    IMPLEMENT_FORWARD,
+    IMPLEMENT_LEFT,
+    LATERAL_ERROR,
+    MAX_STEERING,
+    SIDESLIP_FRONT,
+    SIDESLIP_REAR,
+    WHEELBASE,
+    ControllerKernel,
+    Packed,
+)
 from hitchtrack.laws.commands import REFERENCE_HEADING_CODES, lateral_servoing_command
 from hitchtrack.params import ALPO, ImplementPoint, VehicleParams
 from hitchtrack.types import COMMAND_STATUSES, Command, Observation
 
 __all__ = [
+    "LATERAL_SERVOING_KERNEL",
     "LATERAL_SERVOING_PRESETS",
     "REFERENCE_HEADINGS",
     "LateralServoing",
@@ -123,3 +142,42 @@ class LateralServoing:
         steering, saturated, status, target = self._outcome(observation)
         return Command(steering=steering, saturated=saturated,
                        info={"desired_lateral_error": target}, status=COMMAND_STATUSES[status])
+
+
+# -- The kernel of the engines (hitchtrack.controllers.kernel) ------------------------------
+
+(_DERIVATIVE_GAIN, _PROPORTIONAL_GAIN, _REFERENCE_CODE,
+ _IMPLEMENT_CURVATURE) = range(FIRST_PARAM, FIRST_PARAM + 4)
+
+
+def lateral_servoing_pack(params: LateralServoingParams, implement: ImplementPoint,
+                          vehicle: VehicleParams, path: object = None) -> Packed:
+    """The lateral-servoing tick's row: geometry, k_d, k_p, ψ̃* code, curvature point."""
+    at_implement = params.curvature_point == "implement"
+    return Packed(np.array([implement.forward, implement.left, vehicle.wheelbase,
+                            vehicle.max_steering, params.derivative_gain,
+                            params.proportional_gain,
+                            float(REFERENCE_HEADING_CODES[params.reference_heading]),
+                            float(at_implement)]),
+                  preview_distance=implement.forward if at_implement else 0.0)
+
+
+def lateral_servoing_tick(row: np.ndarray, table: np.ndarray, state: np.ndarray,
+                          geometry: Any, info: np.ndarray, observation: Any
+                          ) -> tuple[float, bool, int, bool]:
+    """One tick of lateral servoing (:func:`hitchtrack.laws.commands.lateral_servoing_command`)."""
+    curvature = (observation[CURVATURE_AHEAD] if row[_IMPLEMENT_CURVATURE] != 0.0
+                 else observation[CURVATURE])
+    command, saturated, status, target = lateral_servoing_command(
+        observation[LATERAL_ERROR], observation[HEADING_ERROR], observation[CURVATURE],
+        curvature, observation[SIDESLIP_REAR], observation[SIDESLIP_FRONT],
+        row[IMPLEMENT_FORWARD], row[IMPLEMENT_LEFT], row[WHEELBASE], row[MAX_STEERING],
+        int(row[_REFERENCE_CODE]), row[_DERIVATIVE_GAIN], row[_PROPORTIONAL_GAIN])
+    info[0] = target
+    return command, saturated, status, True
+
+
+#: Lateral servoing on the engines.
+LATERAL_SERVOING_KERNEL = ControllerKernel(LateralServoingParams, lateral_servoing_tick,
+                                           lateral_servoing_pack,
+                                           info=("desired_lateral_error",))

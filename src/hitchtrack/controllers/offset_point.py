@@ -9,16 +9,40 @@ stage S2 (eq. ControlLawB). The steering angle is clipped to the vehicle's range
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
 
 from hitchtrack._validation import require_range
 from hitchtrack.controllers.base import YAW_RATE_SOURCES, checked_params, previewed_curvature
+from hitchtrack.controllers.kernel import (
+    CURVATURE,
+    CURVATURE_AHEAD,
+    FIRST_PARAM,
+    HAS_YAW_RATE,
+    HEADING_ERROR,
+    IMPLEMENT_FORWARD,
+    IMPLEMENT_LEFT,
+    LATERAL_ERROR,
+    MAX_STEERING,
+    SIDESLIP_FRONT,
+    SIDESLIP_REAR,
+    SPEED,
+    STEERING,
+    WHEELBASE,
+    YAW_RATE,
+    ControllerKernel,
+    Packed,
+)
 from hitchtrack.laws import H5Error, horizon_sums, implement_error
 from hitchtrack.laws.commands import backstepping_command, predictive_command
 from hitchtrack.params import ALPO, ImplementPoint, VehicleParams
 from hitchtrack.types import COMMAND_STATUSES, Command, Observation
 
 __all__ = [
+    "BACKSTEPPING_KERNEL",
     "BACKSTEPPING_PRESETS",
+    "PREDICTIVE_KERNEL",
     "PREDICTIVE_PRESETS",
     "Backstepping",
     "BacksteppingParams",
@@ -130,7 +154,7 @@ PREDICTIVE_PRESETS: dict[str, PredictiveParams] = {
 def backstepping_preset_for(implement: ImplementPoint) -> str:
     """Name of the :data:`BACKSTEPPING_PRESETS` entry :class:`Backstepping` uses by default.
 
-    The paper's experimental gains by mount, as :func:`hitchtrack.experiments.parameter_sets.
+    The paper's experimental gains by mount, as :func:`hitchtrack.controllers.parameter_sets.
     field_params` reads them: ``"expe3"`` (k_y = 0.15, k_θ = 0.6) when the implement is ahead
     of the rear axle (I_s ≥ 0), ``"expe2-rear"`` (k_y = 0.2, k_θ = 0.8, the gains the
     agricultural scenario gives every method at the rear) otherwise.
@@ -330,3 +354,71 @@ class Predictive(_OffsetPointController):
             self.implement.forward, self.implement.left, self.vehicle.wheelbase,
             self.vehicle.max_steering, sums.sigma1, sums.sigma2, sums.sigma3, sums.sigma_e,
             self.params.heading_gain), observation)
+
+
+# -- The kernels of the engines (hitchtrack.controllers.kernel) -----------------------------
+
+#: Row entries after :data:`~hitchtrack.controllers.kernel.FIRST_PARAM`.
+(_USE_GYRO, _SIGMA1, _SIGMA2, _SIGMA3, _SIGMA_E, _HEADING_GAIN) = range(FIRST_PARAM,
+                                                                       FIRST_PARAM + 6)
+(_POSITION_GAIN, _BACKSTEPPING_HEADING_GAIN) = range(FIRST_PARAM + 1, FIRST_PARAM + 3)
+
+
+def predictive_pack(params: PredictiveParams, implement: ImplementPoint,
+                    vehicle: VehicleParams, path: object = None) -> Packed:
+    """The predictive tick's row: geometry, gyro flag, horizon sums (once), k_ψ."""
+    sums = horizon_sums(horizon_length=params.horizon_length,
+                        horizon_points=params.horizon_points,
+                        convergence_rate=params.convergence_rate)
+    return Packed(np.array([implement.forward, implement.left, vehicle.wheelbase,
+                            vehicle.max_steering, float(params.yaw_rate_source == "gyro"),
+                            sums.sigma1, sums.sigma2, sums.sigma3, sums.sigma_e,
+                            params.heading_gain]),
+                  preview_distance=params.horizon_length)
+
+
+def predictive_tick(row: np.ndarray, table: np.ndarray, state: np.ndarray, geometry: Any,
+                    info: np.ndarray, observation: Any) -> tuple[float, bool, int, bool]:
+    """One tick of the predictive law (:func:`hitchtrack.laws.commands.predictive_command`)."""
+    command, saturated, status, error, desired, h5 = predictive_command(
+        observation[LATERAL_ERROR], observation[HEADING_ERROR], observation[CURVATURE],
+        observation[CURVATURE_AHEAD], observation[SPEED], observation[STEERING],
+        observation[SIDESLIP_REAR], observation[SIDESLIP_FRONT], observation[YAW_RATE],
+        row[_USE_GYRO] != 0.0 and observation[HAS_YAW_RATE] != 0.0, row[IMPLEMENT_FORWARD],
+        row[IMPLEMENT_LEFT], row[WHEELBASE], row[MAX_STEERING], row[_SIGMA1], row[_SIGMA2],
+        row[_SIGMA3], row[_SIGMA_E], row[_HEADING_GAIN])
+    info[0] = error
+    info[1] = desired
+    return command, saturated, status, h5
+
+
+def backstepping_pack(params: BacksteppingParams, implement: ImplementPoint,
+                      vehicle: VehicleParams, path: object = None) -> Packed:
+    """The backstepping tick's row: geometry, gyro flag, k_y, k_ψ."""
+    return Packed(np.array([implement.forward, implement.left, vehicle.wheelbase,
+                            vehicle.max_steering, float(params.yaw_rate_source == "gyro"),
+                            params.position_gain, params.heading_gain]))
+
+
+def backstepping_tick(row: np.ndarray, table: np.ndarray, state: np.ndarray, geometry: Any,
+                      info: np.ndarray, observation: Any) -> tuple[float, bool, int, bool]:
+    """One tick of backstepping (:func:`hitchtrack.laws.commands.backstepping_command`)."""
+    command, saturated, status, error, desired, h5 = backstepping_command(
+        observation[LATERAL_ERROR], observation[HEADING_ERROR], observation[CURVATURE],
+        observation[SPEED], observation[STEERING], observation[SIDESLIP_REAR],
+        observation[SIDESLIP_FRONT], observation[YAW_RATE],
+        row[_USE_GYRO] != 0.0 and observation[HAS_YAW_RATE] != 0.0, row[IMPLEMENT_FORWARD],
+        row[IMPLEMENT_LEFT], row[WHEELBASE], row[MAX_STEERING], row[_POSITION_GAIN],
+        row[_BACKSTEPPING_HEADING_GAIN])
+    info[0] = error
+    info[1] = desired
+    return command, saturated, status, h5
+
+
+#: The predictive law on the engines.
+PREDICTIVE_KERNEL = ControllerKernel(PredictiveParams, predictive_tick, predictive_pack,
+                                     info=("implement_error", "desired_heading_error"))
+#: Backstepping on the engines.
+BACKSTEPPING_KERNEL = ControllerKernel(BacksteppingParams, backstepping_tick,
+                                       backstepping_pack,
+                                       info=("implement_error", "desired_heading_error"))

@@ -12,12 +12,31 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
 from hitchtrack._angles import wrap_angle
+from hitchtrack._compiled import compiled
 from hitchtrack._validation import require_range
 from hitchtrack.controllers.base import checked_params, rear_axle_pose
+from hitchtrack.controllers.kernel import (
+    ARC_LENGTH,
+    FIRST_PARAM,
+    IMPLEMENT_FORWARD,
+    IMPLEMENT_LEFT,
+    MAX_STEERING,
+    POSE_HEADING,
+    POSE_X,
+    POSE_Y,
+    SIDESLIP_FRONT,
+    SIDESLIP_REAR,
+    SPEED,
+    STEERING,
+    WHEELBASE,
+    ControllerKernel,
+    Packed,
+)
 from hitchtrack.laws._numeric import kernel
 from hitchtrack.laws.preview import preview_command, steering_of_curvature
 from hitchtrack.models.dynamic import quasi_steady_sideslip_gains
@@ -30,10 +49,11 @@ from hitchtrack.paths.compensated import (
     reference_at,
     robot_reference,
 )
-from hitchtrack.paths.projection import project_one
+from hitchtrack.paths.projection import evaluate_path, project_one, project_point
 from hitchtrack.types import COMMAND_STATUSES, Command, Observation
 
-__all__ = ["Preview", "PreviewParams", "preview_reference", "preview_tick", "sideslip_fit"]
+__all__ = ["PREVIEW_KERNEL", "Preview", "PreviewParams", "preview_reference", "preview_tick",
+           "sideslip_fit"]
 
 #: Half-width of the warm-started search for the implement's match [m].
 MATCH_WINDOW = 5.0
@@ -232,24 +252,76 @@ def preview_tick(table: np.ndarray, start: float, spacing: float, sigma: float,
     return command, saturated, status, commanded, course, scale
 
 
-try:
-    import numba as _numba
-except ImportError:  # pragma: no cover - exercised only without numba
-    _compiled_tick = preview_tick
-else:
-    import sys as _sys
+# -- The kernel of the engines (hitchtrack.controllers.kernel) ------------------------------
 
-    import hitchtrack._angles as _angles
-    import hitchtrack.laws.commands as _commands
-    import hitchtrack.laws.preview as _law
-    import hitchtrack.paths.compensated as _compensated
-    from hitchtrack.laws import _numeric
+(_REFERENCE_START, _REFERENCE_SPACING, _MEMORY_DECAY, _ADAPT_SCALE, _TIME_CONSTANT, _PERIOD,
+ _BANDWIDTH, _DAMPING) = range(FIRST_PARAM, FIRST_PARAM + 8)
+#: Where the tick keeps the implement's last match (NaN before the first); the sideslip fit's
+#: sums follow.
+_HINT = 0
 
-    # The runtime calls the tick compiled (the same source as the batch engine inlines): a
-    # step costs the dispatch of one call instead of some hundred Python operations.
-    _TAG = _numeric.source_tag(_sys.modules[__name__], _angles, _commands, _law, _compensated,
-                               _numeric)
-    _compiled_tick = _numba.njit(cache=True)(_numeric.tagged_copy(preview_tick, _TAG))
+
+def preview_pack(params: PreviewParams, implement: ImplementPoint, vehicle: VehicleParams,
+                 path: Path) -> Packed:
+    """The preview tick's row and its table, the robot reference (also in ``extra``)."""
+    reference = preview_reference(path, implement, vehicle, params)
+    return Packed(np.array([implement.forward, implement.left, vehicle.wheelbase,
+                            vehicle.max_steering, reference.start, reference.spacing,
+                            params.memory_decay, float(params.adapt_sideslip_scale),
+                            params.actuator_time_constant, params.control_period,
+                            params.bandwidth, params.damping]),
+                  reference.table, extra=reference)
+
+
+def preview_init_state() -> np.ndarray:
+    """No match yet, an empty sideslip fit."""
+    state = np.zeros(1 + SLIP_STATE_SIZE)
+    state[_HINT] = math.nan
+    return state
+
+
+def preview_step_tick(row: np.ndarray, table: np.ndarray, state: np.ndarray, geometry: Any,
+                      info: np.ndarray, observation: Any) -> tuple[float, bool, int, bool]:
+    """One tick of :class:`Preview`: the implement matched from the pose, :func:`preview_tick`."""
+    pieces, poses, path_table, length, table_step, nodes, weights = geometry
+    i_s = row[IMPLEMENT_FORWARD]
+    i_y = row[IMPLEMENT_LEFT]
+    heading = observation[POSE_HEADING]
+    point_x, point_y = body_point(observation[POSE_X], observation[POSE_Y], math.cos(heading),
+                                  math.sin(heading), i_s, i_y)
+    hint = state[_HINT]
+    if math.isnan(hint):
+        hint = observation[ARC_LENGTH] + i_s
+    sigma, error = project_point(pieces, poses, path_table, length, table_step, nodes, weights,
+                                 point_x, point_y, hint, True, MATCH_WINDOW)
+    state[_HINT] = sigma
+    tangent = evaluate_path(pieces, poses, length, nodes, weights, sigma)[2]
+    offset = wrap_angle(heading - tangent)
+    command, saturated, status, curvature, course, scale = preview_tick(
+        table, row[_REFERENCE_START], row[_REFERENCE_SPACING], sigma, error, offset,
+        observation[SPEED], observation[STEERING], observation[SIDESLIP_REAR],
+        observation[SIDESLIP_FRONT], state[1:], row[_MEMORY_DECAY], row[_ADAPT_SCALE] != 0.0,
+        i_s, i_y, row[WHEELBASE], row[MAX_STEERING], row[_TIME_CONSTANT], row[_PERIOD],
+        row[_BANDWIDTH], row[_DAMPING])
+    info[0] = error
+    info[1] = sigma
+    info[2] = course
+    info[3] = scale
+    info[4] = curvature
+    return command, saturated, status, True
+
+
+#: The preview controller on the engines.
+PREVIEW_KERNEL = ControllerKernel(PreviewParams, preview_step_tick, preview_pack,
+                                  preview_init_state,
+                                  info=("implement_error", "implement_s", "course_error",
+                                        "sideslip_scale", "commanded_curvature"),
+                                  needs_path=True)
+
+
+# The runtime calls the tick compiled (the same source as the batch engine inlines): a step
+# costs the dispatch of one call instead of some hundred Python operations.
+_compiled_tick = compiled(preview_tick)
 
 
 class Preview:

@@ -1,5 +1,11 @@
 """Studies built on the simulator: metrics, controller registry, comparisons."""
 
+from hitchtrack.controllers.parameter_sets import (
+    PARAMETER_SETS,
+    paper_params,
+    parameter_set_params,
+)
+from hitchtrack.controllers.registry import CONTROLLER_LABELS, CONTROLLERS, make_controller
 from hitchtrack.experiments.compare import MOUNT_NAMES, Comparison, RunRecord, compare, run_case
 from hitchtrack.experiments.metrics import (
     TRANSITION_WINDOW,
@@ -10,12 +16,6 @@ from hitchtrack.experiments.metrics import (
     transition_labels,
     transition_maxima,
 )
-from hitchtrack.experiments.parameter_sets import (
-    PARAMETER_SETS,
-    paper_params,
-    parameter_set_params,
-)
-from hitchtrack.experiments.registry import CONTROLLER_LABELS, CONTROLLERS, make_controller
 
 __all__ = [
     "CONTROLLERS",

@@ -37,6 +37,7 @@ import numpy as np
 
 from hitchtrack._validation import require_range
 from hitchtrack.controllers.mpc import no_slip_pose_rates
+from hitchtrack.controllers.registry import make_controller
 from hitchtrack.experiments.metrics import (
     ErrorSummary,
     error_statistics,
@@ -44,7 +45,6 @@ from hitchtrack.experiments.metrics import (
     summarize,
     transition_maxima,
 )
-from hitchtrack.experiments.registry import make_controller
 from hitchtrack.models.frames import body_point
 from hitchtrack.params import (
     ALPO,

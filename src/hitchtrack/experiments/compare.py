@@ -2,8 +2,8 @@
 
 ``compare()`` is what ``hitchtrack compare`` runs: on the embedded validation path
 (:func:`hitchtrack.paths.validation_path`) at 1 m/s, on the paper's simulated wet soil, with the
-paper's simulation parameters (:func:`hitchtrack.experiments.parameter_sets.paper_params`, or
-another of :data:`~hitchtrack.experiments.parameter_sets.PARAMETER_SETS`) and no sideslip
+paper's simulation parameters (:func:`hitchtrack.controllers.parameter_sets.paper_params`, or
+another of :data:`~hitchtrack.controllers.parameter_sets.PARAMETER_SETS`) and no sideslip
 estimate, each controller drives each mount FL, FR, RL, RR once.
 """
 
@@ -16,9 +16,9 @@ from typing import Any
 
 from tqdm.auto import tqdm
 
+from hitchtrack.controllers.parameter_sets import PARAMETER_SETS, parameter_set_params
+from hitchtrack.controllers.registry import make_controller
 from hitchtrack.experiments.metrics import ErrorSummary, summarize
-from hitchtrack.experiments.parameter_sets import PARAMETER_SETS, parameter_set_params
-from hitchtrack.experiments.registry import make_controller
 from hitchtrack.observers import NoSideslip, SideslipEstimator
 from hitchtrack.params import ImplementPoint, mount
 from hitchtrack.paths import Path
@@ -145,7 +145,7 @@ def run_case(
         Forward speed [m/s].
     params : optional
         Controller parameters; the paper's simulation set
-        (:func:`~hitchtrack.experiments.parameter_sets.paper_params`) when omitted.
+        (:func:`~hitchtrack.controllers.parameter_sets.paper_params`) when omitted.
     sideslip : SideslipEstimator, optional
         Sideslip source (none by default).
     scenario_options : dict, optional
@@ -226,7 +226,7 @@ def compare(
         Forward speed [m/s].
     parameter_set : {"simulation", "field", "tuned"}
         Where every controller's parameters come from
-        (:func:`~hitchtrack.experiments.parameter_sets.parameter_set_params`): the paper's
+        (:func:`~hitchtrack.controllers.parameter_sets.parameter_set_params`): the paper's
         simulation gains (default), its experimental Tables, or the shipped tuned presets
         (named mounts only).
     progress : bool

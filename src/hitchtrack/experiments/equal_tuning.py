@@ -27,8 +27,8 @@ The closed-form laws run on the compiled batch engine and the others on the scal
 
 ``hitchtrack tune`` runs the protocol and writes the winners to a JSON file; the file shipped as
 ``hitchtrack/data/tuned_presets.json`` is the output of ``hitchtrack tune --write-presets``, and
-:func:`~hitchtrack.experiments.parameter_sets.tuned_params` reads it (the presets document is
-loaded by :mod:`hitchtrack.experiments.parameter_sets`, below this module, so that the registry
+:func:`~hitchtrack.controllers.parameter_sets.tuned_params` reads it (the presets document is
+loaded by :mod:`hitchtrack.controllers.parameter_sets`, below this module, so that the registry
 and the studies read the ``"tuned"`` set without importing the tuning protocol). The MPC is
 tuned for the front mounts only: with a rear mount it diverges (the paper's finding, study
 ``rear-mpc``).
@@ -43,6 +43,14 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
+from hitchtrack.controllers.parameter_sets import (
+    PRESETS_RESOURCE,
+    load_tuned_presets,
+    params_from_json,
+    params_to_json,
+    tuned_params,
+)
+from hitchtrack.controllers.registry import CONTROLLERS
 from hitchtrack.experiments.grid_search import (
     GridSearch,
     axis_value,
@@ -50,20 +58,12 @@ from hitchtrack.experiments.grid_search import (
     extend_grid,
     grid_search,
 )
-from hitchtrack.experiments.parameter_sets import (
-    PRESETS_RESOURCE,
-    load_tuned_presets,
-    params_from_json,
-    params_to_json,
-    tuned_params,
-)
-from hitchtrack.experiments.registry import CONTROLLERS
 from hitchtrack.experiments.runs import BATCH_CONTROLLERS
 from hitchtrack.params import mount, terrain
 from hitchtrack.paths.library import training_paths
 
 # PRESETS_RESOURCE, load_tuned_presets, params_from_json, params_to_json and tuned_params live
-# in hitchtrack.experiments.parameter_sets (the "tuned" parameter set reads the presets); they
+# in hitchtrack.controllers.parameter_sets (the "tuned" parameter set reads the presets); they
 # are re-exported here beside the protocol that writes the presets document.
 __all__ = [
     "CLOSED_FORM_EXTENSIONS",

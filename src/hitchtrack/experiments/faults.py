@@ -21,11 +21,11 @@ from typing import Any
 
 import numpy as np
 
+from hitchtrack.controllers.parameter_sets import parameter_set_params
+from hitchtrack.controllers.registry import make_controller
 from hitchtrack.experiments.compare import RunRecord, _mount_label
 from hitchtrack.experiments.metrics import error_statistics, summarize
 from hitchtrack.experiments.parallel import run_tasks
-from hitchtrack.experiments.parameter_sets import parameter_set_params
-from hitchtrack.experiments.registry import make_controller
 from hitchtrack.observers import make_sideslip
 from hitchtrack.params import ImplementPoint, mount, terrain
 from hitchtrack.paths import Path, field_path, validation_path

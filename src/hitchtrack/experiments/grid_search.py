@@ -29,8 +29,8 @@ from typing import Any
 import numpy as np
 
 from hitchtrack.controllers import PREDICTIVE_PRESETS, PredictiveParams
-from hitchtrack.experiments.parameter_sets import paper_params
-from hitchtrack.experiments.registry import CONTROLLERS
+from hitchtrack.controllers.parameter_sets import paper_params
+from hitchtrack.controllers.registry import CONTROLLERS
 from hitchtrack.experiments.runs import ENGINES, RunSpec
 from hitchtrack.experiments.sweep import run_specs
 from hitchtrack.observers import SIDESLIP_SOURCES
@@ -419,14 +419,14 @@ def grid_search(
     Parameters
     ----------
     controller : str
-        Registry name (:data:`hitchtrack.experiments.registry.CONTROLLERS`).
+        Registry name (:data:`hitchtrack.controllers.registry.CONTROLLERS`).
     implement : ImplementPoint
         The mount to tune for.
     grid : mapping of str to sequence
         Parameter name → candidate values (see :func:`expand_grid`).
     base_params : dataclass, optional
         Values of the parameters not in ``grid``; the controller's simulation parameters
-        (:func:`~hitchtrack.experiments.parameter_sets.paper_params`) by default.
+        (:func:`~hitchtrack.controllers.parameter_sets.paper_params`) by default.
     paths : mapping of str to Path, optional
         Training paths; :func:`hitchtrack.paths.library.training_paths` by default.
     speed : float

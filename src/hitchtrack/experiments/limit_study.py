@@ -27,7 +27,7 @@ from typing import Any
 
 import numpy as np
 
-from hitchtrack.experiments.parameter_sets import parameter_set_params
+from hitchtrack.controllers.parameter_sets import parameter_set_params
 from hitchtrack.experiments.runs import RunOutcome, RunSpec
 from hitchtrack.experiments.sweep import run_specs
 from hitchtrack.params import MOUNTS

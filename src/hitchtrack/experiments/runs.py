@@ -26,8 +26,13 @@ from typing import Any
 
 import numpy as np
 
+from hitchtrack.controllers.registry import (
+    CONTROLLERS,
+    batch_controllers,
+    make_controller,
+    paper_params,
+)
 from hitchtrack.experiments.metrics import error_statistics, transition_maxima
-from hitchtrack.experiments.registry import CONTROLLERS, make_controller, paper_params
 from hitchtrack.laws import H5Error
 from hitchtrack.observers import SIDESLIP_SOURCES, make_sideslip
 from hitchtrack.params import ImplementPoint, terrain, tool
@@ -49,8 +54,9 @@ __all__ = [
 
 #: Engines :func:`simulate_many` accepts.
 ENGINES = ("auto", "batch", "scalar")
-#: Controllers the batch engine runs (the closed-form laws); the others run on the scalar one.
-BATCH_CONTROLLERS = ("predictive", "backstepping", "lateral-servoing", "preview")
+#: Controllers the batch engine runs (the built-in ones with a kernel in the registry,
+#: :func:`hitchtrack.controllers.registry.batch_controllers`); the others run on the scalar one.
+BATCH_CONTROLLERS = batch_controllers()
 #: How a run ended: the three of :data:`hitchtrack.simulation.STATUSES`, plus ``"h5"`` when
 #: the implement is farther from the rear axle than the path's radius of curvature (hypothesis
 #: H5, the laws are undefined) and ``"infeasible"`` when the path is sharper than the robot can
@@ -70,14 +76,14 @@ class RunSpec:
         Label of the path (JSON rows, checkpoint keys); two specs with the same label must
         use the same path.
     controller : str
-        Registry name (:data:`hitchtrack.experiments.registry.CONTROLLERS`).
+        Registry name (:data:`hitchtrack.controllers.registry.CONTROLLERS`).
     implement : ImplementPoint
         The controlled point (I_s, I_y) [m].
     speed : float
         Forward speed [m/s], > 0.
     params : dataclass or None
         The controller's parameters; ``None`` takes
-        :func:`~hitchtrack.experiments.parameter_sets.paper_params`.
+        :func:`~hitchtrack.controllers.parameter_sets.paper_params`.
     sideslip : {"none", "observer", "oracle"}
         Sideslip source of the controller.
     terrain : str
@@ -279,9 +285,8 @@ BATCH_SIZE = 512
 
 def batch_capable(spec: RunSpec) -> bool:
     """Whether the batch engine runs ``spec`` (a closed-form controller on the dynamic plant)."""
-    from hitchtrack.simulation.batch import BATCH_PARAMS
-
-    return spec.controller in BATCH_CONTROLLERS and isinstance(spec.params, BATCH_PARAMS)
+    kernel = CONTROLLERS[spec.controller].controller_kernel()
+    return kernel is not None and type(spec.params) is kernel.params
 
 
 def _simulate_batch(specs: Sequence[RunSpec], threads: int | None) -> list[RunOutcome]:
@@ -331,7 +336,7 @@ def simulate_many(specs: Sequence[RunSpec], *, engine: str = "auto",
         elif engine != "scalar" and batch_capable(spec):
             batch.append(index)
         elif engine == "batch":
-            raise ValueError(f"the batch engine runs {BATCH_CONTROLLERS} (closed-form laws), "
+            raise ValueError(f"the batch engine runs {batch_controllers()} (closed-form laws), "
                              f"not {spec.controller!r}; use engine='auto' or 'scalar'")
         else:
             outcomes[index] = simulate_spec(spec)

@@ -13,7 +13,7 @@ The conditions are the paper's simulator (:class:`SimulationConditions`): wet so
 sideslip observer, the predictive gains λ = 0.15, k_ψ = 0.6 of
 ``PREDICTIVE_PRESETS["simulation"]`` with s_h varied. ``speed`` and ``offsets`` also run
 backstepping and lateral servoing (their simulation parameters,
-:func:`~hitchtrack.experiments.registry.paper_params`) through the same grid. Every run goes
+:func:`~hitchtrack.controllers.registry.paper_params`) through the same grid. Every run goes
 through :func:`hitchtrack.experiments.sweep.run_specs`.
 
 Aggregates over paths (``docs/choices.md``): *median* is the median over runs of each run's
@@ -37,7 +37,7 @@ from typing import Any
 import numpy as np
 
 from hitchtrack.controllers import PREDICTIVE_PRESETS, PredictiveParams
-from hitchtrack.experiments.registry import paper_params
+from hitchtrack.controllers.registry import paper_params
 from hitchtrack.experiments.runs import RunOutcome, RunSpec
 from hitchtrack.experiments.sweep import parse_range, run_specs, sweep_row
 from hitchtrack.observers import SIDESLIP_SOURCES

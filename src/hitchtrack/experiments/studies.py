@@ -10,7 +10,7 @@ Like the paper's experiments ("damp grass after a light rainfall"), ``methods``,
 ``rear-mpc`` and ``ablation`` run on the slippery ``"damp-grass"`` terrain with the sideslip
 observer unless stated; ``field`` runs on ``"tilled-soil"`` with the weeder and the
 spring-tine cultivator in the soil. Parameters are the paper's experimental Tables
-(:func:`hitchtrack.experiments.parameter_sets.field_params`) unless ``parameter_set`` is
+(:func:`hitchtrack.controllers.parameter_sets.field_params`) unless ``parameter_set`` is
 ``"simulation"`` (the paper's simulation gains) or ``"tuned"`` (every method tuned by the same
 grid search, :mod:`hitchtrack.experiments.equal_tuning`).
 """
@@ -24,10 +24,10 @@ from typing import Any
 
 import numpy as np
 
+from hitchtrack.controllers.parameter_sets import PARAMETER_SETS, parameter_set_params
+from hitchtrack.controllers.registry import CONTROLLER_LABELS
 from hitchtrack.experiments.compare import Comparison, RunRecord, simulate_case
 from hitchtrack.experiments.parallel import run_tasks
-from hitchtrack.experiments.parameter_sets import PARAMETER_SETS, parameter_set_params
-from hitchtrack.experiments.registry import CONTROLLER_LABELS
 from hitchtrack.observers import make_sideslip
 from hitchtrack.params import ImplementPoint, mount, terrain, tool
 from hitchtrack.paths import Path, field_path, validation_path

@@ -23,8 +23,8 @@ from dataclasses import dataclass
 from decimal import Decimal, InvalidOperation
 from typing import Any
 
+from hitchtrack.controllers.registry import CONTROLLERS, paper_params
 from hitchtrack.experiments.parallel import run_tasks
-from hitchtrack.experiments.registry import CONTROLLERS, paper_params
 from hitchtrack.experiments.runs import ENGINES, RunOutcome, RunSpec, simulate_many
 from hitchtrack.observers import SIDESLIP_SOURCES
 from hitchtrack.params import ImplementPoint, mount, terrain, tool
@@ -161,7 +161,7 @@ class SweepGrid:
     Parameters
     ----------
     controller : str
-        Registry name (:data:`hitchtrack.experiments.registry.CONTROLLERS`).
+        Registry name (:data:`hitchtrack.controllers.registry.CONTROLLERS`).
     paths : mapping of str to Path
         Reference paths by name.
     implements : sequence of ImplementPoint
@@ -181,7 +181,7 @@ class SweepGrid:
     gnss_noise : tuple of float or None
         (position std [m], heading std [rad]) of the GNSS pose; ``None``: perfect.
     params : dataclass or None
-        The controller's parameters; ``None``: :func:`~hitchtrack.experiments.registry.
+        The controller's parameters; ``None``: :func:`~hitchtrack.controllers.registry.
         paper_params` for each implement.
 
     Raises

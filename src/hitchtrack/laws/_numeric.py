@@ -8,9 +8,9 @@ on its inputs). The same source then serves three callers:
   Python floats: fast, no allocation);
 * batch studies call :func:`vectorised` (kernel), the same code object with numpy in place
   of ``math`` (broadcasting over arrays);
-* the compiled batch engine (:mod:`hitchtrack.simulation.batch`) calls the kernel from numba
-  code: :func:`kernel` registers it with numba (``register_jitable``) when numba is installed,
-  and leaves it an ordinary Python function otherwise, so the laws import without numba.
+* compiled code (the controller ticks, the batch engine) calls the kernel from numba:
+  :func:`kernel` registers it with numba (:func:`hitchtrack._compiled.jitable`) and returns the
+  ordinary Python function.
 """
 
 from __future__ import annotations
@@ -22,10 +22,7 @@ from typing import Any, TypeVar
 
 import numpy as np
 
-try:  # numba is a dependency of the batch engine, never of the laws themselves
-    from numba.extending import register_jitable as _register_jitable
-except ImportError:  # pragma: no cover - exercised only without numba
-    _register_jitable = None  # type: ignore[assignment]
+from hitchtrack._compiled import jitable
 
 __all__ = [
     "DENOMINATOR_FLOOR",
@@ -34,8 +31,6 @@ __all__ = [
     "guard",
     "is_scalar",
     "kernel",
-    "source_tag",
-    "tagged_copy",
     "vectorised",
     "where",
 ]
@@ -59,8 +54,7 @@ def kernel(function: F) -> F:
     Returns the function itself (an ordinary Python function).
     """
     _KERNELS.add(function)
-    if _register_jitable is not None:
-        _register_jitable(function)
+    jitable(function)
     return function
 
 
@@ -115,35 +109,6 @@ def vectorised(function: Callable[..., Any]) -> Callable[..., Any]:
     twin.__doc__ = function.__doc__
     _VECTORISED[function] = twin
     return twin
-
-
-def source_tag(*modules: Any) -> str:
-    """A short hash of the source files of ``modules`` (module objects).
-
-    numba's on-disk cache checks only the file of the function it compiles; a compiled
-    kernel that inlines kernels from other files names itself with this tag, so that editing
-    any of those files compiles it anew instead of loading a stale binary.
-    """
-    import hashlib
-
-    digest = hashlib.sha1()
-    for module in modules:
-        with open(module.__file__, "rb") as stream:
-            digest.update(stream.read())
-    return digest.hexdigest()[:12]
-
-
-def tagged_copy(function: Callable[..., Any], tag: str) -> Callable[..., Any]:
-    """A copy of ``function`` whose qualified name ends with ``_<tag>`` (see :func:`source_tag`).
-
-    numba names its cache files after the qualified name, so the copy's compiled code is
-    cached apart from any compiled before the tagged sources changed.
-    """
-    copy = types.FunctionType(function.__code__, function.__globals__, function.__name__,
-                              function.__defaults__, function.__closure__)
-    copy.__qualname__ = f"{function.__qualname__}_{tag}"
-    copy.__doc__ = function.__doc__
-    return copy
 
 
 def is_scalar(*inputs: Any) -> bool:

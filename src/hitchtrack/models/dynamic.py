@@ -26,6 +26,9 @@ from dataclasses import dataclass, field
 from enum import IntEnum
 from typing import Any
 
+import numpy as np
+
+from hitchtrack._compiled import jitable
 from hitchtrack._validation import require_range
 from hitchtrack.laws._numeric import kernel
 from hitchtrack.models.actuator import steering_rate_kernel
@@ -45,10 +48,16 @@ from hitchtrack.params import (
 GRAVITY = 9.80665
 
 __all__ = [
+    "ROW_FIELDS",
+    "STATE_SIZE",
     "DynamicBicycle",
     "DynamicState",
     "dynamic_bicycle_derivative",
     "external_forces_kernel",
+    "plant_derivative",
+    "plant_initial",
+    "plant_outputs",
+    "plant_row",
     "quasi_steady_sideslip_gains",
     "tool_multiplier_kernel",
 ]
@@ -390,3 +399,84 @@ def dynamic_bicycle_derivative(heading: float, lateral_speed: float, yaw_rate: f
         / yaw_inertia,
         steering_rate_kernel(steering, command, max_angle, time_constant, max_rate),
     )
+
+
+# -- The plant on the compiled engines ----------------------------------------------------
+#
+# A plant module gives the compiled loop its state layout (STATE_SIZE entries, here
+# DynamicState), a parameter row and a table (plant_row) and three kernels: the initial state,
+# the outputs the loop reads (pose of O, steering, yaw rate, true sideslip) and the derivative
+# (t, x, u, row, table, out), which writes dx/dt into ``out``. A plant with more states (an
+# actuator's dead time, a side-shift) grows STATE_SIZE and its row; the loop is unchanged.
+
+#: Length of the state vector.
+STATE_SIZE = len(DynamicState)
+#: Entries of the parameter row, in order.
+ROW_FIELDS = ("speed", "cog_to_front", "cog_to_rear", "mass", "yaw_inertia", "stiffness_front",
+              "stiffness_rear", "max_angle", "time_constant", "max_rate", "slope_force",
+              "downhill_direction", "draft_force", "lateral_stiffness", "arm_x", "arm_y",
+              "draft_spacing")
+(_SPEED, _COG_TO_FRONT, _COG_TO_REAR, _MASS, _YAW_INERTIA, _STIFFNESS_FRONT, _STIFFNESS_REAR,
+ _MAX_ANGLE, _TIME_CONSTANT, _MAX_RATE, _SLOPE_FORCE, _DOWNHILL_DIRECTION, _DRAFT_FORCE,
+ _LATERAL_STIFFNESS, _ARM_X, _ARM_Y, _DRAFT_SPACING) = range(len(ROW_FIELDS))
+
+
+def plant_row(plant: DynamicBicycle) -> tuple[np.ndarray, np.ndarray]:
+    """The parameter row (:data:`ROW_FIELDS`) and table (the draft profile) of ``plant``."""
+    vehicle, terrain, actuator, tool = plant.vehicle, plant.terrain, plant.actuator, plant.tool
+    arm_x, arm_y = plant.tool_arm
+    values = {
+        "speed": plant.speed, "cog_to_front": vehicle.cog_to_front,
+        "cog_to_rear": vehicle.cog_to_rear, "mass": vehicle.mass,
+        "yaw_inertia": vehicle.yaw_inertia,
+        "stiffness_front": terrain.cornering_stiffness_front,
+        "stiffness_rear": terrain.cornering_stiffness_rear, "max_angle": actuator.max_angle,
+        "time_constant": actuator.time_constant,
+        "max_rate": math.inf if actuator.max_rate is None else actuator.max_rate,
+        "slope_force": plant.slope_force, "downhill_direction": terrain.downhill_direction,
+        "draft_force": tool.draft_force, "lateral_stiffness": tool.lateral_stiffness,
+        "arm_x": arm_x, "arm_y": arm_y, "draft_spacing": plant.draft_spacing,
+    }
+    return (np.array([float(values[name]) for name in ROW_FIELDS]),
+            np.array(plant.draft_profile, dtype=float))
+
+
+def plant_initial(rear_x: float, rear_y: float, heading: float, steering: float,
+                  row: np.ndarray, x: np.ndarray) -> None:
+    """Write the state at rest laterally, O at the given pose, into ``x`` (initial_state)."""
+    l_r = row[_COG_TO_REAR]
+    x[0] = rear_x + l_r * math.cos(heading)
+    x[1] = rear_y + l_r * math.sin(heading)
+    x[2] = heading
+    x[3] = 0.0
+    x[4] = 0.0
+    x[5] = steering
+
+
+def plant_outputs(x: np.ndarray, row: np.ndarray
+                  ) -> tuple[float, float, float, float, float, float, float]:
+    """Pose of O (x [m], y [m], ψ [rad]), wheel angle [rad], yaw rate [rad/s], true β_R, β_F."""
+    l_r = row[_COG_TO_REAR]
+    heading = x[2]
+    speed = row[_SPEED]
+    return (x[0] - l_r * math.cos(heading), x[1] - l_r * math.sin(heading), heading, x[5], x[4],
+            math.atan2(x[3] - l_r * x[4], speed),
+            math.atan2(x[3] + row[_COG_TO_FRONT] * x[4], speed) - x[5])
+
+
+def plant_derivative(t: float, x: np.ndarray, u: float, row: np.ndarray, table: np.ndarray,
+                     out: np.ndarray) -> None:
+    """dx/dt at time ``t`` [s], state ``x``, command ``u`` [rad] into ``out`` (derivative)."""
+    speed = row[_SPEED]
+    lateral, moment = external_forces_kernel(
+        t, x[2], x[3], x[4], speed, row[_SLOPE_FORCE], row[_DOWNHILL_DIRECTION],
+        row[_DRAFT_FORCE], row[_LATERAL_STIFFNESS], row[_ARM_X], row[_ARM_Y], table,
+        row[_DRAFT_SPACING])
+    (out[0], out[1], out[2], out[3], out[4], out[5]) = dynamic_bicycle_derivative(
+        x[2], x[3], x[4], x[5], u, speed, row[_COG_TO_FRONT], row[_COG_TO_REAR], row[_MASS],
+        row[_YAW_INERTIA], row[_STIFFNESS_FRONT], row[_STIFFNESS_REAR], lateral, moment,
+        row[_MAX_ANGLE], row[_TIME_CONSTANT], row[_MAX_RATE])
+
+
+for _kernel_function in (plant_initial, plant_outputs, plant_derivative):
+    jitable(_kernel_function)

@@ -26,6 +26,7 @@ from typing import Any
 import numpy as np
 
 from hitchtrack._angles import wrap_angle
+from hitchtrack._compiled import compiled
 from hitchtrack._validation import require_range
 from hitchtrack.laws._numeric import kernel
 from hitchtrack.params import ALPO, VehicleParams
@@ -410,18 +411,8 @@ def observer_update(state: Any, constants: Any, lateral: float, heading: float,
 
 
 
-try:  # the scalar observer runs the compiled kernel (about 1.5 µs a tick instead of 10)
-    import numba as _numba
-except ImportError:  # pragma: no cover - exercised only without numba
-    _compiled_update = observer_update
-else:
-    import sys as _sys
-
-    from hitchtrack import _angles
-    from hitchtrack.laws import _numeric
-
-    _compiled_update = _numba.njit(cache=True)(_numeric.tagged_copy(
-        observer_update, _numeric.source_tag(_sys.modules[__name__], _angles, _numeric)))
+# The scalar observer runs the compiled kernel (about 1.5 µs a tick instead of 10).
+_compiled_update = compiled(observer_update)
 
 
 class SideslipObserver:

@@ -5,8 +5,7 @@ The path's pieces, its coarse lookup table and its end poses are packed into pla
 entry within the search window, refined by Newton iterations on
 f(s) = (xy − p(s))·τ(s), f'(s) = c(s)·d − 1, plus the straight extensions beyond the ends in
 closed form. :meth:`Path.project`, :meth:`Path.project_many`, the scalar simulator and the
-batch engine (:mod:`hitchtrack.simulation.batch`) all run this kernel, compiled by numba when
-it is installed.
+batch engine (:mod:`hitchtrack.simulation.batch`) all run this kernel, compiled by numba.
 """
 
 from __future__ import annotations
@@ -16,10 +15,19 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from hitchtrack._compiled import compiled
 from hitchtrack.laws._numeric import kernel
 from hitchtrack.paths.segments import advance_kernel
 
-__all__ = ["PathGeometry", "evaluate_path", "project_point", "project_points"]
+__all__ = [
+    "MATCH_WINDOW", "PathGeometry", "evaluate_path", "project_point", "project_points"]
+
+#: Half-width of the arc-length window searched around the previous match [m], the default of
+#: the simulator and of :class:`hitchtrack.runtime.Tracker`. Wide enough for anything the robot
+#: can travel between two ticks, narrow enough never to reach another branch of a path that
+#: comes back close to itself. A match on its bound means the point left it: the tracker then
+#: searches the whole path.
+MATCH_WINDOW = 3.0
 
 #: Newton iterations of the projection stop once the step is below this [m].
 NEWTON_STEP_TOL = 1e-8
@@ -229,20 +237,8 @@ def _project_points(pieces: Any, poses: Any, table: Any, length: float, table_st
     return out
 
 
-try:
-    import numba as _numba
-except ImportError:  # pragma: no cover - exercised only without numba
-    _compiled_point = project_point
-    _compiled_points = _project_points
-else:
-    import sys as _sys
-
-    from hitchtrack.laws import _numeric
-    from hitchtrack.paths import segments as _segments
-
-    _TAG = _numeric.source_tag(_sys.modules[__name__], _segments, _numeric)
-    _compiled_point = _numba.njit(cache=True)(_numeric.tagged_copy(project_point, _TAG))
-    _compiled_points = _numba.njit(cache=True)(_numeric.tagged_copy(_project_points, _TAG))
+_compiled_point = compiled(project_point)
+_compiled_points = compiled(_project_points)
 
 
 def project_points(geometry: PathGeometry, xy: np.ndarray, hints: np.ndarray | None,

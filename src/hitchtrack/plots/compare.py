@@ -14,9 +14,9 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
+from hitchtrack.controllers.registry import CONTROLLER_LABELS
 from hitchtrack.experiments.compare import Comparison, RunRecord
 from hitchtrack.experiments.metrics import TRANSITION_WINDOW, transition_labels
-from hitchtrack.experiments.registry import CONTROLLER_LABELS
 from hitchtrack.io.results import ordinal
 from hitchtrack.paths import Path
 from hitchtrack.simulation import SimResult

@@ -9,7 +9,7 @@ import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.patches import Patch
 
-from hitchtrack.experiments.registry import CONTROLLER_LABELS
+from hitchtrack.controllers.registry import CONTROLLER_LABELS
 from hitchtrack.experiments.simulation_studies import HorizonStudy, OffsetsStudy, SpeedStudy
 from hitchtrack.plots.compare import FigureHandle, colour_of
 

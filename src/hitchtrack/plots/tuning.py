@@ -7,8 +7,8 @@ import math
 import numpy as np
 from matplotlib.figure import Figure
 
+from hitchtrack.controllers.registry import CONTROLLER_LABELS
 from hitchtrack.experiments.equal_tuning import TuningRun
-from hitchtrack.experiments.registry import CONTROLLER_LABELS
 from hitchtrack.plots.compare import FigureHandle
 
 __all__ = ["plot_tuning"]

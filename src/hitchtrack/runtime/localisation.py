@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from typing import Any, NamedTuple
 
+from hitchtrack._compiled import compiled
 from hitchtrack.paths import Path
 from hitchtrack.paths.projection import evaluate_path, project_point
 
@@ -57,7 +58,7 @@ def _localise(pieces: Any, poses: Any, table: Any, length: float, table_step: fl
               implement_x: float, implement_y: float, implement_hint: float, has_hint: bool,
               window: float, preview: float
               ) -> tuple[float, float, float, float, float, float, float, bool]:
-    """Kernel of :func:`localise` (compiled by numba when it is installed)."""
+    """Kernel of :func:`localise` (compiled)."""
     rear_s, rear_d = project_point(pieces, poses, table, length, table_step, nodes, weights,
                                    rear_x, rear_y, rear_hint, has_hint, window)
     on_bound = has_hint and abs(rear_s - rear_hint) >= window * (1.0 - 1e-9)
@@ -73,19 +74,7 @@ def _localise(pieces: Any, poses: Any, table: Any, length: float, table_step: fl
             on_bound)
 
 
-try:
-    import numba as _numba
-except ImportError:  # pragma: no cover - exercised only without numba
-    _compiled = _localise
-else:
-    import sys as _sys
-
-    from hitchtrack.laws import _numeric
-    from hitchtrack.paths import projection as _projection
-    from hitchtrack.paths import segments as _segments
-
-    _TAG = _numeric.source_tag(_sys.modules[__name__], _projection, _segments, _numeric)
-    _compiled = _numba.njit(cache=True)(_numeric.tagged_copy(_localise, _TAG))
+_compiled = compiled(_localise)
 
 
 def localise(path: Path, rear_x: float, rear_y: float, implement_x: float, implement_y: float,

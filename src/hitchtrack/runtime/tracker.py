@@ -28,6 +28,7 @@ from hitchtrack.observers import SideslipEstimator, SideslipObserver
 from hitchtrack.params import ImplementPoint, VehicleParams
 from hitchtrack.paths import Path
 from hitchtrack.paths.path import MAX_COORDINATE
+from hitchtrack.paths.projection import MATCH_WINDOW
 from hitchtrack.runtime.localisation import Localisation, localise
 from hitchtrack.runtime.supervisor import (
     TIME_SLACK,
@@ -40,10 +41,6 @@ from hitchtrack.types import Observation
 
 __all__ = ["H5_SAMPLE_SPACING", "MATCH_WINDOW", "MAX_HEADING", "Tracker", "TrackerCommand"]
 
-#: Half-width of the warm-started projection window around the previous match [m] (as the
-#: simulator's :data:`hitchtrack.simulation.MATCH_WINDOW`). A match on its bound means the
-#: robot left it: the tracker then searches the whole path.
-MATCH_WINDOW = 3.0
 #: Largest |heading| accepted as a measurement [rad] (headings may come unwrapped).
 MAX_HEADING = 1e4
 #: Spacing of the samples where H5 is checked along the path at construction [m].

@@ -23,6 +23,7 @@ from hitchtrack.controllers import Controller
 from hitchtrack.laws import H5Error
 from hitchtrack.models import body_point
 from hitchtrack.observers import NoSideslip, SideslipEstimator
+from hitchtrack.paths.projection import MATCH_WINDOW
 from hitchtrack.simulation.integrators import rk4_step
 from hitchtrack.simulation.result import ControlTrace, PlantTrace, SimResult
 from hitchtrack.simulation.scenario import Scenario
@@ -30,10 +31,6 @@ from hitchtrack.types import Observation
 
 __all__ = ["PlantRun", "simulate"]
 
-#: Half-width of the arc-length window searched around the previous match [m]. Wide enough for
-#: anything the robot can travel between two ticks, narrow enough never to reach another branch
-#: of a path that comes back close to itself.
-MATCH_WINDOW = 3.0
 
 
 @dataclass

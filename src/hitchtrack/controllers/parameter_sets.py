@@ -9,7 +9,7 @@
   shipped as ``hitchtrack/data/tuned_presets.json`` or from a file written by
   ``hitchtrack tune``.
 
-This module sits below the controller registry (:mod:`hitchtrack.experiments.registry`, which
+This module sits below the controller registry (:mod:`hitchtrack.controllers.registry`, which
 builds controllers with :func:`paper_params` unless given parameters) and the tuning modules: it
 imports only the controllers' parameter presets, so that nothing imports back into it.
 """

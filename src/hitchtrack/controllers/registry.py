@@ -1,8 +1,8 @@
 """Controller names, how to build each, and one factory (used by the studies and the CLI).
 
 The parameters of each controller (the paper's simulation and field sets, the tuned presets)
-live in :mod:`hitchtrack.experiments.parameter_sets`; :func:`make_controller` uses its
-:func:`~hitchtrack.experiments.parameter_sets.paper_params` unless given parameters, and
+live in :mod:`hitchtrack.controllers.parameter_sets`; :func:`make_controller` uses its
+:func:`~hitchtrack.controllers.parameter_sets.paper_params` unless given parameters, and
 :func:`paper_params` stays importable from here.
 """
 
@@ -13,7 +13,8 @@ from dataclasses import dataclass
 from typing import Any
 
 from hitchtrack.controllers import Controller
-from hitchtrack.experiments.parameter_sets import paper_params
+from hitchtrack.controllers.kernel import ControllerKernel, KernelController
+from hitchtrack.controllers.parameter_sets import paper_params
 from hitchtrack.params import ALPO, ImplementPoint, VehicleParams
 from hitchtrack.paths import Path
 
@@ -21,8 +22,11 @@ __all__ = [
     "CONTROLLERS",
     "CONTROLLER_LABELS",
     "ControllerSpec",
+    "batch_controllers",
+    "kernel_of",
     "make_controller",
     "paper_params",
+    "register",
 ]
 
 
@@ -39,35 +43,85 @@ class ControllerSpec:
         Whether the controller reads the path geometry itself (built with ``path=``).
     label : str
         Display name for tables and figures.
+    kernel : str or ControllerKernel, optional
+        ``"module:NAME"`` of its :class:`~hitchtrack.controllers.kernel.ControllerKernel`
+        (or the kernel itself): the controller then also runs on the batch engine.
     """
 
     target: str
     needs_path: bool
     label: str
+    kernel: str | ControllerKernel | None = None
 
-    def controller_class(self) -> type:
+    def controller_class(self) -> Any:
         """The controller class (imports its module)."""
         module, _, name = self.target.partition(":")
+        return getattr(importlib.import_module(module), name)
+
+    def controller_kernel(self) -> ControllerKernel | None:
+        """The compiled-engine kernel (:class:`ControllerKernel`), or None (scalar engine only)."""
+        if self.kernel is None or isinstance(self.kernel, ControllerKernel):
+            return self.kernel
+        module, _, name = self.kernel.partition(":")
         return getattr(importlib.import_module(module), name)
 
 
 #: name → how to build it. Names are what the CLI and the JSON rows use.
 CONTROLLERS: dict[str, ControllerSpec] = {
     "lateral-servoing": ControllerSpec(
-        "hitchtrack.controllers.lateral_servo:LateralServoing", False, "Lateral servoing"),
+        "hitchtrack.controllers.lateral_servo:LateralServoing", False, "Lateral servoing",
+        "hitchtrack.controllers.lateral_servo:LATERAL_SERVOING_KERNEL"),
     "backstepping": ControllerSpec(
-        "hitchtrack.controllers.offset_point:Backstepping", False, "Backstepping"),
+        "hitchtrack.controllers.offset_point:Backstepping", False, "Backstepping",
+        "hitchtrack.controllers.offset_point:BACKSTEPPING_KERNEL"),
     "mpc": ControllerSpec("hitchtrack.controllers.mpc:MPC", True, "MPC"),
     "predictive": ControllerSpec(
-        "hitchtrack.controllers.offset_point:Predictive", False, "Predictive"),
+        "hitchtrack.controllers.offset_point:Predictive", False, "Predictive",
+        "hitchtrack.controllers.offset_point:PREDICTIVE_KERNEL"),
     "pure-pursuit": ControllerSpec(
         "hitchtrack.controllers.geometric:PurePursuit", True, "Pure pursuit"),
     "stanley": ControllerSpec("hitchtrack.controllers.geometric:Stanley", True, "Stanley"),
-    "preview": ControllerSpec("hitchtrack.controllers.preview:Preview", True, "Preview"),
+    "preview": ControllerSpec("hitchtrack.controllers.preview:Preview", True, "Preview",
+                              "hitchtrack.controllers.preview:PREVIEW_KERNEL"),
 }
 
 #: Display names used in tables and figures.
 CONTROLLER_LABELS: dict[str, str] = {name: spec.label for name, spec in CONTROLLERS.items()}
+
+
+def register(name: str, kernel: ControllerKernel, *, label: str | None = None) -> None:
+    """Register a kernel controller under ``name`` (like Gymnasium's ``register``).
+
+    It then runs everywhere a registry name is accepted: :func:`make_controller` builds a
+    :class:`~hitchtrack.controllers.kernel.KernelController` of it (scalar engine, tracker),
+    the batch engine compiles its loop around ``kernel.tick``.
+
+    Raises
+    ------
+    ValueError
+        When ``name`` is taken.
+    """
+    if name in CONTROLLERS:
+        raise ValueError(f"controller {name!r} is already registered")
+    if not isinstance(kernel, ControllerKernel):
+        raise TypeError(f"kernel must be a ControllerKernel, got {kernel!r}")
+    CONTROLLERS[name] = ControllerSpec("hitchtrack.controllers.kernel:KernelController",
+                                       kernel.needs_path, label or name, kernel)
+    CONTROLLER_LABELS[name] = label or name
+
+
+def batch_controllers() -> tuple[str, ...]:
+    """Names of the registered controllers that run on the batch engine (have a kernel)."""
+    return tuple(name for name, spec in CONTROLLERS.items() if spec.kernel is not None)
+
+
+def kernel_of(params: object) -> ControllerKernel | None:
+    """The registered kernel whose parameters type ``params`` is an instance of, or None."""
+    for spec in CONTROLLERS.values():
+        kernel = spec.controller_kernel()
+        if kernel is not None and type(params) is kernel.params:
+            return kernel
+    return None
 
 
 def _spec(name: str) -> ControllerSpec:
@@ -115,6 +169,9 @@ def make_controller(
     spec = _spec(name)
     chosen = params if params is not None else paper_params(name, implement)
     controller_class = spec.controller_class()
+    if controller_class is KernelController:
+        return KernelController(spec.controller_kernel(), chosen, implement=implement,
+                                vehicle=vehicle, path=path)
     if spec.needs_path:
         if path is None:
             raise ValueError(f"controller {name!r} reads the path itself: pass path=...")

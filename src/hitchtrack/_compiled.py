@@ -1,0 +1,146 @@
+"""numba in one place: :func:`compiled` compiles a kernel, cached on disk under a source tag.
+
+numba's on-disk cache checks only the file of the function it compiles. A compiled kernel
+that inlines kernels from other files (a controller tick calling the laws, the batch engine
+calling everything) would load a stale binary after one of those files changed. So
+:func:`compiled` names the compiled copy after a hash of the source files of every Python
+function the kernel can reach (:func:`reachable_sources`): the functions and numba
+dispatchers it names, the functions it reads off modules (``module.function``), and theirs in
+turn. No list of files is written by hand anywhere.
+
+numba is a required dependency of hitchtrack: the laws are registered with it
+(:func:`jitable`), the runtime calls compiled kernels, the batch engine is one.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import types
+from collections.abc import Callable, Mapping
+from typing import Any
+
+import numba
+from numba.extending import register_jitable
+
+__all__ = ["compiled", "jitable", "reachable_sources", "rebound", "source_tag"]
+
+
+def jitable(function: Callable[..., Any]) -> Callable[..., Any]:
+    """Make ``function`` callable from compiled code; return it unchanged (a Python function)."""
+    register_jitable(function)
+    return function
+
+
+def _python_function(value: Any) -> types.FunctionType | None:
+    if isinstance(value, types.FunctionType):
+        return value
+    inner = getattr(value, "py_func", None)  # a numba dispatcher
+    return inner if isinstance(inner, types.FunctionType) else None
+
+
+def _names(code: types.CodeType) -> set[str]:
+    names = set(code.co_names) | set(code.co_freevars)
+    for constant in code.co_consts:
+        if isinstance(constant, types.CodeType):
+            names |= _names(constant)
+    return names
+
+
+def reachable_sources(function: Callable[..., Any],
+                      namespace: Mapping[str, Any] | None = None) -> list[str]:
+    """The source files of ``function`` and of every Python function it can call, sorted.
+
+    Parameters
+    ----------
+    function : callable
+        A Python function or a numba dispatcher.
+    namespace : mapping, optional
+        The globals ``function`` is compiled with (by default its own ``__globals__``).
+    """
+    start = _python_function(function)
+    if start is None:
+        raise TypeError(f"{function!r} is not a Python function")
+    files: set[str] = set()
+    seen: set[int] = set()
+    pending: list[tuple[types.FunctionType, Mapping[str, Any]]] = [
+        (start, namespace if namespace is not None else start.__globals__)]
+    while pending:
+        current, scope = pending.pop()
+        if id(current) in seen:
+            continue
+        seen.add(id(current))
+        files.add(current.__code__.co_filename)
+        names = _names(current.__code__)
+        values = [scope.get(name) for name in names]
+        if current.__closure__:
+            values += [cell.cell_contents for cell in current.__closure__]
+        for value in values:
+            if isinstance(value, types.ModuleType):
+                for name in names:
+                    found = _python_function(getattr(value, name, None))
+                    if found is not None:
+                        pending.append((found, found.__globals__))
+                continue
+            found = _python_function(value)
+            if found is not None:
+                pending.append((found, found.__globals__))
+    return sorted(files)
+
+
+def source_tag(function: Callable[..., Any],
+               namespace: Mapping[str, Any] | None = None) -> str:
+    """A short hash of :func:`reachable_sources` (their names and contents)."""
+    digest = hashlib.sha1()
+    for name in reachable_sources(function, namespace):
+        digest.update(name.encode())
+        with open(name, "rb") as stream:
+            digest.update(stream.read())
+    return digest.hexdigest()[:12]
+
+
+def rebound(function: Callable[..., Any], **names: Any) -> Callable[..., Any]:
+    """A jitable copy of ``function`` that sees ``names`` in place of its globals of that name.
+
+    How a generic kernel calls a kernel chosen at run time and still compiles (and caches)
+    ahead: the batch engine's run loop is rebound to each registered controller's tick.
+    """
+    scope = dict(function.__globals__)
+    scope.update(names)
+    copy = types.FunctionType(function.__code__, scope, function.__name__,
+                              function.__defaults__, function.__closure__)
+    copy.__qualname__ = function.__qualname__
+    copy.__doc__ = function.__doc__
+    copy.__module__ = function.__module__
+    return jitable(copy)
+
+
+def compiled(function: Callable[..., Any], *, parallel: bool = False,
+             namespace: Mapping[str, Any] | None = None, name: str = "") -> Any:
+    """``numba.njit(cache=True)`` of a copy of ``function`` named after its source tag.
+
+    Parameters
+    ----------
+    function : callable
+        The Python kernel.
+    parallel : bool
+        Compile with ``parallel=True`` (``numba.prange`` loops run on threads).
+    namespace : mapping, optional
+        Globals to compile the copy with instead of the function's own (how one generic kernel
+        is specialised: e.g. the batch engine binds its ``tick`` name to one controller's).
+    name : str
+        Added to the copy's qualified name (the cache file name) to tell specialisations apart.
+
+    Returns
+    -------
+    numba dispatcher
+        Compiled on first call, or loaded from the cache when no reachable source changed.
+    """
+    scope = dict(namespace) if namespace is not None else function.__globals__
+    tag = source_tag(function, scope)
+    copy = types.FunctionType(function.__code__, scope, function.__name__,
+                              function.__defaults__, function.__closure__)
+    suffix = f"_{name}" if name else ""
+    copy.__qualname__ = f"{function.__qualname__}{suffix}_{tag}"
+    copy.__doc__ = function.__doc__
+    copy.__module__ = function.__module__
+    return numba.njit(cache=True, parallel=parallel)(copy)
