@@ -1,10 +1,12 @@
 """Fixed-step closed loop: sensor → path matching → sideslip source → controller → plant.
 
-The loop reads like do-mpc's three lines, once per controller tick::
+The loop, once per controller tick (:func:`simulate`)::
 
-    pose = sensor.measure(plant.rear_axle_pose(x))
-    command = controller.step(observe(pose, path, sideslip))
-    x = rk4_step(plant.derivative, t, x, command.steering, dt)   # ratio times, command held
+    pose = sensor.measure(run.rear_pose, rng)                   # noisy pose of O
+    rear = path.project(pose[:2], s_hint=..., window=MATCH_WINDOW)
+    observation = Observation(rear.d, heading error, curvatures, ..., sideslip estimates)
+    command = controller.step(observation)
+    run.advance(command.steering)   # PlantRun: rk4_step(plant.derivative, ...), command held
 
 The plant never sees the controller's approximations: the recorded implement error is the
 signed distance from the true implement point to its closest path point.
