@@ -58,6 +58,8 @@ OBSERVATION_FIELDS = ("lateral_error", "heading_error", "curvature", "curvature_
  SIDESLIP_FRONT, YAW_RATE, HAS_YAW_RATE, ARC_LENGTH, POSE_X, POSE_Y,
  POSE_HEADING) = range(len(OBSERVATION_FIELDS))
 
+#: The observation a controller's tick is compiled with at construction (at rest on the path).
+_WARM_UP = tuple(1.0 if name == "speed" else 0.0 for name in OBSERVATION_FIELDS)
 #: The geometry argument of a tick that does not read the path.
 NO_GEOMETRY: tuple[()] = ()
 
@@ -195,6 +197,9 @@ class KernelController:
         self._state = kernel.init_state()
         self._info = np.zeros(max(1, len(kernel.info)))
         self._tick = kernel.compiled_tick
+        # Compile (or load) the tick now rather than on the first control period.
+        self._tick(packed.row, packed.table, kernel.init_state(), self._geometry,
+                   np.zeros_like(self._info), _WARM_UP)
 
     def reset(self) -> None:
         """Start afresh (the tick's memory back to ``init_state()``)."""
@@ -208,7 +213,12 @@ class KernelController:
 
     def step(self, observation: Observation) -> Command:
         """Steering for one tick (raises ``ValueError`` on NaN input, H5Error outside H5)."""
-        observation.validate()
+        return self._run(observation)
+
+    def _run(self, observation: Observation, validated: bool = False) -> Command:
+        """:meth:`step` (the subclasses check more of the observation first)."""
+        if not validated:
+            observation.validate()
         packed = self._packed
         steering, saturated, status, h5 = self._tick(
             packed.row, packed.table, self._state, self._geometry, self._info,

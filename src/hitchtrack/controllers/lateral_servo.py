@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 
 from hitchtrack._validation import require_range
-from hitchtrack.controllers.base import checked_params, previewed_curvature
+from hitchtrack.controllers.base import previewed_curvature
 from hitchtrack.controllers.kernel import (
     CURVATURE,
     CURVATURE_AHEAD,
@@ -22,11 +22,12 @@ from hitchtrack.controllers.kernel import (
     SIDESLIP_REAR,
     WHEELBASE,
     ControllerKernel,
+    KernelController,
     Packed,
 )
 from hitchtrack.laws.commands import REFERENCE_HEADING_CODES, lateral_servoing_command
 from hitchtrack.params import ALPO, ImplementPoint, VehicleParams
-from hitchtrack.types import COMMAND_STATUSES, Command, Observation
+from hitchtrack.types import Command, Observation
 
 __all__ = [
     "LATERAL_SERVOING_KERNEL",
@@ -87,7 +88,7 @@ LATERAL_SERVOING_PRESETS: dict[str, LateralServoingParams] = {
 }
 
 
-class LateralServoing:
+class LateralServoing(KernelController):
     """Keep the implement on the path by servoing O to the lateral offset y_d (paper §B.1).
 
     Parameters
@@ -112,36 +113,21 @@ class LateralServoing:
         implement: ImplementPoint,
         vehicle: VehicleParams = ALPO,
     ) -> None:
-        self.params = checked_params(params, LateralServoingParams)
-        self.implement = implement
-        self.vehicle = vehicle
-        self.preview_distance = (
-            implement.forward if self.params.curvature_point == "implement" else 0.0
-        )
+        super().__init__(LATERAL_SERVOING_KERNEL, params, implement=implement, vehicle=vehicle)
 
     def reset(self) -> None:
         """Nothing to forget: the law is memoryless."""
 
     def desired_offset(self, observation: Observation) -> float:
         """y_d [m] for ``observation``."""
-        return self._outcome(observation)[3]
-
-    def _outcome(self, observation: Observation) -> tuple[float, bool, int, float]:
-        curvature = (previewed_curvature(observation, self.preview_distance, "LateralServoing")
-                     if self.params.curvature_point == "implement" else observation.curvature)
-        return lateral_servoing_command(
-            observation.lateral_error, observation.heading_error, observation.curvature,
-            curvature, observation.sideslip_rear, observation.sideslip_front,
-            self.implement.forward, self.implement.left, self.vehicle.wheelbase,
-            self.vehicle.max_steering, REFERENCE_HEADING_CODES[self.params.reference_heading],
-            self.params.derivative_gain, self.params.proportional_gain)
+        return float(self.step(observation).info["desired_lateral_error"])
 
     def step(self, observation: Observation) -> Command:
         """Return the steering command for ``observation`` (raises ``ValueError`` on NaN input)."""
         observation.validate()
-        steering, saturated, status, target = self._outcome(observation)
-        return Command(steering=steering, saturated=saturated,
-                       info={"desired_lateral_error": target}, status=COMMAND_STATUSES[status])
+        if self.params.curvature_point == "implement":
+            previewed_curvature(observation, self.preview_distance, "LateralServoing")
+        return self._run(observation, validated=True)
 
 
 # -- The kernel of the engines (hitchtrack.controllers.kernel) ------------------------------

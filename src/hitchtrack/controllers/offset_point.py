@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from hitchtrack._validation import require_range
-from hitchtrack.controllers.base import YAW_RATE_SOURCES, checked_params, previewed_curvature
+from hitchtrack.controllers.base import YAW_RATE_SOURCES, previewed_curvature
 from hitchtrack.controllers.kernel import (
     CURVATURE,
     CURVATURE_AHEAD,
@@ -32,12 +32,13 @@ from hitchtrack.controllers.kernel import (
     WHEELBASE,
     YAW_RATE,
     ControllerKernel,
+    KernelController,
     Packed,
 )
-from hitchtrack.laws import H5Error, horizon_sums, implement_error
+from hitchtrack.laws import horizon_sums
 from hitchtrack.laws.commands import backstepping_command, predictive_command
 from hitchtrack.params import ALPO, ImplementPoint, VehicleParams
-from hitchtrack.types import COMMAND_STATUSES, Command, Observation
+from hitchtrack.types import Command, Observation
 
 __all__ = [
     "BACKSTEPPING_KERNEL",
@@ -187,39 +188,7 @@ def predictive_preset_for(implement: ImplementPoint) -> str:
     return "expe2-front" if implement.is_front else "expe2-rear"
 
 
-class _OffsetPointController:
-    """Shared stage S2 and bookkeeping of the two offset-point controllers."""
-
-    preview_distance: float = 0.0
-
-    def __init__(self, implement: ImplementPoint, vehicle: VehicleParams) -> None:
-        if not isinstance(implement, ImplementPoint):
-            raise TypeError(f"implement must be an ImplementPoint, got {implement!r}")
-        if not isinstance(vehicle, VehicleParams):
-            raise TypeError(f"vehicle must be a VehicleParams, got {vehicle!r}")
-        self.implement = implement
-        self.vehicle = vehicle
-
-    def reset(self) -> None:
-        """Nothing to forget: both laws are memoryless."""
-
-    def _command(self, outcome: tuple[float, bool, int, float, float, bool],
-                 observation: Observation) -> Command:
-        steering, saturated, status, error, desired, h5 = outcome
-        if not h5:
-            # Raises H5Error with the measured numbers (the law is undefined there).
-            implement_error(lateral_error=observation.lateral_error,
-                            heading_error=observation.heading_error,
-                            curvature=observation.curvature,
-                            implement_forward=self.implement.forward,
-                            implement_left=self.implement.left)
-            raise H5Error("hypothesis H5 violated")  # pragma: no cover - raised just above
-        return Command(steering=steering, saturated=saturated,
-                       info={"implement_error": error, "desired_heading_error": desired},
-                       status=COMMAND_STATUSES[status])
-
-
-class Backstepping(_OffsetPointController):
+class Backstepping(KernelController):
     """Two-stage backstepping on the implement point (eqs. Step01 and ControlLawB).
 
     Parameters
@@ -258,29 +227,22 @@ class Backstepping(_OffsetPointController):
         implement: ImplementPoint,
         vehicle: VehicleParams = ALPO,
     ) -> None:
-        super().__init__(implement, vehicle)
-        self.preset: str | None = None
+        preset: str | None = None
         if params is None:
-            self.preset = backstepping_preset_for(implement)
-            params = BACKSTEPPING_PRESETS[self.preset]
-        self.params = checked_params(params, BacksteppingParams)
-        self.preview_distance = 0.0
-        self._use_gyro = self.params.yaw_rate_source == "gyro"
+            preset = backstepping_preset_for(implement)
+            params = BACKSTEPPING_PRESETS[preset]
+        super().__init__(BACKSTEPPING_KERNEL, params, implement=implement, vehicle=vehicle)
+        self.preset = preset
+
+    def reset(self) -> None:
+        """Nothing to forget: the law is memoryless."""
 
     def step(self, observation: Observation) -> Command:
         """Return the steering command for ``observation`` (raises ``ValueError`` on NaN input)."""
-        observation.validate()
-        yaw_rate = observation.yaw_rate
-        return self._command(backstepping_command(
-            observation.lateral_error, observation.heading_error, observation.curvature,
-            observation.speed, observation.steering, observation.sideslip_rear,
-            observation.sideslip_front, 0.0 if yaw_rate is None else yaw_rate,
-            self._use_gyro and yaw_rate is not None, self.implement.forward,
-            self.implement.left, self.vehicle.wheelbase, self.vehicle.max_steering,
-            self.params.position_gain, self.params.heading_gain), observation)
+        return self._run(observation)
 
 
-class Predictive(_OffsetPointController):
+class Predictive(KernelController):
     """The paper's closed-form predictive law.
 
     Stage S1 by eqs. PredictiveControlLaw3 and optimal_psi, stage S2 by eq. ControlLawB.
@@ -323,19 +285,15 @@ class Predictive(_OffsetPointController):
         implement: ImplementPoint,
         vehicle: VehicleParams = ALPO,
     ) -> None:
-        super().__init__(implement, vehicle)
-        self.preset: str | None = None
+        preset: str | None = None
         if params is None:
-            self.preset = predictive_preset_for(implement)
-            params = PREDICTIVE_PRESETS[self.preset]
-        self.params = checked_params(params, PredictiveParams)
-        self.preview_distance = self.params.horizon_length
-        self._use_gyro = self.params.yaw_rate_source == "gyro"
-        self._sums = horizon_sums(
-            horizon_length=self.params.horizon_length,
-            horizon_points=self.params.horizon_points,
-            convergence_rate=self.params.convergence_rate,
-        )
+            preset = predictive_preset_for(implement)
+            params = PREDICTIVE_PRESETS[preset]
+        super().__init__(PREDICTIVE_KERNEL, params, implement=implement, vehicle=vehicle)
+        self.preset = preset
+
+    def reset(self) -> None:
+        """Nothing to forget: the law is memoryless."""
 
     def step(self, observation: Observation) -> Command:
         """Return the steering command for ``observation``.
@@ -343,17 +301,8 @@ class Predictive(_OffsetPointController):
         Raises ``ValueError`` on NaN input or when ``observation.curvature_ahead`` is ``None``.
         """
         observation.validate()
-        ahead = previewed_curvature(observation, self.preview_distance, "Predictive")
-        yaw_rate = observation.yaw_rate
-        sums = self._sums
-        return self._command(predictive_command(
-            observation.lateral_error, observation.heading_error, observation.curvature,
-            ahead, observation.speed, observation.steering,
-            observation.sideslip_rear, observation.sideslip_front,
-            0.0 if yaw_rate is None else yaw_rate, self._use_gyro and yaw_rate is not None,
-            self.implement.forward, self.implement.left, self.vehicle.wheelbase,
-            self.vehicle.max_steering, sums.sigma1, sums.sigma2, sums.sigma3, sums.sigma_e,
-            self.params.heading_gain), observation)
+        previewed_curvature(observation, self.preview_distance, "Predictive")
+        return self._run(observation, validated=True)
 
 
 # -- The kernels of the engines (hitchtrack.controllers.kernel) -----------------------------

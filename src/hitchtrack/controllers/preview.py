@@ -17,9 +17,7 @@ from typing import Any
 import numpy as np
 
 from hitchtrack._angles import wrap_angle
-from hitchtrack._compiled import compiled
 from hitchtrack._validation import require_range
-from hitchtrack.controllers.base import checked_params, rear_axle_pose
 from hitchtrack.controllers.kernel import (
     ARC_LENGTH,
     FIRST_PARAM,
@@ -35,6 +33,7 @@ from hitchtrack.controllers.kernel import (
     STEERING,
     WHEELBASE,
     ControllerKernel,
+    KernelController,
     Packed,
 )
 from hitchtrack.laws._numeric import kernel
@@ -49,8 +48,8 @@ from hitchtrack.paths.compensated import (
     reference_at,
     robot_reference,
 )
-from hitchtrack.paths.projection import evaluate_path, project_one, project_point
-from hitchtrack.types import COMMAND_STATUSES, Command, Observation
+from hitchtrack.paths.projection import evaluate_path, project_point
+from hitchtrack.types import Command, Observation
 
 __all__ = ["PREVIEW_KERNEL", "Preview", "PreviewParams", "preview_reference", "preview_tick",
            "sideslip_fit"]
@@ -296,7 +295,7 @@ def preview_step_tick(row: np.ndarray, table: np.ndarray, state: np.ndarray, geo
                                  point_x, point_y, hint, True, MATCH_WINDOW)
     state[_HINT] = sigma
     tangent = evaluate_path(pieces, poses, length, nodes, weights, sigma)[2]
-    offset = wrap_angle(heading - tangent)
+    offset = wrap_angle(heading - wrap_angle(tangent))
     command, saturated, status, curvature, course, scale = preview_tick(
         table, row[_REFERENCE_START], row[_REFERENCE_SPACING], sigma, error, offset,
         observation[SPEED], observation[STEERING], observation[SIDESLIP_REAR],
@@ -319,12 +318,7 @@ PREVIEW_KERNEL = ControllerKernel(PreviewParams, preview_step_tick, preview_pack
                                   needs_path=True)
 
 
-# The runtime calls the tick compiled (the same source as the batch engine inlines): a step
-# costs the dispatch of one call instead of some hundred Python operations.
-_compiled_tick = compiled(preview_tick)
-
-
-class Preview:
+class Preview(KernelController):
     """Preview controller of the implement point (reads the path; needs ``arc_length``).
 
     Parameters
@@ -360,56 +354,19 @@ class Preview:
 
     def __init__(self, params: PreviewParams | None = None, *, implement: ImplementPoint,
                  vehicle: VehicleParams = ALPO, path: Path) -> None:
-        self.params = checked_params(params, PreviewParams)
-        self.implement = implement
-        self.vehicle = vehicle
-        self.path = path
-        self.reference: RobotReference = preview_reference(path, implement, vehicle,
-                                                           self.params)
+        super().__init__(PREVIEW_KERNEL, params, implement=implement, vehicle=vehicle,
+                         path=path)
+        self.reference: RobotReference = self._packed.extra
         self.path_influence = 25.0 * abs(implement.forward)
-        self._geometry = path.geometry
-        self._hint: float | None = None
-        self._slip_state = np.zeros(SLIP_STATE_SIZE)
-        self._memory_decay = self.params.memory_decay  # not recomputed on every tick
         self.sideslip_scale = 1.0
-        # Compile (or load) the tick now rather than on the first control period.
-        _compiled_tick(self.reference.table, self.reference.start, self.reference.spacing, 0.0,
-                       0.0, 0.0, 1.0, 0.0, 0.0, 0.0, np.zeros(SLIP_STATE_SIZE), 0.0, True,
-                       implement.forward, implement.left, vehicle.wheelbase,
-                       vehicle.max_steering, 1.0, 0.1, 0.5, 0.9)
 
     def reset(self) -> None:
         """Forget the implement's last match and the sideslip fit (start afresh)."""
-        self._hint = None
-        self._slip_state[:] = 0.0
+        super().reset()
         self.sideslip_scale = 1.0
 
     def step(self, observation: Observation) -> Command:
         """Steering for one tick; needs ``observation.arc_length``."""
-        observation.validate()
-        x, y, heading = rear_axle_pose(self.path, observation)
-        cos_h, sin_h = math.cos(heading), math.sin(heading)
-        implement_x, implement_y = body_point(x, y, cos_h, sin_h, self.implement.forward,
-                                              self.implement.left)
-        hint = self._hint
-        if hint is None:
-            hint = float(observation.arc_length) + self.implement.forward  # type: ignore[arg-type]
-        sigma, error = project_one(self._geometry, implement_x, implement_y, hint,
-                                   MATCH_WINDOW)
-        self._hint = sigma
-        offset = wrap_angle(heading - float(self.path.heading_at(sigma)))
-        reference = self.reference
-        params = self.params
-        steering, saturated, status, curvature, course, scale = _compiled_tick(
-            reference.table, reference.start, reference.spacing, sigma, error, offset,
-            observation.speed, observation.steering, observation.sideslip_rear,
-            observation.sideslip_front, self._slip_state, self._memory_decay,
-            params.adapt_sideslip_scale,
-            self.implement.forward, self.implement.left, self.vehicle.wheelbase,
-            self.vehicle.max_steering, params.actuator_time_constant, params.control_period,
-            params.bandwidth, params.damping)
-        self.sideslip_scale = scale
-        return Command(steering, saturated, {"implement_error": error, "implement_s": sigma,
-                                             "course_error": course, "sideslip_scale": scale,
-                                             "commanded_curvature": curvature},
-                       COMMAND_STATUSES[status])
+        command = self._run(observation)
+        self.sideslip_scale = command.info["sideslip_scale"]
+        return command
