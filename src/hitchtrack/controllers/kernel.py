@@ -186,7 +186,7 @@ class KernelController:
         if kernel.needs_path and path is None:
             raise ValueError(f"{type(self).__name__} reads the path itself: pass path=...")
         self.kernel = kernel
-        self.params = checked_params(params, kernel.params)
+        self.params: Any = checked_params(params, kernel.params)
         self.implement = implement
         self.vehicle = vehicle
         self.path = path

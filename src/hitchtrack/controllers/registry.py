@@ -170,8 +170,10 @@ def make_controller(
     chosen = params if params is not None else paper_params(name, implement)
     controller_class = spec.controller_class()
     if controller_class is KernelController:
-        return KernelController(spec.controller_kernel(), chosen, implement=implement,
-                                vehicle=vehicle, path=path)
+        kernel = spec.controller_kernel()
+        assert kernel is not None  # register() gave it
+        return KernelController(kernel, chosen, implement=implement, vehicle=vehicle,
+                                path=path)
     if spec.needs_path:
         if path is None:
             raise ValueError(f"controller {name!r} reads the path itself: pass path=...")

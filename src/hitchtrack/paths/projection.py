@@ -15,12 +15,14 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from hitchtrack._angles import wrap_angle
 from hitchtrack._compiled import compiled
 from hitchtrack.laws._numeric import kernel
 from hitchtrack.paths.segments import advance_kernel
 
 __all__ = [
-    "MATCH_WINDOW", "PathGeometry", "evaluate_path", "project_point", "project_points"]
+    "MATCH_WINDOW", "PathGeometry", "evaluate_path", "observe_one", "observe_pose",
+    "project_point", "project_points"]
 
 #: Half-width of the arc-length window searched around the previous match [m], the default of
 #: the simulator and of :class:`hitchtrack.runtime.Tracker`. Wide enough for anything the robot
@@ -224,6 +226,30 @@ def project_point(pieces: Any, poses: Any, table: Any, length: float, table_step
     return best_s, best_d
 
 
+@kernel
+def observe_pose(pieces: Any, poses: Any, table: Any, length: float, table_step: float,
+                 nodes: Any, weights: Any, x: float, y: float, heading: float, hint: float,
+                 window: float, preview: float) -> tuple[float, float, float, float, float]:
+    """The Frenet observation of O at the pose (x, y [m], heading [rad]), matched near ``hint``.
+
+    The one place a pose becomes the controller's view of the path (the scalar simulator and
+    the batch engine call it): O's match within ``window`` [m] of ``hint`` [m], the heading
+    error against the tangent there and the curvature under O and ``preview`` [m] ahead.
+
+    Returns
+    -------
+    tuple of float
+        (s_R [m], y [m], ψ̃ [rad], c(s_R), c(s_R + preview) [1/m]).
+    """
+    rear_s, rear_d = project_point(pieces, poses, table, length, table_step, nodes, weights,
+                                   x, y, hint, True, window)
+    _, _, path_heading, curvature = evaluate_path(pieces, poses, length, nodes, weights,
+                                                  rear_s)
+    curvature_ahead = evaluate_path(pieces, poses, length, nodes, weights, rear_s + preview)[3]
+    return (rear_s, rear_d, wrap_angle(heading - wrap_angle(path_heading)), curvature,
+            curvature_ahead)
+
+
 def _project_points(pieces: Any, poses: Any, table: Any, length: float, table_step: float,
                     nodes: Any, weights: Any, xy: Any, hints: Any, has_hint: bool,
                     window: float) -> Any:
@@ -238,6 +264,7 @@ def _project_points(pieces: Any, poses: Any, table: Any, length: float, table_st
 
 
 _compiled_point = compiled(project_point)
+_compiled_observe = compiled(observe_pose)
 _compiled_points = compiled(_project_points)
 
 
@@ -251,6 +278,14 @@ def project_points(geometry: PathGeometry, xy: np.ndarray, hints: np.ndarray | N
     return _compiled_points(geometry.pieces, geometry.poses, geometry.table, geometry.length,
                             geometry.table_step, geometry.nodes, geometry.weights, points,
                             hint_array, has_hint, float(window))
+
+
+def observe_one(geometry: PathGeometry, x: float, y: float, heading: float, hint: float,
+                window: float, preview: float) -> tuple[float, float, float, float, float]:
+    """:func:`observe_pose` on ``geometry`` (compiled)."""
+    return _compiled_observe(geometry.pieces, geometry.poses, geometry.table, geometry.length,
+                             geometry.table_step, geometry.nodes, geometry.weights, x, y,
+                             heading, hint, window, preview)
 
 
 def project_one(geometry: PathGeometry, x: float, y: float, hint: float | None,

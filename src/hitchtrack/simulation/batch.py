@@ -36,7 +36,7 @@ import numba
 import numpy as np
 
 from hitchtrack._angles import wrap_angle
-from hitchtrack._compiled import compiled, jitable, rebound
+from hitchtrack._compiled import compiled, rebound
 from hitchtrack.controllers.kernel import ControllerKernel
 from hitchtrack.controllers.registry import CONTROLLERS, kernel_of
 from hitchtrack.models.dynamic import (
@@ -55,7 +55,7 @@ from hitchtrack.observers.linear_tangent import (
     observer_update,
 )
 from hitchtrack.observers.linear_tangent import STATE_SIZE as OBSERVER_STATE_SIZE
-from hitchtrack.paths.projection import MATCH_WINDOW, evaluate_path, project_point
+from hitchtrack.paths.projection import MATCH_WINDOW, observe_pose, project_point
 from hitchtrack.simulation.scenario import Scenario
 
 __all__ = ["TRACE_CHANNELS", "BatchRun", "batch_params", "batch_supports", "simulate_batch"]
@@ -153,23 +153,10 @@ def _capacity(scenario: Scenario) -> int:
     return int(1.25 * steps) + 2000
 
 
-def observe(geometry: Any, x: float, y: float, heading: float, rear_hint: float,
-            preview: float) -> tuple[float, float, float, float, float]:
-    """The Frenet observation of O at the pose (x, y [m], heading [rad]), matched near a hint.
-
-    Returns
-    -------
-    tuple of float
-        (s_R [m], y [m], ψ̃ [rad], c(s_R), c(s_R + preview) [1/m]).
-    """
-    pieces, poses, table, length, table_step, nodes, weights = geometry
-    rear_s, rear_d = project_point(pieces, poses, table, length, table_step, nodes, weights,
-                                   x, y, rear_hint, True, MATCH_WINDOW)
-    _, _, path_heading, curvature = evaluate_path(pieces, poses, length, nodes, weights,
-                                                  rear_s)
-    curvature_ahead = evaluate_path(pieces, poses, length, nodes, weights, rear_s + preview)[3]
-    return (rear_s, rear_d, wrap_angle(heading - wrap_angle(path_heading)), curvature,
-            curvature_ahead)
+def _tick(row: np.ndarray, table: np.ndarray, state: np.ndarray, geometry: Any,
+          info: np.ndarray, observation: Any) -> tuple[float, bool, int, bool]:
+    """Where :func:`_run_one` calls the controller: :func:`_batch_kernel` binds a tick here."""
+    raise NotImplementedError("the batch loop runs with a registered controller's tick bound")
 
 
 def _run_one(run: int, params: np.ndarray, plants: np.ndarray, constants: np.ndarray,
@@ -271,8 +258,9 @@ def _run_one(run: int, params: np.ndarray, plants: np.ndarray, constants: np.nda
                 measured_y = rear_y + position_noise * noise[run, 3 * tick + 1]
                 measured_h = heading + heading_noise * noise[run, 3 * tick + 2]
             tick += 1
-            rear_s, rear_d, heading_error, curvature, curvature_ahead = observe(
-                geometry, measured_x, measured_y, measured_h, rear_hint, preview)
+            rear_s, rear_d, heading_error, curvature, curvature_ahead = observe_pose(
+                pieces, poses, table, length, table_step, nodes, weights, measured_x,
+                measured_y, measured_h, rear_hint, MATCH_WINDOW, preview)
             rear_hint = rear_s
             beta_rear = 0.0
             beta_front = 0.0
@@ -283,7 +271,7 @@ def _run_one(run: int, params: np.ndarray, plants: np.ndarray, constants: np.nda
             elif sideslip == _ORACLE:
                 beta_rear = true_rear
                 beta_front = true_front
-            command, _, _, h5 = _tick(  # noqa: F821 - bound by _batch_kernel
+            command, _, _, h5 = _tick(
                 row, controller_table, state, geometry, info,
                 (rear_d, heading_error, curvature, curvature_ahead, plant[0], steering,
                  beta_rear, beta_front, yaw_rate, 1.0, rear_s, measured_x, measured_y,
@@ -332,7 +320,6 @@ def _run_all(params, plants, constants, noise, profiles, rows, tables, states, p
 if "NUMBA_THREADING_LAYER" not in os.environ:
     numba.config.THREADING_LAYER = "forksafe"  # type: ignore[attr-defined]
 _prange = numba.prange
-jitable(observe)
 _KERNELS: dict[int, Any] = {}
 
 

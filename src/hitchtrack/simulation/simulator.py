@@ -3,8 +3,8 @@
 The loop, once per controller tick (:func:`simulate`)::
 
     pose = sensor.measure(run.rear_pose, rng)                   # noisy pose of O
-    rear = path.project(pose[:2], s_hint=..., window=MATCH_WINDOW)
-    observation = Observation(rear.d, heading error, curvatures, ..., sideslip estimates)
+    s, y, heading_error, c, c_ahead = observe_one(geometry, *pose, hint, MATCH_WINDOW, preview)
+    observation = Observation(y, heading_error, c, ..., sideslip estimates)
     command = controller.step(observation)
     run.advance(command.steering)   # PlantRun: rk4_step(plant.derivative, ...), command held
 
@@ -20,12 +20,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hitchtrack._angles import wrap_angle
 from hitchtrack.controllers import Controller
 from hitchtrack.laws import H5Error
 from hitchtrack.models import body_point
 from hitchtrack.observers import NoSideslip, SideslipEstimator
-from hitchtrack.paths.projection import MATCH_WINDOW
+from hitchtrack.paths.projection import MATCH_WINDOW, observe_one
 from hitchtrack.simulation.integrators import rk4_step
 from hitchtrack.simulation.result import ControlTrace, PlantTrace, SimResult
 from hitchtrack.simulation.scenario import Scenario
@@ -233,7 +232,7 @@ def simulate(
     """
     estimator = sideslip if sideslip is not None else NoSideslip()
     run = PlantRun(scenario, progress)
-    path = run.path
+    geometry = run.path.geometry
     plant = run.plant
     control_period = scenario.control_period
     sensor = scenario.sensor
@@ -250,20 +249,19 @@ def simulate(
         if run.is_tick:
             x = run.x
             measured = sensor.measure(run.rear_pose, rng)
-            rear = path.project((measured[0], measured[1]), s_hint=rear_s_hint,
-                                window=MATCH_WINDOW)
-            rear_s_hint = rear.s
-            curvature = float(path.curvature_at(rear.s))
-            curvature_ahead = float(path.curvature_at(rear.s + preview))
+            rear_s, rear_d, heading_error, curvature, curvature_ahead = observe_one(
+                geometry, measured[0], measured[1], measured[2], rear_s_hint, MATCH_WINDOW,
+                preview)
+            rear_s_hint = rear_s
             raw = Observation(
-                lateral_error=float(rear.d),
-                heading_error=wrap_angle(measured[2] - float(path.heading_at(rear.s))),
+                lateral_error=rear_d,
+                heading_error=heading_error,
                 curvature=curvature,
                 speed=plant.speed,
                 steering=plant.steering(x),
                 curvature_ahead=curvature_ahead,
                 yaw_rate=plant.yaw_rate(x),
-                arc_length=float(rear.s),
+                arc_length=rear_s,
             )
             estimate_rear, estimate_front = estimator.update(
                 raw, control_period, run.true_sideslip
@@ -290,7 +288,7 @@ def simulate(
             command_steering = command.steering
             info = command.info
             log.time.append(run.t)
-            log.rear_s.append(rear.s)
+            log.rear_s.append(rear_s)
             log.lateral_error.append(observation.lateral_error)
             log.heading_error.append(observation.heading_error)
             log.curvature.append(curvature)
