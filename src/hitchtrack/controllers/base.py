@@ -14,6 +14,7 @@ from typing import Protocol, TypeVar, runtime_checkable
 from hitchtrack.laws.commands import clip_steering, heading_rate_for
 from hitchtrack.params import ImplementPoint, VehicleParams
 from hitchtrack.paths import Path
+from hitchtrack.paths.projection import pose_of
 from hitchtrack.types import Command, Observation
 
 __all__ = ["YAW_RATE_SOURCES", "Controller", "clip_steering", "observed_gamma",
@@ -150,6 +151,5 @@ def rear_axle_pose(path: Path, observation: Observation) -> tuple[float, float, 
     ValueError
         When the observation has no ``arc_length`` (path-aware controllers need it).
     """
-    s = matched_abscissa(observation)
-    point = path.position(s, observation.lateral_error)
-    return float(point[0]), float(point[1]), float(path.heading_at(s)) + observation.heading_error
+    return pose_of(path.geometry, matched_abscissa(observation),
+                   float(observation.lateral_error), float(observation.heading_error))

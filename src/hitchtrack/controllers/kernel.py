@@ -32,9 +32,10 @@ from typing import Any
 import numpy as np
 
 from hitchtrack._compiled import compiled, jitable
-from hitchtrack.controllers.base import checked_params, rear_axle_pose
+from hitchtrack.controllers.base import checked_params, matched_abscissa
 from hitchtrack.laws import H5Error, implement_error
 from hitchtrack.params import ALPO, ImplementPoint, VehicleParams
+from hitchtrack.paths.projection import frenet_pose
 from hitchtrack.types import COMMAND_STATUSES, Command, Observation
 
 __all__ = [
@@ -45,12 +46,14 @@ __all__ = [
     "Packed",
     "default_pack",
     "observation_tuple",
+    "observed_pose",
 ]
 
 #: The observation a tick reads, in order: the Frenet errors and path of O (y [m], ψ̃ [rad],
 #: c(s_R) [1/m], c(s_R + preview) [1/m]), speed [m/s], measured steering [rad], sideslip
 #: estimates β_R, β_F [rad], yaw rate [rad/s] and 1.0 when it is measured (0.0 otherwise),
-#: s_R [m] and the pose of O the observation was made from (x [m], y [m], heading [rad]).
+#: s_R [m] and the pose of O the observation was made from (x [m], y [m], heading [rad]; NaN
+#: when unknown, :func:`observed_pose`).
 OBSERVATION_FIELDS = ("lateral_error", "heading_error", "curvature", "curvature_ahead", "speed",
                       "steering", "sideslip_rear", "sideslip_front", "yaw_rate",
                       "has_yaw_rate", "arc_length", "x", "y", "heading")
@@ -59,7 +62,10 @@ OBSERVATION_FIELDS = ("lateral_error", "heading_error", "curvature", "curvature_
  POSE_HEADING) = range(len(OBSERVATION_FIELDS))
 
 #: The observation a controller's tick is compiled with at construction (at rest on the path).
-_WARM_UP = tuple(1.0 if name == "speed" else 0.0 for name in OBSERVATION_FIELDS)
+_WARM_UP = tuple(1.0 if name == "speed" else math.nan if name in ("x", "y", "heading") else 0.0
+                 for name in OBSERVATION_FIELDS)
+#: The pose an :class:`Observation` gives a tick: unknown (see :func:`observed_pose`).
+_NO_POSE = (math.nan, math.nan, math.nan)
 #: The geometry argument of a tick that does not read the path.
 NO_GEOMETRY: tuple[()] = ()
 
@@ -158,6 +164,23 @@ def observation_tuple(observation: Observation, pose: tuple[float, float, float]
             float(pose[0]), float(pose[1]), float(pose[2]))
 
 
+def observed_pose(geometry: Any, observation: Any) -> tuple[float, float, float]:
+    """The pose of O (x [m], y [m], heading [rad]) in ``observation``, for a tick on the path.
+
+    When the observation carries none (NaN: an :class:`Observation` from the runtime), it is
+    rebuilt from the Frenet observation as :func:`hitchtrack.controllers.base.rear_axle_pose`
+    does: O at ``position(s_R, y)``, heading ``heading_at(s_R) + ψ̃``.
+    """
+    if not math.isnan(observation[POSE_X]):
+        return observation[POSE_X], observation[POSE_Y], observation[POSE_HEADING]
+    pieces, poses, _, length, _, nodes, weights = geometry
+    return frenet_pose(pieces, poses, length, nodes, weights, observation[ARC_LENGTH],
+                       observation[LATERAL_ERROR], observation[HEADING_ERROR])
+
+
+jitable(observed_pose)
+
+
 class KernelController:
     """The runtime contract (``reset()``, ``step(Observation) -> Command``) around a kernel.
 
@@ -206,10 +229,10 @@ class KernelController:
         self._state[:] = self.kernel.init_state()
 
     def _pose(self, observation: Observation) -> tuple[float, float, float]:
-        """The pose of O the observation was made from (rebuilt when the tick reads the path)."""
+        """The pose of O: unknown here (NaN), :func:`observed_pose` rebuilds it in the tick."""
         if self.kernel.needs_path:
-            return rear_axle_pose(self.path, observation)
-        return (0.0, 0.0, 0.0)
+            matched_abscissa(observation)  # path-aware ticks need s_R
+        return _NO_POSE
 
     def step(self, observation: Observation) -> Command:
         """Steering for one tick (raises ``ValueError`` on NaN input, H5Error outside H5)."""

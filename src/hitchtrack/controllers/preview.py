@@ -24,9 +24,6 @@ from hitchtrack.controllers.kernel import (
     IMPLEMENT_FORWARD,
     IMPLEMENT_LEFT,
     MAX_STEERING,
-    POSE_HEADING,
-    POSE_X,
-    POSE_Y,
     SIDESLIP_FRONT,
     SIDESLIP_REAR,
     SPEED,
@@ -35,6 +32,7 @@ from hitchtrack.controllers.kernel import (
     ControllerKernel,
     KernelController,
     Packed,
+    observed_pose,
 )
 from hitchtrack.laws._numeric import kernel
 from hitchtrack.laws.preview import preview_command, steering_of_curvature
@@ -285,9 +283,9 @@ def preview_step_tick(row: np.ndarray, table: np.ndarray, state: np.ndarray, geo
     pieces, poses, path_table, length, table_step, nodes, weights = geometry
     i_s = row[IMPLEMENT_FORWARD]
     i_y = row[IMPLEMENT_LEFT]
-    heading = observation[POSE_HEADING]
-    point_x, point_y = body_point(observation[POSE_X], observation[POSE_Y], math.cos(heading),
-                                  math.sin(heading), i_s, i_y)
+    pose_x, pose_y, heading = observed_pose(geometry, observation)
+    point_x, point_y = body_point(pose_x, pose_y, math.cos(heading), math.sin(heading), i_s,
+                                  i_y)
     hint = state[_HINT]
     if math.isnan(hint):
         hint = observation[ARC_LENGTH] + i_s

@@ -21,8 +21,8 @@ from hitchtrack.laws._numeric import kernel
 from hitchtrack.paths.segments import advance_kernel
 
 __all__ = [
-    "MATCH_WINDOW", "PathGeometry", "evaluate_path", "observe_one", "observe_pose",
-    "project_point", "project_points"]
+    "MATCH_WINDOW", "PathGeometry", "evaluate_path", "frenet_pose", "observe_one", "observe_pose",
+    "pose_of", "project_point", "project_points"]
 
 #: Half-width of the arc-length window searched around the previous match [m], the default of
 #: the simulator and of :class:`hitchtrack.runtime.Tracker`. Wide enough for anything the robot
@@ -227,6 +227,19 @@ def project_point(pieces: Any, poses: Any, table: Any, length: float, table_step
 
 
 @kernel
+def frenet_pose(pieces: Any, poses: Any, length: float, nodes: Any, weights: Any, s: float,
+                lateral: float, heading_error: float) -> tuple[float, float, float]:
+    """World pose (x [m], y [m], heading [rad]) of a point from its Frenet coordinates.
+
+    The point is ``lateral`` [m] left of the path at abscissa ``s`` [m] and heads
+    ``heading_error`` [rad] off the tangent there (the inverse of :func:`observe_pose`).
+    """
+    x, y, heading, _ = evaluate_path(pieces, poses, length, nodes, weights, s)
+    return (x - lateral * math.sin(heading), y + lateral * math.cos(heading),
+            wrap_angle(heading) + heading_error)
+
+
+@kernel
 def observe_pose(pieces: Any, poses: Any, table: Any, length: float, table_step: float,
                  nodes: Any, weights: Any, x: float, y: float, heading: float, hint: float,
                  window: float, preview: float) -> tuple[float, float, float, float, float]:
@@ -265,6 +278,7 @@ def _project_points(pieces: Any, poses: Any, table: Any, length: float, table_st
 
 _compiled_point = compiled(project_point)
 _compiled_observe = compiled(observe_pose)
+_compiled_frenet_pose = compiled(frenet_pose)
 _compiled_points = compiled(_project_points)
 
 
@@ -286,6 +300,13 @@ def observe_one(geometry: PathGeometry, x: float, y: float, heading: float, hint
     return _compiled_observe(geometry.pieces, geometry.poses, geometry.table, geometry.length,
                              geometry.table_step, geometry.nodes, geometry.weights, x, y,
                              heading, hint, window, preview)
+
+
+def pose_of(geometry: PathGeometry, s: float, lateral: float, heading_error: float
+            ) -> tuple[float, float, float]:
+    """:func:`frenet_pose` on ``geometry`` (compiled)."""
+    return _compiled_frenet_pose(geometry.pieces, geometry.poses, geometry.length,
+                                 geometry.nodes, geometry.weights, s, lateral, heading_error)
 
 
 def project_one(geometry: PathGeometry, x: float, y: float, hint: float | None,
