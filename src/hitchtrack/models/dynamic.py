@@ -213,30 +213,18 @@ class DynamicBicycle:
         list of float
             The state vector.
         """
-        l_r = self.vehicle.cog_to_rear
-        return [
-            rear_axle_x + l_r * math.cos(heading),
-            rear_axle_y + l_r * math.sin(heading),
-            heading,
-            0.0,
-            0.0,
-            steering,
-        ]
+        x, y = _centre_of_gravity(rear_axle_x, rear_axle_y, heading, self.vehicle.cog_to_rear)
+        return [x, y, heading, 0.0, 0.0, steering]
 
     def rear_axle_pose(self, x: list[float]) -> tuple[float, float, float]:
         """World pose (x [m], y [m], heading [rad]) of the rear-axle centre O."""
-        l_r = self.vehicle.cog_to_rear
-        heading = x[2]
-        return x[0] - l_r * math.cos(heading), x[1] - l_r * math.sin(heading), heading
+        rear_x, rear_y = _rear_axle(x[0], x[1], x[2], self.vehicle.cog_to_rear)
+        return rear_x, rear_y, x[2]
 
     def sideslip(self, x: list[float]) -> tuple[float, float]:
         """True sideslip angles (β_R, β_F) [rad] in the controllers' convention."""
-        v_x = self.speed
-        v_y = x[3]
-        r = x[4]
-        beta_rear = math.atan2(v_y - self.vehicle.cog_to_rear * r, v_x)
-        beta_front = math.atan2(v_y + self.vehicle.cog_to_front * r, v_x) - x[5]
-        return beta_rear, beta_front
+        return _true_sideslip(x[3], x[4], x[5], self.speed, self.vehicle.cog_to_front,
+                              self.vehicle.cog_to_rear)
 
     def steering(self, x: list[float]) -> float:
         """Actual wheel angle δ [rad]."""
@@ -441,12 +429,28 @@ def plant_row(plant: DynamicBicycle) -> tuple[np.ndarray, np.ndarray]:
             np.array(plant.draft_profile, dtype=float))
 
 
+def _centre_of_gravity(rear_x: float, rear_y: float, heading: float, cog_to_rear: float
+                       ) -> tuple[float, float]:
+    """World position of the centre of gravity [m] from that of O [m] and the heading [rad]."""
+    return rear_x + cog_to_rear * math.cos(heading), rear_y + cog_to_rear * math.sin(heading)
+
+
+def _rear_axle(x: float, y: float, heading: float, cog_to_rear: float) -> tuple[float, float]:
+    """World position of O [m] from that of the centre of gravity [m] and the heading [rad]."""
+    return x - cog_to_rear * math.cos(heading), y - cog_to_rear * math.sin(heading)
+
+
+def _true_sideslip(lateral_speed: float, yaw_rate: float, steering: float, speed: float,
+                   cog_to_front: float, cog_to_rear: float) -> tuple[float, float]:
+    """β_R, β_F [rad] of the state (v_y [m/s], r [rad/s], δ [rad]) at forward speed [m/s]."""
+    return (math.atan2(lateral_speed - cog_to_rear * yaw_rate, speed),
+            math.atan2(lateral_speed + cog_to_front * yaw_rate, speed) - steering)
+
+
 def plant_initial(rear_x: float, rear_y: float, heading: float, steering: float,
                   row: np.ndarray, x: np.ndarray) -> None:
     """Write the state at rest laterally, O at the given pose, into ``x`` (initial_state)."""
-    l_r = row[_COG_TO_REAR]
-    x[0] = rear_x + l_r * math.cos(heading)
-    x[1] = rear_y + l_r * math.sin(heading)
+    x[0], x[1] = _centre_of_gravity(rear_x, rear_y, heading, row[_COG_TO_REAR])
     x[2] = heading
     x[3] = 0.0
     x[4] = 0.0
@@ -456,12 +460,10 @@ def plant_initial(rear_x: float, rear_y: float, heading: float, steering: float,
 def plant_outputs(x: np.ndarray, row: np.ndarray
                   ) -> tuple[float, float, float, float, float, float, float]:
     """Pose of O (x [m], y [m], ψ [rad]), wheel angle [rad], yaw rate [rad/s], true β_R, β_F."""
-    l_r = row[_COG_TO_REAR]
-    heading = x[2]
-    speed = row[_SPEED]
-    return (x[0] - l_r * math.cos(heading), x[1] - l_r * math.sin(heading), heading, x[5], x[4],
-            math.atan2(x[3] - l_r * x[4], speed),
-            math.atan2(x[3] + row[_COG_TO_FRONT] * x[4], speed) - x[5])
+    rear_x, rear_y = _rear_axle(x[0], x[1], x[2], row[_COG_TO_REAR])
+    beta_rear, beta_front = _true_sideslip(x[3], x[4], x[5], row[_SPEED], row[_COG_TO_FRONT],
+                                           row[_COG_TO_REAR])
+    return rear_x, rear_y, x[2], x[5], x[4], beta_rear, beta_front
 
 
 def plant_derivative(t: float, x: np.ndarray, u: float, row: np.ndarray, table: np.ndarray,
@@ -478,5 +480,6 @@ def plant_derivative(t: float, x: np.ndarray, u: float, row: np.ndarray, table: 
         row[_MAX_ANGLE], row[_TIME_CONSTANT], row[_MAX_RATE])
 
 
-for _kernel_function in (plant_initial, plant_outputs, plant_derivative):
+for _kernel_function in (_centre_of_gravity, _rear_axle, _true_sideslip, plant_initial,
+                         plant_outputs, plant_derivative):
     jitable(_kernel_function)
