@@ -6,7 +6,8 @@ calling everything) would load a stale binary after one of those files changed. 
 :func:`compiled` names the compiled copy after a hash of the source files of every Python
 function the kernel can reach (:func:`reachable_sources`): the functions and numba
 dispatchers it names, the functions it reads off modules (``module.function``), and theirs in
-turn. No list of files is written by hand anywhere.
+turn, plus the hitchtrack modules their modules import from (the constants they read). No list
+of files is written by hand anywhere.
 
 numba is a required dependency of hitchtrack: the laws are registered with it
 (:func:`jitable`), the runtime calls compiled kernels, the batch engine is one.
@@ -15,6 +16,7 @@ numba is a required dependency of hitchtrack: the laws are registered with it
 from __future__ import annotations
 
 import hashlib
+import sys
 import types
 from collections.abc import Callable, Mapping
 from typing import Any
@@ -46,9 +48,34 @@ def _names(code: types.CodeType) -> set[str]:
     return names
 
 
+def _module_sources(module_name: str) -> set[str]:
+    """The files of hitchtrack's modules that ``module_name`` imports names from.
+
+    numba freezes the global constants a kernel reads (a row index, a window) into the
+    compiled code; they may come from another module than any function the kernel calls, so
+    that module's file belongs to the tag too. Over-approximated: every hitchtrack module
+    whose function, class or submodule the module holds.
+    """
+    module = sys.modules.get(module_name)
+    files: set[str] = set()
+    if module is None:
+        return files
+    for value in vars(module).values():
+        source = value if isinstance(value, types.ModuleType) else sys.modules.get(
+            getattr(value, "__module__", None) or "")
+        if source is not None and source.__name__.split(".")[0] == __package__:
+            name = getattr(source, "__file__", None)
+            if name:
+                files.add(name)
+    return files
+
+
 def reachable_sources(function: Callable[..., Any],
                       namespace: Mapping[str, Any] | None = None) -> list[str]:
     """The source files of ``function`` and of every Python function it can call, sorted.
+
+    With, for each of those functions, the files of the hitchtrack modules its module imports
+    from (where the constants it reads are defined).
 
     Parameters
     ----------
@@ -70,6 +97,7 @@ def reachable_sources(function: Callable[..., Any],
             continue
         seen.add(id(current))
         files.add(current.__code__.co_filename)
+        files |= _module_sources(current.__module__)
         names = _names(current.__code__)
         values = [scope.get(name) for name in names]
         if current.__closure__:

@@ -82,3 +82,12 @@ def _uses_tick(x):
 
 def _wraps(x):
     return _probe(x)  # noqa: F821 - bound by compiled(namespace=...)
+
+
+def test_the_tag_covers_the_modules_a_kernel_reads_constants_from():
+    # The predictive tick calls nothing of controllers/kernel.py, but reads its observation
+    # indices (compiled in as constants): editing them must recompile the tick.
+    import hitchtrack.controllers.kernel as protocol
+    from hitchtrack.controllers.offset_point import predictive_tick
+
+    assert protocol.__file__ in _compiled.reachable_sources(predictive_tick)
