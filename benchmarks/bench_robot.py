@@ -30,8 +30,8 @@ import tty
 
 import numpy as np
 
+from hitchtrack.controllers.registry import make_controller
 from hitchtrack.experiments.analyses.metrics import summarize_errors
-from hitchtrack.experiments.registry import make_controller
 from hitchtrack.params import mount
 from hitchtrack.paths import validation_path
 from hitchtrack.runtime import SupervisorParams, Tracker

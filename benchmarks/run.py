@@ -54,7 +54,7 @@ from hitchtrack.controllers import (
     Backstepping,
     Predictive,
 )
-from hitchtrack.experiments import CONTROLLERS, make_controller
+from hitchtrack.controllers.registry import CONTROLLERS, make_controller
 from hitchtrack.experiments.studies.compare import compare
 from hitchtrack.observers import SideslipObserver
 from hitchtrack.params import mount

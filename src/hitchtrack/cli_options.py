@@ -116,8 +116,8 @@ def add_path_option(container: argparse.ArgumentParser | argparse._ArgumentGroup
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``hitchtrack`` command."""
     from hitchtrack import __version__
-    from hitchtrack.experiments.parameter_sets import PARAMETER_SETS
-    from hitchtrack.experiments.registry import CONTROLLERS
+    from hitchtrack.controllers.parameter_sets import PARAMETER_SETS
+    from hitchtrack.controllers.registry import CONTROLLERS
     from hitchtrack.experiments.studies.compare import MOUNT_NAMES
     from hitchtrack.experiments.studies.experiment_studies import STUDIES
     from hitchtrack.experiments.studies.simulation_studies import SIMULATION_STUDIES
@@ -337,7 +337,7 @@ def _add_check_parser(command: Callable[..., argparse.ArgumentParser]) -> None:
 
 
 def _add_sweep_parser(command: Callable[..., argparse.ArgumentParser]) -> None:
-    from hitchtrack.experiments.registry import CONTROLLERS
+    from hitchtrack.controllers.registry import CONTROLLERS
     from hitchtrack.experiments.running.runs import ENGINES
     from hitchtrack.experiments.studies.compare import MOUNT_NAMES
 
@@ -571,7 +571,7 @@ def _add_wire_options(parser: argparse.ArgumentParser, *, implement_required: bo
 
 def _add_robot_parsers(commands: argparse._SubParsersAction) -> None:
     """Add ``drive`` and ``robot-sim`` to the sub-commands of the ``hitchtrack`` parser."""
-    from hitchtrack.experiments.registry import CONTROLLERS
+    from hitchtrack.controllers.registry import CONTROLLERS
     from hitchtrack.observers import SIDESLIP_SOURCES
     from hitchtrack.params import TERRAINS
     from hitchtrack.wire.gnss import EMITTED_SENTENCES

@@ -38,7 +38,7 @@ def _given(options: argparse.Namespace, names: dict[str, str]) -> dict[str, Any]
 
 
 def _drive(options: argparse.Namespace) -> int:
-    from hitchtrack.experiments.registry import make_controller
+    from hitchtrack.controllers.registry import make_controller
     from hitchtrack.observers import make_sideslip
     from hitchtrack.runtime import SupervisorParams, Tracker
     from hitchtrack.wire.links import SteerClient, open_gnss_input

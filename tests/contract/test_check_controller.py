@@ -14,7 +14,7 @@ from hitchtrack.controllers import (
     Predictive,
     PredictiveParams,
 )
-from hitchtrack.experiments import CONTROLLERS, make_controller
+from hitchtrack.controllers.registry import CONTROLLERS, make_controller
 from hitchtrack.params import MOUNTS, ImplementPoint
 from hitchtrack.paths import Arc, Path, Straight, validation_path
 from hitchtrack.testing import check_controller

@@ -85,7 +85,7 @@ def test_simulate_rejects_a_bad_fault(capsys):
 @pytest.mark.parametrize("name", ["lateral-servoing", "backstepping", "predictive",
                                   "pure-pursuit", "stanley"])
 def test_every_controller_behind_the_tracker_drives_as_with_simulate(name):
-    from hitchtrack.experiments import make_controller
+    from hitchtrack.controllers.registry import make_controller
     from hitchtrack.observers import NoSideslip
     from hitchtrack.params import mount
     from hitchtrack.paths import validation_path

@@ -15,9 +15,9 @@ import numpy as np
 import pytest
 
 from conftest import DISCRETE, EXACT
+from hitchtrack.controllers.registry import make_controller
 from hitchtrack.experiments.analyses.evaluate import evaluate_log
 from hitchtrack.experiments.analyses.metrics import summarize_errors
-from hitchtrack.experiments.registry import make_controller
 from hitchtrack.io.logs import read_pose_csv
 from hitchtrack.params import mount
 from hitchtrack.paths import Arc, Path, Straight

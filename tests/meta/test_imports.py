@@ -26,6 +26,8 @@ FOLDER = pathlib.Path(hitchtrack.__file__).parent
 #: (so ``hitchtrack.experiments`` may re-export its registry but not its studies).
 LAYERS = (
     "",
+    # numba in one place (every compiled kernel), then the angle helpers it compiles.
+    "_compiled",
     "_angles",
     "_validation",
     "types",
@@ -44,7 +46,7 @@ LAYERS = (
     "simulation",
     # On the robot's wires: GNSS and steering-board protocols, the drive loop, robot-sim.
     "wire",
-    # experiments: the registry and parameter sets, then analyses < running < studies.
+    # experiments: its package docstring, then analyses < running < studies.
     "experiments",
     "experiments.analyses",
     "experiments.running",

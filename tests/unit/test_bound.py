@@ -12,6 +12,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from hitchtrack.controllers import PreviewParams
+from hitchtrack.controllers.registry import make_controller
 from hitchtrack.experiments.analyses.bound import (
     BoundSettings,
     SteeringReplay,
@@ -19,7 +20,6 @@ from hitchtrack.experiments.analyses.bound import (
     tracking_bound,
 )
 from hitchtrack.experiments.analyses.metrics import summarize
-from hitchtrack.experiments.registry import make_controller
 from hitchtrack.params import ALPO, ALPO_ACTUATOR, FIRST_ORDER_1S, ImplementPoint, mount
 from hitchtrack.paths import Arc, Path, Straight, validation_path
 from hitchtrack.simulation import Scenario, simulate

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from hitchtrack.controllers.parameter_sets import parameter_set_params
 from hitchtrack.experiments.analyses.horizon_fit import (
     HORIZON_OPTIMA,
     fit_horizon,
@@ -12,7 +13,6 @@ from hitchtrack.experiments.analyses.horizon_fit import (
     simulate_params,
     with_fitted_horizon,
 )
-from hitchtrack.experiments.parameter_sets import parameter_set_params
 from hitchtrack.params import mount
 
 #: Largest error of the fit against a grid optimum [m] (docs/choices.md reports it).

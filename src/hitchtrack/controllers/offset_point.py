@@ -9,16 +9,41 @@ stage S2 (eq. ControlLawB). The steering angle is clipped to the vehicle's range
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
 
 from hitchtrack._validation import require_range
-from hitchtrack.controllers.base import YAW_RATE_SOURCES, checked_params, previewed_curvature
-from hitchtrack.laws import H5Error, horizon_sums, implement_error
+from hitchtrack.controllers.base import YAW_RATE_SOURCES, previewed_curvature
+from hitchtrack.controllers.kernel import (
+    CURVATURE,
+    CURVATURE_AHEAD,
+    FIRST_PARAM,
+    HAS_YAW_RATE,
+    HEADING_ERROR,
+    IMPLEMENT_FORWARD,
+    IMPLEMENT_LEFT,
+    LATERAL_ERROR,
+    MAX_STEERING,
+    SIDESLIP_FRONT,
+    SIDESLIP_REAR,
+    SPEED,
+    STEERING,
+    WHEELBASE,
+    YAW_RATE,
+    ControllerKernel,
+    KernelController,
+    Packed,
+)
+from hitchtrack.laws import horizon_sums
 from hitchtrack.laws.commands import backstepping_command, predictive_command
 from hitchtrack.params import ALPO, ImplementPoint, VehicleParams
-from hitchtrack.types import COMMAND_STATUSES, Command, Observation
+from hitchtrack.types import Command, Observation
 
 __all__ = [
+    "BACKSTEPPING_KERNEL",
     "BACKSTEPPING_PRESETS",
+    "PREDICTIVE_KERNEL",
     "PREDICTIVE_PRESETS",
     "Backstepping",
     "BacksteppingParams",
@@ -130,7 +155,7 @@ PREDICTIVE_PRESETS: dict[str, PredictiveParams] = {
 def backstepping_preset_for(implement: ImplementPoint) -> str:
     """Name of the :data:`BACKSTEPPING_PRESETS` entry :class:`Backstepping` uses by default.
 
-    The paper's experimental gains by mount, as :func:`hitchtrack.experiments.parameter_sets.
+    The paper's experimental gains by mount, as :func:`hitchtrack.controllers.parameter_sets.
     field_params` reads them: ``"expe3"`` (k_y = 0.15, k_θ = 0.6) when the implement is ahead
     of the rear axle (I_s ≥ 0), ``"expe2-rear"`` (k_y = 0.2, k_θ = 0.8, the gains the
     agricultural scenario gives every method at the rear) otherwise.
@@ -163,39 +188,7 @@ def predictive_preset_for(implement: ImplementPoint) -> str:
     return "expe2-front" if implement.is_front else "expe2-rear"
 
 
-class _OffsetPointController:
-    """Shared stage S2 and bookkeeping of the two offset-point controllers."""
-
-    preview_distance: float = 0.0
-
-    def __init__(self, implement: ImplementPoint, vehicle: VehicleParams) -> None:
-        if not isinstance(implement, ImplementPoint):
-            raise TypeError(f"implement must be an ImplementPoint, got {implement!r}")
-        if not isinstance(vehicle, VehicleParams):
-            raise TypeError(f"vehicle must be a VehicleParams, got {vehicle!r}")
-        self.implement = implement
-        self.vehicle = vehicle
-
-    def reset(self) -> None:
-        """Nothing to forget: both laws are memoryless."""
-
-    def _command(self, outcome: tuple[float, bool, int, float, float, bool],
-                 observation: Observation) -> Command:
-        steering, saturated, status, error, desired, h5 = outcome
-        if not h5:
-            # Raises H5Error with the measured numbers (the law is undefined there).
-            implement_error(lateral_error=observation.lateral_error,
-                            heading_error=observation.heading_error,
-                            curvature=observation.curvature,
-                            implement_forward=self.implement.forward,
-                            implement_left=self.implement.left)
-            raise H5Error("hypothesis H5 violated")  # pragma: no cover - raised just above
-        return Command(steering=steering, saturated=saturated,
-                       info={"implement_error": error, "desired_heading_error": desired},
-                       status=COMMAND_STATUSES[status])
-
-
-class Backstepping(_OffsetPointController):
+class Backstepping(KernelController):
     """Two-stage backstepping on the implement point (eqs. Step01 and ControlLawB).
 
     Parameters
@@ -234,29 +227,22 @@ class Backstepping(_OffsetPointController):
         implement: ImplementPoint,
         vehicle: VehicleParams = ALPO,
     ) -> None:
-        super().__init__(implement, vehicle)
-        self.preset: str | None = None
+        preset: str | None = None
         if params is None:
-            self.preset = backstepping_preset_for(implement)
-            params = BACKSTEPPING_PRESETS[self.preset]
-        self.params = checked_params(params, BacksteppingParams)
-        self.preview_distance = 0.0
-        self._use_gyro = self.params.yaw_rate_source == "gyro"
+            preset = backstepping_preset_for(implement)
+            params = BACKSTEPPING_PRESETS[preset]
+        super().__init__(BACKSTEPPING_KERNEL, params, implement=implement, vehicle=vehicle)
+        self.preset = preset
+
+    def reset(self) -> None:
+        """Nothing to forget: the law is memoryless."""
 
     def step(self, observation: Observation) -> Command:
         """Return the steering command for ``observation`` (raises ``ValueError`` on NaN input)."""
-        observation.validate()
-        yaw_rate = observation.yaw_rate
-        return self._command(backstepping_command(
-            observation.lateral_error, observation.heading_error, observation.curvature,
-            observation.speed, observation.steering, observation.sideslip_rear,
-            observation.sideslip_front, 0.0 if yaw_rate is None else yaw_rate,
-            self._use_gyro and yaw_rate is not None, self.implement.forward,
-            self.implement.left, self.vehicle.wheelbase, self.vehicle.max_steering,
-            self.params.position_gain, self.params.heading_gain), observation)
+        return self._run(observation)
 
 
-class Predictive(_OffsetPointController):
+class Predictive(KernelController):
     """The paper's closed-form predictive law.
 
     Stage S1 by eqs. PredictiveControlLaw3 and optimal_psi, stage S2 by eq. ControlLawB.
@@ -299,19 +285,15 @@ class Predictive(_OffsetPointController):
         implement: ImplementPoint,
         vehicle: VehicleParams = ALPO,
     ) -> None:
-        super().__init__(implement, vehicle)
-        self.preset: str | None = None
+        preset: str | None = None
         if params is None:
-            self.preset = predictive_preset_for(implement)
-            params = PREDICTIVE_PRESETS[self.preset]
-        self.params = checked_params(params, PredictiveParams)
-        self.preview_distance = self.params.horizon_length
-        self._use_gyro = self.params.yaw_rate_source == "gyro"
-        self._sums = horizon_sums(
-            horizon_length=self.params.horizon_length,
-            horizon_points=self.params.horizon_points,
-            convergence_rate=self.params.convergence_rate,
-        )
+            preset = predictive_preset_for(implement)
+            params = PREDICTIVE_PRESETS[preset]
+        super().__init__(PREDICTIVE_KERNEL, params, implement=implement, vehicle=vehicle)
+        self.preset = preset
+
+    def reset(self) -> None:
+        """Nothing to forget: the law is memoryless."""
 
     def step(self, observation: Observation) -> Command:
         """Return the steering command for ``observation``.
@@ -319,14 +301,73 @@ class Predictive(_OffsetPointController):
         Raises ``ValueError`` on NaN input or when ``observation.curvature_ahead`` is ``None``.
         """
         observation.validate()
-        ahead = previewed_curvature(observation, self.preview_distance, "Predictive")
-        yaw_rate = observation.yaw_rate
-        sums = self._sums
-        return self._command(predictive_command(
-            observation.lateral_error, observation.heading_error, observation.curvature,
-            ahead, observation.speed, observation.steering,
-            observation.sideslip_rear, observation.sideslip_front,
-            0.0 if yaw_rate is None else yaw_rate, self._use_gyro and yaw_rate is not None,
-            self.implement.forward, self.implement.left, self.vehicle.wheelbase,
-            self.vehicle.max_steering, sums.sigma1, sums.sigma2, sums.sigma3, sums.sigma_e,
-            self.params.heading_gain), observation)
+        previewed_curvature(observation, self.preview_distance, "Predictive")
+        return self._run(observation, validated=True)
+
+
+# -- The kernels of the engines (hitchtrack.controllers.kernel) -----------------------------
+
+#: Row entries after :data:`~hitchtrack.controllers.kernel.FIRST_PARAM`.
+(_USE_GYRO, _SIGMA1, _SIGMA2, _SIGMA3, _SIGMA_E, _HEADING_GAIN) = range(FIRST_PARAM,
+                                                                       FIRST_PARAM + 6)
+(_POSITION_GAIN, _BACKSTEPPING_HEADING_GAIN) = range(FIRST_PARAM + 1, FIRST_PARAM + 3)
+
+
+def predictive_pack(params: PredictiveParams, implement: ImplementPoint,
+                    vehicle: VehicleParams, path: object = None) -> Packed:
+    """The predictive tick's row: geometry, gyro flag, horizon sums (once), k_ψ."""
+    sums = horizon_sums(horizon_length=params.horizon_length,
+                        horizon_points=params.horizon_points,
+                        convergence_rate=params.convergence_rate)
+    return Packed(np.array([implement.forward, implement.left, vehicle.wheelbase,
+                            vehicle.max_steering, float(params.yaw_rate_source == "gyro"),
+                            sums.sigma1, sums.sigma2, sums.sigma3, sums.sigma_e,
+                            params.heading_gain]),
+                  preview_distance=params.horizon_length)
+
+
+def predictive_tick(row: np.ndarray, table: np.ndarray, state: np.ndarray, geometry: Any,
+                    info: np.ndarray, observation: Any) -> tuple[float, bool, int, bool]:
+    """One tick of the predictive law (:func:`hitchtrack.laws.commands.predictive_command`)."""
+    command, saturated, status, error, desired, h5 = predictive_command(
+        observation[LATERAL_ERROR], observation[HEADING_ERROR], observation[CURVATURE],
+        observation[CURVATURE_AHEAD], observation[SPEED], observation[STEERING],
+        observation[SIDESLIP_REAR], observation[SIDESLIP_FRONT], observation[YAW_RATE],
+        row[_USE_GYRO] != 0.0 and observation[HAS_YAW_RATE] != 0.0, row[IMPLEMENT_FORWARD],
+        row[IMPLEMENT_LEFT], row[WHEELBASE], row[MAX_STEERING], row[_SIGMA1], row[_SIGMA2],
+        row[_SIGMA3], row[_SIGMA_E], row[_HEADING_GAIN])
+    info[0] = error
+    info[1] = desired
+    return command, saturated, status, h5
+
+
+def backstepping_pack(params: BacksteppingParams, implement: ImplementPoint,
+                      vehicle: VehicleParams, path: object = None) -> Packed:
+    """The backstepping tick's row: geometry, gyro flag, k_y, k_ψ."""
+    return Packed(np.array([implement.forward, implement.left, vehicle.wheelbase,
+                            vehicle.max_steering, float(params.yaw_rate_source == "gyro"),
+                            params.position_gain, params.heading_gain]))
+
+
+def backstepping_tick(row: np.ndarray, table: np.ndarray, state: np.ndarray, geometry: Any,
+                      info: np.ndarray, observation: Any) -> tuple[float, bool, int, bool]:
+    """One tick of backstepping (:func:`hitchtrack.laws.commands.backstepping_command`)."""
+    command, saturated, status, error, desired, h5 = backstepping_command(
+        observation[LATERAL_ERROR], observation[HEADING_ERROR], observation[CURVATURE],
+        observation[SPEED], observation[STEERING], observation[SIDESLIP_REAR],
+        observation[SIDESLIP_FRONT], observation[YAW_RATE],
+        row[_USE_GYRO] != 0.0 and observation[HAS_YAW_RATE] != 0.0, row[IMPLEMENT_FORWARD],
+        row[IMPLEMENT_LEFT], row[WHEELBASE], row[MAX_STEERING], row[_POSITION_GAIN],
+        row[_BACKSTEPPING_HEADING_GAIN])
+    info[0] = error
+    info[1] = desired
+    return command, saturated, status, h5
+
+
+#: The predictive law on the engines.
+PREDICTIVE_KERNEL = ControllerKernel(PredictiveParams, predictive_tick, predictive_pack,
+                                     info=("implement_error", "desired_heading_error"))
+#: Backstepping on the engines.
+BACKSTEPPING_KERNEL = ControllerKernel(BacksteppingParams, backstepping_tick,
+                                       backstepping_pack,
+                                       info=("implement_error", "desired_heading_error"))

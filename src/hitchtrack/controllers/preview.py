@@ -12,12 +12,28 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
 from hitchtrack._angles import wrap_angle
 from hitchtrack._validation import require_range
-from hitchtrack.controllers.base import checked_params, rear_axle_pose
+from hitchtrack.controllers.kernel import (
+    ARC_LENGTH,
+    FIRST_PARAM,
+    IMPLEMENT_FORWARD,
+    IMPLEMENT_LEFT,
+    MAX_STEERING,
+    SIDESLIP_FRONT,
+    SIDESLIP_REAR,
+    SPEED,
+    STEERING,
+    WHEELBASE,
+    ControllerKernel,
+    KernelController,
+    Packed,
+    observed_pose,
+)
 from hitchtrack.laws._numeric import kernel
 from hitchtrack.laws.preview import preview_command, steering_of_curvature
 from hitchtrack.models.dynamic import quasi_steady_sideslip_gains
@@ -30,10 +46,11 @@ from hitchtrack.paths.compensated import (
     reference_at,
     robot_reference,
 )
-from hitchtrack.paths.projection import project_one
-from hitchtrack.types import COMMAND_STATUSES, Command, Observation
+from hitchtrack.paths.projection import evaluate_path, project_point
+from hitchtrack.types import Command, Observation
 
-__all__ = ["Preview", "PreviewParams", "preview_reference", "preview_tick", "sideslip_fit"]
+__all__ = ["PREVIEW_KERNEL", "Preview", "PreviewParams", "preview_reference", "preview_tick",
+           "sideslip_fit"]
 
 #: Half-width of the warm-started search for the implement's match [m].
 MATCH_WINDOW = 5.0
@@ -232,27 +249,74 @@ def preview_tick(table: np.ndarray, start: float, spacing: float, sigma: float,
     return command, saturated, status, commanded, course, scale
 
 
-try:
-    import numba as _numba
-except ImportError:  # pragma: no cover - exercised only without numba
-    _compiled_tick = preview_tick
-else:
-    import sys as _sys
+# -- The kernel of the engines (hitchtrack.controllers.kernel) ------------------------------
 
-    import hitchtrack._angles as _angles
-    import hitchtrack.laws.commands as _commands
-    import hitchtrack.laws.preview as _law
-    import hitchtrack.paths.compensated as _compensated
-    from hitchtrack.laws import _numeric
-
-    # The runtime calls the tick compiled (the same source as the batch engine inlines): a
-    # step costs the dispatch of one call instead of some hundred Python operations.
-    _TAG = _numeric.source_tag(_sys.modules[__name__], _angles, _commands, _law, _compensated,
-                               _numeric)
-    _compiled_tick = _numba.njit(cache=True)(_numeric.tagged_copy(preview_tick, _TAG))
+(_REFERENCE_START, _REFERENCE_SPACING, _MEMORY_DECAY, _ADAPT_SCALE, _TIME_CONSTANT, _PERIOD,
+ _BANDWIDTH, _DAMPING) = range(FIRST_PARAM, FIRST_PARAM + 8)
+#: Where the tick keeps the implement's last match (NaN before the first); the sideslip fit's
+#: sums follow.
+_HINT = 0
 
 
-class Preview:
+def preview_pack(params: PreviewParams, implement: ImplementPoint, vehicle: VehicleParams,
+                 path: Path) -> Packed:
+    """The preview tick's row and its table, the robot reference (also in ``extra``)."""
+    reference = preview_reference(path, implement, vehicle, params)
+    return Packed(np.array([implement.forward, implement.left, vehicle.wheelbase,
+                            vehicle.max_steering, reference.start, reference.spacing,
+                            params.memory_decay, float(params.adapt_sideslip_scale),
+                            params.actuator_time_constant, params.control_period,
+                            params.bandwidth, params.damping]),
+                  reference.table, extra=reference)
+
+
+def preview_init_state() -> np.ndarray:
+    """No match yet, an empty sideslip fit."""
+    state = np.zeros(1 + SLIP_STATE_SIZE)
+    state[_HINT] = math.nan
+    return state
+
+
+def preview_step_tick(row: np.ndarray, table: np.ndarray, state: np.ndarray, geometry: Any,
+                      info: np.ndarray, observation: Any) -> tuple[float, bool, int, bool]:
+    """One tick of :class:`Preview`: the implement matched from the pose, :func:`preview_tick`."""
+    pieces, poses, path_table, length, table_step, nodes, weights = geometry
+    i_s = row[IMPLEMENT_FORWARD]
+    i_y = row[IMPLEMENT_LEFT]
+    pose_x, pose_y, heading = observed_pose(geometry, observation)
+    point_x, point_y = body_point(pose_x, pose_y, math.cos(heading), math.sin(heading), i_s,
+                                  i_y)
+    hint = state[_HINT]
+    if math.isnan(hint):
+        hint = observation[ARC_LENGTH] + i_s
+    sigma, error = project_point(pieces, poses, path_table, length, table_step, nodes, weights,
+                                 point_x, point_y, hint, True, MATCH_WINDOW)
+    state[_HINT] = sigma
+    tangent = evaluate_path(pieces, poses, length, nodes, weights, sigma)[2]
+    offset = wrap_angle(heading - wrap_angle(tangent))
+    command, saturated, status, curvature, course, scale = preview_tick(
+        table, row[_REFERENCE_START], row[_REFERENCE_SPACING], sigma, error, offset,
+        observation[SPEED], observation[STEERING], observation[SIDESLIP_REAR],
+        observation[SIDESLIP_FRONT], state[1:], row[_MEMORY_DECAY], row[_ADAPT_SCALE] != 0.0,
+        i_s, i_y, row[WHEELBASE], row[MAX_STEERING], row[_TIME_CONSTANT], row[_PERIOD],
+        row[_BANDWIDTH], row[_DAMPING])
+    info[0] = error
+    info[1] = sigma
+    info[2] = course
+    info[3] = scale
+    info[4] = curvature
+    return command, saturated, status, True
+
+
+#: The preview controller on the engines.
+PREVIEW_KERNEL = ControllerKernel(PreviewParams, preview_step_tick, preview_pack,
+                                  preview_init_state,
+                                  info=("implement_error", "implement_s", "course_error",
+                                        "sideslip_scale", "commanded_curvature"),
+                                  needs_path=True)
+
+
+class Preview(KernelController):
     """Preview controller of the implement point (reads the path; needs ``arc_length``).
 
     Parameters
@@ -288,56 +352,19 @@ class Preview:
 
     def __init__(self, params: PreviewParams | None = None, *, implement: ImplementPoint,
                  vehicle: VehicleParams = ALPO, path: Path) -> None:
-        self.params = checked_params(params, PreviewParams)
-        self.implement = implement
-        self.vehicle = vehicle
-        self.path = path
-        self.reference: RobotReference = preview_reference(path, implement, vehicle,
-                                                           self.params)
+        super().__init__(PREVIEW_KERNEL, params, implement=implement, vehicle=vehicle,
+                         path=path)
+        self.reference: RobotReference = self._packed.extra
         self.path_influence = 25.0 * abs(implement.forward)
-        self._geometry = path.geometry
-        self._hint: float | None = None
-        self._slip_state = np.zeros(SLIP_STATE_SIZE)
-        self._memory_decay = self.params.memory_decay  # not recomputed on every tick
         self.sideslip_scale = 1.0
-        # Compile (or load) the tick now rather than on the first control period.
-        _compiled_tick(self.reference.table, self.reference.start, self.reference.spacing, 0.0,
-                       0.0, 0.0, 1.0, 0.0, 0.0, 0.0, np.zeros(SLIP_STATE_SIZE), 0.0, True,
-                       implement.forward, implement.left, vehicle.wheelbase,
-                       vehicle.max_steering, 1.0, 0.1, 0.5, 0.9)
 
     def reset(self) -> None:
         """Forget the implement's last match and the sideslip fit (start afresh)."""
-        self._hint = None
-        self._slip_state[:] = 0.0
+        super().reset()
         self.sideslip_scale = 1.0
 
     def step(self, observation: Observation) -> Command:
         """Steering for one tick; needs ``observation.arc_length``."""
-        observation.validate()
-        x, y, heading = rear_axle_pose(self.path, observation)
-        cos_h, sin_h = math.cos(heading), math.sin(heading)
-        implement_x, implement_y = body_point(x, y, cos_h, sin_h, self.implement.forward,
-                                              self.implement.left)
-        hint = self._hint
-        if hint is None:
-            hint = float(observation.arc_length) + self.implement.forward  # type: ignore[arg-type]
-        sigma, error = project_one(self._geometry, implement_x, implement_y, hint,
-                                   MATCH_WINDOW)
-        self._hint = sigma
-        offset = wrap_angle(heading - float(self.path.heading_at(sigma)))
-        reference = self.reference
-        params = self.params
-        steering, saturated, status, curvature, course, scale = _compiled_tick(
-            reference.table, reference.start, reference.spacing, sigma, error, offset,
-            observation.speed, observation.steering, observation.sideslip_rear,
-            observation.sideslip_front, self._slip_state, self._memory_decay,
-            params.adapt_sideslip_scale,
-            self.implement.forward, self.implement.left, self.vehicle.wheelbase,
-            self.vehicle.max_steering, params.actuator_time_constant, params.control_period,
-            params.bandwidth, params.damping)
-        self.sideslip_scale = scale
-        return Command(steering, saturated, {"implement_error": error, "implement_s": sigma,
-                                             "course_error": course, "sideslip_scale": scale,
-                                             "commanded_curvature": curvature},
-                       COMMAND_STATUSES[status])
+        command = self._run(observation)
+        self.sideslip_scale = command.info["sideslip_scale"]
+        return command

@@ -15,9 +15,9 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
 
+from hitchtrack._compiled import compiled
 from hitchtrack.laws._numeric import kernel
 from hitchtrack.params import SteeringActuatorParams
 
@@ -132,7 +132,7 @@ def _response(times: np.ndarray, commands: np.ndarray, initial: float, before: f
         out[k] = steering + offset
 
 
-_compiled_response = numba.njit(cache=True)(_response)
+_compiled_response = compiled(_response)
 
 
 def actuator_response(times: np.ndarray, commands: np.ndarray, params: SteeringActuatorParams,

@@ -26,6 +26,9 @@ from dataclasses import dataclass, field
 from enum import IntEnum
 from typing import Any
 
+import numpy as np
+
+from hitchtrack._compiled import jitable
 from hitchtrack._validation import require_range
 from hitchtrack.laws._numeric import kernel
 from hitchtrack.models.actuator import steering_rate_kernel
@@ -45,10 +48,16 @@ from hitchtrack.params import (
 GRAVITY = 9.80665
 
 __all__ = [
+    "ROW_FIELDS",
+    "STATE_SIZE",
     "DynamicBicycle",
     "DynamicState",
     "dynamic_bicycle_derivative",
     "external_forces_kernel",
+    "plant_derivative",
+    "plant_initial",
+    "plant_outputs",
+    "plant_row",
     "quasi_steady_sideslip_gains",
     "tool_multiplier_kernel",
 ]
@@ -204,30 +213,18 @@ class DynamicBicycle:
         list of float
             The state vector.
         """
-        l_r = self.vehicle.cog_to_rear
-        return [
-            rear_axle_x + l_r * math.cos(heading),
-            rear_axle_y + l_r * math.sin(heading),
-            heading,
-            0.0,
-            0.0,
-            steering,
-        ]
+        x, y = _centre_of_gravity(rear_axle_x, rear_axle_y, heading, self.vehicle.cog_to_rear)
+        return [x, y, heading, 0.0, 0.0, steering]
 
     def rear_axle_pose(self, x: list[float]) -> tuple[float, float, float]:
         """World pose (x [m], y [m], heading [rad]) of the rear-axle centre O."""
-        l_r = self.vehicle.cog_to_rear
-        heading = x[2]
-        return x[0] - l_r * math.cos(heading), x[1] - l_r * math.sin(heading), heading
+        rear_x, rear_y = _rear_axle(x[0], x[1], x[2], self.vehicle.cog_to_rear)
+        return rear_x, rear_y, x[2]
 
     def sideslip(self, x: list[float]) -> tuple[float, float]:
         """True sideslip angles (β_R, β_F) [rad] in the controllers' convention."""
-        v_x = self.speed
-        v_y = x[3]
-        r = x[4]
-        beta_rear = math.atan2(v_y - self.vehicle.cog_to_rear * r, v_x)
-        beta_front = math.atan2(v_y + self.vehicle.cog_to_front * r, v_x) - x[5]
-        return beta_rear, beta_front
+        return _true_sideslip(x[3], x[4], x[5], self.speed, self.vehicle.cog_to_front,
+                              self.vehicle.cog_to_rear)
 
     def steering(self, x: list[float]) -> float:
         """Actual wheel angle δ [rad]."""
@@ -390,3 +387,99 @@ def dynamic_bicycle_derivative(heading: float, lateral_speed: float, yaw_rate: f
         / yaw_inertia,
         steering_rate_kernel(steering, command, max_angle, time_constant, max_rate),
     )
+
+
+# -- The plant on the compiled engines ----------------------------------------------------
+#
+# A plant module gives the compiled loop its state layout (STATE_SIZE entries, here
+# DynamicState), a parameter row and a table (plant_row) and three kernels: the initial state,
+# the outputs the loop reads (pose of O, steering, yaw rate, true sideslip) and the derivative
+# (t, x, u, row, table, out), which writes dx/dt into ``out``. A plant with more states (an
+# actuator's dead time, a side-shift) grows STATE_SIZE and its row; the loop is unchanged.
+
+#: Length of the state vector.
+STATE_SIZE = len(DynamicState)
+#: Entries of the parameter row, in order.
+ROW_FIELDS = ("speed", "cog_to_front", "cog_to_rear", "mass", "yaw_inertia", "stiffness_front",
+              "stiffness_rear", "max_angle", "time_constant", "max_rate", "slope_force",
+              "downhill_direction", "draft_force", "lateral_stiffness", "arm_x", "arm_y",
+              "draft_spacing")
+(_SPEED, _COG_TO_FRONT, _COG_TO_REAR, _MASS, _YAW_INERTIA, _STIFFNESS_FRONT, _STIFFNESS_REAR,
+ _MAX_ANGLE, _TIME_CONSTANT, _MAX_RATE, _SLOPE_FORCE, _DOWNHILL_DIRECTION, _DRAFT_FORCE,
+ _LATERAL_STIFFNESS, _ARM_X, _ARM_Y, _DRAFT_SPACING) = range(len(ROW_FIELDS))
+
+
+def plant_row(plant: DynamicBicycle) -> tuple[np.ndarray, np.ndarray]:
+    """The parameter row (:data:`ROW_FIELDS`) and table (the draft profile) of ``plant``."""
+    vehicle, terrain, actuator, tool = plant.vehicle, plant.terrain, plant.actuator, plant.tool
+    arm_x, arm_y = plant.tool_arm
+    values = {
+        "speed": plant.speed, "cog_to_front": vehicle.cog_to_front,
+        "cog_to_rear": vehicle.cog_to_rear, "mass": vehicle.mass,
+        "yaw_inertia": vehicle.yaw_inertia,
+        "stiffness_front": terrain.cornering_stiffness_front,
+        "stiffness_rear": terrain.cornering_stiffness_rear, "max_angle": actuator.max_angle,
+        "time_constant": actuator.time_constant,
+        "max_rate": math.inf if actuator.max_rate is None else actuator.max_rate,
+        "slope_force": plant.slope_force, "downhill_direction": terrain.downhill_direction,
+        "draft_force": tool.draft_force, "lateral_stiffness": tool.lateral_stiffness,
+        "arm_x": arm_x, "arm_y": arm_y, "draft_spacing": plant.draft_spacing,
+    }
+    return (np.array([float(values[name]) for name in ROW_FIELDS]),
+            np.array(plant.draft_profile, dtype=float))
+
+
+def _centre_of_gravity(rear_x: float, rear_y: float, heading: float, cog_to_rear: float
+                       ) -> tuple[float, float]:
+    """World position of the centre of gravity [m] from that of O [m] and the heading [rad]."""
+    return rear_x + cog_to_rear * math.cos(heading), rear_y + cog_to_rear * math.sin(heading)
+
+
+def _rear_axle(x: float, y: float, heading: float, cog_to_rear: float) -> tuple[float, float]:
+    """World position of O [m] from that of the centre of gravity [m] and the heading [rad]."""
+    return x - cog_to_rear * math.cos(heading), y - cog_to_rear * math.sin(heading)
+
+
+def _true_sideslip(lateral_speed: float, yaw_rate: float, steering: float, speed: float,
+                   cog_to_front: float, cog_to_rear: float) -> tuple[float, float]:
+    """β_R, β_F [rad] of the state (v_y [m/s], r [rad/s], δ [rad]) at forward speed [m/s]."""
+    return (math.atan2(lateral_speed - cog_to_rear * yaw_rate, speed),
+            math.atan2(lateral_speed + cog_to_front * yaw_rate, speed) - steering)
+
+
+def plant_initial(rear_x: float, rear_y: float, heading: float, steering: float,
+                  row: np.ndarray, x: np.ndarray) -> None:
+    """Write the state at rest laterally, O at the given pose, into ``x`` (initial_state)."""
+    x[0], x[1] = _centre_of_gravity(rear_x, rear_y, heading, row[_COG_TO_REAR])
+    x[2] = heading
+    x[3] = 0.0
+    x[4] = 0.0
+    x[5] = steering
+
+
+def plant_outputs(x: np.ndarray, row: np.ndarray
+                  ) -> tuple[float, float, float, float, float, float, float]:
+    """Pose of O (x [m], y [m], ψ [rad]), wheel angle [rad], yaw rate [rad/s], true β_R, β_F."""
+    rear_x, rear_y = _rear_axle(x[0], x[1], x[2], row[_COG_TO_REAR])
+    beta_rear, beta_front = _true_sideslip(x[3], x[4], x[5], row[_SPEED], row[_COG_TO_FRONT],
+                                           row[_COG_TO_REAR])
+    return rear_x, rear_y, x[2], x[5], x[4], beta_rear, beta_front
+
+
+def plant_derivative(t: float, x: np.ndarray, u: float, row: np.ndarray, table: np.ndarray,
+                     out: np.ndarray) -> None:
+    """dx/dt at time ``t`` [s], state ``x``, command ``u`` [rad] into ``out`` (derivative)."""
+    speed = row[_SPEED]
+    lateral, moment = external_forces_kernel(
+        t, x[2], x[3], x[4], speed, row[_SLOPE_FORCE], row[_DOWNHILL_DIRECTION],
+        row[_DRAFT_FORCE], row[_LATERAL_STIFFNESS], row[_ARM_X], row[_ARM_Y], table,
+        row[_DRAFT_SPACING])
+    (out[0], out[1], out[2], out[3], out[4], out[5]) = dynamic_bicycle_derivative(
+        x[2], x[3], x[4], x[5], u, speed, row[_COG_TO_FRONT], row[_COG_TO_REAR], row[_MASS],
+        row[_YAW_INERTIA], row[_STIFFNESS_FRONT], row[_STIFFNESS_REAR], lateral, moment,
+        row[_MAX_ANGLE], row[_TIME_CONSTANT], row[_MAX_RATE])
+
+
+for _kernel_function in (_centre_of_gravity, _rear_axle, _true_sideslip, plant_initial,
+                         plant_outputs, plant_derivative):
+    jitable(_kernel_function)

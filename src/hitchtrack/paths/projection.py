@@ -10,8 +10,7 @@ far from the path, several competing foot points, a root outside the window) the
 scanned: the closest table entry, refined by the same Newton iterations kept within one table
 step, plus the straight extensions beyond the ends in closed form. :meth:`Path.project`,
 :meth:`Path.project_many`, the scalar simulator and the batch engine
-(:mod:`hitchtrack.simulation.batch`) all run this kernel, compiled by numba when it is
-installed.
+(:mod:`hitchtrack.simulation.batch`) all run this kernel, compiled by numba.
 """
 
 from __future__ import annotations
@@ -21,10 +20,21 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from hitchtrack._angles import wrap_angle
+from hitchtrack._compiled import compiled
 from hitchtrack.laws._numeric import kernel
 from hitchtrack.paths.segments import advance_kernel
 
-__all__ = ["PathGeometry", "evaluate_path", "project_point", "project_points", "scan_point"]
+__all__ = [
+    "MATCH_WINDOW", "PathGeometry", "evaluate_path", "frenet_pose", "observe_one", "observe_pose",
+    "pose_of", "project_point", "project_points", "scan_point"]
+
+#: Half-width of the arc-length window searched around the previous match [m], the default of
+#: the simulator and of :class:`hitchtrack.runtime.Tracker`. Wide enough for anything the robot
+#: can travel between two ticks, narrow enough never to reach another branch of a path that
+#: comes back close to itself. A match on its bound means the point left it: the tracker then
+#: searches the whole path.
+MATCH_WINDOW = 3.0
 
 #: Newton iterations stop once the errors left in s and d are below this [m] (Taylor bound),
 #: or the step is below it plus the round-off of the coordinates, :data:`ROUND_OFF`·(|x| + |y|).
@@ -388,6 +398,43 @@ def scan_point(pieces: Any, poses: Any, table: Any, length: float, table_step: f
     return best_s, best_d
 
 
+@kernel
+def frenet_pose(pieces: Any, poses: Any, length: float, nodes: Any, weights: Any, s: float,
+                lateral: float, heading_error: float) -> tuple[float, float, float]:
+    """World pose (x [m], y [m], heading [rad]) of a point from its Frenet coordinates.
+
+    The point is ``lateral`` [m] left of the path at abscissa ``s`` [m] and heads
+    ``heading_error`` [rad] off the tangent there (the inverse of :func:`observe_pose`).
+    """
+    x, y, heading, _ = evaluate_path(pieces, poses, length, nodes, weights, s)
+    return (x - lateral * math.sin(heading), y + lateral * math.cos(heading),
+            wrap_angle(heading) + heading_error)
+
+
+@kernel
+def observe_pose(pieces: Any, poses: Any, table: Any, length: float, table_step: float,
+                 nodes: Any, weights: Any, x: float, y: float, heading: float, hint: float,
+                 window: float, preview: float) -> tuple[float, float, float, float, float]:
+    """The Frenet observation of O at the pose (x, y [m], heading [rad]), matched near ``hint``.
+
+    The one place a pose becomes the controller's view of the path (the scalar simulator and
+    the batch engine call it): O's match within ``window`` [m] of ``hint`` [m], the heading
+    error against the tangent there and the curvature under O and ``preview`` [m] ahead.
+
+    Returns
+    -------
+    tuple of float
+        (s_R [m], y [m], ψ̃ [rad], c(s_R), c(s_R + preview) [1/m]).
+    """
+    rear_s, rear_d = project_point(pieces, poses, table, length, table_step, nodes, weights,
+                                   x, y, hint, True, window)
+    _, _, path_heading, curvature = evaluate_path(pieces, poses, length, nodes, weights,
+                                                  rear_s)
+    curvature_ahead = evaluate_path(pieces, poses, length, nodes, weights, rear_s + preview)[3]
+    return (rear_s, rear_d, wrap_angle(heading - wrap_angle(path_heading)), curvature,
+            curvature_ahead)
+
+
 def _project_points(pieces: Any, poses: Any, table: Any, length: float, table_step: float,
                     nodes: Any, weights: Any, xy: Any, hints: Any, has_hint: bool,
                     window: float) -> Any:
@@ -401,20 +448,10 @@ def _project_points(pieces: Any, poses: Any, table: Any, length: float, table_st
     return out
 
 
-try:
-    import numba as _numba
-except ImportError:  # pragma: no cover - exercised only without numba
-    _compiled_point = project_point
-    _compiled_points = _project_points
-else:
-    import sys as _sys
-
-    from hitchtrack.laws import _numeric
-    from hitchtrack.paths import segments as _segments
-
-    _TAG = _numeric.source_tag(_sys.modules[__name__], _segments, _numeric)
-    _compiled_point = _numba.njit(cache=True)(_numeric.tagged_copy(project_point, _TAG))
-    _compiled_points = _numba.njit(cache=True)(_numeric.tagged_copy(_project_points, _TAG))
+_compiled_point = compiled(project_point)
+_compiled_observe = compiled(observe_pose)
+_compiled_frenet_pose = compiled(frenet_pose)
+_compiled_points = compiled(_project_points)
 
 
 def project_points(geometry: PathGeometry, xy: np.ndarray, hints: np.ndarray | None,
@@ -427,6 +464,21 @@ def project_points(geometry: PathGeometry, xy: np.ndarray, hints: np.ndarray | N
     return _compiled_points(geometry.pieces, geometry.poses, geometry.table, geometry.length,
                             geometry.table_step, geometry.nodes, geometry.weights, points,
                             hint_array, has_hint, float(window))
+
+
+def observe_one(geometry: PathGeometry, x: float, y: float, heading: float, hint: float,
+                window: float, preview: float) -> tuple[float, float, float, float, float]:
+    """:func:`observe_pose` on ``geometry`` (compiled)."""
+    return _compiled_observe(geometry.pieces, geometry.poses, geometry.table, geometry.length,
+                             geometry.table_step, geometry.nodes, geometry.weights, x, y,
+                             heading, hint, window, preview)
+
+
+def pose_of(geometry: PathGeometry, s: float, lateral: float, heading_error: float
+            ) -> tuple[float, float, float]:
+    """:func:`frenet_pose` on ``geometry`` (compiled)."""
+    return _compiled_frenet_pose(geometry.pieces, geometry.poses, geometry.length,
+                                 geometry.nodes, geometry.weights, s, lateral, heading_error)
 
 
 def project_one(geometry: PathGeometry, x: float, y: float, hint: float | None,
@@ -448,10 +500,7 @@ def scan_one(geometry: PathGeometry, x: float, y: float, hint: float | None,
     """
     global _compiled_scan
     if _compiled_scan is None:
-        if _compiled_point is project_point:  # no numba
-            _compiled_scan = scan_point
-        else:
-            _compiled_scan = _numba.njit(cache=True)(_numeric.tagged_copy(scan_point, _TAG))
+        _compiled_scan = compiled(scan_point)
     return _compiled_scan(geometry.pieces, geometry.poses, geometry.table, geometry.length,
                           geometry.table_step, geometry.nodes, geometry.weights, x, y,
                           0.0 if hint is None else hint, hint is not None, window)

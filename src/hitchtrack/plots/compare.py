@@ -15,8 +15,8 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
+from hitchtrack.controllers.registry import CONTROLLER_LABELS
 from hitchtrack.experiments.analyses.metrics import TRANSITION_WINDOW, ordinal, transition_labels
-from hitchtrack.experiments.registry import CONTROLLER_LABELS
 from hitchtrack.experiments.studies.compare import Comparison, RunRecord
 from hitchtrack.io.outputs import atomic_path, figure_file
 from hitchtrack.paths import Path

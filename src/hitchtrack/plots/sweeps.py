@@ -10,7 +10,7 @@ from matplotlib.colors import Normalize
 from matplotlib.figure import Figure
 from matplotlib.patches import Patch
 
-from hitchtrack.experiments.registry import CONTROLLER_LABELS
+from hitchtrack.controllers.registry import CONTROLLER_LABELS
 from hitchtrack.experiments.studies.simulation_studies import HorizonStudy, OffsetsStudy, SpeedStudy
 from hitchtrack.plots.compare import FigureHandle, colour_of
 

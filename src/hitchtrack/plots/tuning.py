@@ -7,7 +7,7 @@ import math
 import numpy as np
 from matplotlib.figure import Figure
 
-from hitchtrack.experiments.registry import CONTROLLER_LABELS
+from hitchtrack.controllers.registry import CONTROLLER_LABELS
 from hitchtrack.experiments.studies.equal_tuning import TuningRun
 from hitchtrack.plots.compare import FigureHandle
 

@@ -29,6 +29,7 @@ from hitchtrack.observers import SideslipEstimator, SideslipObserver
 from hitchtrack.params import ImplementPoint, VehicleParams
 from hitchtrack.paths import Path
 from hitchtrack.paths.path import MAX_COORDINATE
+from hitchtrack.paths.projection import MATCH_WINDOW
 from hitchtrack.runtime.localisation import Localisation, localise
 from hitchtrack.runtime.supervisor import (
     TIME_SLACK,
@@ -42,10 +43,6 @@ from hitchtrack.types import Observation
 __all__ = ["H5_SAMPLE_SPACING", "MATCH_WINDOW", "MAX_HEADING", "MAX_LATITUDE", "MAX_LONGITUDE",
            "Tracker", "TrackerCommand"]
 
-#: Half-width of the warm-started projection window around the previous match [m] (as the
-#: simulator's :data:`hitchtrack.simulation.MATCH_WINDOW`). A match on its bound means the
-#: robot left it: the tracker then searches the whole path.
-MATCH_WINDOW = 3.0
 #: Largest |heading| accepted as a measurement [rad] (headings may come unwrapped).
 MAX_HEADING = 1e4
 #: Largest |latitude| and |longitude| accepted by :meth:`Tracker.from_geo` [deg]: beyond, the

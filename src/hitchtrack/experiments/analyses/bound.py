@@ -37,6 +37,7 @@ from typing import Any
 import numpy as np
 
 from hitchtrack._validation import require_range
+from hitchtrack.controllers.registry import make_controller
 from hitchtrack.experiments.analyses.metrics import (
     ErrorSummary,
     error_statistics,
@@ -44,7 +45,6 @@ from hitchtrack.experiments.analyses.metrics import (
     summarize,
     transition_maxima,
 )
-from hitchtrack.experiments.registry import make_controller
 from hitchtrack.models.frames import body_point
 from hitchtrack.models.kinematic import no_slip_pose_rates
 from hitchtrack.params import (
@@ -145,7 +145,7 @@ class BoundSettings:
         errors elsewhere (the epigraph alone leaves them free).
     warm_start_controller : str
         Controller whose closed-loop run on the same plant starts IPOPT (a key of
-        :data:`hitchtrack.experiments.CONTROLLERS` that needs no path), ``"predictive"``.
+        :data:`hitchtrack.controllers.registry.CONTROLLERS` that needs no path), ``"predictive"``.
     """
 
     node_spacing: float = 0.1

@@ -135,7 +135,7 @@ def simulate_params(controller: str, implement: Any, speed: float, *,
     """The parameters one run of ``controller`` takes by default: what ``hitchtrack simulate`` runs.
 
     The parameters of ``parameter_set``
-    (:func:`~hitchtrack.experiments.parameter_sets.parameter_set_params`); with the
+    (:func:`~hitchtrack.controllers.parameter_sets.parameter_set_params`); with the
     ``"simulation"`` set and no ``horizon``, the predictive law's s_h is the fitted
     s_h*(v, I_s) (:func:`with_fitted_horizon`).
     :func:`~hitchtrack.experiments.studies.compare.run_case` uses these when given no
@@ -166,7 +166,7 @@ def simulate_params(controller: str, implement: Any, speed: float, *,
     >>> simulate_params("predictive", mount("RR"), 2.0).horizon_length
     4.03
     """
-    from hitchtrack.experiments.parameter_sets import parameter_set_params
+    from hitchtrack.controllers.parameter_sets import parameter_set_params
 
     params = parameter_set_params(controller, implement, parameter_set)
     if horizon is not None:

@@ -21,9 +21,9 @@ from typing import Any
 
 import numpy as np
 
+from hitchtrack.controllers.parameter_sets import parameter_set_params
+from hitchtrack.controllers.registry import make_controller
 from hitchtrack.experiments.analyses.metrics import error_statistics, summarize
-from hitchtrack.experiments.parameter_sets import parameter_set_params
-from hitchtrack.experiments.registry import make_controller
 from hitchtrack.experiments.running.parallel import run_tasks
 from hitchtrack.experiments.studies.compare import RunRecord, _mount_label
 from hitchtrack.observers import make_sideslip

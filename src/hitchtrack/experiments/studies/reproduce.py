@@ -177,7 +177,7 @@ def _alternative_runs(name: str, rows: list[dict[str, Any]], *, workers: int, pr
     Only the controllers whose parameters differ between the two sets for a case run again;
     the other rows are those of ``rows`` (the same parameters give the same run).
     """
-    from hitchtrack.experiments.parameter_sets import (
+    from hitchtrack.controllers.parameter_sets import (
         PARAMETERISED_CONTROLLERS,
         parameter_set_params,
     )
