@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import pytest
-from hitchtrack.experiments.runs import RunSpec, simulate_many
+from hitchtrack.experiments.running.runs import RunSpec, simulate_many
 
 from hitchtrack.controllers.kernel import (
     FIRST_PARAM,
