@@ -38,7 +38,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     options = parser.parse_args(arguments)
     handlers = {"simulate": _simulate, "tune": _tune, "paths": _paths, "sweep": _sweep,
                 "reproduce": _reproduce, "check": _check, "bound": _bound,
-                "evaluate": _evaluate, "identify": _identify, **ROBOT_HANDLERS}
+                "evaluate": _evaluate, **ROBOT_HANDLERS}
     try:
         _check_destinations(options)
         return handlers.get(options.command, _compare)(options)
@@ -398,27 +398,6 @@ def _check(options: argparse.Namespace) -> int:
         write_json_atomic({"checks": [report.to_json() for report in reports]}, options.json)
         print(f"wrote {options.json}")
     return 0 if all(report.feasible for report in reports) else 1
-
-
-# ------------------------------------------------------------------------ hitchtrack identify
-
-
-def _identify(options: argparse.Namespace) -> int:
-    from hitchtrack.experiments.analyses.identify import identify
-    from hitchtrack.io.drive_log import read_drive_log
-    from hitchtrack.io.outputs import write_json_atomic
-
-    log = read_drive_log(options.log)
-    found = identify(log)
-    print(found.format())
-    if options.json:
-        write_json_atomic(found.robot_file(), options.json)
-        print(f"wrote {options.json}")
-    if options.plot:
-        from hitchtrack.plots import plot_identification
-
-        print(f"wrote {plot_identification(log, found).save(options.plot)}")
-    return 0
 
 
 # --------------------------------------------------------------------------- hitchtrack sweep

@@ -1,4 +1,4 @@
-"""``hitchtrack drive`` and ``hitchtrack robot-sim``: what they call (``docs/robot.md``).
+"""The robot's commands: ``drive``, ``robot-sim`` (``docs/robot.md``), ``identify``.
 
 Their arguments are parsed by :mod:`hitchtrack.cli_options`; :data:`HANDLERS` maps the command
 names to the functions that build the library objects from them and run them.
@@ -149,4 +149,22 @@ def _robot_sim(options: argparse.Namespace) -> int:
 
 
 #: Sub-command name → handler (each returns the exit status).
-HANDLERS = {"drive": _drive, "robot-sim": _robot_sim}
+def _identify(options: argparse.Namespace) -> int:
+    from hitchtrack.experiments.analyses.identify import identify
+    from hitchtrack.io.drive_log import read_drive_log
+    from hitchtrack.io.outputs import write_json_atomic
+
+    log = read_drive_log(options.log)
+    found = identify(log)
+    print(found.format())
+    if options.json:
+        write_json_atomic(found.robot_file(), options.json)
+        print(f"wrote {options.json}")
+    if options.plot:
+        from hitchtrack.plots import plot_identification
+
+        print(f"wrote {plot_identification(log, found).save(options.plot)}")
+    return 0
+
+
+HANDLERS = {"drive": _drive, "robot-sim": _robot_sim, "identify": _identify}
