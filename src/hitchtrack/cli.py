@@ -1,4 +1,5 @@
-"""The ``hitchtrack [compare|simulate|tune|sweep|paths|check|bound|evaluate|reproduce] …`` command.
+"""The ``hitchtrack COMMAND …`` command: compare, simulate, tune, sweep, paths, check, bound,
+evaluate, reproduce, identify, drive, robot-sim.
 
 It parses arguments (the parser is :func:`hitchtrack.cli_options.build_parser`) and calls the
 library. ``hitchtrack`` alone runs ``hitchtrack compare``.
