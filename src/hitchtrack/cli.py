@@ -1,8 +1,8 @@
 """The ``hitchtrack COMMAND …`` command-line interface.
 
 Commands: compare, simulate, tune, sweep, paths, check, bound, evaluate, reproduce, identify,
-drive, robot-sim. It parses arguments (the parser is :func:`hitchtrack.cli_options.build_parser`) and calls the
-library. ``hitchtrack`` alone runs ``hitchtrack compare``.
+drive, robot-sim. It parses arguments (:func:`hitchtrack.cli_options.build_parser`) and calls
+the library. ``hitchtrack`` alone runs ``hitchtrack compare``.
 
 Exit status: 0 on success, 1 when ``check`` finds a stretch or ``bound``'s solver fails, 2 for
 bad input (a one-line message); a programming error raises with its traceback.
