@@ -15,3 +15,13 @@ DISCRETE = 1e-3
 def rng() -> np.random.Generator:
     """A seeded random generator, so that every test run sees the same numbers."""
     return np.random.default_rng(20261214)
+
+
+@pytest.fixture(autouse=True, scope="session")
+def registry_left_as_found():
+    """No test leaves a controller registered (the registry is global state)."""
+    from hitchtrack.controllers.registry import CONTROLLER_LABELS, CONTROLLERS
+
+    before = (dict(CONTROLLERS), dict(CONTROLLER_LABELS))
+    yield
+    assert (dict(CONTROLLERS), dict(CONTROLLER_LABELS)) == before, "a test changed the registry"

@@ -56,8 +56,9 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 # ---- reading options: outputs, implement, paths, workers, progress --------------------------
 
-#: Options naming an output file, checked before anything is computed.
-_OUTPUT_FILES = ("json", "csv", "geojson", "checkpoint", "write_presets", "log", "record")
+#: Options naming an output file, checked before anything is computed (some for one command).
+_OUTPUT_FILES = ("json", "csv", "geojson", "checkpoint", "write_presets", "record")
+_COMMAND_OUTPUT_FILES = {"drive": ("log",)}
 #: Options naming an output folder.
 _OUTPUT_FOLDERS = ("out", "example_bag")
 
@@ -72,7 +73,7 @@ def _check_destinations(options: argparse.Namespace) -> None:
     for key in _OUTPUT_FOLDERS:
         if getattr(options, key, None) is not None:
             check_output_folder(getattr(options, key), what=flag(key))
-    for key in _OUTPUT_FILES:
+    for key in (*_OUTPUT_FILES, *_COMMAND_OUTPUT_FILES.get(options.command, ())):
         if getattr(options, key, None) is not None:
             check_output_file(getattr(options, key), what=flag(key))
     if getattr(options, "plot", None) is not None:

@@ -12,7 +12,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import pytest
-from hitchtrack.experiments.running.runs import RunSpec, simulate_many
 
 from hitchtrack.controllers.kernel import (
     FIRST_PARAM,
@@ -21,7 +20,8 @@ from hitchtrack.controllers.kernel import (
     MAX_STEERING,
     ControllerKernel,
 )
-from hitchtrack.controllers.registry import CONTROLLERS, make_controller, register
+from hitchtrack.controllers.registry import CONTROLLERS, make_controller, register, unregister
+from hitchtrack.experiments.running.runs import RunSpec, simulate_many
 from hitchtrack.observers import NoSideslip
 from hitchtrack.params import mount
 from hitchtrack.paths import Arc, Path, Straight
@@ -55,8 +55,13 @@ def toy_tick(row, table, state, geometry, info, observation):
     return clipped, clipped != steering, 1 if clipped != steering else 0, True
 
 
-if "toy" not in CONTROLLERS:
+@pytest.fixture(autouse=True)
+def toy_registered():
+    """The toy is registered for the tests of this module only (the registry is global)."""
     register("toy", ControllerKernel(ToyParams, toy_tick, info=("unclipped",)))
+    yield
+    unregister("toy")
+    assert "toy" not in CONTROLLERS
 
 
 def _scenario():
@@ -95,3 +100,10 @@ def test_run_specs_of_the_toy_agree_between_engines():
     for name in ("median", "iqr", "rmse", "max"):
         assert math.isclose(getattr(scalar, name), getattr(batch, name), rel_tol=0,
                             abs_tol=SAME_RUN)
+
+
+def test_unregister_removes_only_what_register_added():
+    with pytest.raises(ValueError, match="not a controller added by register"):
+        unregister("predictive")
+    with pytest.raises(ValueError, match="already registered"):
+        register("toy", ControllerKernel(ToyParams, toy_tick))

@@ -27,6 +27,7 @@ __all__ = [
     "make_controller",
     "paper_params",
     "register",
+    "unregister",
 ]
 
 
@@ -108,6 +109,21 @@ def register(name: str, kernel: ControllerKernel, *, label: str | None = None) -
     CONTROLLERS[name] = ControllerSpec("hitchtrack.controllers.kernel:KernelController",
                                        kernel.needs_path, label or name, kernel)
     CONTROLLER_LABELS[name] = label or name
+
+
+def unregister(name: str) -> None:
+    """Remove a controller that :func:`register` added (the built-in ones stay).
+
+    Raises
+    ------
+    ValueError
+        When ``name`` is not a controller :func:`register` added.
+    """
+    spec = CONTROLLERS.get(name)
+    if spec is None or spec.target != "hitchtrack.controllers.kernel:KernelController":
+        raise ValueError(f"{name!r} is not a controller added by register()")
+    del CONTROLLERS[name]
+    del CONTROLLER_LABELS[name]
 
 
 def batch_controllers() -> tuple[str, ...]:
