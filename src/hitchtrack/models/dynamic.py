@@ -9,7 +9,8 @@ at constant forward speed v_x:
 * tyre forces ``F_yf = C_f α_f``, ``F_yr = C_r α_r`` (per axle);
 * ``m (v̇_y + v_x r) = F_yf cos δ + F_yr``, ``I_z ṙ = l_f F_yf cos δ − l_r F_yr``;
 * ``Ẋ = v_x cos ψ − v_y sin ψ``, ``Ẏ = v_x sin ψ + v_y cos ψ`` for the centre of gravity;
-* ``δ̇`` from :func:`hitchtrack.models.actuator.steering_rate`;
+* ``δ̇`` from :func:`hitchtrack.models.actuator.actuator_rate_kernel` (lag, saturation, rate
+  limit, dead zone, sensor offset; the loops delay the command by the dead time);
 * external forces, when configured: gravity on a slope (``TerrainParams.slope``) as a side
   force at the centre of gravity, and the soil–tool interaction of a soil-engaging implement
   (:class:`hitchtrack.params.ToolParams`): draft and lateral resistance applied at the tool,
@@ -31,7 +32,7 @@ import numpy as np
 from hitchtrack._compiled import jitable
 from hitchtrack._validation import require_range
 from hitchtrack.laws._numeric import kernel
-from hitchtrack.models.actuator import steering_rate_kernel
+from hitchtrack.models.actuator import actuator_rate_kernel
 from hitchtrack.params import (
     ALPO,
     FIRST_ORDER_1S,
@@ -54,6 +55,7 @@ __all__ = [
     "DynamicState",
     "dynamic_bicycle_derivative",
     "external_forces_kernel",
+    "plant_actuator",
     "plant_derivative",
     "plant_initial",
     "plant_outputs",
@@ -193,7 +195,8 @@ class DynamicBicycle:
             x[2], x[3], x[4], x[5], u, self.speed, vehicle.cog_to_front, vehicle.cog_to_rear,
             vehicle.mass, vehicle.yaw_inertia, terrain.cornering_stiffness_front,
             terrain.cornering_stiffness_rear, lateral, moment, actuator.max_angle,
-            actuator.time_constant, math.inf if max_rate is None else max_rate))
+            actuator.time_constant, math.inf if max_rate is None else max_rate,
+            actuator.deadband, actuator.sensor_offset))
 
     def initial_state(self, rear_axle_x: float, rear_axle_y: float, heading: float,
                       steering: float = 0.0) -> list[float]:
@@ -360,7 +363,8 @@ def dynamic_bicycle_derivative(heading: float, lateral_speed: float, yaw_rate: f
                                cog_to_front: float, cog_to_rear: float, mass: float,
                                yaw_inertia: float, stiffness_front: float,
                                stiffness_rear: float, lateral_force: float, moment: float,
-                               max_angle: float, time_constant: float, max_rate: float
+                               max_angle: float, time_constant: float, max_rate: float,
+                               deadband: float, offset: float
                                ) -> tuple[float, float, float, float, float, float]:
     """dx/dt of the single-track model with linear tyres and a lagged actuator (module doc).
 
@@ -369,7 +373,9 @@ def dynamic_bicycle_derivative(heading: float, lateral_speed: float, yaw_rate: f
     angle δ [rad], the steering command [rad], the constant forward speed v_x [m/s], the
     geometry [m], mass [kg], yaw inertia [kg·m²], cornering stiffnesses [N/rad], external
     lateral force [N] and moment [N·m], and the actuator's saturation [rad], time constant
-    [s] and rate limit [rad/s] (inf for none).
+    [s], rate limit [rad/s] (inf for none), dead zone [rad] and sensor offset [rad]
+    (:func:`~hitchtrack.models.actuator.actuator_rate_kernel`; ``command`` is the one reaching
+    the actuator, after its dead time).
     """
     slip_front = steering - math.atan2(lateral_speed + cog_to_front * yaw_rate, speed)
     slip_rear = -math.atan2(lateral_speed - cog_to_rear * yaw_rate, speed)
@@ -385,7 +391,8 @@ def dynamic_bicycle_derivative(heading: float, lateral_speed: float, yaw_rate: f
         (force_front * cos_delta + force_rear + lateral_force) / mass - speed * yaw_rate,
         (cog_to_front * force_front * cos_delta - cog_to_rear * force_rear + moment)
         / yaw_inertia,
-        steering_rate_kernel(steering, command, max_angle, time_constant, max_rate),
+        actuator_rate_kernel(steering, command, max_angle, time_constant, max_rate, deadband,
+                             offset),
     )
 
 
@@ -394,8 +401,9 @@ def dynamic_bicycle_derivative(heading: float, lateral_speed: float, yaw_rate: f
 # A plant module gives the compiled loop its state layout (STATE_SIZE entries, here
 # DynamicState), a parameter row and a table (plant_row) and three kernels: the initial state,
 # the outputs the loop reads (pose of O, steering, yaw rate, true sideslip) and the derivative
-# (t, x, u, row, table, out), which writes dx/dt into ``out``. A plant with more states (an
-# actuator's dead time, a side-shift) grows STATE_SIZE and its row; the loop is unchanged.
+# (t, x, u, row, table, out), which writes dx/dt into ``out``, and plant_actuator (the dead
+# time the loop delays the commands by, the steering sensor's offset). A plant with more
+# states (a side-shift) grows STATE_SIZE and its row; the loop is unchanged.
 
 #: Length of the state vector.
 STATE_SIZE = len(DynamicState)
@@ -403,10 +411,11 @@ STATE_SIZE = len(DynamicState)
 ROW_FIELDS = ("speed", "cog_to_front", "cog_to_rear", "mass", "yaw_inertia", "stiffness_front",
               "stiffness_rear", "max_angle", "time_constant", "max_rate", "slope_force",
               "downhill_direction", "draft_force", "lateral_stiffness", "arm_x", "arm_y",
-              "draft_spacing")
+              "draft_spacing", "dead_time", "deadband", "sensor_offset")
 (_SPEED, _COG_TO_FRONT, _COG_TO_REAR, _MASS, _YAW_INERTIA, _STIFFNESS_FRONT, _STIFFNESS_REAR,
  _MAX_ANGLE, _TIME_CONSTANT, _MAX_RATE, _SLOPE_FORCE, _DOWNHILL_DIRECTION, _DRAFT_FORCE,
- _LATERAL_STIFFNESS, _ARM_X, _ARM_Y, _DRAFT_SPACING) = range(len(ROW_FIELDS))
+ _LATERAL_STIFFNESS, _ARM_X, _ARM_Y, _DRAFT_SPACING, _DEAD_TIME, _DEADBAND,
+ _SENSOR_OFFSET) = range(len(ROW_FIELDS))
 
 
 def plant_row(plant: DynamicBicycle) -> tuple[np.ndarray, np.ndarray]:
@@ -424,6 +433,8 @@ def plant_row(plant: DynamicBicycle) -> tuple[np.ndarray, np.ndarray]:
         "slope_force": plant.slope_force, "downhill_direction": terrain.downhill_direction,
         "draft_force": tool.draft_force, "lateral_stiffness": tool.lateral_stiffness,
         "arm_x": arm_x, "arm_y": arm_y, "draft_spacing": plant.draft_spacing,
+        "dead_time": actuator.dead_time, "deadband": actuator.deadband,
+        "sensor_offset": actuator.sensor_offset,
     }
     return (np.array([float(values[name]) for name in ROW_FIELDS]),
             np.array(plant.draft_profile, dtype=float))
@@ -477,9 +488,19 @@ def plant_derivative(t: float, x: np.ndarray, u: float, row: np.ndarray, table: 
     (out[0], out[1], out[2], out[3], out[4], out[5]) = dynamic_bicycle_derivative(
         x[2], x[3], x[4], x[5], u, speed, row[_COG_TO_FRONT], row[_COG_TO_REAR], row[_MASS],
         row[_YAW_INERTIA], row[_STIFFNESS_FRONT], row[_STIFFNESS_REAR], lateral, moment,
-        row[_MAX_ANGLE], row[_TIME_CONSTANT], row[_MAX_RATE])
+        row[_MAX_ANGLE], row[_TIME_CONSTANT], row[_MAX_RATE], row[_DEADBAND],
+        row[_SENSOR_OFFSET])
+
+
+def plant_actuator(row: np.ndarray) -> tuple[float, float]:
+    """The actuator's dead time [s] and the steering sensor's offset [rad] of a plant row.
+
+    The loop delays the commands by the dead time (a command sent at t is the derivative's
+    ``u`` from t + dead time on) and reads the wheel angle through the sensor, δ + offset.
+    """
+    return row[_DEAD_TIME], row[_SENSOR_OFFSET]
 
 
 for _kernel_function in (_centre_of_gravity, _rear_axle, _true_sideslip, plant_initial,
-                         plant_outputs, plant_derivative):
+                         plant_outputs, plant_derivative, plant_actuator):
     jitable(_kernel_function)

@@ -36,12 +36,13 @@ import numba
 import numpy as np
 
 from hitchtrack._angles import wrap_angle
-from hitchtrack._compiled import compiled, rebound
+from hitchtrack._compiled import compiled, jitable, rebound
 from hitchtrack.controllers.kernel import ControllerKernel
 from hitchtrack.controllers.registry import CONTROLLERS, kernel_of
 from hitchtrack.models.dynamic import (
     STATE_SIZE,
     DynamicBicycle,
+    plant_actuator,
     plant_derivative,
     plant_initial,
     plant_outputs,
@@ -68,11 +69,11 @@ _STATUS_NAMES = {_COMPLETED: "completed", _DIVERGED: "diverged", _TIMEOUT: "time
 _COLUMNS = ("implement_forward", "implement_left", "dt", "substeps", "ratio", "control_period",
             "time_limit", "divergence", "position_noise", "heading_noise", "sideslip",
             "preview", "rear_x0", "rear_y0", "heading0", "steering0", "rear_hint0",
-            "implement_hint0", "profile_count", "trace_every")
+            "implement_hint0", "profile_count", "trace_every", "pending")
 (_I_S, _I_Y, _DT, _SUBSTEPS, _RATIO, _CONTROL_PERIOD, _TIME_LIMIT, _DIVERGENCE,
  _POSITION_NOISE, _HEADING_NOISE, _SIDESLIP, _PREVIEW, _REAR_X0, _REAR_Y0, _HEADING0,
  _STEERING0, _REAR_HINT0, _IMPLEMENT_HINT0, _PROFILE_COUNT,
- _TRACE_EVERY) = range(len(_COLUMNS))
+ _TRACE_EVERY, _PENDING) = range(len(_COLUMNS))
 # none, observer, oracle
 _SIDESLIP_CODES = {name: code for code, name in enumerate(SIDESLIP_SOURCES)}
 _OBSERVER = _SIDESLIP_CODES["observer"]
@@ -143,6 +144,8 @@ def _row(scenario: Scenario, preview: float, sideslip: str, trace_every: int
         "heading0": start.heading, "steering0": start.steering, "rear_hint0": start.rear_hint,
         "implement_hint0": scenario.start, "profile_count": len(profile),
         "trace_every": trace_every,
+        # Commands in flight at most: one per control period over the dead time, plus one.
+        "pending": math.ceil(plant.actuator.dead_time / scenario.control_period) + 2,
     }
     return np.array([float(values[name]) for name in _COLUMNS]), plant_values, profile
 
@@ -151,6 +154,32 @@ def _capacity(scenario: Scenario) -> int:
     """On-path samples to reserve for a run: 25 % more than the path takes, plus 2000."""
     steps = (scenario.path.length - scenario.start) / (scenario.speed * scenario.dt)
     return int(1.25 * steps) + 2000
+
+
+def _rk4(t: float, x: np.ndarray, command: float, plant: np.ndarray, profile: np.ndarray,
+         h: float, half: float, sixth: float, k1: np.ndarray, k2: np.ndarray, k3: np.ndarray,
+         k4: np.ndarray, stage: np.ndarray) -> None:
+    """One classical RK4 step of ``h`` [s] of the plant in ``x``, command held.
+
+    Every stage is evaluated at the step's start time t plus its offset, as
+    hitchtrack.simulation.integrators.rk4_step does (``half`` = h/2, ``sixth`` = h/6).
+    """
+    size = x.shape[0]
+    plant_derivative(t, x, command, plant, profile, k1)
+    for i in range(size):
+        stage[i] = x[i] + half * k1[i]
+    plant_derivative(t + half, stage, command, plant, profile, k2)
+    for i in range(size):
+        stage[i] = x[i] + half * k2[i]
+    plant_derivative(t + half, stage, command, plant, profile, k3)
+    for i in range(size):
+        stage[i] = x[i] + h * k3[i]
+    plant_derivative(t + h, stage, command, plant, profile, k4)
+    for i in range(size):
+        x[i] = x[i] + sixth * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+
+
+jitable(_rk4)
 
 
 def _tick(row: np.ndarray, table: np.ndarray, state: np.ndarray, geometry: Any,
@@ -204,6 +233,14 @@ def _run_one(run: int, params: np.ndarray, plants: np.ndarray, constants: np.nda
     k4 = np.empty(size)
     stage = np.empty(size)
     plant_initial(p[_REAR_X0], p[_REAR_Y0], p[_HEADING0], p[_STEERING0], plant, x)
+    dead_time, sensor_offset = plant_actuator(plant)
+    # Commands sent and not yet at the actuator: a ring buffer of (arrival [s], command [rad]).
+    slots = int(p[_PENDING])
+    pending_t = np.empty(slots)
+    pending_u = np.empty(slots)
+    first = 0
+    waiting = 0
+    acting = p[_STEERING0] + sensor_offset
     rear_hint = p[_REAR_HINT0]
     implement_hint = p[_IMPLEMENT_HINT0]
     rear_x, rear_y, heading, steering, yaw_rate, true_rear, true_front = plant_outputs(x, plant)
@@ -267,34 +304,54 @@ def _run_one(run: int, params: np.ndarray, plants: np.ndarray, constants: np.nda
             if sideslip == _OBSERVER:
                 beta_rear, beta_front = observer_update(
                     observer_state, constants[run], rear_d, wrap_angle(heading_error),
-                    curvature, plant[0], steering, rear_s, control_period)
+                    curvature, plant[0], steering + sensor_offset, rear_s, control_period)
             elif sideslip == _ORACLE:
                 beta_rear = true_rear
                 beta_front = true_front
+            measured_steering = steering + sensor_offset
             command, _, _, h5 = _tick(
                 row, controller_table, state, geometry, info,
-                (rear_d, heading_error, curvature, curvature_ahead, plant[0], steering,
+                (rear_d, heading_error, curvature, curvature_ahead, plant[0], measured_steering,
                  beta_rear, beta_front, yaw_rate, 1.0, rear_s, measured_x, measured_y,
                  measured_h))
             if not h5:
                 status = _H5
                 break
 
-        for _ in range(substeps):
-            # Classical RK4, input held, every stage evaluated at the step's start time t
-            # plus its offset, as hitchtrack.simulation.integrators.rk4_step does.
-            plant_derivative(t, x, command, plant, profile, k1)
-            for i in range(size):
-                stage[i] = x[i] + half * k1[i]
-            plant_derivative(t + half, stage, command, plant, profile, k2)
-            for i in range(size):
-                stage[i] = x[i] + half * k2[i]
-            plant_derivative(t + half, stage, command, plant, profile, k3)
-            for i in range(size):
-                stage[i] = x[i] + sub_dt * k3[i]
-            plant_derivative(t + sub_dt, stage, command, plant, profile, k4)
-            for i in range(size):
-                x[i] = x[i] + sixth * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+        if dead_time == 0.0:
+            for _ in range(substeps):
+                _rk4(t, x, command, plant, profile, sub_dt, half, sixth, k1, k2, k3, k4, stage)
+        else:
+            # The command sent at this tick reaches the actuator dead_time later, exactly:
+            # the sub-step it arrives in is split there (PlantRun.advance does the same).
+            if step % ratio == 0:
+                slot = (first + waiting) % slots
+                pending_t[slot] = t + dead_time
+                pending_u[slot] = command
+                waiting += 1
+            for j in range(substeps):
+                begin = t + j * sub_dt
+                end = begin + sub_dt
+                while waiting > 0 and pending_t[first] <= begin:
+                    acting = pending_u[first]
+                    first = (first + 1) % slots
+                    waiting -= 1
+                here = begin
+                while waiting > 0 and pending_t[first] < end:
+                    piece = pending_t[first] - here
+                    _rk4(t, x, acting, plant, profile, piece, 0.5 * piece, piece / 6.0, k1, k2,
+                         k3, k4, stage)
+                    here = pending_t[first]
+                    acting = pending_u[first]
+                    first = (first + 1) % slots
+                    waiting -= 1
+                if here == begin:
+                    _rk4(t, x, acting, plant, profile, sub_dt, half, sixth, k1, k2, k3, k4,
+                         stage)
+                else:
+                    piece = end - here
+                    _rk4(t, x, acting, plant, profile, piece, 0.5 * piece, piece / 6.0, k1, k2,
+                         k3, k4, stage)
         step += 1
         t = step * dt
     counts[run] = count
@@ -399,10 +456,11 @@ def simulate_batch(
         geometry = path.geometry
         packed = []
         for i in members:
-            key = (id(path), params[i], scenarios[i].implement, scenarios[i].vehicle)
+            # The controller is built with the model, what it believes the robot is.
+            key = (id(path), params[i], scenarios[i].implement, scenarios[i].model_vehicle)
             if key not in packs:  # a pack is a pure function of these and the path
                 packs[key] = kernel.pack(params[i], scenarios[i].implement,
-                                         scenarios[i].vehicle, path)
+                                         scenarios[i].model_vehicle, path)
             packed.append(packs[key])
         prepared = [_row(scenarios[i], item.preview_distance, sideslip[i], trace_every)
                     for i, item in zip(members, packed)]
@@ -419,7 +477,7 @@ def simulate_batch(
         first = kernel.init_state()
         states = np.zeros((len(members), max(1, first.shape[0])))
         states[:, :first.shape[0]] = first
-        constants = np.array([(*default_constants[:-1], scenarios[i].vehicle.wheelbase)
+        constants = np.array([(*default_constants[:-1], scenarios[i].model_vehicle.wheelbase)
                               for i in members])
         ticks = [int(runs[j, _TIME_LIMIT] / runs[j, _CONTROL_PERIOD]) + 2
                  for j in range(len(members))]
@@ -470,10 +528,10 @@ def _scalar_fallback(scenario: Scenario, params: object, sideslip: str) -> Batch
 
     name = next(name for name, spec in CONTROLLERS.items()
                 if spec.controller_kernel() is kernel_of(params))
-    controller = make_controller(name, scenario.implement, vehicle=scenario.vehicle,
+    controller = make_controller(name, scenario.implement, vehicle=scenario.model_vehicle,
                                  params=params, path=scenario.path)
     result = simulate(scenario, controller,
-                      sideslip=make_sideslip(sideslip, vehicle=scenario.vehicle))
+                      sideslip=make_sideslip(sideslip, vehicle=scenario.model_vehicle))
     s = result.trace.implement_s
     inside = (s >= 0.0) & (s <= scenario.path.length)
     return BatchRun(status=result.status, implement_s=s[inside],

@@ -23,6 +23,7 @@ from hitchtrack.params import (
     VehicleParams,
 )
 from hitchtrack.paths import Path
+from hitchtrack.robots import Robot
 from hitchtrack.simulation.sensors import PoseSensor
 
 __all__ = ["MAX_SUBSTEPS", "MIN_SPEED", "PLANTS", "Scenario", "StartPose"]
@@ -108,6 +109,11 @@ class Scenario:
     tool : ToolParams
         Soil–tool interaction of the implement (dynamic plant only); none by default. Its
         soil variability is drawn from ``seed``.
+    model : Robot or None
+        What the controller and the observer believe the robot is (:attr:`model_vehicle`,
+        :attr:`model_actuator`); ``None`` means the plant's own ``vehicle`` and ``actuator``.
+        ``vehicle``, ``terrain`` and ``actuator`` are always the plant, the true robot
+        (:meth:`from_robot` builds them from a :class:`~hitchtrack.robots.Robot`).
     """
 
     path: Path
@@ -127,9 +133,13 @@ class Scenario:
     divergence_threshold: float = 5.0
     time_limit: float | None = None
     tool: ToolParams = NO_TOOL
+    model: Robot | None = None
 
     def __post_init__(self) -> None:
         owner = type(self).__name__
+        if self.model is not None and not isinstance(self.model, Robot):
+            raise TypeError(f"{owner}.model must be a hitchtrack.robots.Robot or None, got "
+                            f"{self.model!r}")
         if not isinstance(self.path, Path):
             raise TypeError(f"{owner}.path must be a hitchtrack.paths.Path, got {self.path!r}")
         if not isinstance(self.implement, ImplementPoint):
@@ -182,6 +192,47 @@ class Scenario:
                 f"{self.implement.lever_arm:.3g} m is not shorter than the path's smallest "
                 f"radius of curvature {1.0 / curvature:.3g} m"
             )
+
+    @classmethod
+    def from_robot(cls, path: Path, implement: ImplementPoint, robot: Robot, *,
+                   ground: TerrainParams = WET_SOIL, model: Robot | None = None,
+                   **options: object) -> Scenario:
+        """A scenario whose plant is ``robot`` on ``ground``, steered with ``model``.
+
+        Parameters
+        ----------
+        path : Path
+            Reference path of the implement.
+        implement : ImplementPoint
+            The controlled point.
+        robot : Robot
+            The true robot: its vehicle, actuator and tyres (``robot.terrain(ground)``).
+        ground : TerrainParams
+            The ground (slope, and the tyres the robot does not set).
+        model : Robot or None
+            What the controller believes; ``None`` for ``robot`` itself.
+        **options
+            Any other :class:`Scenario` field.
+
+        Returns
+        -------
+        Scenario
+            The scenario.
+        """
+        return cls(path=path, implement=implement, vehicle=robot.vehicle,
+                   terrain=robot.terrain(ground), actuator=robot.actuator, model=model,
+                   **options)  # type: ignore[arg-type]
+
+    @property
+    def model_vehicle(self) -> VehicleParams:
+        """The vehicle the controller and the observer are built with (the model's)."""
+        return self.vehicle if self.model is None else self.model.vehicle
+
+    @property
+    def model_actuator(self) -> SteeringActuatorParams:
+        """The actuator the controller believes in (the model's): its lag τ goes to the
+        controllers that model it."""
+        return self.actuator if self.model is None else self.model.actuator
 
     def start_pose(self) -> StartPose:
         """The initial pose of a run.

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 import time as wallclock
+from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
@@ -115,6 +116,14 @@ class PlantRun:
         self.rear_pose = (start.rear_x, start.rear_y, start.heading)
         self.true_sideslip = (0.0, 0.0)
         self._shown = scenario.start
+        actuator = scenario.actuator
+        #: Error of the steering sensor [rad]: the angle measured is δ + offset.
+        self.sensor_offset = actuator.sensor_offset
+        self.dead_time = actuator.dead_time
+        # Commands sent and not yet at the actuator, as (arrival time [s], command [rad]);
+        # before the first arrives the actuator holds the measured start angle (at rest).
+        self._pending: deque[tuple[float, float]] = deque()
+        self._acting = start.steering + actuator.sensor_offset
         self._bar = None
         if progress:
             from tqdm.auto import tqdm
@@ -129,6 +138,11 @@ class PlantRun:
     def running(self) -> bool:
         """Whether the time limit has not passed."""
         return self.t <= self.limit
+
+    @property
+    def measured_steering(self) -> float:
+        """The steering angle the sensor reads, δ + sensor offset [rad]."""
+        return self.plant.steering(self.x) + self.sensor_offset
 
     @property
     def is_tick(self) -> bool:
@@ -177,13 +191,36 @@ class PlantRun:
         return True
 
     def advance(self, steering: float) -> None:
-        """Integrate the plant over one step ``dt`` with the steering command held [rad]."""
+        """Integrate the plant over one step ``dt`` with the steering command held [rad].
+
+        At a tick the command is sent: it reaches the actuator ``dead_time`` later, exactly
+        (the sub-step in which it arrives is split at that instant).
+        """
         x = self.x
         derivative = self.plant.derivative
         t = self.t
         sub_dt = self.sub_dt
-        for _ in range(self.substeps):
-            x = rk4_step(derivative, t, x, steering, sub_dt)
+        if self.dead_time == 0.0:
+            for _ in range(self.substeps):
+                x = rk4_step(derivative, t, x, steering, sub_dt)
+        else:
+            pending = self._pending
+            if self.is_tick:
+                pending.append((t + self.dead_time, steering))
+            acting = self._acting
+            for j in range(self.substeps):
+                begin = t + j * sub_dt
+                end = begin + sub_dt
+                while pending and pending[0][0] <= begin:
+                    acting = pending.popleft()[1]
+                here = begin
+                while pending and pending[0][0] < end:
+                    when, sent = pending.popleft()
+                    x = rk4_step(derivative, t, x, acting, when - here)
+                    here = when
+                    acting = sent
+                x = rk4_step(derivative, t, x, acting, sub_dt if here == begin else end - here)
+            self._acting = acting
         self.x = x
         self.step += 1
         self.t = self.step * self.dt
@@ -258,7 +295,7 @@ def simulate(
                 heading_error=heading_error,
                 curvature=curvature,
                 speed=plant.speed,
-                steering=plant.steering(x),
+                steering=run.measured_steering,
                 curvature_ahead=curvature_ahead,
                 yaw_rate=plant.yaw_rate(x),
                 arc_length=rear_s,

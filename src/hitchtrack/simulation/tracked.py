@@ -130,7 +130,7 @@ def simulate_tracked(
             x = run.x
             measured = sensor.measure(run.rear_pose, rng)
             reading = injector.apply(Reading(measured[0], measured[1], measured[2],
-                                             plant.steering(x), t, "rtk-fixed"), t)
+                                             run.measured_steering, t, "rtk-fixed"), t)
             tick = wallclock.perf_counter()
             command = tracker.step(reading.x, reading.y, reading.heading, plant.speed,
                                    reading.steering, t, plant.yaw_rate(x),
