@@ -230,8 +230,7 @@ class Scenario:
 
     @property
     def model_actuator(self) -> SteeringActuatorParams:
-        """The actuator the controller believes in (the model's): its lag τ goes to the
-        controllers that model it."""
+        """The actuator the controller believes in (the model's; its lag τ [s] is theirs)."""
         return self.actuator if self.model is None else self.model.actuator
 
     def start_pose(self) -> StartPose:

@@ -26,12 +26,18 @@ from typing import Any
 
 import numpy as np
 
-from hitchtrack.controllers.registry import CONTROLLERS, batch_controllers, make_controller
+from hitchtrack.controllers.registry import (
+    CONTROLLERS,
+    batch_controllers,
+    make_controller,
+    with_model_lag,
+)
 from hitchtrack.experiments.analyses.metrics import error_statistics, transition_maxima
 from hitchtrack.laws import H5Error
 from hitchtrack.observers import SIDESLIP_SOURCES, make_sideslip
 from hitchtrack.params import ImplementPoint, terrain, tool
 from hitchtrack.paths import Path
+from hitchtrack.robots import NOMINAL_ROBOT, Robot
 from hitchtrack.simulation import PoseSensor, Scenario, simulate
 
 __all__ = [
@@ -78,7 +84,8 @@ class RunSpec:
         Forward speed [m/s], > 0.
     params : dataclass or None
         The controller's parameters; ``None`` takes those of ``hitchtrack simulate``
-        (:func:`~hitchtrack.experiments.analyses.horizon_fit.simulate_params`).
+        (:func:`~hitchtrack.experiments.analyses.horizon_fit.simulate_params`) with the
+        model's steering lag (:func:`~hitchtrack.controllers.registry.with_model_lag`).
     sideslip : {"none", "observer", "oracle"}
         Sideslip source of the controller.
     terrain : str
@@ -89,6 +96,11 @@ class RunSpec:
         (position std [m], heading std [rad]) of the pose sensor; ``None`` for a perfect one.
     seed : int
         Seed of the sensor noise and of the soil variability.
+    robot : Robot
+        The plant, the true robot (its tyres where it has its own, else the terrain's).
+    model : Robot
+        What the controller and the observer are built with (its vehicle; its lag through
+        ``params``).
     """
 
     path: Path
@@ -102,8 +114,14 @@ class RunSpec:
     tool: str = "none"
     gnss_noise: tuple[float, float] | None = None
     seed: int = 0
+    robot: Robot = NOMINAL_ROBOT
+    model: Robot = NOMINAL_ROBOT
 
     def __post_init__(self) -> None:
+        for name in ("robot", "model"):
+            if not isinstance(getattr(self, name), Robot):
+                raise TypeError(f"RunSpec.{name} must be a hitchtrack.robots.Robot, got "
+                                f"{getattr(self, name)!r}")
         if self.controller not in CONTROLLERS:
             raise ValueError(f"unknown controller {self.controller!r}; choose one of "
                              f"{sorted(CONTROLLERS)}")
@@ -117,8 +135,9 @@ class RunSpec:
         if self.params is None:
             from hitchtrack.experiments.analyses.horizon_fit import simulate_params
 
-            object.__setattr__(self, "params", simulate_params(self.controller, self.implement,
-                                                               self.speed))
+            object.__setattr__(self, "params", with_model_lag(
+                simulate_params(self.controller, self.implement, self.speed),
+                self.model.actuator))
         if self.gnss_noise is not None:
             object.__setattr__(self, "gnss_noise",
                                (float(self.gnss_noise[0]), float(self.gnss_noise[1])))
@@ -134,11 +153,16 @@ class RunSpec:
         text = (f"{self.path_name}|{self.controller}|{self.implement.forward!r},"
                 f"{self.implement.left!r}|{self.speed!r}|{self.params!r}|{self.sideslip}|"
                 f"{self.terrain}|{self.tool}|{self.gnss_noise!r}|{self.seed}")
+        if self.robot != NOMINAL_ROBOT or self.model != NOMINAL_ROBOT:
+            text += f"|{self.robot!r}|{self.model!r}"
         return hashlib.sha1(text.encode("utf-8")).hexdigest()
 
     def scenario_options(self) -> dict[str, Any]:
         """The :class:`~hitchtrack.simulation.Scenario` fields this spec sets."""
-        options: dict[str, Any] = {"terrain": terrain(self.terrain), "tool": tool(self.tool),
+        robot = self.robot
+        options: dict[str, Any] = {"terrain": robot.terrain(terrain(self.terrain)),
+                                   "vehicle": robot.vehicle, "actuator": robot.actuator,
+                                   "model": self.model, "tool": tool(self.tool),
                                    "seed": int(self.seed)}
         if self.gnss_noise is not None:
             options["sensor"] = PoseSensor(*self.gnss_noise)
@@ -154,9 +178,7 @@ class RunSpec:
         curvature = self.path.max_abs_curvature
         if curvature * self.implement.lever_arm >= 1.0:
             return "h5"
-        from hitchtrack.params import ALPO
-
-        if curvature > ALPO.max_curvature:
+        if curvature > self.robot.vehicle.max_curvature:
             return "infeasible"
         return None
 
@@ -316,11 +338,12 @@ def simulate_spec(spec: RunSpec) -> RunOutcome:
     if reason is not None:
         return RunOutcome.unsimulated(reason, len(spec.path.transitions), "scalar")
     scenario = spec.scenario()
-    controller = make_controller(spec.controller, spec.implement, vehicle=scenario.vehicle,
-                                 params=spec.params, path=spec.path)
+    controller = make_controller(spec.controller, spec.implement,
+                                 vehicle=scenario.model_vehicle, params=spec.params,
+                                 path=spec.path)
     try:
         result = simulate(scenario, controller,
-                          sideslip=make_sideslip(spec.sideslip, vehicle=scenario.vehicle))
+                          sideslip=make_sideslip(spec.sideslip, vehicle=scenario.model_vehicle))
     except H5Error:  # pragma: no cover - the feasibility check above catches H5 first
         return RunOutcome.unsimulated("h5", len(spec.path.transitions), "scalar")
     return outcome_of(result.status, result.trace.implement_s, result.trace.implement_error,

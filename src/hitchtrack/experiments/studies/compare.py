@@ -133,7 +133,7 @@ def simulate_case(
         The summary row, the traces and the controller that drove the run.
     """
     scenario = Scenario(path=path, implement=implement, speed=speed, **(scenario_options or {}))
-    built = make_controller(controller, implement, vehicle=scenario.vehicle, params=params,
+    built = make_controller(controller, implement, vehicle=scenario.model_vehicle, params=params,
                             path=path)
     result = simulate(scenario, built, sideslip=sideslip if sideslip is not None else NoSideslip(),
                       progress=progress)

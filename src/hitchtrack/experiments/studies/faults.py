@@ -134,9 +134,9 @@ def run_tracked_case(
         raise ValueError("the tracker cannot use the oracle sideslip (it never sees the plant); "
                          "choose 'observer' or 'none'")
     scenario = Scenario(path=path, implement=implement, speed=speed, **(scenario_options or {}))
-    built = make_controller(controller, implement, vehicle=scenario.vehicle, params=params,
+    built = make_controller(controller, implement, vehicle=scenario.model_vehicle, params=params,
                             path=path)
-    tracker = Tracker(path, built, sideslip=make_sideslip(sideslip, vehicle=scenario.vehicle),
+    tracker = Tracker(path, built, sideslip=make_sideslip(sideslip, vehicle=scenario.model_vehicle),
                       supervisor=supervisor)
     run = simulate_tracked(scenario, tracker, faults, progress=progress)
     chosen = getattr(built, "params", None)
