@@ -12,8 +12,8 @@ import math
 
 import numpy as np
 import pytest
-from tests.conftest import DISCRETE, EXACT
 
+from conftest import DISCRETE, EXACT
 from hitchtrack.experiments.running.runs import BATCH_CONTROLLERS, RunSpec, simulate_many
 from hitchtrack.params import MOUNTS
 from hitchtrack.paths import Arc, Path, Straight
