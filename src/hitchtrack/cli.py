@@ -242,10 +242,20 @@ def _simulate(options: argparse.Namespace) -> int:
             resolve_path(options.path, allow_crossings=options.allow_crossings))
     params = simulate_params(options.controller, implement, options.speed,
                              parameter_set=options.params, horizon=options.horizon)
-    scenario_options = {"terrain": terrain(options.terrain), "tool": tool(options.tool),
-                        "seed": options.seed}
+    scenario_options: dict[str, Any] = {"terrain": terrain(options.terrain),
+                                        "tool": tool(options.tool), "seed": options.seed}
     if options.gnss_noise:
         scenario_options["sensor"] = PoseSensor(*options.gnss_noise)
+    if options.robot or options.model:
+        from hitchtrack.controllers.registry import with_model_lag
+        from hitchtrack.robots import load_robot
+        from hitchtrack.simulation import robot_options
+
+        plant = load_robot(options.robot) if options.robot else None
+        chosen = robot_options(plant, *([load_robot(options.model)] if options.model else []),
+                               ground=scenario_options["terrain"])
+        scenario_options.update(chosen)
+        params = with_model_lag(params, chosen["model"].actuator)
     where = f"{options.controller}{{}} with implement {implement.label()} at {options.speed:g} m/s"
     if options.fault:
         from hitchtrack.experiments.studies.faults import run_tracked_case
@@ -279,6 +289,11 @@ def _simulate(options: argparse.Namespace) -> int:
         print(f"  wrote {options.json}")
     if options.plot:
         print(f"  wrote {_plot('plot_run')(path, record, result).save(options.plot)}")
+    if options.log:
+        from hitchtrack.io.drive_log import write_drive_log
+
+        write_drive_log(result.drive_log(path), options.log)
+        print(f"  wrote {options.log}")
     return 0
 
 

@@ -208,6 +208,15 @@ def build_parser() -> argparse.ArgumentParser:
     simulate.add_argument("--plot", metavar="FILE", help="write a figure of the run")
     simulate.add_argument("--quiet", action="store_true",
                           help="no progress bar (shown on a terminal otherwise)")
+    simulate.add_argument("--robot", metavar="FILE",
+                          help="robot file (JSON or TOML) of the simulated robot, the plant "
+                          "(default: the nominal robot; docs/robots.md)")
+    simulate.add_argument("--model", metavar="FILE",
+                          help="robot file of what the controller and observer believe "
+                          "(default: the nominal robot, whatever --robot is)")
+    simulate.add_argument("--log", metavar="FILE.csv",
+                          help="write the run as a drive log: one row per control tick, the "
+                          "measured pose, speed, command, steering angle and yaw rate")
     simulate.add_argument("--fault", action="append", metavar="NAME[:KEY=VALUE,...]",
                           help="run the controller behind the pose-in tracker and its "
                           "supervisor, with this sensor fault (repeatable): dropout, outliers, "

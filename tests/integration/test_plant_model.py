@@ -18,7 +18,7 @@ from hitchtrack.experiments.running.runs import BATCH_CONTROLLERS, RunSpec, simu
 from hitchtrack.params import MOUNTS
 from hitchtrack.paths import Arc, Path, Straight
 from hitchtrack.robots import NOMINAL_ROBOT, Robot
-from hitchtrack.simulation import Scenario, simulate
+from hitchtrack.simulation import PoseSensor, Scenario, simulate
 from hitchtrack.simulation.batch import simulate_batch
 from hitchtrack.types import Command, Observation
 
@@ -176,3 +176,42 @@ def test_the_spec_key_names_the_robots_only_when_they_are_not_nominal():
     assert RunSpec(CURVES, "key", "backstepping", MOUNTS["RL"], model=ODD).key() != base.key()
     with pytest.raises(TypeError, match="Robot"):
         RunSpec(CURVES, "key", "backstepping", MOUNTS["RL"], model="nominal")
+
+
+def test_simulate_with_a_robot_file_logs_a_drive_that_identify_gives_back(tmp_path, capsys):
+    from hitchtrack.cli import main
+    from hitchtrack.experiments.analyses.identify import identify
+    from hitchtrack.io.drive_log import read_drive_log
+    from hitchtrack.robots import save_robot
+
+    robot_file = tmp_path / "plant.json"
+    save_robot(robot_file, ODD)
+    log_file = tmp_path / "drive.csv"
+    assert main(["simulate", "--controller", "predictive", "--mount", "RR", "--robot",
+                 str(robot_file), "--gnss-noise", "0.02", "0.0035", "--log", str(log_file),
+                 "--quiet"]) == 0
+    assert "completed" in capsys.readouterr().out
+    log = read_drive_log(log_file)
+    # One row per control tick; the measured angle carries the plant's sensor offset.
+    assert np.allclose(np.diff(log.time), 0.1, rtol=0, atol=EXACT)
+    assert log.steering[0] == pytest.approx(ODD.steering_offset, abs=EXACT)
+    found = identify(log).robot
+    assert found.steering_time_constant == pytest.approx(ODD.steering_time_constant, abs=1e-6)
+    assert found.steering_dead_time == pytest.approx(ODD.steering_dead_time, abs=1e-6)
+    assert found.steering_deadband == pytest.approx(ODD.steering_deadband, abs=1e-6)
+    assert found.steering_offset == pytest.approx(ODD.steering_offset, abs=2e-4)
+
+
+def test_the_drive_log_pose_is_the_noisy_pose_the_controller_observed():
+    scenario = Scenario(path=CURVES, implement=MOUNTS["RL"], speed=1.5,
+                        sensor=PoseSensor(0.02, 0.0035), seed=3)
+    from hitchtrack.controllers.registry import make_controller
+
+    result = simulate(scenario, make_controller("backstepping", MOUNTS["RL"]))
+    log = result.drive_log(CURVES)
+    truth = result.trace
+    ticks = np.searchsorted(truth.time, log.time)
+    noise = np.hypot(log.x - truth.rear_x[ticks], log.y - truth.rear_y[ticks])
+    # GNSS noise of 2 cm per axis: the logged pose is off the true one by about that.
+    assert 0.01 < float(np.sqrt(np.mean(noise ** 2))) < 0.05
+    assert np.array_equal(log.steering_command, result.control.steering_command)

@@ -13,7 +13,7 @@ from hitchtrack.simulation.faults import (
 )
 from hitchtrack.simulation.integrators import euler_step, rk4_step
 from hitchtrack.simulation.result import STATUSES, ControlTrace, PlantTrace, SimResult
-from hitchtrack.simulation.scenario import MIN_SPEED, PLANTS, Scenario
+from hitchtrack.simulation.scenario import MIN_SPEED, PLANTS, Scenario, robot_options
 from hitchtrack.simulation.sensors import PoseSensor
 from hitchtrack.simulation.simulator import MATCH_WINDOW, PlantRun, simulate
 from hitchtrack.simulation.tracked import TrackedRun, TrackerTrace, simulate_tracked
@@ -42,6 +42,7 @@ __all__ = [
     "euler_step",
     "parse_fault",
     "rk4_step",
+    "robot_options",
     "simulate",
     "simulate_tracked",
 ]

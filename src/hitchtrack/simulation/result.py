@@ -6,6 +6,10 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
+from hitchtrack.io.drive_log import DriveLog
+from hitchtrack.paths import Path
+from hitchtrack.paths.projection import frenet_pose
+
 __all__ = ["STATUSES", "ControlTrace", "PlantTrace", "SimResult"]
 
 #: How a run ended: the implement reached the path end, its error exceeded the scenario's
@@ -78,6 +82,12 @@ class ControlTrace:
         ψ̃_d, NaN when the controller reports none [rad].
     step_seconds : ndarray
         Wall-clock time of each ``controller.step`` call [s].
+    speed : ndarray
+        Speed given to the controller [m/s].
+    steering : ndarray
+        Measured steering angle given to the controller, δ + sensor offset [rad].
+    yaw_rate : ndarray
+        Yaw rate given to the controller (the gyro's) [rad/s].
     """
 
     time: np.ndarray
@@ -93,6 +103,9 @@ class ControlTrace:
     implement_error_estimate: np.ndarray
     desired_heading_error: np.ndarray
     step_seconds: np.ndarray
+    speed: np.ndarray
+    steering: np.ndarray
+    yaw_rate: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -126,6 +139,44 @@ class SimResult:
     def completed(self) -> bool:
         """Whether the implement reached the end of the path."""
         return self.status == "completed"
+
+    def drive_log(self, path: Path) -> DriveLog:
+        """The run as a drive log: one row per control tick, what the robot measured.
+
+        The pose is the one the controller observed (with the scenario's sensor noise), given
+        back from its Frenet coordinates (s_R, y, ψ̃) on ``path``; the speed, the command, the
+        measured steering angle (δ + offset) and the yaw rate are those of the tick. Ticks
+        without a finite observation (a tracker without a fix) are left out.
+
+        Parameters
+        ----------
+        path : Path
+            The run's reference path.
+
+        Returns
+        -------
+        DriveLog
+            The log (:mod:`hitchtrack.io.drive_log`).
+        """
+        control = self.control
+        geometry = path.geometry
+        columns: dict[str, list[float]] = {name: [] for name in (
+            "time", "x", "y", "heading", "speed", "steering_command", "steering", "yaw_rate")}
+        for k in range(control.time.shape[0]):
+            s, lateral, error = (float(control.rear_s[k]), float(control.lateral_error[k]),
+                                 float(control.heading_error[k]))
+            if not (np.isfinite(s) and np.isfinite(lateral) and np.isfinite(error)):
+                continue
+            x, y, heading = frenet_pose(geometry.pieces, geometry.poses, geometry.length,
+                                        geometry.nodes, geometry.weights, s, lateral, error)
+            for name, value in (("time", control.time[k]), ("x", x), ("y", y),
+                                ("heading", heading), ("speed", control.speed[k]),
+                                ("steering_command", control.steering_command[k]),
+                                ("steering", control.steering[k]),
+                                ("yaw_rate", control.yaw_rate[k])):
+                columns[name].append(float(value))
+        return DriveLog(**{name: np.asarray(values) for name, values in columns.items()},
+                        source=f"simulated run of {self.controller}")
 
     def to_arrays(self) -> dict[str, np.ndarray]:
         """All traces as a flat ``{"trace.<field>" | "control.<field>": array}`` mapping."""

@@ -23,10 +23,10 @@ from hitchtrack.params import (
     VehicleParams,
 )
 from hitchtrack.paths import Path
-from hitchtrack.robots import Robot
+from hitchtrack.robots import NOMINAL_ROBOT, Robot
 from hitchtrack.simulation.sensors import PoseSensor
 
-__all__ = ["MAX_SUBSTEPS", "MIN_SPEED", "PLANTS", "Scenario", "StartPose"]
+__all__ = ["MAX_SUBSTEPS", "MIN_SPEED", "PLANTS", "Scenario", "StartPose", "robot_options"]
 
 #: Plant models a scenario can use: ``"dynamic"`` (single track, linear tyres, the paper's
 #: simulator) or ``"kinematic"`` (no tyre slip; for closed-form checks).
@@ -219,8 +219,7 @@ class Scenario:
         Scenario
             The scenario.
         """
-        return cls(path=path, implement=implement, vehicle=robot.vehicle,
-                   terrain=robot.terrain(ground), actuator=robot.actuator, model=model,
+        return cls(path=path, implement=implement, **robot_options(robot, model, ground=ground),
                    **options)  # type: ignore[arg-type]
 
     @property
@@ -296,3 +295,27 @@ class Scenario:
                 f"step), more than {MAX_SUBSTEPS:.3g}: shorten time_limit or the path, or "
                 "raise the speed"
             )
+
+
+def robot_options(robot: Robot | None = None, model: Robot | None = NOMINAL_ROBOT, *,
+                  ground: TerrainParams = WET_SOIL) -> dict[str, object]:
+    """The :class:`Scenario` fields of a plant ``robot`` on ``ground`` steered with ``model``.
+
+    Parameters
+    ----------
+    robot : Robot or None
+        The true robot; the nominal one (:data:`~hitchtrack.robots.NOMINAL_ROBOT`) for None.
+    model : Robot or None
+        What the controller believes: the nominal robot by default (the controller does not
+        know the plant), None for ``robot`` itself.
+    ground : TerrainParams
+        The ground (slope, and the tyres the robot does not set).
+
+    Returns
+    -------
+    dict
+        ``vehicle``, ``terrain``, ``actuator`` and ``model``.
+    """
+    plant = NOMINAL_ROBOT if robot is None else robot
+    return {"vehicle": plant.vehicle, "terrain": plant.terrain(ground),
+            "actuator": plant.actuator, "model": model}

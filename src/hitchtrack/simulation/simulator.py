@@ -52,10 +52,13 @@ class _ControlLog:
     implement_error_estimate: list[float]
     desired_heading_error: list[float]
     step_seconds: list[float]
+    speed: list[float]
+    steering: list[float]
+    yaw_rate: list[float]
 
     @classmethod
     def empty(cls) -> _ControlLog:
-        return cls(*([] for _ in range(13)))
+        return cls(*([] for _ in range(16)))
 
     def freeze(self) -> ControlTrace:
         return ControlTrace(
@@ -337,6 +340,9 @@ def simulate(
             log.implement_error_estimate.append(info.get("implement_error", math.nan))
             log.desired_heading_error.append(info.get("desired_heading_error", math.nan))
             log.step_seconds.append(elapsed)
+            log.speed.append(observation.speed)
+            log.steering.append(observation.steering)
+            log.yaw_rate.append(observation.yaw_rate)
         run.advance(command_steering)
 
     trace = run.finish()

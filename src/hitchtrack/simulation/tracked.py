@@ -114,7 +114,8 @@ def simulate_tracked(
     tracker.reset()
     names = ("time", "rear_s", "lateral_error", "heading_error", "curvature",
              "curvature_ahead", "sideslip_rear", "sideslip_front", "steering_command",
-             "implement_error_estimate", "desired_heading_error", "step_seconds")
+             "implement_error_estimate", "desired_heading_error", "step_seconds", "speed",
+             "steering", "yaw_rate")
     log: dict[str, list[float]] = {name: [] for name in names}
     saturated: list[bool] = []
     statuses: list[str] = []
@@ -131,9 +132,10 @@ def simulate_tracked(
             measured = sensor.measure(run.rear_pose, rng)
             reading = injector.apply(Reading(measured[0], measured[1], measured[2],
                                              run.measured_steering, t, "rtk-fixed"), t)
+            yaw_rate = plant.yaw_rate(x)
             tick = wallclock.perf_counter()
             command = tracker.step(reading.x, reading.y, reading.heading, plant.speed,
-                                   reading.steering, t, plant.yaw_rate(x),
+                                   reading.steering, t, yaw_rate,
                                    GnssFix(reading.fix_time, reading.quality))
             elapsed = wallclock.perf_counter() - tick
             if not math.isfinite(command.steering):  # pragma: no cover - never, by design
@@ -149,6 +151,7 @@ def simulate_tracked(
                 ("steering_command", command.steering),
                 ("implement_error_estimate", command.implement_error),
                 ("desired_heading_error", math.nan), ("step_seconds", elapsed),
+                ("speed", plant.speed), ("steering", reading.steering), ("yaw_rate", yaw_rate),
             ):
                 log[name].append(value)
             saturated.append(command.law_status == "saturated")
