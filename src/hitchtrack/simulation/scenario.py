@@ -80,7 +80,8 @@ class Scenario:
     terrain : TerrainParams
         Tyre cornering stiffness and slope (used by the dynamic plant).
     actuator : SteeringActuatorParams
-        Steering lag, saturation, rate limit.
+        The plant's steering actuator: lag, saturation, rate limit, dead time, dead zone and
+        sensor offset (the controller reads δ + offset).
     plant : {"dynamic", "kinematic"}
         Plant model, see :data:`PLANTS`.
     dt : float

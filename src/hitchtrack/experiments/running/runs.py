@@ -2,7 +2,8 @@
 
 This is the layer every long study (sweeps, grid searches, the paper's simulation section)
 stands on. A :class:`RunSpec` names everything a run depends on — path, controller and its
-parameters, implement point, speed, sideslip source, terrain, tool, GNSS noise and seed — so
+parameters, implement point, speed, sideslip source, terrain, tool, GNSS noise, seed, the
+robot simulated and the model the controller is built with — so
 that it has a stable :meth:`RunSpec.key` for checkpoints and can be shipped to another
 process or machine. :func:`simulate_many` runs a list of them on the engine that applies:
 
