@@ -215,3 +215,21 @@ def test_the_drive_log_pose_is_the_noisy_pose_the_controller_observed():
     # GNSS noise of 2 cm per axis: the logged pose is off the true one by about that.
     assert 0.01 < float(np.sqrt(np.mean(noise ** 2))) < 0.05
     assert np.array_equal(log.steering_command, result.control.steering_command)
+
+
+def test_behind_the_tracker_the_plant_is_measured_through_its_sensor_and_the_model_steers():
+    from hitchtrack.experiments.studies.faults import run_tracked_case
+    from hitchtrack.simulation import robot_options
+
+    runs = {}
+    # The predictive law and the observer take the model's wheelbase (not its actuator).
+    for label, model in (("plant", None), ("longer", Robot(wheelbase=2.3))):
+        _, run = run_tracked_case(CURVES, "predictive", MOUNTS["RL"], [], speed=1.5,
+                                  scenario_options=robot_options(ODD, model))
+        assert run.result.status == "completed"
+        runs[label] = run.result
+        measured = run.result.control.steering
+        wheel = run.result.trace.steering[::10][:measured.size]
+        np.testing.assert_allclose(measured - wheel, ODD.steering_offset, rtol=0, atol=EXACT)
+    assert not np.array_equal(runs["plant"].control.steering_command,
+                              runs["longer"].control.steering_command)

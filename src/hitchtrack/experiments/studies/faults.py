@@ -119,7 +119,8 @@ def run_tracked_case(
     sideslip : {"none", "observer"}
         The tracker's sideslip source (the oracle needs the plant, which a tracker never sees).
     supervisor : SupervisorParams, optional
-        The supervisor's thresholds.
+        The supervisor's thresholds; by default its defaults, with the steering lag of the
+        scenario's model when it has one.
     scenario_options : dict, optional
         Extra :class:`~hitchtrack.simulation.Scenario` fields (``terrain``, ``sensor``, …).
     progress : bool
@@ -136,6 +137,9 @@ def run_tracked_case(
     scenario = Scenario(path=path, implement=implement, speed=speed, **(scenario_options or {}))
     built = make_controller(controller, implement, vehicle=scenario.model_vehicle, params=params,
                             path=path)
+    if supervisor is None and scenario.model is not None:
+        supervisor = SupervisorParams(
+            steering_time_constant=scenario.model_actuator.time_constant)
     tracker = Tracker(path, built, sideslip=make_sideslip(sideslip, vehicle=scenario.model_vehicle),
                       supervisor=supervisor)
     run = simulate_tracked(scenario, tracker, faults, progress=progress)
