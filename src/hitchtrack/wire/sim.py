@@ -246,7 +246,7 @@ def robot_sim(scenario: Scenario, gnss: object, board: SteerServer, *, frame: Lo
             if (silent_gnss or silent_board) and math.isnan(silence_started):
                 silence_started = time.perf_counter()
             if not silent_board:
-                board.send_raw(board.report(SteerReport(plant.steering(x))))
+                board.send_raw(board.report(SteerReport(run.measured_steering)))
             measured = sensor.measure(run.rear_pose, rng)
             if not silent_gnss:
                 latitude, longitude = frame.to_geodetic(measured[0], measured[1])
