@@ -299,16 +299,16 @@ def _run_one(run: int, params: np.ndarray, plants: np.ndarray, constants: np.nda
                 pieces, poses, table, length, table_step, nodes, weights, measured_x,
                 measured_y, measured_h, rear_hint, MATCH_WINDOW, preview)
             rear_hint = rear_s
+            measured_steering = steering + sensor_offset
             beta_rear = 0.0
             beta_front = 0.0
             if sideslip == _OBSERVER:
                 beta_rear, beta_front = observer_update(
                     observer_state, constants[run], rear_d, wrap_angle(heading_error),
-                    curvature, plant[0], steering + sensor_offset, rear_s, control_period)
+                    curvature, plant[0], measured_steering, rear_s, control_period)
             elif sideslip == _ORACLE:
                 beta_rear = true_rear
                 beta_front = true_front
-            measured_steering = steering + sensor_offset
             command, _, _, h5 = _tick(
                 row, controller_table, state, geometry, info,
                 (rear_d, heading_error, curvature, curvature_ahead, plant[0], measured_steering,
