@@ -247,7 +247,7 @@ def _simulate(options: argparse.Namespace) -> int:
     if options.gnss_noise:
         scenario_options["sensor"] = PoseSensor(*options.gnss_noise)
     if options.robot or options.model:
-        from hitchtrack.controllers.registry import with_model_lag
+        from hitchtrack.controllers.parameter_sets import with_model_lag
         from hitchtrack.robots import load_robot
         from hitchtrack.simulation import robot_options
 

@@ -36,7 +36,7 @@ from hitchtrack.controllers import (
     PurePursuitParams,
     StanleyParams,
 )
-from hitchtrack.params import ImplementPoint, mount
+from hitchtrack.params import ImplementPoint, SteeringActuatorParams, mount
 
 __all__ = [
     "PARAMETERISED_CONTROLLERS",
@@ -49,7 +49,12 @@ __all__ = [
     "params_from_json",
     "params_to_json",
     "tuned_params",
+    "with_model_lag",
 ]
+
+#: The parameter field through which a controller models the steering lag τ [s] (the preview
+#: law and the MPC); :func:`with_model_lag` sets it from the model robot.
+LAG_FIELD = "actuator_time_constant"
 
 #: The named parameter sets, in the order the CLI lists them.
 PARAMETER_SETS = ("simulation", "field", "tuned")
@@ -295,4 +300,26 @@ def tuned_params(name: str, implement: ImplementPoint,
     params = params_from_json(name, entry["params"])
     if not math.isfinite(float(entry.get("rmse", math.nan))):
         raise ValueError(f"the tuned preset of {name!r} for {label} has no finite score")
+    return params
+
+
+def with_model_lag(params: Any, actuator: SteeringActuatorParams) -> Any:
+    """``params`` with the model's steering lag τ where the controller models it.
+
+    Parameters
+    ----------
+    params : dataclass
+        A controller's parameters.
+    actuator : SteeringActuatorParams
+        The model's actuator (what the controller believes).
+
+    Returns
+    -------
+    dataclass
+        ``params`` with :data:`LAG_FIELD` set to ``actuator.time_constant`` [s] when it has
+        that field (preview, MPC); ``params`` itself otherwise (the other laws ignore the lag).
+    """
+    if dataclasses.is_dataclass(params) and any(
+            item.name == LAG_FIELD for item in dataclasses.fields(params)):
+        return dataclasses.replace(params, **{LAG_FIELD: actuator.time_constant})
     return params

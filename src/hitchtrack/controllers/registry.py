@@ -8,7 +8,6 @@ live in :mod:`hitchtrack.controllers.parameter_sets`; :func:`make_controller` us
 
 from __future__ import annotations
 
-import dataclasses
 import importlib
 from dataclasses import dataclass
 from typing import Any
@@ -16,7 +15,7 @@ from typing import Any
 from hitchtrack.controllers import Controller
 from hitchtrack.controllers.kernel import ControllerKernel, KernelController
 from hitchtrack.controllers.parameter_sets import paper_params
-from hitchtrack.params import ALPO, ImplementPoint, SteeringActuatorParams, VehicleParams
+from hitchtrack.params import ALPO, ImplementPoint, VehicleParams
 from hitchtrack.paths import Path
 
 __all__ = [
@@ -28,12 +27,7 @@ __all__ = [
     "make_controller",
     "paper_params",
     "register",
-    "with_model_lag",
 ]
-
-#: The parameter field through which a controller models the steering lag τ [s] (the preview
-#: law and the MPC); :func:`with_model_lag` sets it from the model robot.
-LAG_FIELD = "actuator_time_constant"
 
 
 @dataclass(frozen=True)
@@ -185,25 +179,3 @@ def make_controller(
             raise ValueError(f"controller {name!r} reads the path itself: pass path=...")
         return controller_class(chosen, implement=implement, vehicle=vehicle, path=path)
     return controller_class(chosen, implement=implement, vehicle=vehicle)
-
-
-def with_model_lag(params: Any, actuator: SteeringActuatorParams) -> Any:
-    """``params`` with the model's steering lag τ where the controller models it.
-
-    Parameters
-    ----------
-    params : dataclass
-        A controller's parameters.
-    actuator : SteeringActuatorParams
-        The model's actuator (what the controller believes).
-
-    Returns
-    -------
-    dataclass
-        ``params`` with :data:`LAG_FIELD` set to ``actuator.time_constant`` [s] when it has
-        that field (preview, MPC); ``params`` itself otherwise (the other laws ignore the lag).
-    """
-    if dataclasses.is_dataclass(params) and any(
-            item.name == LAG_FIELD for item in dataclasses.fields(params)):
-        return dataclasses.replace(params, **{LAG_FIELD: actuator.time_constant})
-    return params

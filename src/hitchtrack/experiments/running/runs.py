@@ -27,12 +27,8 @@ from typing import Any
 
 import numpy as np
 
-from hitchtrack.controllers.registry import (
-    CONTROLLERS,
-    batch_controllers,
-    make_controller,
-    with_model_lag,
-)
+from hitchtrack.controllers.parameter_sets import with_model_lag
+from hitchtrack.controllers.registry import CONTROLLERS, batch_controllers, make_controller
 from hitchtrack.experiments.analyses.metrics import error_statistics, transition_maxima
 from hitchtrack.laws import H5Error
 from hitchtrack.observers import SIDESLIP_SOURCES, make_sideslip
@@ -86,7 +82,7 @@ class RunSpec:
     params : dataclass or None
         The controller's parameters; ``None`` takes those of ``hitchtrack simulate``
         (:func:`~hitchtrack.experiments.analyses.horizon_fit.simulate_params`) with the
-        model's steering lag (:func:`~hitchtrack.controllers.registry.with_model_lag`).
+        model's steering lag (:func:`~hitchtrack.controllers.parameter_sets.with_model_lag`).
     sideslip : {"none", "observer", "oracle"}
         Sideslip source of the controller.
     terrain : str
