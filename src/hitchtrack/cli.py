@@ -58,7 +58,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 #: Options naming an output file, checked before anything is computed (some for one command).
 _OUTPUT_FILES = ("json", "csv", "geojson", "checkpoint", "write_presets", "record")
-_COMMAND_OUTPUT_FILES = {"drive": ("log",)}
+_COMMAND_OUTPUT_FILES = {"drive": ("log",), "simulate": ("log",)}
 #: Options naming an output folder.
 _OUTPUT_FOLDERS = ("out", "example_bag")
 
@@ -237,27 +237,27 @@ def _simulate(options: argparse.Namespace) -> int:
     from hitchtrack.io.paths import resolve_path
     from hitchtrack.params import terrain, tool
     from hitchtrack.paths import validation_path
+    from hitchtrack.reports.results import format_run_summary, format_tracker_summary
     from hitchtrack.simulation import PoseSensor
 
     implement = _implement_from(options)
     path = (validation_path() if options.path is None else
             resolve_path(options.path, allow_crossings=options.allow_crossings))
-    params = simulate_params(options.controller, implement, options.speed,
-                             parameter_set=options.params, horizon=options.horizon)
     scenario_options: dict[str, Any] = {"terrain": terrain(options.terrain),
                                         "tool": tool(options.tool), "seed": options.seed}
     if options.gnss_noise:
         scenario_options["sensor"] = PoseSensor(*options.gnss_noise)
     if options.robot or options.model:
-        from hitchtrack.controllers.parameter_sets import with_model_lag
         from hitchtrack.robots import load_robot
         from hitchtrack.simulation import robot_options
 
-        plant = load_robot(options.robot) if options.robot else None
-        chosen = robot_options(plant, *([load_robot(options.model)] if options.model else []),
-                               ground=scenario_options["terrain"])
-        scenario_options.update(chosen)
-        params = with_model_lag(params, chosen["model"].actuator)
+        scenario_options.update(robot_options(
+            load_robot(options.robot) if options.robot else None,
+            *([load_robot(options.model)] if options.model else []),
+            ground=scenario_options["terrain"]))
+    params = simulate_params(options.controller, implement, options.speed,
+                             parameter_set=options.params, horizon=options.horizon,
+                             model=scenario_options.get("model"))
     where = f"{options.controller}{{}} with implement {implement.label()} at {options.speed:g} m/s"
     if options.fault:
         from hitchtrack.experiments.studies.faults import run_tracked_case
@@ -281,9 +281,9 @@ def _simulate(options: argparse.Namespace) -> int:
                                   scenario_options=scenario_options,
                                   progress=_progress(options))
         print(where.format(""))
-    print(f"  {_run_summary(record, result)}")
+    print(f"  {format_run_summary(record, result)}")
     if options.fault:
-        print(f"  {_tracker_summary(run)}")
+        print(f"  {format_tracker_summary(run)}")
     if options.json:
         from hitchtrack.io.outputs import write_json_atomic
 
@@ -297,35 +297,6 @@ def _simulate(options: argparse.Namespace) -> int:
         write_drive_log(result.drive_log(path), options.log)
         print(f"  wrote {options.log}")
     return 0
-
-
-def _run_summary(record: Any, result: Any) -> str:
-    """How a run ended and, for a completed run only, its statistics."""
-    summary = record.summary
-    if result.status != "completed":
-        trace = result.trace
-        return (f"{result.status} at t = {float(trace.time[-1]):.1f} s with the implement at "
-                f"s = {float(trace.implement_s[-1]):.1f} m (wall time "
-                f"{result.wall_seconds:.2f} s): no statistics, they describe completed runs")
-    line = (f"completed in {result.wall_seconds:.2f} s; median {summary.median:.3f} m, IQR "
-            f"{summary.iqr:.3f} m, RMSE {summary.rmse:.3f} m, max {summary.max:.3f} m")
-    if summary.transition_max:
-        line += "\n  t.p. max: " + ", ".join(f"{v:.3f}" for v in summary.transition_max) + " m"
-    return line
-
-
-def _tracker_summary(run: Any) -> str:
-    """The supervisor's stop and the tracker's tick statuses of a run behind the tracker."""
-    from collections import Counter
-
-    stop = (f"stop requested at {run.stop_time:.1f} s ({run.stop_reason})" if run.stop_reason
-            else "no stop requested")
-    reasons = Counter(reason for reason in run.tracker.reason.tolist() if reason)
-    return (f"{stop}; ticks: " + ", ".join(
-        f"{status} {int((run.tracker.status == status).sum())}"
-        for status in ("ok", "degraded", "stop")) + (
-        "; reasons: " + ", ".join(f"{name} {count}" for name, count in reasons.most_common())
-        if reasons else "") + f"; NaN commands: {run.non_finite_commands}")
 
 
 # --------------------------------------------------------------------------- hitchtrack tune

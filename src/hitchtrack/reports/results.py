@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections import Counter
 from collections.abc import Sequence
 from typing import Any
 
@@ -16,7 +17,9 @@ from hitchtrack.experiments.studies.experiment_studies import STUDIES, StudyResu
 __all__ = [
     "format_comparison_table",
     "format_evaluation_table",
+    "format_run_summary",
     "format_study_table",
+    "format_tracker_summary",
     "format_tuning_table",
 ]
 
@@ -269,3 +272,30 @@ def format_evaluation_table(evaluation: RunEvaluation, *, title: str | None = No
     lines.append(f"{summary.samples} of {log.samples} poses on the path, "
                  f"{log.duration:.1f} s" + (f"; skipped: {skipped}" if skipped else ""))
     return "\n".join(lines)
+
+
+def format_run_summary(record: Any, result: Any) -> str:
+    """How a run of ``hitchtrack simulate`` ended and, for a completed run only, its statistics."""
+    summary = record.summary
+    if result.status != "completed":
+        trace = result.trace
+        return (f"{result.status} at t = {float(trace.time[-1]):.1f} s with the implement at "
+                f"s = {float(trace.implement_s[-1]):.1f} m (wall time "
+                f"{result.wall_seconds:.2f} s): no statistics, they describe completed runs")
+    line = (f"completed in {result.wall_seconds:.2f} s; median {summary.median:.3f} m, IQR "
+            f"{summary.iqr:.3f} m, RMSE {summary.rmse:.3f} m, max {summary.max:.3f} m")
+    if summary.transition_max:
+        line += "\n  t.p. max: " + ", ".join(f"{v:.3f}" for v in summary.transition_max) + " m"
+    return line
+
+
+def format_tracker_summary(run: Any) -> str:
+    """The supervisor's stop and the tracker's tick statuses of a run behind the tracker."""
+    stop = (f"stop requested at {run.stop_time:.1f} s ({run.stop_reason})" if run.stop_reason
+            else "no stop requested")
+    reasons = Counter(reason for reason in run.tracker.reason.tolist() if reason)
+    return (f"{stop}; ticks: " + ", ".join(
+        f"{status} {int((run.tracker.status == status).sum())}"
+        for status in ("ok", "degraded", "stop")) + (
+        "; reasons: " + ", ".join(f"{name} {count}" for name, count in reasons.most_common())
+        if reasons else "") + f"; NaN commands: {run.non_finite_commands}")

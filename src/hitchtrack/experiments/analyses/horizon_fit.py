@@ -131,7 +131,8 @@ def with_fitted_horizon(params: Any, speed: float, implement_forward: float) -> 
 
 
 def simulate_params(controller: str, implement: Any, speed: float, *,
-                    parameter_set: str = "simulation", horizon: float | None = None) -> Any:
+                    parameter_set: str = "simulation", horizon: float | None = None,
+                    model: Any = None) -> Any:
     """The parameters one run of ``controller`` takes by default: what ``hitchtrack simulate`` runs.
 
     The parameters of ``parameter_set``
@@ -153,6 +154,10 @@ def simulate_params(controller: str, implement: Any, speed: float, *,
         Where the parameters come from.
     horizon : float, optional
         Prediction horizon s_h of the predictive law [m] (``--horizon``).
+    model : Robot, optional
+        What the controller believes the robot is (``--model``): its steering lag goes into
+        the parameters of the controllers that model it
+        (:func:`~hitchtrack.controllers.parameter_sets.with_model_lag`).
 
     Raises
     ------
@@ -166,9 +171,11 @@ def simulate_params(controller: str, implement: Any, speed: float, *,
     >>> simulate_params("predictive", mount("RR"), 2.0).horizon_length
     4.03
     """
-    from hitchtrack.controllers.parameter_sets import parameter_set_params
+    from hitchtrack.controllers.parameter_sets import parameter_set_params, with_model_lag
 
     params = parameter_set_params(controller, implement, parameter_set)
+    if model is not None:
+        params = with_model_lag(params, model.actuator)
     if horizon is not None:
         if not hasattr(params, "horizon_length"):
             raise ValueError(f"a horizon applies to the predictive law, not {controller}")
