@@ -319,7 +319,7 @@ def with_model_lag(params: Any, actuator: SteeringActuatorParams) -> Any:
         ``params`` with :data:`LAG_FIELD` set to ``actuator.time_constant`` [s] when it has
         that field (preview, MPC); ``params`` itself otherwise (the other laws ignore the lag).
     """
-    if dataclasses.is_dataclass(params) and any(
-            item.name == LAG_FIELD for item in dataclasses.fields(params)):
+    if (dataclasses.is_dataclass(params) and not isinstance(params, type)
+            and any(item.name == LAG_FIELD for item in dataclasses.fields(params))):
         return dataclasses.replace(params, **{LAG_FIELD: actuator.time_constant})
     return params

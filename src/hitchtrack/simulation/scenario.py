@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -197,7 +197,7 @@ class Scenario:
     @classmethod
     def from_robot(cls, path: Path, implement: ImplementPoint, robot: Robot, *,
                    ground: TerrainParams = WET_SOIL, model: Robot | None = None,
-                   **options: object) -> Scenario:
+                   **options: Any) -> Scenario:
         """A scenario whose plant is ``robot`` on ``ground``, steered with ``model``.
 
         Parameters
@@ -221,7 +221,7 @@ class Scenario:
             The scenario.
         """
         return cls(path=path, implement=implement, **robot_options(robot, model, ground=ground),
-                   **options)  # type: ignore[arg-type]
+                   **options)
 
     @property
     def model_vehicle(self) -> VehicleParams:
@@ -299,7 +299,7 @@ class Scenario:
 
 
 def robot_options(robot: Robot | None = None, model: Robot | None = NOMINAL_ROBOT, *,
-                  ground: TerrainParams = WET_SOIL) -> dict[str, object]:
+                  ground: TerrainParams = WET_SOIL) -> dict[str, Any]:
     """The :class:`Scenario` fields of a plant ``robot`` on ``ground`` steered with ``model``.
 
     Parameters

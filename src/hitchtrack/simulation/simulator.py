@@ -342,7 +342,8 @@ def simulate(
             log.step_seconds.append(elapsed)
             log.speed.append(observation.speed)
             log.steering.append(observation.steering)
-            log.yaw_rate.append(observation.yaw_rate)
+            log.yaw_rate.append(math.nan if observation.yaw_rate is None
+                                else observation.yaw_rate)
         run.advance(command_steering)
 
     trace = run.finish()
