@@ -599,6 +599,10 @@ def _add_robot_parsers(commands: argparse._SubParsersAction) -> None:
                        choices=[name for name in SIDESLIP_SOURCES if name != "oracle"],
                        help="sideslip source of the tracker (default: observer; the oracle "
                        "needs the simulator's plant)")
+    drive.add_argument("--model", metavar="FILE",
+                       help="robot file of what the controller believes the robot is (JSON or "
+                       "TOML, docs/robots.md; e.g. written by 'hitchtrack identify'; default: "
+                       "the nominal robot)")
     drive.add_argument("--antenna", nargs=2, type=float, metavar=("FORWARD", "LEFT"),
                        help="GNSS antenna position in the robot frame [m] (default: on the "
                        "rear-axle centre)")
@@ -625,6 +629,9 @@ def _add_robot_parsers(commands: argparse._SubParsersAction) -> None:
         "the path or a stop is commanded, and prints the true implement error.")
     _add_wire_options(sim, implement_required=False)
     sim.add_argument("--speed", type=float, help="forward speed [m/s] (default: 1)")
+    sim.add_argument("--robot", metavar="FILE",
+                     help="robot file of the simulated robot: steering lag, dead time, dead "
+                     "zone, sensor offset, geometry, tyres (docs/robots.md; default: nominal)")
     sim.add_argument("--terrain", choices=sorted(TERRAINS),
                      help="ground preset (default: wet-soil)")
     sim.add_argument("--gnss-noise", nargs=2, type=float, metavar=("POS_STD", "HEAD_STD"),

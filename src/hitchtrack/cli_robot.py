@@ -38,17 +38,21 @@ def _given(options: argparse.Namespace, names: dict[str, str]) -> dict[str, Any]
 
 
 def _drive(options: argparse.Namespace) -> int:
-    from hitchtrack.controllers.registry import make_controller
+    from hitchtrack.controllers.registry import make_controller_for
     from hitchtrack.observers import make_sideslip
+    from hitchtrack.robots import NOMINAL_ROBOT, load_robot
     from hitchtrack.runtime import SupervisorParams, Tracker
     from hitchtrack.wire.links import SteerClient, open_gnss_input
     from hitchtrack.wire.loop import drive, robot_frame
 
     path = _path(options)
     implement = _implement(options)
-    supervisor = SupervisorParams(**_given(options, {"gnss_timeout": "gnss_timeout",
-                                                     "steering_timeout": "steering_timeout"}))
-    controller = make_controller(options.controller, implement, path=path)
+    model = load_robot(options.model) if options.model else NOMINAL_ROBOT
+    supervisor = SupervisorParams(
+        steering_time_constant=model.steering_time_constant,
+        **_given(options, {"gnss_timeout": "gnss_timeout",
+                           "steering_timeout": "steering_timeout"}))
+    controller = make_controller_for(options.controller, implement, model, path=path)
     extra: dict[str, Any] = {}
     if options.observer is not None:
         extra["sideslip"] = make_sideslip(options.observer, vehicle=controller.vehicle)
@@ -91,8 +95,9 @@ def _percentile(values: Any, q: float) -> float:
 
 def _robot_sim(options: argparse.Namespace) -> int:
     from hitchtrack.experiments.analyses.metrics import summarize_errors
-    from hitchtrack.params import terrain
-    from hitchtrack.simulation import PoseSensor, Scenario
+    from hitchtrack.params import WET_SOIL, terrain
+    from hitchtrack.robots import load_robot
+    from hitchtrack.simulation import PoseSensor, Scenario, robot_options
     from hitchtrack.wire.links import Impairment, SteerServer, open_gnss_output
     from hitchtrack.wire.loop import robot_frame
     from hitchtrack.wire.sim import WireSimOptions, robot_sim
@@ -102,6 +107,9 @@ def _robot_sim(options: argparse.Namespace) -> int:
     scenario_options = _given(options, {"speed": "speed", "seed": "seed"})
     if options.terrain:
         scenario_options["terrain"] = terrain(options.terrain)
+    if options.robot:
+        scenario_options.update(robot_options(load_robot(options.robot),
+                                              ground=scenario_options.get("terrain", WET_SOIL)))
     if options.gnss_noise:
         scenario_options["sensor"] = PoseSensor(*options.gnss_noise)
     if options.rate is not None:

@@ -155,3 +155,30 @@ def test_actuator_response_rejects_bad_input():
 
 def test_robot_to_mapping_is_json():
     assert json.loads(json.dumps(robot_to_mapping(NOMINAL_ROBOT)))["steering_max_rate"] is None
+
+
+def test_a_controller_built_for_a_model_takes_its_geometry_and_lag():
+    from hitchtrack.controllers.registry import make_controller, make_controller_for
+    from hitchtrack.params import mount
+    from hitchtrack.paths import validation_path
+
+    model = Robot(steering_time_constant=1.6, wheelbase=2.1)
+    path = validation_path()
+    preview = make_controller_for("preview", mount("RR"), model, path=path)
+    assert preview.params.actuator_time_constant == 1.6
+    assert preview.vehicle.wheelbase == 2.1
+    nominal = make_controller_for("predictive", mount("FL"), NOMINAL_ROBOT)
+    assert nominal.params == make_controller("predictive", mount("FL")).params
+
+
+def test_drive_takes_a_model_and_robot_sim_a_robot(tmp_path):
+    from hitchtrack.cli_options import build_parser
+
+    parser = build_parser()
+    drive = parser.parse_args(["drive", "--gnss", "udp://127.0.0.1:1", "--steer",
+                               "aog-udp://127.0.0.1:2", "--mount", "RR", "--controller",
+                               "preview", "--model", "model.json"])
+    assert drive.model == "model.json"
+    sim = parser.parse_args(["robot-sim", "--gnss", "udp://127.0.0.1:1", "--steer",
+                             "aog-udp://127.0.0.1:2", "--robot", "plant.toml"])
+    assert sim.robot == "plant.toml"

@@ -17,6 +17,7 @@ from hitchtrack.controllers.kernel import ControllerKernel, KernelController
 from hitchtrack.controllers.parameter_sets import paper_params
 from hitchtrack.params import ALPO, ImplementPoint, VehicleParams
 from hitchtrack.paths import Path
+from hitchtrack.robots import Robot
 
 __all__ = [
     "CONTROLLERS",
@@ -25,6 +26,7 @@ __all__ = [
     "batch_controllers",
     "kernel_of",
     "make_controller",
+    "make_controller_for",
     "paper_params",
     "register",
     "unregister",
@@ -109,6 +111,22 @@ def register(name: str, kernel: ControllerKernel, *, label: str | None = None) -
     CONTROLLERS[name] = ControllerSpec("hitchtrack.controllers.kernel:KernelController",
                                        kernel.needs_path, label or name, kernel)
     CONTROLLER_LABELS[name] = label or name
+
+
+def make_controller_for(name: str, implement: ImplementPoint, model: Robot, *,
+                        params: Any = None, path: Path | None = None) -> Controller:
+    """Controller ``name`` built for what it believes the robot is (``model``).
+
+    The model's geometry (:attr:`Robot.vehicle`) and, for the controllers that model it, its
+    steering lag (:func:`~hitchtrack.controllers.parameter_sets.with_model_lag`) go into the
+    controller; ``params`` default to :func:`paper_params`. What ``hitchtrack drive --model``
+    steers with.
+    """
+    from hitchtrack.controllers.parameter_sets import with_model_lag
+
+    chosen = paper_params(name, implement) if params is None else params
+    return make_controller(name, implement, vehicle=model.vehicle,
+                           params=with_model_lag(chosen, model.actuator), path=path)
 
 
 def unregister(name: str) -> None:
