@@ -36,6 +36,9 @@ IMPLEMENT = mount("RR")
 SCENARIO = Scenario(path=PATH, implement=IMPLEMENT)
 #: Slack on the watchdog's reaction on a loaded machine [s] (its loop polls every 5 ms).
 WATCHDOG_SLACK = 0.15
+#: The robot-sim's and the drive loop's clocks and sleeps agree to within this [s]: a stop
+#: measured this much before the timeout is on time.
+CLOCK_SLACK = 1e-3
 
 
 def _tracker(**params: float) -> Tracker:
@@ -132,7 +135,7 @@ def test_a_gnss_silence_ends_in_a_stop_with_zero_steering():
         SCENARIO, _tracker(),
         options=WireSimOptions(time_scale=1.0, gnss_silence=(1.0, 1.0)))
     assert wire.status == "stopped" and wire.stop_steering == 0.0
-    assert timeout <= wire.stop_after_silence <= timeout + 0.1 + WATCHDOG_SLACK
+    assert timeout - CLOCK_SLACK <= wire.stop_after_silence <= timeout + 0.1 + WATCHDOG_SLACK
     assert summary.watchdog_reasons["gnss-silent"] >= 1
 
 
