@@ -57,6 +57,7 @@ __all__ = [
     "external_forces_kernel",
     "plant_actuator",
     "plant_derivative",
+    "plant_derivative_shifted",
     "plant_initial",
     "plant_outputs",
     "plant_row",
@@ -480,11 +481,25 @@ def plant_outputs(x: np.ndarray, row: np.ndarray
 def plant_derivative(t: float, x: np.ndarray, u: float, row: np.ndarray, table: np.ndarray,
                      out: np.ndarray) -> None:
     """dx/dt at time ``t`` [s], state ``x``, command ``u`` [rad] into ``out`` (derivative)."""
+    plant_derivative_shifted(t, x, u, row, table, 0.0, 0.0, out)
+
+
+def plant_derivative_shifted(t: float, x: np.ndarray, u: float, row: np.ndarray,
+                             table: np.ndarray, tool_shift: float, tool_shift_rate: float,
+                             out: np.ndarray) -> None:
+    """:func:`plant_derivative` with the tool moved ``tool_shift`` [m] to the left.
+
+    The tool's forces act at (arm_x, arm_y + tool_shift) from the centre of gravity, and the
+    tool slides sideways through the soil at v_y + r arm_x + ``tool_shift_rate`` [m/s] (a
+    side-shift frame carrying it, :mod:`hitchtrack.models.side_shift`). With both 0 it is
+    :func:`plant_derivative`, to the bit.
+    """
     speed = row[_SPEED]
+    # The lateral speed enters the tool forces only through the tool's own lateral speed.
     lateral, moment = external_forces_kernel(
-        t, x[2], x[3], x[4], speed, row[_SLOPE_FORCE], row[_DOWNHILL_DIRECTION],
-        row[_DRAFT_FORCE], row[_LATERAL_STIFFNESS], row[_ARM_X], row[_ARM_Y], table,
-        row[_DRAFT_SPACING])
+        t, x[2], x[3] + tool_shift_rate, x[4], speed, row[_SLOPE_FORCE],
+        row[_DOWNHILL_DIRECTION], row[_DRAFT_FORCE], row[_LATERAL_STIFFNESS], row[_ARM_X],
+        row[_ARM_Y] + tool_shift, table, row[_DRAFT_SPACING])
     (out[0], out[1], out[2], out[3], out[4], out[5]) = dynamic_bicycle_derivative(
         x[2], x[3], x[4], x[5], u, speed, row[_COG_TO_FRONT], row[_COG_TO_REAR], row[_MASS],
         row[_YAW_INERTIA], row[_STIFFNESS_FRONT], row[_STIFFNESS_REAR], lateral, moment,
@@ -502,5 +517,6 @@ def plant_actuator(row: np.ndarray) -> tuple[float, float]:
 
 
 for _kernel_function in (_centre_of_gravity, _rear_axle, _true_sideslip, plant_initial,
-                         plant_outputs, plant_derivative, plant_actuator):
+                         plant_outputs, plant_derivative_shifted, plant_derivative,
+                         plant_actuator):
     jitable(_kernel_function)
