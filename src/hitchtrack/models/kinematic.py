@@ -15,10 +15,11 @@ from enum import IntEnum
 from typing import Any
 
 from hitchtrack._validation import require_range
+from hitchtrack.laws._numeric import kernel
 from hitchtrack.models.actuator import steering_rate
 from hitchtrack.params import ALPO, FIRST_ORDER_1S, SteeringActuatorParams, VehicleParams
 
-__all__ = ["KinematicBicycle", "KinematicState", "no_slip_pose_rates"]
+__all__ = ["KinematicBicycle", "KinematicState", "kinematic_yaw_rate", "no_slip_pose_rates"]
 
 
 class KinematicState(IntEnum):
@@ -75,10 +76,8 @@ class KinematicBicycle:
         beta_r = self.sideslip_rear
         heading = x[2]
         delta = x[3]
-        yaw_rate = (
-            v * math.cos(beta_r) * (math.tan(delta + self.sideslip_front) - math.tan(beta_r))
-            / self.vehicle.wheelbase
-        )
+        yaw_rate = kinematic_yaw_rate(v, delta, beta_r, self.sideslip_front,
+                                      self.vehicle.wheelbase)
         return [
             v * math.cos(heading + beta_r),
             v * math.sin(heading + beta_r),
@@ -105,16 +104,24 @@ class KinematicBicycle:
 
     def yaw_rate(self, x: list[float]) -> float:
         """Yaw rate ψ̇ [rad/s]."""
-        beta_r = self.sideslip_rear
-        return (
-            self.speed * math.cos(beta_r)
-            * (math.tan(x[3] + self.sideslip_front) - math.tan(beta_r))
-            / self.vehicle.wheelbase
-        )
+        return kinematic_yaw_rate(self.speed, x[3], self.sideslip_rear, self.sideslip_front,
+                                  self.vehicle.wheelbase)
 
     def stable_step(self) -> float:
         """Largest safe integration step [s]; only the actuator lag limits it here."""
         return self.actuator.time_constant
+
+
+@kernel
+def kinematic_yaw_rate(speed: float, steering: float, sideslip_rear: float,
+                       sideslip_front: float, wheelbase: float) -> float:
+    """ψ̇ [rad/s] of the extended kinematic bicycle: v cos β_R (tan(δ + β_F) − tan β_R) / L.
+
+    For the speed v of O [m/s], wheel angle δ, sideslip angles β_R, β_F [rad] and wheelbase
+    L [m].
+    """
+    return (speed * math.cos(sideslip_rear)
+            * (math.tan(steering + sideslip_front) - math.tan(sideslip_rear)) / wheelbase)
 
 
 def no_slip_pose_rates(casadi: Any, heading: Any, steering: Any, *, speed: Any,
