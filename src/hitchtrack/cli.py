@@ -496,6 +496,7 @@ def _bound(options: argparse.Namespace) -> int:
         tracking_bounds,
     )
     from hitchtrack.io.outputs import write_json_atomic
+    from hitchtrack.models.side_shift import side_shift_from_values
     from hitchtrack.params import ALPO_ACTUATOR, FIRST_ORDER_1S
 
     implement = _implement_from(options)
@@ -503,17 +504,22 @@ def _bound(options: argparse.Namespace) -> int:
     if options.plot and len(paths) != 1:
         raise ValueError(f"--plot draws one path; {len(paths)} were given")
     actuator = FIRST_ORDER_1S if options.free_rate else ALPO_ACTUATOR
+    shift = (None if options.side_shift is None
+             else side_shift_from_values(options.side_shift))
     started = time.perf_counter()
     results = tracking_bounds(paths, implement, options.speed, actuator=actuator,
                               objective=options.objective,
                               settings=BoundSettings(node_spacing=options.node_spacing),
-                              progress=_progress(options))
+                              progress=_progress(options), shift=shift)
     rate = ("no rate limit" if actuator.max_rate is None
             else f"rate <= {actuator.max_rate:g} rad/s")
+    frame = ("" if shift is None else
+             f"; side shift |q| <= {shift.stroke:g} m, {shift.max_rate:g} m/s, "
+             f"{shift.time_constant:g} s lag")
     print(format_bound_table(results, title=(
         f"hitchtrack bound ({options.objective}): implement {implement.label()}, "
         f"{options.speed:g} m/s, kinematic plant, {actuator.time_constant:g} s lag, "
-        f"|delta| <= {actuator.max_angle:g} rad, {rate}")))
+        f"|delta| <= {actuator.max_angle:g} rad, {rate}{frame}")))
     written = []
     if options.json:
         write_json_atomic({"bounds": [{"path": name, **result.to_json()}

@@ -477,6 +477,7 @@ def _add_reproduce_parser(command: Callable[..., argparse.ArgumentParser]) -> No
 
 def _add_bound_parser(command: Callable[..., argparse.ArgumentParser]) -> None:
     from hitchtrack.experiments.analyses.bound import OBJECTIVES
+    from hitchtrack.models.side_shift import SIDE_SHIFTS
     from hitchtrack.params import ALPO_ACTUATOR
 
     bound = command(
@@ -497,6 +498,13 @@ def _add_bound_parser(command: Callable[..., argparse.ArgumentParser]) -> None:
     bound.add_argument("--free-rate", action="store_true",
                        help="no steering rate limit (the paper's simulated actuator); "
                        f"default: the Alpo robot's {ALPO_ACTUATOR.max_rate:g} rad/s")
+    bound.add_argument("--side-shift", nargs="*", type=float, default=None,
+                       metavar="STROKE RATE LAG",
+                       help="add a side-shift frame as a second input (docs/side_shift.md): "
+                       "its stroke [m], rate limit [m/s] and lag [s]; without values "
+                       f"±{SIDE_SHIFTS['default'].stroke:g} m, "
+                       f"{SIDE_SHIFTS['default'].max_rate:g} m/s, "
+                       f"{SIDE_SHIFTS['default'].time_constant:g} s")
     bound.add_argument("--node-spacing", type=float, default=0.1, metavar="DT",
                        help="time between nodes, over which each command is held [s] "
                        "(default: 0.1, the controller period)")

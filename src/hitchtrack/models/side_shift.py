@@ -25,6 +25,7 @@ implement-pose function, :func:`hitchtrack.models.frames.body_point`).
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from enum import IntEnum
 
@@ -50,6 +51,7 @@ __all__ = [
     "shifted_plant_derivative",
     "side_shift",
     "side_shift_derivative",
+    "side_shift_from_values",
     "side_shift_initial",
     "side_shift_outputs",
     "side_shift_row",
@@ -132,6 +134,34 @@ def side_shift(name: str) -> SideShiftParams:
     except KeyError:
         raise ValueError(f"unknown side shift {name!r}; choose one of "
                          f"{sorted(SIDE_SHIFTS)}") from None
+
+
+def side_shift_from_values(values: Sequence[float]) -> SideShiftParams:
+    """The frame of a ``--side-shift [STROKE RATE LAG]`` option.
+
+    Parameters
+    ----------
+    values : sequence of float
+        Empty for the default frame (:data:`SIDE_SHIFTS` ``"default"``), or the stroke [m],
+        the rate limit [m/s] and the time constant [s], in that order.
+
+    Returns
+    -------
+    SideShiftParams
+        The frame (its other fields the defaults).
+
+    Raises
+    ------
+    ValueError
+        For another number of values, or values out of range.
+    """
+    if len(values) == 0:
+        return SIDE_SHIFTS["default"]
+    if len(values) != 3:
+        raise ValueError(f"--side-shift takes no value or three (STROKE [m] RATE [m/s] LAG "
+                         f"[s]), got {len(values)}")
+    stroke, rate, lag = (float(value) for value in values)
+    return SideShiftParams(stroke=stroke, max_rate=rate, time_constant=lag)
 
 
 @kernel

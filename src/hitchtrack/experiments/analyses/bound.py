@@ -28,6 +28,7 @@ CasADi is an optional dependency (``pip install hitchtrack[mpc]``).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from collections.abc import Mapping, Sequence
@@ -47,6 +48,7 @@ from hitchtrack.experiments.analyses.metrics import (
 )
 from hitchtrack.models.frames import body_point
 from hitchtrack.models.kinematic import no_slip_pose_rates
+from hitchtrack.models.side_shift import SideShiftParams, shift_rate_kernel, shifted_implement_point
 from hitchtrack.params import (
     ALPO,
     ALPO_ACTUATOR,
@@ -56,6 +58,7 @@ from hitchtrack.params import (
     VehicleParams,
 )
 from hitchtrack.paths import Path
+from hitchtrack.paths.projection import project_points
 from hitchtrack.simulation import Scenario, SimResult, simulate
 from hitchtrack.types import Command, Observation
 
@@ -297,6 +300,19 @@ class BoundResult:
         max |δ̇| of the replayed run, from its 100 Hz steering trace [rad/s].
     solver : SolverStats
         Status, iterations and wall times.
+    shift : SideShiftParams or None
+        The side-shift frame of a two-input bound (``None``: steering only).
+    shift_position : ndarray or None
+        Optimal frame position qₖ at the nodes [m].
+    shift_command : ndarray or None
+        Optimal shift commands, k = 0 … N−1, each held over [tₖ, tₖ₊₁) [m].
+    replay_shift : ndarray or None
+        The frame's position in the replay, at the plant's 100 Hz [m]; the replay's implement
+        trace is the shifted implement (I_s, I_y0 + q).
+    max_abs_shift : float
+        max |q| of the replayed run [m] (0 without shift).
+    max_abs_shift_rate : float
+        max |dq/dt| of the replayed run, from its 100 Hz trace [m/s] (0 without shift).
     """
 
     implement: ImplementPoint
@@ -325,6 +341,12 @@ class BoundResult:
     max_abs_steering: float
     max_abs_steering_rate: float
     solver: SolverStats
+    shift: SideShiftParams | None = None
+    shift_position: np.ndarray | None = None
+    shift_command: np.ndarray | None = None
+    replay_shift: np.ndarray | None = field(default=None, repr=False)
+    max_abs_shift: float = 0.0
+    max_abs_shift_rate: float = 0.0
 
     def to_json(self, *, traces: bool = True) -> dict[str, Any]:
         """A JSON-friendly dict (metres, radians, seconds; NaN stays a float).
@@ -341,7 +363,9 @@ class BoundResult:
             ``{"implement_forward", "implement_left", "mount", "speed", "objective",
             "path_length", "actuator", "settings", "solve": {summary}, "replay": {summary},
             "max_abs_steering", "max_abs_steering_rate", "replay_status", "solver",
-            "nodes"?}``.
+            "side_shift", "nodes"?}``; ``"side_shift"`` is ``null`` for a steering-only
+            bound, else ``{"stroke", "time_constant", "max_rate", "deadband", "max_abs_shift",
+            "max_abs_shift_rate"}`` (and the nodes gain ``"shift"``, ``"shift_command"``).
         """
         document: dict[str, Any] = {
             "mount": self.implement.name,
@@ -361,13 +385,22 @@ class BoundResult:
             "max_abs_steering": self.max_abs_steering,
             "max_abs_steering_rate": self.max_abs_steering_rate,
             "solver": self.solver.to_json(),
+            "side_shift": None,
         }
+        names = {name: name for name in (
+            "time", "rear_x", "rear_y", "heading", "steering", "steering_command",
+            "implement_x", "implement_y", "implement_s", "implement_error")}
+        if self.shift is not None:
+            document["side_shift"] = {
+                "stroke": self.shift.stroke, "time_constant": self.shift.time_constant,
+                "max_rate": self.shift.max_rate, "deadband": self.shift.deadband,
+                "max_abs_shift": self.max_abs_shift,
+                "max_abs_shift_rate": self.max_abs_shift_rate}
+            names.update(shift="shift_position", shift_command="shift_command")
         if traces:
             document["nodes"] = {
-                name: [float(value) for value in getattr(self, name)]
-                for name in ("time", "rear_x", "rear_y", "heading", "steering",
-                             "steering_command", "implement_x", "implement_y", "implement_s",
-                             "implement_error")
+                key: [float(value) for value in getattr(self, name)]
+                for key, name in names.items()
             }
         return document
 
@@ -546,6 +579,7 @@ def tracking_bound(
     actuator: SteeringActuatorParams = ALPO_ACTUATOR,
     objective: str = "rmse",
     settings: BoundSettings | None = None,
+    shift: SideShiftParams | None = None,
 ) -> BoundResult:
     """The best implement tracking any steering achieves on ``path``: an OCP over the whole path.
 
@@ -555,7 +589,7 @@ def tracking_bound(
         The implement's reference path; the robot starts as in every
         :class:`~hitchtrack.simulation.Scenario` (implement on the path at s = 0, aligned).
     implement : ImplementPoint
-        The implement point I.
+        The implement point I (with a side shift: its fixed point, the frame centred).
     speed : float
         v, constant speed of the rear-axle centre [m/s], in [0.1, 10].
     vehicle : VehicleParams
@@ -569,6 +603,11 @@ def tracking_bound(
         See :data:`OBJECTIVES`.
     settings : BoundSettings, optional
         Discretisation and solver settings; ``BoundSettings()`` by default.
+    shift : SideShiftParams, optional
+        A side-shift frame as a second input (:mod:`hitchtrack.models.side_shift`): the
+        implement is at I_y0 + q, q follows its held command q_c through the frame's lag
+        τ_q, |q_c| ≤ stroke and |dq/dt| ≤ its rate limit; the frame starts centred. Its dead
+        zone is left out (a command beyond it reaches any position the ideal frame reaches).
 
     Returns
     -------
@@ -596,22 +635,30 @@ def tracking_bound(
     settings = settings if settings is not None else BoundSettings()
     if not isinstance(settings, BoundSettings):
         raise TypeError(f"settings must be a BoundSettings, got {settings!r}")
+    if shift is not None and not isinstance(shift, SideShiftParams):
+        raise TypeError(f"shift must be a SideShiftParams or None, got {shift!r}")
     scenario = Scenario(path=path, implement=implement, speed=speed, vehicle=vehicle,
                         actuator=actuator, plant="kinematic", dt=settings.plant_step,
                         control_period=settings.node_spacing)
     dt = settings.node_spacing
     tau = actuator.time_constant
     max_command = min(actuator.max_angle, vehicle.max_steering)
+    # The integrated state (x, y, θ, δ[, q]) and the inputs (u[, q_c]); a node adds σ.
+    size = 4 if shift is None else 5
+    inputs = 1 if shift is None else 2
 
-    # ---- one node interval: the simulator's RK4 steps under a held command ------------------
+    # ---- one node interval: the simulator's RK4 steps under held commands -------------------
     started = time.perf_counter()
-    state = ca.SX.sym("state", 4)
-    command = ca.SX.sym("command")
+    state = ca.SX.sym("state", size)
+    command = ca.SX.sym("command", inputs)
 
     def rates(value: Any) -> Any:
         pose = no_slip_pose_rates(ca, value[2], value[3], speed=speed,
                                   wheelbase=vehicle.wheelbase)
-        return ca.vertcat(*pose, (command - value[3]) / tau)
+        if shift is None:
+            return ca.vertcat(*pose, (command[0] - value[3]) / tau)
+        return ca.vertcat(*pose, (command[0] - value[3]) / tau,
+                          (command[1] - value[4]) / shift.time_constant)
 
     h = settings.plant_step
     samples = settings.error_samples
@@ -628,24 +675,32 @@ def tracking_bound(
             inner.append(value)
     interval = ca.Function("interval", [state, command], [value, ca.horzcat(state, *inner)])
 
-    # ---- warm start -------------------------------------------------------------------------
+    # ---- warm start: the closed-loop run, the frame held centred ----------------------------
     margin_nodes = math.ceil(settings.end_margin / dt - 1e-9)
+    padding = np.zeros(size - 4)
+    still = np.zeros(inputs - 1)
     warm_states, warm_commands, _ = _warm_start(
         scenario, settings.warm_start_controller, path, margin_nodes,
-        lambda x, u: interval(x, u)[0].full())
+        lambda x, u: interval(np.concatenate([np.ravel(x), padding]),
+                              np.concatenate([[u], still]))[0].full()[:4])
     warm_seconds = time.perf_counter() - started
     nodes = warm_commands.size
     inner_count = (samples - 1) * nodes
+    if shift is not None:
+        warm_states = np.vstack([warm_states[:4], np.zeros((1, nodes + 1)), warm_states[4:]])
+    warm_inputs = np.vstack([warm_commands[None, :], np.zeros((inputs - 1, nodes))])
 
     # ---- the error of the implement at one sample -------------------------------------------
     build_started = time.perf_counter()
-    spline, low, high = _path_spline(ca, path, implement.lever_arm + 5.0 + speed * (
+    reach = shift.stroke if shift is not None else 0.0
+    spline, low, high = _path_spline(ca, path, implement.lever_arm + reach + 5.0 + speed * (
         settings.end_margin + 5.0), settings.path_spacing)
-    node = ca.SX.sym("node", 5)
+    node = ca.SX.sym("node", size + 1)
     cos_h, sin_h = ca.cos(node[2]), ca.sin(node[2])
-    implement_x, implement_y = body_point(node[0], node[1], cos_h, sin_h, implement.forward,
-                                          implement.left)
-    reference = spline(node[4])
+    implement_x, implement_y = shifted_implement_point(
+        node[0], node[1], cos_h, sin_h, implement.forward, implement.left,
+        node[4] if shift is not None else 0.0)
+    reference = spline(node[size])
     dx = implement_x - reference[0]
     dy = implement_y - reference[1]
     along = dx * reference[2] + dy * reference[3]
@@ -656,16 +711,16 @@ def tracking_bound(
                                [sin_h * reference[2] - cos_h * reference[3]])
 
     # ---- the NLP ----------------------------------------------------------------------------
-    # Decision variables: the nodes' states (x, y, θ, δ, σ), the commands, the abscissae σ of
-    # the samples inside the intervals, and for "peak" the epigraph variable.
-    states = ca.MX.sym("states", 5, nodes + 1)
-    commands = ca.MX.sym("commands", 1, nodes)
+    # Decision variables: the nodes' states (x, y, θ, δ[, q], σ), the commands, the abscissae
+    # σ of the samples inside the intervals, and for "peak" the epigraph variable.
+    states = ca.MX.sym("states", size + 1, nodes + 1)
+    commands = ca.MX.sym("commands", inputs, nodes)
     inner_abscissa = ca.MX.sym("inner_abscissa", 1, inner_count)
     errors, orthogonality = node_error.map(nodes + 1)(states)
-    next_states, interval_samples = interval.map(nodes)(states[:4, :nodes], commands)
-    constraints = [ca.vec(next_states - states[:4, 1:]), ca.vec(orthogonality)]
-    lower = [np.zeros(4 * nodes), np.zeros(nodes + 1)]
-    upper = [np.zeros(4 * nodes), np.zeros(nodes + 1)]
+    next_states, interval_samples = interval.map(nodes)(states[:size, :nodes], commands)
+    constraints = [ca.vec(next_states - states[:size, 1:]), ca.vec(orthogonality)]
+    lower = [np.zeros(size * nodes), np.zeros(nodes + 1)]
+    upper = [np.zeros(size * nodes), np.zeros(nodes + 1)]
     sampled_errors = errors[1:]
     if inner_count:
         # Columns of interval_samples: per interval, its start state then the inner samples.
@@ -676,15 +731,23 @@ def tracking_bound(
         lower.append(np.zeros(inner_count))
         upper.append(np.zeros(inner_count))
         sampled_errors = ca.horzcat(sampled_errors, inner_errors)
+    # A first-order lag moves fastest at the start of the interval: |u − x_k|/τ ≤ the limit
+    # there holds it over the whole interval.
     if actuator.max_rate is not None:
-        constraints.append(ca.vec(commands - states[3, :nodes]))
+        constraints.append(ca.vec(commands[0, :] - states[3, :nodes]))
         lower.append(np.full(nodes, -tau * actuator.max_rate))
         upper.append(np.full(nodes, tau * actuator.max_rate))
+    regularisation = settings.rate_weight * ca.sumsqr(
+        (commands[0, :] - states[3, :nodes]) / tau) / nodes
+    if shift is not None:
+        constraints.append(ca.vec(commands[1, :] - states[4, :nodes]))
+        lower.append(np.full(nodes, -shift.time_constant * shift.max_rate))
+        upper.append(np.full(nodes, shift.time_constant * shift.max_rate))
+        regularisation = regularisation + settings.rate_weight * ca.sumsqr(
+            (commands[1, :] - states[4, :nodes]) / shift.time_constant) / nodes
     scale = settings.error_scale
     count = nodes + inner_count
     mean_square = ca.sumsqr(sampled_errors / scale) / count
-    regularisation = settings.rate_weight * ca.sumsqr(
-        (commands - states[3, :nodes]) / tau) / nodes
     # The lateral offset the final heading error would make one lever arm later, weighed as
     # that many samples' errors: without it, the heading of a rear implement's robot is free
     # at the end (its zero dynamics are unstable: ψ̃ can grow as e^{v t/|I_s|} with e = 0).
@@ -704,18 +767,22 @@ def tracking_bound(
         cost = peak + settings.peak_mean_square_weight * mean_square + regularisation
 
     start = warm_states[:, 0]
-    state_low = np.tile([-np.inf, -np.inf, -np.inf, -max_command, low], (nodes + 1, 1)).T
-    state_high = np.tile([np.inf, np.inf, np.inf, max_command, high], (nodes + 1, 1)).T
-    state_low[:4, 0] = start[:4]
-    state_high[:4, 0] = start[:4]
+    limits = [np.inf, np.inf, np.inf, max_command] + ([shift.stroke] if shift else [])
+    command_limits = np.array([max_command] + ([shift.stroke] if shift else []))
+    state_low = np.tile([*(-np.array(limits)), low], (nodes + 1, 1)).T
+    state_high = np.tile([*limits, high], (nodes + 1, 1)).T
+    state_low[:size, 0] = start[:size]
+    state_high[:size, 0] = start[:size]
     fractions = np.arange(1, samples) / samples
-    warm_inner = (warm_states[4, :-1, None]
-                  + np.diff(warm_states[4])[:, None] * fractions[None, :]).ravel()
-    bounds_low = [state_low.ravel(order="F"), np.full(nodes, -max_command),
+    warm_inner = (warm_states[size, :-1, None]
+                  + np.diff(warm_states[size])[:, None] * fractions[None, :]).ravel()
+    bounds_low = [state_low.ravel(order="F"), np.tile(-command_limits, nodes),
                   np.full(inner_count, low)]
-    bounds_high = [state_high.ravel(order="F"), np.full(nodes, max_command),
+    bounds_high = [state_high.ravel(order="F"), np.tile(command_limits, nodes),
                    np.full(inner_count, high)]
-    guess = [warm_states.ravel(order="F"), np.clip(warm_commands, -max_command, max_command),
+    guess = [warm_states.ravel(order="F"),
+             np.clip(warm_inputs, -command_limits[:, None],
+                     command_limits[:, None]).ravel(order="F"),
              warm_inner]
     if objective == "peak":
         warm_errors = np.asarray(node_error.map(nodes + 1)(warm_states)[0]).ravel()
@@ -738,26 +805,33 @@ def tracking_bound(
     solve_seconds = time.perf_counter() - solve_started
     stats = solver.stats()
     values = np.asarray(solution["x"]).ravel()
-    optimal_states = values[: 5 * (nodes + 1)].reshape(nodes + 1, 5).T
-    optimal_commands = values[5 * (nodes + 1): 5 * (nodes + 1) + nodes]
-    optimal_inner = values[5 * (nodes + 1) + nodes: 5 * (nodes + 1) + nodes + inner_count]
+    state_count = (size + 1) * (nodes + 1)
+    optimal_states = values[:state_count].reshape(nodes + 1, size + 1).T
+    optimal_inputs = values[state_count: state_count + inputs * nodes].reshape(nodes, inputs).T
+    optimal_commands = optimal_inputs[0]
+    optimal_inner = values[state_count + inputs * nodes:
+                           state_count + inputs * nodes + inner_count]
     optimal_errors = np.asarray(node_error.map(nodes + 1)(optimal_states)[0]).ravel()
     sample_time, sample_s, sample_error = _all_samples(
-        interval, node_error, optimal_states, optimal_commands, optimal_inner, optimal_errors,
+        interval, node_error, optimal_states, optimal_inputs, optimal_inner, optimal_errors,
         samples, dt)
 
     # ---- replay -----------------------------------------------------------------------------
     replay_started = time.perf_counter()
     replay = simulate(scenario, SteeringReplay(optimal_commands, implement=implement,
                                                vehicle=vehicle))
+    shift_trace = None
+    if shift is not None:
+        shift_trace = _replay_shift(optimal_inputs[1], shift, replay.trace.time.size,
+                                    settings.substeps, settings.plant_step)
+        replay = _shifted_replay(replay, shift_trace, implement, path)
     replay_seconds = time.perf_counter() - replay_started
     steering_trace = replay.trace.steering
-    max_rate = (float(np.max(np.abs(np.diff(steering_trace)))) / settings.plant_step
-                if steering_trace.size > 1 else 0.0)
 
-    node_x, node_y = body_point(optimal_states[0], optimal_states[1],
-                                np.cos(optimal_states[2]), np.sin(optimal_states[2]),
-                                implement.forward, implement.left)
+    node_x, node_y = shifted_implement_point(
+        optimal_states[0], optimal_states[1], np.cos(optimal_states[2]),
+        np.sin(optimal_states[2]), implement.forward, implement.left,
+        optimal_states[4] if shift is not None else 0.0)
     status = str(stats.get("return_status", "unknown"))
     return BoundResult(
         implement=implement,
@@ -775,7 +849,7 @@ def tracking_bound(
         steering_command=optimal_commands,
         implement_x=np.asarray(node_x, dtype=float),
         implement_y=np.asarray(node_y, dtype=float),
-        implement_s=optimal_states[4],
+        implement_s=optimal_states[size],
         implement_error=optimal_errors,
         sample_time=sample_time,
         sample_s=sample_s,
@@ -784,7 +858,7 @@ def tracking_bound(
         replay=replay,
         replay_summary=summarize(replay, path),
         max_abs_steering=float(np.max(np.abs(steering_trace))),
-        max_abs_steering_rate=max_rate,
+        max_abs_steering_rate=_max_rate(steering_trace, settings.plant_step),
         solver=SolverStats(
             status=status,
             success=bool(stats.get("success", False)) or status in _SOLVED,
@@ -797,18 +871,80 @@ def tracking_bound(
             solve_seconds=solve_seconds,
             replay_seconds=replay_seconds,
         ),
+        shift=shift,
+        shift_position=optimal_states[4] if shift is not None else None,
+        shift_command=optimal_inputs[1] if shift is not None else None,
+        replay_shift=shift_trace,
+        max_abs_shift=(float(np.max(np.abs(shift_trace))) if shift_trace is not None
+                       else 0.0),
+        max_abs_shift_rate=(_max_rate(shift_trace, settings.plant_step)
+                            if shift_trace is not None else 0.0),
     )
+
+
+def _max_rate(trace: np.ndarray, step: float) -> float:
+    """Largest |Δ| between consecutive samples of ``trace``, per second of ``step`` [s]."""
+    return float(np.max(np.abs(np.diff(trace)))) / step if trace.size > 1 else 0.0
+
+
+def _replay_shift(commands: np.ndarray, shift: SideShiftParams, samples: int, substeps: int,
+                  step: float) -> np.ndarray:
+    """The frame's position at the replay's ``samples`` plant steps under held ``commands``.
+
+    The simulator's RK4 step of :func:`~hitchtrack.models.side_shift.shift_rate_kernel` (its
+    rate limit, dead zone and stroke), from the centred frame; command k is held over plant
+    steps k·substeps … (k + 1)·substeps − 1, the last one after the sequence ends.
+    """
+    def rate(position: float, command: float) -> float:
+        return shift_rate_kernel(position, command, shift.stroke, shift.time_constant,
+                                 shift.max_rate, shift.deadband)
+
+    trace = np.zeros(samples)
+    position = 0.0
+    for k in range(1, samples):
+        command = float(commands[min((k - 1) // substeps, commands.size - 1)])
+        k1 = rate(position, command)
+        k2 = rate(position + 0.5 * step * k1, command)
+        k3 = rate(position + 0.5 * step * k2, command)
+        k4 = rate(position + step * k3, command)
+        position = position + step / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        trace[k] = position
+    return trace
+
+
+def _shifted_replay(replay: SimResult, shift_trace: np.ndarray, implement: ImplementPoint,
+                    path: Path) -> SimResult:
+    """``replay`` with its implement moved sideways by the frame: I_y = I_y0 + q at every sample.
+
+    The robot's own trace is unchanged (the kinematic plant does not feel the frame); the
+    implement point, its match and its error are recomputed.
+    """
+    trace = replay.trace
+    point_x, point_y = shifted_implement_point(trace.rear_x, trace.rear_y, np.cos(trace.heading),
+                                               np.sin(trace.heading), implement.forward,
+                                               implement.left, shift_trace)
+    frenet = project_points(path.geometry, np.column_stack([point_x, point_y]),
+                            np.asarray(trace.implement_s, dtype=float), 3.0)
+    moved = dataclasses.replace(trace, implement_x=np.asarray(point_x, dtype=float),
+                                implement_y=np.asarray(point_y, dtype=float),
+                                implement_s=frenet[:, 0], implement_error=frenet[:, 1])
+    return dataclasses.replace(replay, trace=moved)
 
 
 def _all_samples(interval: Any, node_error: Any, states: np.ndarray, commands: np.ndarray,
                  inner_abscissa: np.ndarray, node_errors: np.ndarray, samples: int,
                  dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Time [s], abscissa [m] and error [m] of every error sample of the OCP, in time order."""
-    nodes = commands.size
+    """Time [s], abscissa [m] and error [m] of every error sample of the OCP, in time order.
+
+    ``states`` holds the nodes (the integrated state, then σ, by rows), ``commands`` the
+    inputs (one row per input).
+    """
+    size = states.shape[0] - 1
+    nodes = commands.shape[1]
     times = dt * np.arange(nodes + 1)
     if samples == 1:
-        return times, states[4].copy(), node_errors.copy()
-    _, inside = interval.map(nodes)(states[:4, :nodes], commands.reshape(1, -1))
+        return times, states[size].copy(), node_errors.copy()
+    _, inside = interval.map(nodes)(states[:size, :nodes], commands)
     inside = np.asarray(inside)
     columns = [j for j in range(samples * nodes) if j % samples != 0]
     inner = np.vstack([inside[:, columns], inner_abscissa.reshape(1, -1)])
@@ -816,7 +952,7 @@ def _all_samples(interval: Any, node_error: Any, states: np.ndarray, commands: n
     inner_times = (times[:-1, None] + dt * np.arange(1, samples)[None, :] / samples).ravel()
     time_all = np.concatenate([times, inner_times])
     order = np.argsort(time_all, kind="stable")
-    return (time_all[order], np.concatenate([states[4], inner_abscissa])[order],
+    return (time_all[order], np.concatenate([states[size], inner_abscissa])[order],
             np.concatenate([node_errors, inner_errors])[order])
 
 
@@ -842,6 +978,7 @@ def tracking_bounds(
     objective: str = "rmse",
     settings: BoundSettings | None = None,
     progress: bool = False,
+    shift: SideShiftParams | None = None,
 ) -> dict[str, BoundResult]:
     """:func:`tracking_bound` for each named path, in order.
 
@@ -849,7 +986,7 @@ def tracking_bounds(
     ----------
     paths : mapping of str to Path
         Named reference paths (e.g. :func:`hitchtrack.io.resolve_paths`).
-    implement, speed, vehicle, actuator, objective, settings
+    implement, speed, vehicle, actuator, objective, settings, shift
         As for :func:`tracking_bound` (speed [m/s]).
     progress : bool
         Show a progress bar (tqdm, on stderr) over the paths.
@@ -865,12 +1002,13 @@ def tracking_bounds(
 
         names = tqdm(names, desc="bound", unit="path", leave=False)
     return {name: tracking_bound(paths[name], implement, speed, vehicle=vehicle,
-                                 actuator=actuator, objective=objective, settings=settings)
+                                 actuator=actuator, objective=objective, settings=settings,
+                                 shift=shift)
             for name in names}
 
 
 def format_bound_table(results: Mapping[str, BoundResult], *, title: str = "") -> str:
-    """A text table of bounds: one row per path (errors in mm, angles in rad).
+    """A text table of bounds: one row per path (errors in mm, angles in rad, shifts in mm).
 
     Parameters
     ----------
@@ -889,6 +1027,10 @@ def format_bound_table(results: Mapping[str, BoundResult], *, title: str = "") -
               f"{'max |d|':>7} {'max rate':>8}")
     units = (f"{'':<26} {'':<16} {'':>4} {'[s]':>6}  {'[mm]':>10} {'[mm]':>9}  "
              f"{'[mm]':>11} {'[mm]':>10}  {'[rad]':>7} {'[rad/s]':>8}")
+    shifted = any(result.shift is not None for result in results.values())
+    if shifted:
+        header += f"  {'max |q|':>7} {'q rate':>7}"
+        units += f"  {'[mm]':>7} {'[mm/s]':>7}"
     lines = [title] if title else []
     lines += [header, units]
     for name, result in results.items():
@@ -900,5 +1042,7 @@ def format_bound_table(results: Mapping[str, BoundResult], *, title: str = "") -
             f"{1e3 * result.solve_summary.rmse:>10.4f} {1e3 * result.solve_summary.max:>9.4f}  "
             f"{1e3 * result.replay_summary.rmse:>11.4f} {1e3 * result.replay_summary.max:>10.4f}"
             f"  {result.max_abs_steering:>7.3f} {result.max_abs_steering_rate:>8.4f}"
+            + (f"  {1e3 * result.max_abs_shift:>7.2f} {1e3 * result.max_abs_shift_rate:>7.2f}"
+               if shifted else "")
         )
     return "\n".join(lines)
