@@ -11,6 +11,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from conftest import EXACT
 from hitchtrack.controllers import PreviewParams
 from hitchtrack.controllers.registry import make_controller
 from hitchtrack.experiments.analyses.bound import (
@@ -20,6 +21,8 @@ from hitchtrack.experiments.analyses.bound import (
     tracking_bound,
 )
 from hitchtrack.experiments.analyses.metrics import summarize
+from hitchtrack.models.frames import body_point
+from hitchtrack.models.side_shift import SideShiftParams
 from hitchtrack.params import ALPO, ALPO_ACTUATOR, FIRST_ORDER_1S, ImplementPoint, mount
 from hitchtrack.paths import Arc, Path, Straight, validation_path
 from hitchtrack.simulation import Scenario, simulate
@@ -270,3 +273,90 @@ def test_cli_bound_plots_one_path_only(casadi, capsys):
     assert main(["bound", "--path", "validation", "field", "--mount", "FL", "--plot",
                  "x.png", "--quiet"]) == 2
     assert "--plot draws one path" in capsys.readouterr().err
+
+
+# ---- the two-input bound: steering and a side-shift frame -----------------------------------
+
+#: A frame small enough that its stroke and rate bind on the U-turn [m, m/s].
+SMALL_FRAME = SideShiftParams(stroke=0.01, max_rate=0.005)
+#: IPOPT's constraint tolerance on the nodes' limits [m, m/s].
+NODE_LIMIT_SLACK = 1e-6
+
+
+@pytest.fixture(scope="module")
+def u_turn_bounds(casadi):
+    path = Path.from_segments([Straight(12.0), Arc(radius=5.0, angle=math.pi),
+                               Straight(12.0)])
+    one = tracking_bound(path, mount("RR"), 1.5)
+    return one, {frame: tracking_bound(path, mount("RR"), 1.5, shift=frame)
+                       for frame in (SMALL_FRAME, SideShiftParams())}
+
+
+def test_a_shift_can_only_help(u_turn_bounds):
+    one, two = u_turn_bounds
+    assert one.solver.success and one.shift is None and one.max_abs_shift == 0.0
+    for frame, result in two.items():
+        assert result.solver.success, result.solver.status
+        assert result.solve_summary.rmse <= one.solve_summary.rmse + OPTIMUM_SLACK, frame
+        assert result.replay_summary.rmse <= one.replay_summary.rmse + OPTIMUM_SLACK, frame
+    # The default frame takes most of what the steering cannot do.
+    assert two[SideShiftParams()].solve_summary.rmse < 0.1 * one.solve_summary.rmse
+
+
+def test_the_two_input_solution_holds_stroke_and_rate(u_turn_bounds):
+    _, two = u_turn_bounds
+    for frame, result in two.items():
+        q, command = result.shift_position, result.shift_command
+        assert np.max(np.abs(command)) <= frame.stroke + NODE_LIMIT_SLACK
+        assert np.max(np.abs(q)) <= frame.stroke + NODE_LIMIT_SLACK
+        assert (np.max(np.abs(command - q[:-1])) / frame.time_constant
+                <= frame.max_rate + NODE_LIMIT_SLACK)
+        # The replayed frame (the plant's clipped lag) within its limits, the steering too.
+        assert result.max_abs_shift <= frame.stroke + EXACT
+        assert result.max_abs_shift_rate <= frame.max_rate * (1.0 + EXACT)
+        assert result.max_abs_steering_rate <= ALPO_ACTUATOR.max_rate + 1e-9
+    # The small frame's limits bind: the test would see them broken.
+    small = two[SMALL_FRAME]
+    assert small.max_abs_shift > 0.99 * SMALL_FRAME.stroke
+    assert small.max_abs_shift_rate > 0.9 * SMALL_FRAME.max_rate
+
+
+def test_the_replay_carries_the_frame_of_the_solve(u_turn_bounds):
+    _, two = u_turn_bounds
+    result = two[SideShiftParams()]
+    ratio = round(result.settings.node_spacing / result.settings.plant_step)
+    count = min(result.time.size, (result.replay_shift.size - 1) // ratio + 1)
+    np.testing.assert_allclose(result.replay_shift[ratio * np.arange(count)],
+                               result.shift_position[:count], atol=REPLAY_AGREEMENT)
+    trace = result.replay.trace
+    # The replay's implement is the shifted one, I_y0 + q, at every sample.
+    fixed = body_point(trace.rear_x, trace.rear_y, np.cos(trace.heading),
+                       np.sin(trace.heading), -2.0, -0.5)
+    lateral = (-(trace.implement_x - fixed[0]) * np.sin(trace.heading)
+               + (trace.implement_y - fixed[1]) * np.cos(trace.heading))
+    np.testing.assert_allclose(lateral, result.replay_shift, atol=EXACT)
+    assert abs(result.solve_summary.rmse - result.replay_summary.rmse) < REPLAY_AGREEMENT
+    document = json.loads(json.dumps(result.to_json()))
+    assert document["side_shift"]["stroke"] == 0.15
+    assert len(document["nodes"]["shift_command"]) == result.solver.nodes
+    assert json.loads(json.dumps(two[SMALL_FRAME].to_json(traces=False)))["side_shift"][
+        "max_abs_shift"] == pytest.approx(two[SMALL_FRAME].max_abs_shift)
+
+
+def test_cli_bound_side_shift(casadi, tmp_path, capsys):
+    from hitchtrack.cli import main
+    from hitchtrack.io import write_path_csv
+
+    row = tmp_path / "row.csv"
+    write_path_csv(Path.from_segments([Straight(10.0), Arc(radius=6.0, angle=1.0),
+                                       Straight(10.0)]), row)
+    out = tmp_path / "bound.json"
+    assert main(["bound", "--path", str(row), "--mount", "RR", "--side-shift", "0.05", "0.02",
+                 "0.3", "--json", str(out), "--quiet"]) == 0
+    assert "side shift |q| <= 0.05 m" in capsys.readouterr().out
+    (entry,) = json.loads(out.read_text())["bounds"]
+    assert entry["side_shift"]["max_rate"] == 0.02
+    assert entry["side_shift"]["max_abs_shift"] <= 0.05 + EXACT
+    assert main(["bound", "--path", str(row), "--mount", "RR", "--side-shift", "0.05",
+                 "--quiet"]) == 2
+    assert "three" in capsys.readouterr().err
