@@ -28,6 +28,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from enum import IntEnum
+from typing import Any
 
 import numpy as np
 
@@ -175,12 +176,13 @@ def shift_rate_kernel(shift: float, command: float, stroke: float, time_constant
 
 
 @kernel
-def shifted_implement_point(x: float, y: float, cos_heading: float, sin_heading: float,
-                            forward: float, left: float, shift: float) -> tuple[float, float]:
+def shifted_implement_point(x: Any, y: Any, cos_heading: Any, sin_heading: Any,
+                            forward: Any, left: Any, shift: Any) -> tuple[Any, Any]:
     """World position [m] of the implement (I_s, I_y0 + q) of a robot with O at (x, y).
 
     :func:`hitchtrack.models.frames.body_point` at the shifted lateral offset: the shift q
-    [m] moves the implement by exactly q along the robot's y axis.
+    [m] moves the implement by exactly q along the robot's y axis. Arithmetic only, like
+    ``body_point``: floats, arrays and CasADi symbols alike.
     """
     return body_point(x, y, cos_heading, sin_heading, forward, left + shift)
 
