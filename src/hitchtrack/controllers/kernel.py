@@ -44,6 +44,7 @@ __all__ = [
     "ControllerKernel",
     "KernelController",
     "Packed",
+    "TickKernel",
     "default_pack",
     "observation_tuple",
     "observed_pose",
@@ -109,7 +110,36 @@ def _no_state() -> np.ndarray:
 
 
 @dataclass(frozen=True)
-class ControllerKernel:
+class TickKernel:
+    """A jitable tick and the parameters type it is packed from (what every kernel has).
+
+    Attributes
+    ----------
+    params : type
+        The parameters dataclass.
+    tick : callable
+        The jitable tick (registered with numba here).
+    """
+
+    params: type
+    tick: Callable[..., Any]
+    _compiled: list[Any] = field(default_factory=list, init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        if not dataclasses.is_dataclass(self.params):
+            raise TypeError(f"params must be a dataclass type, got {self.params!r}")
+        jitable(self.tick)
+
+    @property
+    def compiled_tick(self) -> Any:
+        """The tick compiled on its own (what the runtime calls), built on first use."""
+        if not self._compiled:
+            self._compiled.append(compiled(self.tick))
+        return self._compiled[0]
+
+
+@dataclass(frozen=True)
+class ControllerKernel(TickKernel):
     """A closed-form controller as the engines see it (see the module docstring).
 
     Attributes
@@ -128,25 +158,10 @@ class ControllerKernel:
         Whether ``pack`` and the tick read the path (the tick then gets its geometry).
     """
 
-    params: type
-    tick: Callable[..., Any]
     pack: Callable[..., Packed] = default_pack
     init_state: Callable[[], np.ndarray] = _no_state
     info: tuple[str, ...] = ()
     needs_path: bool = False
-    _compiled: list[Any] = field(default_factory=list, init=False, repr=False, compare=False)
-
-    def __post_init__(self) -> None:
-        if not dataclasses.is_dataclass(self.params):
-            raise TypeError(f"params must be a dataclass type, got {self.params!r}")
-        jitable(self.tick)
-
-    @property
-    def compiled_tick(self) -> Any:
-        """The tick compiled on its own (what the runtime calls), built on first use."""
-        if not self._compiled:
-            self._compiled.append(compiled(self.tick))
-        return self._compiled[0]
 
 
 def observation_tuple(observation: Observation, pose: tuple[float, float, float]

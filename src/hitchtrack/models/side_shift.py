@@ -38,6 +38,7 @@ from hitchtrack.laws._numeric import kernel
 from hitchtrack.models.actuator import actuator_rate_kernel
 from hitchtrack.models.dynamic import STATE_SIZE, DynamicBicycle, plant_derivative_shifted
 from hitchtrack.models.frames import body_point
+from hitchtrack.params import _preset
 
 __all__ = [
     "SHIFTED_STATE_SIZE",
@@ -130,11 +131,7 @@ SIDE_SHIFTS: dict[str, SideShiftParams] = {
 
 def side_shift(name: str) -> SideShiftParams:
     """The side-shift preset called ``name`` (``ValueError`` listing the choices otherwise)."""
-    try:
-        return SIDE_SHIFTS[name]
-    except KeyError:
-        raise ValueError(f"unknown side shift {name!r}; choose one of "
-                         f"{sorted(SIDE_SHIFTS)}") from None
+    return _preset(SIDE_SHIFTS, name, "side shift")
 
 
 def side_shift_from_values(values: Sequence[float]) -> SideShiftParams:

@@ -20,17 +20,16 @@ names them.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from hitchtrack._angles import wrap_angle
-from hitchtrack._compiled import compiled, jitable
-from hitchtrack.controllers.kernel import Packed
+from hitchtrack._compiled import jitable
+from hitchtrack.controllers.kernel import Packed, TickKernel
 from hitchtrack.laws.commands import STATUS_NON_FINITE, STATUS_OK, STATUS_SATURATED
 from hitchtrack.models.side_shift import SideShiftParams, shifted_implement_point
 from hitchtrack.params import ImplementPoint, VehicleParams
@@ -96,7 +95,7 @@ def pack_row(implement: ImplementPoint, vehicle: VehicleParams, shift: SideShift
 
 
 @dataclass(frozen=True)
-class ShiftControllerKernel:
+class ShiftControllerKernel(TickKernel):
     """A side-shift controller as the engines see it (module docstring).
 
     Attributes
@@ -115,25 +114,10 @@ class ShiftControllerKernel:
         Display name.
     """
 
-    params: type
-    tick: Callable[..., Any]
     pack: Callable[..., Packed]
     init_state: Callable[[], np.ndarray]
     info: tuple[str, ...] = ()
     label: str = ""
-    _compiled: list[Any] = field(default_factory=list, init=False, repr=False, compare=False)
-
-    def __post_init__(self) -> None:
-        if not dataclasses.is_dataclass(self.params):
-            raise TypeError(f"params must be a dataclass type, got {self.params!r}")
-        jitable(self.tick)
-
-    @property
-    def compiled_tick(self) -> Any:
-        """The tick compiled on its own (what a Python caller runs), built on first use."""
-        if not self._compiled:
-            self._compiled.append(compiled(self.tick))
-        return self._compiled[0]
 
 
 def implement_match(geometry: Any, row: np.ndarray, state: np.ndarray, observation: Any

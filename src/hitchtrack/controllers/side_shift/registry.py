@@ -18,7 +18,7 @@ from hitchtrack.controllers.side_shift.kernel import (
 )
 from hitchtrack.controllers.side_shift.tool_steer import TOOL_STEER_KERNEL
 from hitchtrack.models.side_shift import SideShiftParams
-from hitchtrack.params import ALPO, ImplementPoint, VehicleParams
+from hitchtrack.params import ALPO, ImplementPoint, VehicleParams, _preset
 from hitchtrack.paths import Path
 from hitchtrack.types import COMMAND_STATUSES
 
@@ -37,11 +37,7 @@ SHIFT_CONTROLLER_LABELS: dict[str, str] = {name: kernel.label
 
 def shift_kernel(name: str) -> ShiftControllerKernel:
     """The kernel of the shift controller ``name`` (``ValueError`` listing the choices)."""
-    try:
-        return SHIFT_CONTROLLERS[name]
-    except KeyError:
-        raise ValueError(f"unknown shift controller {name!r}; choose one of "
-                         f"{sorted(SHIFT_CONTROLLERS)}") from None
+    return _preset(SHIFT_CONTROLLERS, name, "shift controller")
 
 
 class ShiftController:
