@@ -28,6 +28,7 @@ from hitchtrack.models.side_shift import (
     SIDE_SHIFTS,
     SideShiftParams,
     shift_measurement,
+    shift_rate,
     shift_rate_kernel,
     shifted_implement_point,
     shifted_plant_derivative,
@@ -73,8 +74,7 @@ def _integrate(frame: SideShiftParams, start: float, commands: list[float], step
                ) -> np.ndarray:
     """q at every plant step, each command held ``steps`` steps (the simulator's RK4)."""
     def derivative(t: float, x: list[float], u: float) -> list[float]:
-        return [shift_rate_kernel(x[0], u, frame.stroke, frame.time_constant, frame.max_rate,
-                                  frame.deadband)]
+        return [shift_rate(x[0], u, frame)]
 
     values = [start]
     x = [start]

@@ -48,6 +48,7 @@ __all__ = [
     "ShiftState",
     "SideShiftParams",
     "shift_measurement",
+    "shift_rate",
     "shift_rate_kernel",
     "shifted_implement_point",
     "shifted_plant_derivative",
@@ -160,6 +161,16 @@ def side_shift_from_values(values: Sequence[float]) -> SideShiftParams:
                          f"[s]), got {len(values)}")
     stroke, rate, lag = (float(value) for value in values)
     return SideShiftParams(stroke=stroke, max_rate=rate, time_constant=lag)
+
+
+def shift_rate(shift: float, command: float, params: SideShiftParams) -> float:
+    """dq/dt [m/s] of the frame at q = ``shift`` [m] under ``command`` [m] (module docstring).
+
+    The Python-level twin of :func:`~hitchtrack.models.actuator.steering_rate`, for the
+    scalar engine: ``rk4_step(lambda t, x, u: [shift_rate(x[0], u, params)], ...)``.
+    """
+    return shift_rate_kernel(shift, command, params.stroke, params.time_constant,
+                             params.max_rate, params.deadband)
 
 
 @kernel

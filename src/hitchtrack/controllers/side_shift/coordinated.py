@@ -194,8 +194,10 @@ def coordinated_tick(row: np.ndarray, state: np.ndarray, geometry: Any, info: np
         cosine = -MIN_COSINE if cosine < 0.0 else MIN_COSINE
     target = measured - ahead_error / cosine
     nominal = row[_NOMINAL]
-    command, saturated = clipped_command(nominal + (1.0 - row[_SHARE]) * (target - nominal),
-                                         stroke)
+    wanted = nominal + (1.0 - row[_SHARE]) * (target - nominal)
+    if not math.isfinite(wanted):
+        return held_command(state[_LAST], stroke)
+    command, saturated = clipped_command(wanted, stroke)
     state[_LAST] = command
     info[0] = error
     info[1] = sigma

@@ -120,6 +120,8 @@ def tool_steer_tick(row: np.ndarray, state: np.ndarray, geometry: Any, info: np.
     if state[_CLIPPED] == 0.0:
         state[_SUM] += error * period
     wanted = -(row[_PROPORTIONAL] * error + row[_INTEGRAL] * state[_SUM])
+    if not math.isfinite(wanted):
+        return held_command(state[_LAST], stroke)
     step = row[_RATE_LIMIT] * period
     last = state[_LAST]
     command = wanted

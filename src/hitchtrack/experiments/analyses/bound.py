@@ -48,7 +48,7 @@ from hitchtrack.experiments.analyses.metrics import (
 )
 from hitchtrack.models.frames import body_point
 from hitchtrack.models.kinematic import no_slip_pose_rates
-from hitchtrack.models.side_shift import SideShiftParams, shift_rate_kernel, shifted_implement_point
+from hitchtrack.models.side_shift import SideShiftParams, shift_rate, shifted_implement_point
 from hitchtrack.params import (
     ALPO,
     ALPO_ACTUATOR,
@@ -59,7 +59,7 @@ from hitchtrack.params import (
 )
 from hitchtrack.paths import Path
 from hitchtrack.paths.projection import project_points
-from hitchtrack.simulation import Scenario, SimResult, simulate
+from hitchtrack.simulation import Scenario, SimResult, rk4_step, simulate
 from hitchtrack.types import Command, Observation
 
 __all__ = [
@@ -891,24 +891,20 @@ def _replay_shift(commands: np.ndarray, shift: SideShiftParams, samples: int, su
                   step: float) -> np.ndarray:
     """The frame's position at the replay's ``samples`` plant steps under held ``commands``.
 
-    The simulator's RK4 step of :func:`~hitchtrack.models.side_shift.shift_rate_kernel` (its
-    rate limit, dead zone and stroke), from the centred frame; command k is held over plant
-    steps k·substeps … (k + 1)·substeps − 1, the last one after the sequence ends.
+    The simulator's RK4 step (:func:`hitchtrack.simulation.rk4_step`) of the frame's equation
+    (:func:`~hitchtrack.models.side_shift.shift_rate`: its rate limit, dead zone and stroke),
+    from the centred frame; command k is held over plant steps k·substeps …
+    (k + 1)·substeps − 1, the last one after the sequence ends.
     """
-    def rate(position: float, command: float) -> float:
-        return shift_rate_kernel(position, command, shift.stroke, shift.time_constant,
-                                 shift.max_rate, shift.deadband)
+    def derivative(t: float, x: list[float], command: float) -> list[float]:
+        return [shift_rate(x[0], command, shift)]
 
     trace = np.zeros(samples)
-    position = 0.0
+    x = [0.0]
     for k in range(1, samples):
         command = float(commands[min((k - 1) // substeps, commands.size - 1)])
-        k1 = rate(position, command)
-        k2 = rate(position + 0.5 * step * k1, command)
-        k3 = rate(position + 0.5 * step * k2, command)
-        k4 = rate(position + step * k3, command)
-        position = position + step / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-        trace[k] = position
+        x = rk4_step(derivative, (k - 1) * step, x, command, step)
+        trace[k] = x[0]
     return trace
 
 
