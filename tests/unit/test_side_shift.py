@@ -41,6 +41,7 @@ from hitchtrack.models.side_shift import (
 )
 from hitchtrack.params import ALPO, ImplementPoint, mount, tool
 from hitchtrack.paths import Arc, Path, Straight
+from hitchtrack.paths.compensated import robot_reference
 from hitchtrack.simulation import rk4_step
 
 #: The frame's lag integrated by RK4 at 0.01 s against its closed form (h/τ = 0.05: RK4's
@@ -48,6 +49,13 @@ from hitchtrack.simulation import rk4_step
 LAG_TOLERANCE = 1e-8
 #: The match of a point on an arc by the path projection (Newton to round-off) [m].
 MATCH_TOLERANCE = 1e-9
+#: The coordinated controller's prediction on a steady arc: the robot reference it reads is
+#: still relaxing from the arc's ends, by e^{−Δσ/|I_s|} ≤ 1e-5 of the curvature jump at
+#: mid-arc (Δσ ≥ 18 m), which moves the predicted implement by less than this [m].
+STEADY_ARC_TOLERANCE = 1e-7
+#: The coordinated controller's prediction along its robot reference: five midpoint arcs
+#: over the 0.25 s look-ahead against the reference's own integration [m].
+PREDICTION_TOLERANCE = 2e-5
 #: Plant step of the integrations [s].
 STEP = 0.01
 
@@ -340,11 +348,11 @@ def test_coordinated_reads_a_second_antenna():
 def test_coordinated_leaves_a_robot_on_the_steady_arc_alone(implement, radius):
     # O on the circle (R_O − I_y)² + I_s² = R² about the arc's centre, tangent to it, yawing
     # at v / R_O: the implement point rides the arc; the prediction keeps it there.
-    path = Path.from_segments([Straight(10.0), Arc(radius=radius, angle=math.pi),
+    path = Path.from_segments([Straight(10.0), Arc(radius=radius, angle=1.5 * math.pi),
                                Straight(10.0)])
     turn = math.copysign(1.0, radius)
     rear_radius = turn * implement.left + math.sqrt(radius**2 - implement.forward**2)
-    middle = 10.0 + abs(radius) * math.pi / 2
+    middle = 10.0 + abs(radius) * 0.75 * math.pi
     centre = path.position(middle, radius)
     # The implement at `middle` on the arc; O at angle −asin(I_s/R) behind it about the centre.
     angle = math.atan2(*(np.asarray(path.position(middle)) - centre)[::-1])
@@ -358,8 +366,26 @@ def test_coordinated_leaves_a_robot_on_the_steady_arc_alone(implement, radius):
     controller = _coordinated(path, implement)
     command, _, _, info = controller.step(_observation(
         rear[0], rear[1], heading, yaw_rate=turn / rear_radius, arc_length=middle))
-    assert info["predicted_error"] == pytest.approx(0.0, abs=MATCH_TOLERANCE)
-    assert command == pytest.approx(0.0, abs=MATCH_TOLERANCE)
+    assert info["predicted_error"] == pytest.approx(0.0, abs=STEADY_ARC_TOLERANCE)
+    assert command == pytest.approx(0.0, abs=STEADY_ARC_TOLERANCE)
+
+
+@pytest.mark.parametrize("sigma", [13.0, 14.5, 15.0, 15.5, 16.0, 27.0])
+def test_coordinated_leaves_a_robot_on_its_reference_alone_through_a_transition(sigma):
+    # O on the compensated reference, at its yaw rate v κ_O: the implement is on the path and
+    # stays there; the prediction follows the reference's yaw rate as it changes (a constant
+    # yaw rate would see millimetres of error coming at the transition, s = 15 m).
+    path = Path.from_segments([Straight(15.0), Arc(radius=8.0, angle=math.pi / 2),
+                               Straight(15.0)])
+    reference = robot_reference(path, -2.0, -0.5, spacing=0.02)
+    k = round((sigma - reference.start) / reference.spacing)
+    controller = _coordinated(path)
+    command, _, _, info = controller.step(_observation(
+        reference.robot_x[k], reference.robot_y[k], reference.robot_heading[k],
+        yaw_rate=reference.at(reference.sigma[k])[1], arc_length=reference.sigma[k] + 2.0))
+    assert info["implement_error"] == pytest.approx(0.0, abs=EXACT)
+    assert info["predicted_error"] == pytest.approx(0.0, abs=PREDICTION_TOLERANCE)
+    assert command == pytest.approx(0.0, abs=PREDICTION_TOLERANCE)
 
 
 def test_coordinated_without_gyro_uses_the_kinematic_yaw_rate():

@@ -10,10 +10,13 @@ absorbs what the robot cannot, every control period T:
    frame sensor q_m), σ_I, e;
 2. feed-forward from the reference ahead: where the implement, with the frame frozen at q_m,
    will be one look-ahead T_a later (default τ_q + T/2, the frame's lag and the hold's half
-   period) if the robot keeps its course ψ + β_R (the observed sideslip) and its yaw rate r:
-   O moves on the arc of that course, ``Δx = v (sin(χ + r T_a) − sin χ) / r``,
-   ``Δy = v (cos χ − cos(χ + r T_a)) / r`` with χ = ψ + β_R; that point's signed distance
-   e_a to the path there, and the robot's heading ε_a against the tangent there;
+   period). The robot is taken to follow its reference: its yaw rate is the reference's,
+   v κ_O(σ) (the compensated robot reference of the nominal implement,
+   :func:`hitchtrack.paths.compensated.robot_reference`, read as the implement advances),
+   plus the robot's present departure from it, r − v κ_O(σ_I), held; O moves along the
+   course ψ + β_R (the observed sideslip). :data:`PREDICTION_STEPS` steps, each an exact arc
+   at its midpoint's yaw rate. Then that point's signed distance e_a to the path there, and
+   the robot's heading ε_a against the tangent there;
 3. the shift that puts it on the path, q* = q_m − e_a / cos ε_a (the frame moves along the
    robot's y axis, which is ε_a off the path's normal);
 4. the work-sharing: q_c = q0 + (1 − w)(q* − q0), clipped to ±stroke. w = 1 gives all the
@@ -63,14 +66,18 @@ from hitchtrack.controllers.side_shift.kernel import (
 from hitchtrack.models.kinematic import kinematic_yaw_rate
 from hitchtrack.models.side_shift import SideShiftParams, shifted_implement_point
 from hitchtrack.params import ImplementPoint, VehicleParams
+from hitchtrack.paths import Path
+from hitchtrack.paths.compensated import MIN_PROGRESS_RATIO, reference_at, robot_reference
 from hitchtrack.paths.projection import evaluate_path, project_point
 
 __all__ = ["COORDINATED_KERNEL", "CoordinatedShiftParams", "coordinated_pack",
            "coordinated_tick", "nominal_implement"]
 
-#: Below this |r T_a| [rad] the robot's predicted motion is taken straight (the arc's
-#: closed form loses its digits).
-STRAIGHT_TURN = 1e-9
+#: Steps of the look-ahead's prediction.
+PREDICTION_STEPS = 5
+#: Below this |r h / 2| [rad] a prediction step's arc is taken as its chord (sin x / x = 1 to
+#: round-off).
+STRAIGHT_TURN = 1e-8
 
 
 @dataclass(frozen=True)
@@ -90,12 +97,15 @@ class CoordinatedShiftParams:
         frame's time constant plus half a control period.
     control_period : float
         T, the period of the tick [s], in (0, 10].
+    reference_spacing : float
+        Grid step of the robot reference the prediction reads [m], in (0, 1].
     """
 
     nominal_shift: float = 0.0
     steering_share: float = 0.0
     lookahead: float | None = None
     control_period: float = 0.1
+    reference_spacing: float = 0.02
 
     def __post_init__(self) -> None:
         owner = type(self).__name__
@@ -105,6 +115,8 @@ class CoordinatedShiftParams:
             require_range(owner, "lookahead", self.lookahead, low=0.0, high=5.0, unit="s")
         require_range(owner, "control_period", self.control_period, low=0.0, high=10.0,
                       low_inclusive=False, unit="s")
+        require_range(owner, "reference_spacing", self.reference_spacing, low=0.0, high=1.0,
+                      low_inclusive=False, unit="m")
 
     def lookahead_for(self, shift: SideShiftParams) -> float:
         """T_a [s] for the frame ``shift``: ``lookahead``, or τ_q + T/2."""
@@ -120,14 +132,18 @@ def nominal_implement(implement: ImplementPoint, params: CoordinatedShiftParams
                           implement.name)
 
 
-(_NOMINAL, _SHARE, _LOOKAHEAD) = range(FIRST_PARAM, FIRST_PARAM + 3)
+(_NOMINAL, _SHARE, _LOOKAHEAD, _REFERENCE_START,
+ _REFERENCE_SPACING) = range(FIRST_PARAM, FIRST_PARAM + 5)
 #: State entry after the match hint: the last command [m].
 _LAST = HINT + 1
 
 
 def coordinated_pack(params: CoordinatedShiftParams, implement: ImplementPoint,
-                     vehicle: VehicleParams, shift: SideShiftParams) -> Packed:
-    """The row: :data:`~hitchtrack.controllers.side_shift.kernel.ROW_HEAD`, q0, w, T_a.
+                     vehicle: VehicleParams, shift: SideShiftParams, path: Path) -> Packed:
+    """The row (ROW_HEAD, q0, w, T_a, the reference's grid) and the robot reference's table.
+
+    The reference is the nominal implement's (:func:`nominal_implement`), without sideslip
+    (``extra`` holds the :class:`~hitchtrack.paths.compensated.RobotReference`).
 
     Raises
     ------
@@ -137,9 +153,15 @@ def coordinated_pack(params: CoordinatedShiftParams, implement: ImplementPoint,
     if abs(params.nominal_shift) > shift.stroke:
         raise ValueError(f"CoordinatedShiftParams.nominal_shift ({params.nominal_shift} m) is "
                          f"outside the frame's stroke (±{shift.stroke} m)")
+    if not isinstance(path, Path):
+        raise TypeError(f"the coordinated shift controller reads the path: got {path!r}")
+    nominal = nominal_implement(implement, params)
+    reference = robot_reference(path, nominal.forward, nominal.left,
+                                spacing=params.reference_spacing)
     return Packed(pack_row(implement, vehicle, shift, params.control_period,
                            params.nominal_shift, params.steering_share,
-                           params.lookahead_for(shift)))
+                           params.lookahead_for(shift), reference.start, reference.spacing),
+                  reference.table, extra=reference)
 
 
 def coordinated_init_state() -> np.ndarray:
@@ -147,8 +169,8 @@ def coordinated_init_state() -> np.ndarray:
     return np.array([math.nan, math.nan])
 
 
-def coordinated_tick(row: np.ndarray, state: np.ndarray, geometry: Any, info: np.ndarray,
-                     observation: Any) -> tuple[float, bool, int]:
+def coordinated_tick(row: np.ndarray, table: np.ndarray, state: np.ndarray, geometry: Any,
+                     info: np.ndarray, observation: Any) -> tuple[float, bool, int]:
     """One tick (module docstring); ``info``: e [m], σ_I [m], e_a [m], q* [m]."""
     stroke = row[STROKE]
     sigma, error, _, point_x, point_y = implement_match(geometry, row, state, observation)
@@ -163,26 +185,40 @@ def coordinated_tick(row: np.ndarray, state: np.ndarray, geometry: Any, info: np
     if not (math.isfinite(error) and math.isfinite(speed) and math.isfinite(measured)
             and math.isfinite(slip_rear) and math.isfinite(yaw_rate)):
         return held_command(state[_LAST], stroke)
-    # Where the frozen frame's implement point will be one look-ahead later.
-    lookahead = row[_LOOKAHEAD]
-    heading = observation[POSE_HEADING]
-    course = heading + slip_rear
-    turn = yaw_rate * lookahead
-    if math.fabs(turn) > STRAIGHT_TURN:
-        move_x = speed * (math.sin(course + turn) - math.sin(course)) / yaw_rate
-        move_y = speed * (math.cos(course) - math.cos(course + turn)) / yaw_rate
-    else:
-        move_x = speed * lookahead * math.cos(course)
-        move_y = speed * lookahead * math.sin(course)
+    # Where the frozen frame's implement point will be one look-ahead later, the robot on its
+    # reference plus its present departure from it.
+    start = row[_REFERENCE_START]
+    spacing = row[_REFERENCE_SPACING]
+    step = row[_LOOKAHEAD] / PREDICTION_STEPS
+    departure = yaw_rate - speed * reference_at(table, start, spacing, sigma, 0.0)[1]
     pose_x = observation[POSE_X]
     pose_y = observation[POSE_Y]
+    heading = observation[POSE_HEADING]
+    ahead_x = pose_x
+    ahead_y = pose_y
+    ahead_heading = heading
+    ahead_sigma = sigma
+    for _ in range(PREDICTION_STEPS):
+        progress = reference_at(table, start, spacing, ahead_sigma, 0.0)[3]
+        if progress < MIN_PROGRESS_RATIO:
+            progress = MIN_PROGRESS_RATIO
+        advance = speed * step / progress
+        middle = reference_at(table, start, spacing, ahead_sigma + 0.5 * advance, 0.0)
+        rate = speed * middle[1] + departure
+        half_turn = 0.5 * rate * step
+        chord = speed * step
+        if math.fabs(half_turn) > STRAIGHT_TURN:
+            chord = chord * math.sin(half_turn) / half_turn
+        course = ahead_heading + half_turn + slip_rear
+        ahead_x += chord * math.cos(course)
+        ahead_y += chord * math.sin(course)
+        ahead_heading += 2.0 * half_turn
+        ahead_sigma += advance
     i_s = row[IMPLEMENT_FORWARD]
     i_y = row[IMPLEMENT_LEFT]
     now_x, now_y = shifted_implement_point(pose_x, pose_y, math.cos(heading), math.sin(heading),
                                            i_s, i_y, measured)
-    ahead_heading = heading + turn
-    later_x, later_y = shifted_implement_point(pose_x + move_x, pose_y + move_y,
-                                               math.cos(ahead_heading),
+    later_x, later_y = shifted_implement_point(ahead_x, ahead_y, math.cos(ahead_heading),
                                                math.sin(ahead_heading), i_s, i_y, measured)
     pieces, poses, path_table, length, table_step, nodes, weights = geometry
     ahead_s, ahead_error = project_point(

@@ -4,11 +4,13 @@ A shift controller runs beside any robot controller, at the same period, and com
 frame's position q_c [m] (:mod:`hitchtrack.models.side_shift`). Each is one module exporting
 
 * its parameters (a frozen dataclass with a ``control_period`` [s]);
-* ``pack(params, implement, vehicle, shift) -> Packed``: the float row the tick reads (its
-  first entries :data:`ROW_HEAD`, then the controller's own);
+* ``pack(params, implement, vehicle, shift, path) -> Packed``: the float row the tick reads
+  (its first entries :data:`ROW_HEAD`, then the controller's own) and its table (the
+  coordinated controller's robot reference; a (1, 1) zero array when there is none);
 * ``init_state() -> ndarray``: the tick's memory at the start of a run; entry 0 is the
   implement's last match on the path (NaN before the first), :func:`implement_match`;
-* ``tick(row, state, geometry, info, observation) -> (shift_command, saturated, status)``:
+* ``tick(row, table, state, geometry, info, observation) -> (shift_command, saturated,
+  status)``:
   numba-jitable; ``geometry`` is the path's :meth:`~hitchtrack.paths.Path.geometry` tuple,
   ``observation`` the tuple :data:`SHIFT_OBSERVATION_FIELDS`, ``state`` and ``info`` are
   updated in place, ``status`` is a code of :data:`hitchtrack.types.COMMAND_STATUSES`. The
@@ -105,7 +107,7 @@ class ShiftControllerKernel(TickKernel):
     tick : callable
         The jitable tick (registered with numba here).
     pack : callable
-        ``pack(params, implement, vehicle, shift) -> Packed``.
+        ``pack(params, implement, vehicle, shift, path) -> Packed``.
     init_state : callable
         ``init_state() -> ndarray``.
     info : tuple of str

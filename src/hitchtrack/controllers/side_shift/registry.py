@@ -63,7 +63,7 @@ class ShiftController:
                  path: Path, params: Any = None, vehicle: VehicleParams = ALPO) -> None:
         self.kernel = shift_kernel(name)
         self.params: Any = checked_params(params, self.kernel.params)
-        self.packed = self.kernel.pack(self.params, implement, vehicle, shift)
+        self.packed = self.kernel.pack(self.params, implement, vehicle, shift, path)
         self.geometry = tuple(path.geometry)
         self.state = self.kernel.init_state()
         self.info = np.zeros(max(1, len(self.kernel.info)))
@@ -83,7 +83,7 @@ class ShiftController:
             raise ValueError(f"the observation needs {len(SHIFT_OBSERVATION_FIELDS)} entries "
                              f"{SHIFT_OBSERVATION_FIELDS}, got {len(observation)}")
         values = tuple(float(value) for value in observation)
-        command, saturated, status = self._tick(self.packed.row, self.state, self.geometry,
-                                                self.info, values)
+        command, saturated, status = self._tick(self.packed.row, self.packed.table, self.state,
+                                                self.geometry, self.info, values)
         info = dict(zip(self.kernel.info, self.info.tolist()))
         return float(command), bool(saturated), COMMAND_STATUSES[status], info

@@ -86,7 +86,8 @@ class ToolSteerParams:
 
 
 def tool_steer_pack(params: ToolSteerParams, implement: ImplementPoint,
-                    vehicle: VehicleParams, shift: SideShiftParams) -> Packed:
+                    vehicle: VehicleParams, shift: SideShiftParams, path: object = None
+                    ) -> Packed:
     """The row: :data:`~hitchtrack.controllers.side_shift.kernel.ROW_HEAD`, k_p, k_i, b, r."""
     rate = shift.max_rate if params.rate_limit is None else params.rate_limit
     return Packed(pack_row(implement, vehicle, shift, params.control_period,
@@ -101,8 +102,8 @@ def tool_steer_init_state() -> np.ndarray:
     return state
 
 
-def tool_steer_tick(row: np.ndarray, state: np.ndarray, geometry: Any, info: np.ndarray,
-                    observation: Any) -> tuple[float, bool, int]:
+def tool_steer_tick(row: np.ndarray, table: np.ndarray, state: np.ndarray, geometry: Any,
+                    info: np.ndarray, observation: Any) -> tuple[float, bool, int]:
     """One tick of the P + I loop (module docstring); ``info``: error [m], σ_I [m], I [m·s]."""
     stroke = row[STROKE]
     _, measured, _, _, _ = implement_match(geometry, row, state, observation)
