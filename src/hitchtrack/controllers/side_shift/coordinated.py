@@ -22,8 +22,8 @@ absorbs what the robot cannot, every control period T:
 4. the work-sharing: q_c = q0 + (1 − w)(q* − q0), clipped to ±stroke. w = 1 gives all the
    work to the steering (the frame stays at q0), w = 0 all of the correction to the shift.
 
-Without antenna, e is computed from q_m itself, so q* does not depend on the frame sensor:
-the target is geometric, not a loop closed on q_m, and the sensor's noise does not enter it.
+Without antenna, e is computed from q_m itself, so q* barely depends on the frame sensor (not
+at all where the path is straight): the target is geometric, not a loop closed on q_m.
 """
 
 from __future__ import annotations
