@@ -118,7 +118,7 @@ class SideShiftParams:
         return self.antenna_noise is not None
 
 
-#: Named frames. ``"default"``: ±0.15 m, 0.2 s, 0.1 m/s, ideal sensor (the issue's default);
+#: Named frames. ``"default"``: ±0.15 m, 0.2 s, 0.1 m/s, ideal sensor;
 #: ``"hoe"``: a GPS side-shift hoe, ±0.15 m with a 5 mm dead zone, a 2 mm frame sensor and an
 #: RTK antenna on the tool (2 cm); ``"wide"``: ±0.3 m at 0.3 m/s (the top of the trade-off
 #: study's range); ``"slow"``: ±0.05 m at 0.05 m/s (its bottom).
