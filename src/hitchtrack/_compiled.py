@@ -24,7 +24,7 @@ from typing import Any
 import numba
 from numba.extending import register_jitable
 
-__all__ = ["compiled", "jitable", "reachable_sources", "rebound", "source_tag"]
+__all__ = ["compiled", "jitable", "reachable_sources", "rebound", "source_tag", "specialised"]
 
 
 def jitable(function: Callable[..., Any]) -> Callable[..., Any]:
@@ -140,6 +140,41 @@ def rebound(function: Callable[..., Any], **names: Any) -> Callable[..., Any]:
     copy.__doc__ = function.__doc__
     copy.__module__ = function.__module__
     return jitable(copy)
+
+
+def specialised(functions: Mapping[str, Callable[..., Any]], **names: Any
+                ) -> dict[str, Callable[..., Any]]:
+    """Jitable copies of a set of kernels that call each other, seeing ``names`` instead.
+
+    :func:`rebound` for a call tree: every copy resolves the others' names to their copies and
+    ``names`` to the values given, so a loop written once (e.g. calling ``plant_derivative``)
+    is specialised to one plant module without editing it.
+
+    Parameters
+    ----------
+    functions : mapping of str to function
+        The kernels, under the names they call each other by (all from one module).
+    **names
+        Globals to replace (e.g. ``plant_derivative=...``).
+
+    Returns
+    -------
+    dict of str to function
+        The copies, under the same names.
+    """
+    first = next(iter(functions.values()))
+    scope = dict(first.__globals__)
+    scope.update(names)
+    copies: dict[str, Callable[..., Any]] = {}
+    for name, function in functions.items():
+        copy = types.FunctionType(function.__code__, scope, function.__name__,
+                                  function.__defaults__, function.__closure__)
+        copy.__qualname__ = function.__qualname__
+        copy.__doc__ = function.__doc__
+        copy.__module__ = function.__module__
+        copies[name] = jitable(copy)
+    scope.update(copies)
+    return copies
 
 
 def compiled(function: Callable[..., Any], *, parallel: bool = False,

@@ -218,6 +218,7 @@ class KernelController:
         self._packed = packed
         self._geometry = tuple(path.geometry) if kernel.needs_path else NO_GEOMETRY
         self._state = kernel.init_state()
+        self._given_pose: tuple[float, float, float] | None = None
         self._info = np.zeros(max(1, len(kernel.info)))
         self._tick = kernel.compiled_tick
         # Compile (or load) the tick now rather than on the first control period.
@@ -229,14 +230,27 @@ class KernelController:
         self._state[:] = self.kernel.init_state()
 
     def _pose(self, observation: Observation) -> tuple[float, float, float]:
-        """The pose of O: unknown here (NaN), :func:`observed_pose` rebuilds it in the tick."""
+        """The pose of O :meth:`step_at` was given, else NaN (the tick rebuilds it)."""
         if self.kernel.needs_path:
             matched_abscissa(observation)  # path-aware ticks need s_R
-        return _NO_POSE
+        return self._given_pose if self._given_pose is not None else _NO_POSE
 
     def step(self, observation: Observation) -> Command:
         """Steering for one tick (raises ``ValueError`` on NaN input, H5Error outside H5)."""
         return self._run(observation)
+
+    def step_at(self, observation: Observation, pose: tuple[float, float, float]) -> Command:
+        """:meth:`step` for an observation made at the measured pose of O ``pose``.
+
+        ``pose`` is (x [m], y [m], heading [rad]); the tick then reads it instead of rebuilding
+        it from the Frenet observation, exactly as inside the batch engine's compiled loop (the
+        simulator calls this).
+        """
+        self._given_pose = pose
+        try:
+            return self.step(observation)
+        finally:
+            self._given_pose = None
 
     def _run(self, observation: Observation, validated: bool = False) -> Command:
         """:meth:`step` (the subclasses check more of the observation first)."""

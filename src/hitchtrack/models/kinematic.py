@@ -14,11 +14,15 @@ from dataclasses import dataclass, field
 from enum import IntEnum
 from typing import Any
 
+import numpy as np
+
+from hitchtrack._compiled import jitable
 from hitchtrack._validation import require_range
-from hitchtrack.models.actuator import steering_rate
+from hitchtrack.models.actuator import actuator_rate_kernel
 from hitchtrack.params import ALPO, FIRST_ORDER_1S, SteeringActuatorParams, VehicleParams
 
-__all__ = ["KinematicBicycle", "KinematicState", "no_slip_pose_rates"]
+__all__ = ["ROW_FIELDS", "STATE_SIZE", "KinematicBicycle", "KinematicState", "no_slip_pose_rates",
+           "plant_actuator", "plant_derivative", "plant_initial", "plant_outputs", "plant_row"]
 
 
 class KinematicState(IntEnum):
@@ -71,20 +75,10 @@ class KinematicBicycle:
 
     def derivative(self, t: float, x: list[float], u: float) -> list[float]:
         """State derivative for state ``x`` (:class:`KinematicState`) and command ``u`` [rad]."""
-        v = self.speed
-        beta_r = self.sideslip_rear
-        heading = x[2]
-        delta = x[3]
-        yaw_rate = (
-            v * math.cos(beta_r) * (math.tan(delta + self.sideslip_front) - math.tan(beta_r))
-            / self.vehicle.wheelbase
-        )
-        return [
-            v * math.cos(heading + beta_r),
-            v * math.sin(heading + beta_r),
-            yaw_rate,
-            steering_rate(delta, u, self.actuator),
-        ]
+        row, _ = plant_row(self)
+        out = np.empty(STATE_SIZE)
+        plant_derivative(t, np.asarray(x, dtype=float), u, row, _NO_TABLE, out)
+        return [float(value) for value in out]
 
     def initial_state(self, rear_axle_x: float, rear_axle_y: float, heading: float,
                       steering: float = 0.0) -> list[float]:
@@ -105,16 +99,85 @@ class KinematicBicycle:
 
     def yaw_rate(self, x: list[float]) -> float:
         """Yaw rate ψ̇ [rad/s]."""
-        beta_r = self.sideslip_rear
-        return (
-            self.speed * math.cos(beta_r)
-            * (math.tan(x[3] + self.sideslip_front) - math.tan(beta_r))
-            / self.vehicle.wheelbase
-        )
+        return _yaw_rate(x[3], self.speed, self.vehicle.wheelbase, self.sideslip_rear,
+                         self.sideslip_front)
 
     def stable_step(self) -> float:
         """Largest safe integration step [s]; only the actuator lag limits it here."""
         return self.actuator.time_constant
+
+
+# The compiled loop's view of this plant (see hitchtrack.models.plants): state layout
+# KinematicState, a parameter row (speed first) and the kernels the loop calls.
+
+#: Length of the state vector.
+STATE_SIZE = len(KinematicState)
+#: Entries of the parameter row, in order (speed first, as every plant row).
+ROW_FIELDS = ("speed", "wheelbase", "sideslip_rear", "sideslip_front", "max_angle",
+              "time_constant", "max_rate", "dead_time", "deadband", "sensor_offset")
+(_SPEED, _WHEELBASE, _SIDESLIP_REAR, _SIDESLIP_FRONT, _MAX_ANGLE, _TIME_CONSTANT, _MAX_RATE,
+ _DEAD_TIME, _DEADBAND, _SENSOR_OFFSET) = range(len(ROW_FIELDS))
+_NO_TABLE = np.zeros(1)
+
+
+def plant_row(plant: KinematicBicycle) -> tuple[np.ndarray, np.ndarray]:
+    """The parameter row (:data:`ROW_FIELDS`) and table (unused: one zero) of ``plant``."""
+    actuator = plant.actuator
+    values = {
+        "speed": plant.speed, "wheelbase": plant.vehicle.wheelbase,
+        "sideslip_rear": plant.sideslip_rear, "sideslip_front": plant.sideslip_front,
+        "max_angle": actuator.max_angle, "time_constant": actuator.time_constant,
+        "max_rate": actuator.rate_limit, "dead_time": actuator.dead_time,
+        "deadband": actuator.deadband, "sensor_offset": actuator.sensor_offset,
+    }
+    return np.array([float(values[name]) for name in ROW_FIELDS]), _NO_TABLE.copy()
+
+
+def _yaw_rate(steering: float, speed: float, wheelbase: float, beta_rear: float,
+              beta_front: float) -> float:
+    """ψ̇ = v cos β_R (tan(δ + β_F) − tan β_R) / L [rad/s]."""
+    return (speed * math.cos(beta_rear) * (math.tan(steering + beta_front)
+                                           - math.tan(beta_rear)) / wheelbase)
+
+
+def plant_initial(rear_x: float, rear_y: float, heading: float, steering: float,
+                  row: np.ndarray, x: np.ndarray) -> None:
+    """Write the state with O at the given pose and the wheels at ``steering`` into ``x``."""
+    x[0] = rear_x
+    x[1] = rear_y
+    x[2] = heading
+    x[3] = steering
+
+
+def plant_outputs(x: np.ndarray, row: np.ndarray
+                  ) -> tuple[float, float, float, float, float, float, float]:
+    """Pose of O (x [m], y [m], ψ [rad]), wheel angle [rad], yaw rate [rad/s], β_R, β_F."""
+    return (x[0], x[1], x[2], x[3],
+            _yaw_rate(x[3], row[_SPEED], row[_WHEELBASE], row[_SIDESLIP_REAR],
+                      row[_SIDESLIP_FRONT]),
+            row[_SIDESLIP_REAR], row[_SIDESLIP_FRONT])
+
+
+def plant_derivative(t: float, x: np.ndarray, u: float, row: np.ndarray, table: np.ndarray,
+                     out: np.ndarray) -> None:
+    """dx/dt at time ``t`` [s], state ``x``, command ``u`` [rad] into ``out``."""
+    speed = row[_SPEED]
+    beta_rear = row[_SIDESLIP_REAR]
+    out[0] = speed * math.cos(x[2] + beta_rear)
+    out[1] = speed * math.sin(x[2] + beta_rear)
+    out[2] = _yaw_rate(x[3], speed, row[_WHEELBASE], beta_rear, row[_SIDESLIP_FRONT])
+    out[3] = actuator_rate_kernel(x[3], u, row[_MAX_ANGLE], row[_TIME_CONSTANT],
+                                  row[_MAX_RATE], row[_DEADBAND], row[_SENSOR_OFFSET])
+
+
+def plant_actuator(row: np.ndarray) -> tuple[float, float]:
+    """The actuator's dead time [s] and the steering sensor's offset [rad] of a plant row."""
+    return row[_DEAD_TIME], row[_SENSOR_OFFSET]
+
+
+for _kernel_function in (_yaw_rate, plant_initial, plant_outputs, plant_derivative,
+                         plant_actuator):
+    jitable(_kernel_function)
 
 
 def no_slip_pose_rates(casadi: Any, heading: Any, steering: Any, *, speed: Any,

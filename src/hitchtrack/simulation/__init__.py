@@ -1,5 +1,6 @@
 """Closed-loop simulation: scenarios, sensors, integrators, the loop and its results."""
 
+from hitchtrack.paths.projection import MATCH_WINDOW
 from hitchtrack.simulation.faults import (
     FAULTS,
     FaultInjector,
@@ -15,7 +16,7 @@ from hitchtrack.simulation.integrators import euler_step, rk4_step
 from hitchtrack.simulation.result import STATUSES, ControlTrace, PlantTrace, SimResult
 from hitchtrack.simulation.scenario import MIN_SPEED, PLANTS, Scenario, robot_options
 from hitchtrack.simulation.sensors import PoseSensor
-from hitchtrack.simulation.simulator import MATCH_WINDOW, PlantRun, simulate
+from hitchtrack.simulation.simulator import PlantRun, simulate
 from hitchtrack.simulation.tracked import TrackedRun, TrackerTrace, simulate_tracked
 
 __all__ = [

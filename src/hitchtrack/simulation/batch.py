@@ -26,7 +26,6 @@ times the path length, chunk by chunk, never with the batch as a whole.
 
 from __future__ import annotations
 
-import math
 import os
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -35,52 +34,32 @@ from typing import Any
 import numba
 import numpy as np
 
-from hitchtrack._angles import wrap_angle
-from hitchtrack._compiled import compiled, jitable, rebound
+from hitchtrack._compiled import compiled, rebound
 from hitchtrack.controllers.kernel import ControllerKernel
 from hitchtrack.controllers.registry import CONTROLLERS, kernel_of
-from hitchtrack.models.dynamic import (
-    STATE_SIZE,
-    DynamicBicycle,
-    plant_actuator,
-    plant_derivative,
-    plant_initial,
-    plant_outputs,
-    plant_row,
-)
-from hitchtrack.models.frames import body_point
+from hitchtrack.models.plants import PLANTS
 from hitchtrack.observers import SIDESLIP_SOURCES
-from hitchtrack.observers.linear_tangent import (
-    OBSERVER_PRESETS,
-    observer_constants,
-    observer_update,
-)
-from hitchtrack.observers.linear_tangent import STATE_SIZE as OBSERVER_STATE_SIZE
-from hitchtrack.paths.projection import MATCH_WINDOW, observe_pose, project_point
 from hitchtrack.simulation.scenario import Scenario
+from hitchtrack.simulation.step import (
+    CLOCK_FIELDS,
+    H5,
+    OVERFLOW,
+    RUNNING,
+    STATUS_NAMES,
+    TRACE_CHANNELS,
+    RunArrays,
+    env_reset,
+    env_step,
+    plant_loop,
+    prepare_run,
+)
 
 __all__ = ["TRACE_CHANNELS", "BatchRun", "batch_params", "batch_supports", "simulate_batch"]
 
-# Status codes of the kernel.
-_RUNNING, _COMPLETED, _DIVERGED, _TIMEOUT, _H5, _OVERFLOW = range(6)
-_STATUS_NAMES = {_COMPLETED: "completed", _DIVERGED: "diverged", _TIMEOUT: "timeout",
-                 _H5: "h5"}
-#: Entries of a run's row (the loop's own: rates, limits, noise, sideslip source, start).
-_COLUMNS = ("implement_forward", "implement_left", "dt", "substeps", "ratio", "control_period",
-            "time_limit", "divergence", "position_noise", "heading_noise", "sideslip",
-            "preview", "rear_x0", "rear_y0", "heading0", "steering0", "rear_hint0",
-            "implement_hint0", "profile_count", "trace_every", "pending")
-(_I_S, _I_Y, _DT, _SUBSTEPS, _RATIO, _CONTROL_PERIOD, _TIME_LIMIT, _DIVERGENCE,
- _POSITION_NOISE, _HEADING_NOISE, _SIDESLIP, _PREVIEW, _REAR_X0, _REAR_Y0, _HEADING0,
- _STEERING0, _REAR_HINT0, _IMPLEMENT_HINT0, _PROFILE_COUNT,
- _TRACE_EVERY, _PENDING) = range(len(_COLUMNS))
-# none, observer, oracle
-_SIDESLIP_CODES = {name: code for code, name in enumerate(SIDESLIP_SOURCES)}
-_OBSERVER = _SIDESLIP_CODES["observer"]
-_ORACLE = _SIDESLIP_CODES["oracle"]
-#: Channels of a decimated trace, in order.
-TRACE_CHANNELS = ("time", "rear_x", "rear_y", "heading", "implement_s", "implement_error",
-                  "steering")
+_STATUS = CLOCK_FIELDS.index("status")
+_SAMPLES = CLOCK_FIELDS.index("samples")
+_TRACED = CLOCK_FIELDS.index("traced")
+_LAST_TIME = CLOCK_FIELDS.index("last_time")
 
 
 @dataclass(frozen=True)
@@ -117,37 +96,12 @@ def batch_params() -> tuple[type, ...]:
 def batch_supports(scenario: Scenario, params: object, sideslip: str) -> bool:
     """Whether the batch engine can run this case.
 
-    It runs the dynamic plant, the controllers with a registered kernel (:func:`batch_params`)
-    and the sideslip sources of :data:`hitchtrack.observers.SIDESLIP_SOURCES` (the observer
-    with its default parameters).
+    It runs the plants of :data:`hitchtrack.models.plants.PLANTS`, the controllers with a
+    registered kernel (:func:`batch_params`) and the sideslip sources of
+    :data:`hitchtrack.observers.SIDESLIP_SOURCES` (the observer with its default parameters).
     """
-    return (scenario.plant == "dynamic" and kernel_of(params) is not None
-            and sideslip in _SIDESLIP_CODES)
-
-
-def _row(scenario: Scenario, preview: float, sideslip: str, trace_every: int
-         ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The loop's row, the plant's row and the plant's table of one run."""
-    plant = scenario.build_plant()
-    assert isinstance(plant, DynamicBicycle)  # batch_supports() checked the dynamic plant
-    start = scenario.start_pose()
-    plant_values, profile = plant_row(plant)
-    values = {
-        "implement_forward": scenario.implement.forward,
-        "implement_left": scenario.implement.left, "dt": scenario.dt,
-        "substeps": scenario.substeps(plant), "ratio": scenario.control_ratio,
-        "control_period": scenario.control_period, "time_limit": scenario.duration_limit,
-        "divergence": scenario.divergence_threshold,
-        "position_noise": scenario.sensor.position_noise,
-        "heading_noise": scenario.sensor.heading_noise, "sideslip": _SIDESLIP_CODES[sideslip],
-        "preview": preview, "rear_x0": start.rear_x, "rear_y0": start.rear_y,
-        "heading0": start.heading, "steering0": start.steering, "rear_hint0": start.rear_hint,
-        "implement_hint0": scenario.start, "profile_count": len(profile),
-        "trace_every": trace_every,
-        # Commands in flight at most: one per control period over the dead time, plus one.
-        "pending": math.ceil(plant.actuator.dead_time / scenario.control_period) + 2,
-    }
-    return np.array([float(values[name]) for name in _COLUMNS]), plant_values, profile
+    return (scenario.plant in PLANTS and kernel_of(params) is not None
+            and sideslip in SIDESLIP_SOURCES)
 
 
 def _capacity(scenario: Scenario) -> int:
@@ -156,218 +110,57 @@ def _capacity(scenario: Scenario) -> int:
     return int(1.25 * steps) + 2000
 
 
-def _rk4(t: float, x: np.ndarray, command: float, plant: np.ndarray, profile: np.ndarray,
-         h: float, half: float, sixth: float, k1: np.ndarray, k2: np.ndarray, k3: np.ndarray,
-         k4: np.ndarray, stage: np.ndarray) -> None:
-    """One classical RK4 step of ``h`` [s] of the plant in ``x``, command held.
-
-    Every stage is evaluated at the step's start time t plus its offset, as
-    hitchtrack.simulation.integrators.rk4_step does (``half`` = h/2, ``sixth`` = h/6).
-    """
-    size = x.shape[0]
-    plant_derivative(t, x, command, plant, profile, k1)
-    for i in range(size):
-        stage[i] = x[i] + half * k1[i]
-    plant_derivative(t + half, stage, command, plant, profile, k2)
-    for i in range(size):
-        stage[i] = x[i] + half * k2[i]
-    plant_derivative(t + half, stage, command, plant, profile, k3)
-    for i in range(size):
-        stage[i] = x[i] + h * k3[i]
-    plant_derivative(t + h, stage, command, plant, profile, k4)
-    for i in range(size):
-        x[i] = x[i] + sixth * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
-
-
-jitable(_rk4)
-
-
 def _tick(row: np.ndarray, table: np.ndarray, state: np.ndarray, geometry: Any,
           info: np.ndarray, observation: Any) -> tuple[float, bool, int, bool]:
     """Where :func:`_run_one` calls the controller: :func:`_batch_kernel` binds a tick here."""
     raise NotImplementedError("the batch loop runs with a registered controller's tick bound")
 
 
-def _run_one(run: int, params: np.ndarray, plants: np.ndarray, constants: np.ndarray,
-             noise: np.ndarray, profiles: np.ndarray, rows: np.ndarray, tables: np.ndarray,
-             states: np.ndarray, geometry: Any, samples_s: np.ndarray, samples_e: np.ndarray,
-             counts: np.ndarray, statuses: np.ndarray, end_times: np.ndarray,
-             traces: np.ndarray, trace_counts: np.ndarray) -> None:
-    """The scalar simulator's loop for run ``run`` (see hitchtrack.simulation.simulator).
+def _run_one(run: int, loops: Any, plants: Any, profiles: Any, observers: Any, noise: Any,
+             steering_noise: Any, states_x: Any, clocks: Any, pending: Any,
+             observer_states: Any, work: Any, samples: Any, traces: Any, rows: Any,
+             tables: Any, states: Any, geometry: Any) -> None:
+    """Run ``run`` to its end: the loop of :mod:`hitchtrack.simulation.step`, compiled.
 
-    ``_tick`` is bound to one controller's tick by :func:`_batch_kernel`.
+    ``_tick`` is bound to one controller's tick, ``env_reset`` / ``env_step`` to one plant's
+    by :func:`_batch_kernel`.
     """
-    p = params[run]
+    loop = loops[run]
     plant = plants[run]
-    pieces, poses, table, length, table_step, nodes, weights = geometry
-    i_s = p[_I_S]
-    i_y = p[_I_Y]
-    dt = p[_DT]
-    substeps = int(p[_SUBSTEPS])
-    ratio = int(p[_RATIO])
-    sub_dt = dt / substeps
-    half = 0.5 * sub_dt
-    sixth = sub_dt / 6.0
-    limit = p[_TIME_LIMIT]
-    divergence = p[_DIVERGENCE]
-    position_noise = p[_POSITION_NOISE]
-    heading_noise = p[_HEADING_NOISE]
-    noisy = position_noise != 0.0 or heading_noise != 0.0
-    sideslip = int(p[_SIDESLIP])
-    preview = p[_PREVIEW]
-    control_period = p[_CONTROL_PERIOD]
-    profile = profiles[run, :int(p[_PROFILE_COUNT])]
-    trace_every = int(p[_TRACE_EVERY])
-    capacity = samples_s.shape[1]
-    trace_capacity = traces.shape[1]
+    profile = profiles[run]
+    observer = observers[run]
+    pose_noise = noise[run]
+    angle_noise = steering_noise[run]
+    x = states_x[run]
+    clock = clocks[run]
+    in_flight = pending[run]
+    observer_state = observer_states[run]
+    scratch = work[run]
+    kept = samples[run]
+    trace = traces[run]
     row = rows[run]
-    controller_table = tables[run]
+    table = tables[run]
     state = states[run]
     info = np.zeros(8)
-    observer_state = np.zeros(OBSERVER_STATE_SIZE)
-    size = STATE_SIZE
-    x = np.empty(size)
-    k1 = np.empty(size)
-    k2 = np.empty(size)
-    k3 = np.empty(size)
-    k4 = np.empty(size)
-    stage = np.empty(size)
-    plant_initial(p[_REAR_X0], p[_REAR_Y0], p[_HEADING0], p[_STEERING0], plant, x)
-    dead_time, sensor_offset = plant_actuator(plant)
-    # Commands sent and not yet at the actuator: a ring buffer of (arrival [s], command [rad]).
-    slots = int(p[_PENDING])
-    pending_t = np.empty(slots)
-    pending_u = np.empty(slots)
-    first = 0
-    waiting = 0
-    acting = p[_STEERING0] + sensor_offset
-    rear_hint = p[_REAR_HINT0]
-    implement_hint = p[_IMPLEMENT_HINT0]
-    rear_x, rear_y, heading, steering, yaw_rate, true_rear, true_front = plant_outputs(x, plant)
-    command = steering
-    status = _TIMEOUT
-    count = 0
-    traced = 0
-    tick = 0
-    step = 0
-    t = 0.0
-    last_time = 0.0
-    while t <= limit:
-        last_time = t
-        rear_x, rear_y, heading, steering, yaw_rate, true_rear, true_front = plant_outputs(
-            x, plant)
-        implement_x, implement_y = body_point(rear_x, rear_y, math.cos(heading),
-                                              math.sin(heading), i_s, i_y)
-        matched_s, matched_d = project_point(pieces, poses, table, length, table_step, nodes,
-                                             weights, implement_x, implement_y, implement_hint,
-                                             True, MATCH_WINDOW)
-        implement_hint = matched_s
-        if 0.0 <= matched_s <= length:
-            if count >= capacity:
-                status = _OVERFLOW
-                break
-            samples_s[run, count] = matched_s
-            samples_e[run, count] = matched_d
-            count += 1
-        if trace_every > 0 and step % trace_every == 0 and traced < trace_capacity:
-            traces[run, traced, 0] = t
-            traces[run, traced, 1] = rear_x
-            traces[run, traced, 2] = rear_y
-            traces[run, traced, 3] = heading
-            traces[run, traced, 4] = matched_s
-            traces[run, traced, 5] = matched_d
-            traces[run, traced, 6] = steering
-            traced += 1
-        if matched_s >= length:
-            status = _COMPLETED
+    observation = env_reset(loop, plant, profile, observer, pose_noise, angle_noise, x, clock,
+                            in_flight, observer_state, scratch, kept, trace, geometry)
+    while clock[_STATUS] == RUNNING:
+        command, _, _, h5 = _tick(row, table, state, geometry, info, observation)
+        if not h5:
+            clock[_STATUS] = H5
             break
-        if abs(matched_d) > divergence:
-            status = _DIVERGED
-            break
-
-        if step % ratio == 0:
-            # Sensor: the pose of O, with GNSS noise drawn as the scalar engine draws it.
-            measured_x = rear_x
-            measured_y = rear_y
-            measured_h = heading
-            if noisy:
-                measured_x = rear_x + position_noise * noise[run, 3 * tick]
-                measured_y = rear_y + position_noise * noise[run, 3 * tick + 1]
-                measured_h = heading + heading_noise * noise[run, 3 * tick + 2]
-            tick += 1
-            rear_s, rear_d, heading_error, curvature, curvature_ahead = observe_pose(
-                pieces, poses, table, length, table_step, nodes, weights, measured_x,
-                measured_y, measured_h, rear_hint, MATCH_WINDOW, preview)
-            rear_hint = rear_s
-            measured_steering = steering + sensor_offset
-            beta_rear = 0.0
-            beta_front = 0.0
-            if sideslip == _OBSERVER:
-                beta_rear, beta_front = observer_update(
-                    observer_state, constants[run], rear_d, wrap_angle(heading_error),
-                    curvature, plant[0], measured_steering, rear_s, control_period)
-            elif sideslip == _ORACLE:
-                beta_rear = true_rear
-                beta_front = true_front
-            command, _, _, h5 = _tick(
-                row, controller_table, state, geometry, info,
-                (rear_d, heading_error, curvature, curvature_ahead, plant[0], measured_steering,
-                 beta_rear, beta_front, yaw_rate, 1.0, rear_s, measured_x, measured_y,
-                 measured_h))
-            if not h5:
-                status = _H5
-                break
-
-        if dead_time == 0.0:
-            for _ in range(substeps):
-                _rk4(t, x, command, plant, profile, sub_dt, half, sixth, k1, k2, k3, k4, stage)
-        else:
-            # The command sent at this tick reaches the actuator dead_time later, exactly:
-            # the sub-step it arrives in is split there (PlantRun.advance does the same).
-            if step % ratio == 0:
-                slot = (first + waiting) % slots
-                pending_t[slot] = t + dead_time
-                pending_u[slot] = command
-                waiting += 1
-            for j in range(substeps):
-                begin = t + j * sub_dt
-                end = begin + sub_dt
-                while waiting > 0 and pending_t[first] <= begin:
-                    acting = pending_u[first]
-                    first = (first + 1) % slots
-                    waiting -= 1
-                here = begin
-                while waiting > 0 and pending_t[first] < end:
-                    piece = pending_t[first] - here
-                    _rk4(t, x, acting, plant, profile, piece, 0.5 * piece, piece / 6.0, k1, k2,
-                         k3, k4, stage)
-                    here = pending_t[first]
-                    acting = pending_u[first]
-                    first = (first + 1) % slots
-                    waiting -= 1
-                if here == begin:
-                    _rk4(t, x, acting, plant, profile, sub_dt, half, sixth, k1, k2, k3, k4,
-                         stage)
-                else:
-                    piece = end - here
-                    _rk4(t, x, acting, plant, profile, piece, 0.5 * piece, piece / 6.0, k1, k2,
-                         k3, k4, stage)
-        step += 1
-        t = step * dt
-    counts[run] = count
-    trace_counts[run] = traced
-    statuses[run] = status
-    end_times[run] = last_time
+        observation = env_step(command, loop, plant, profile, observer, pose_noise,
+                               angle_noise, x, clock, in_flight, observer_state, scratch, kept,
+                               trace, geometry)
 
 
-def _run_all(params, plants, constants, noise, profiles, rows, tables, states, pieces, poses,
-             table, length, table_step, nodes, weights, samples_s, samples_e, counts,
-             statuses, end_times, traces, trace_counts):  # type: ignore[no-untyped-def]
-    geometry = (pieces, poses, table, length, table_step, nodes, weights)
-    for run in _prange(params.shape[0]):
-        _run_one(run, params, plants, constants, noise, profiles, rows, tables, states,
-                 geometry, samples_s, samples_e, counts, statuses, end_times, traces,
-                 trace_counts)
+def _run_all(loops, plants, profiles, observers, noise, steering_noise, states_x, clocks,
+             pending, observer_states, work, samples, traces, rows, tables, states,
+             geometry):  # type: ignore[no-untyped-def]
+    for run in _prange(loops.shape[0]):
+        _run_one(run, loops, plants, profiles, observers, noise, steering_noise, states_x,
+                 clocks, pending, observer_states, work, samples, traces, rows, tables,
+                 states, geometry)
 
 
 # Sweeps fork worker processes after this process has run the parallel kernel: GNU OpenMP,
@@ -377,19 +170,32 @@ def _run_all(params, plants, constants, noise, profiles, rows, tables, states, p
 if "NUMBA_THREADING_LAYER" not in os.environ:
     numba.config.THREADING_LAYER = "forksafe"  # type: ignore[attr-defined]
 _prange = numba.prange
-_KERNELS: dict[int, Any] = {}
 
 
-def _batch_kernel(kernel: ControllerKernel) -> Any:
-    """The parallel loop compiled around ``kernel.tick`` (built once per kernel, cached)."""
-    found = _KERNELS.get(id(kernel))
+_KERNELS: dict[tuple[str, int], Any] = {}
+
+
+def _batch_kernel(plant: str, kernel: ControllerKernel) -> Any:
+    """The parallel loop compiled for one plant around ``kernel.tick`` (once each, cached)."""
+    found = _KERNELS.get((plant, id(kernel)))
     if found is None:
-        one = rebound(_run_one, _tick=kernel.tick)
-        name = "".join(char if char.isalnum() else "_" for char in kernel.tick.__qualname__)
+        loop = plant_loop(plant)
+        one = rebound(_run_one, _tick=kernel.tick, env_reset=loop["env_reset"],
+                      env_step=loop["env_step"])
+        tick = "".join(char if char.isalnum() else "_" for char in kernel.tick.__qualname__)
         found = compiled(_run_all, parallel=True, namespace=dict(globals(), _run_one=one),
-                         name=name)
-        _KERNELS[id(kernel)] = found
+                         name=f"{plant}_{tick}")
+        _KERNELS[(plant, id(kernel))] = found
     return found
+
+
+def _stacked(items: Sequence[np.ndarray]) -> np.ndarray:
+    """Arrays of one shape rank stacked, each zero-padded to the largest (a row per run)."""
+    shape = tuple(max(item.shape[k] for item in items) for k in range(items[0].ndim))
+    out = np.zeros((len(items), *shape))
+    for j, item in enumerate(items):
+        out[(j, *(slice(0, size) for size in item.shape))] = item
+    return out
 
 
 def simulate_batch(
@@ -441,19 +247,17 @@ def simulate_batch(
     if threads is not None:
         numba.set_num_threads(max(1, min(int(threads), numba.config.NUMBA_NUM_THREADS)))  # type: ignore[attr-defined]
     results: list[BatchRun | None] = [None] * len(scenarios)
-    groups: dict[tuple[int, int], list[int]] = {}
+    groups: dict[tuple[int, str, int], list[int]] = {}
     kernels: dict[int, ControllerKernel] = {}
     for index, scenario in enumerate(scenarios):
         kernel = kernel_of(params[index])
         assert kernel is not None  # batch_supports() checked it
         kernels[id(kernel)] = kernel
-        groups.setdefault((id(scenario.path), id(kernel)), []).append(index)
-    default_constants = observer_constants(OBSERVER_PRESETS["default"], 0.0)
+        groups.setdefault((id(scenario.path), scenario.plant, id(kernel)), []).append(index)
     packs: dict[tuple[Any, ...], Any] = {}
-    for (_, kernel_id), members in groups.items():
+    for (_, plant, kernel_id), members in groups.items():
         kernel = kernels[kernel_id]
         path = scenarios[members[0]].path
-        geometry = path.geometry
         packed = []
         for i in members:
             # The controller is built with the model, what it believes the robot is.
@@ -462,61 +266,36 @@ def simulate_batch(
                 packs[key] = kernel.pack(params[i], scenarios[i].implement,
                                          scenarios[i].model_vehicle, path)
             packed.append(packs[key])
-        prepared = [_row(scenarios[i], item.preview_distance, sideslip[i], trace_every)
-                    for i, item in zip(members, packed)]
-        runs = np.array([row for row, _, _ in prepared])
-        plants = np.array([row for _, row, _ in prepared])
-        width = max(item.row.shape[0] for item in packed)
-        rows = np.zeros((len(members), width))
-        height = max(item.table.shape[0] for item in packed)
-        columns = max(item.table.shape[1] for item in packed)
-        tables = np.zeros((len(members), height, columns))
-        for j, item in enumerate(packed):
-            rows[j, :item.row.shape[0]] = item.row
-            tables[j, :item.table.shape[0], :item.table.shape[1]] = item.table
+        capacity = max(_capacity(scenarios[i]) for i in members)
+        prepared: list[RunArrays] = [
+            prepare_run(scenarios[i], preview=item.preview_distance, sideslip=sideslip[i],
+                        trace_every=trace_every, capacity=capacity)[1]
+            for i, item in zip(members, packed)]
+        arrays = [_stacked([getattr(item, name) for item in prepared])
+                  for name in ("loop", "plant", "profile", "observer", "noise",
+                               "steering_noise", "x", "clock", "pending", "observer_state",
+                               "work", "samples", "trace")]
+        rows = _stacked([item.row for item in packed])
+        tables = _stacked([item.table for item in packed])
         first = kernel.init_state()
         states = np.zeros((len(members), max(1, first.shape[0])))
         states[:, :first.shape[0]] = first
-        constants = np.array([(*default_constants[:-1], scenarios[i].model_vehicle.wheelbase)
-                              for i in members])
-        ticks = [int(runs[j, _TIME_LIMIT] / runs[j, _CONTROL_PERIOD]) + 2
-                 for j in range(len(members))]
-        noisy = [not scenarios[i].sensor.is_perfect for i in members]
-        noise = np.zeros((len(members), 3 * max(ticks) if any(noisy) else 1))
+        _batch_kernel(plant, kernel)(*arrays, rows, tables, states, tuple(path.geometry))
+        clocks, samples, traces = arrays[7], arrays[11], arrays[12]
         for j, i in enumerate(members):
-            if noisy[j]:
-                noise[j, :3 * ticks[j]] = np.random.default_rng(
-                    scenarios[i].seed).standard_normal(3 * ticks[j])
-        profile_list = [profile for _, _, profile in prepared]
-        profiles = np.zeros((len(members), max(1, max(len(item) for item in profile_list))))
-        for j, profile_row in enumerate(profile_list):
-            profiles[j, :len(profile_row)] = profile_row
-        capacity = max(_capacity(scenarios[i]) for i in members)
-        samples_s = np.empty((len(members), capacity))
-        samples_e = np.empty((len(members), capacity))
-        counts = np.zeros(len(members), dtype=np.int64)
-        statuses = np.zeros(len(members), dtype=np.int64)
-        end_times = np.zeros(len(members))
-        trace_capacity = (capacity // trace_every + 1) if trace_every else 0
-        traces = np.empty((len(members), trace_capacity, len(TRACE_CHANNELS)))
-        trace_counts = np.zeros(len(members), dtype=np.int64)
-        _batch_kernel(kernel)(
-            runs, plants, constants, noise, profiles, rows, tables, states, geometry.pieces,
-            geometry.poses, geometry.table, geometry.length, geometry.table_step,
-            geometry.nodes, geometry.weights, samples_s, samples_e, counts, statuses,
-            end_times, traces, trace_counts)
-        for j, i in enumerate(members):
-            if statuses[j] == _OVERFLOW:
+            status = int(clocks[j, _STATUS])
+            if status == OVERFLOW:
                 results[i] = _scalar_fallback(scenarios[i], params[i], sideslip[i])
                 continue
             trace = None
             if trace_every:
-                kept = traces[j, :trace_counts[j]]
+                kept = traces[j, :int(clocks[j, _TRACED])]
                 trace = {name: kept[:, k].copy() for k, name in enumerate(TRACE_CHANNELS)}
-            results[i] = BatchRun(status=_STATUS_NAMES[int(statuses[j])],
-                                  implement_s=samples_s[j, :counts[j]].copy(),
-                                  implement_error=samples_e[j, :counts[j]].copy(),
-                                  end_time=float(end_times[j]), trace=trace)
+            count = int(clocks[j, _SAMPLES])
+            results[i] = BatchRun(status=STATUS_NAMES[status],
+                                  implement_s=samples[j, 0, :count].copy(),
+                                  implement_error=samples[j, 1, :count].copy(),
+                                  end_time=float(clocks[j, _LAST_TIME]), trace=trace)
     return [item for item in results if item is not None]
 
 

@@ -10,6 +10,7 @@ import numpy as np
 
 from hitchtrack._validation import require_range
 from hitchtrack.models import DynamicBicycle, KinematicBicycle, Plant, body_point
+from hitchtrack.models.plants import PLANTS as PLANT_KERNELS
 from hitchtrack.models.soil import draft_multipliers
 from hitchtrack.params import (
     ALPO,
@@ -28,9 +29,10 @@ from hitchtrack.simulation.sensors import PoseSensor
 
 __all__ = ["MAX_SUBSTEPS", "MIN_SPEED", "PLANTS", "Scenario", "StartPose", "robot_options"]
 
-#: Plant models a scenario can use: ``"dynamic"`` (single track, linear tyres, the paper's
-#: simulator) or ``"kinematic"`` (no tyre slip; for closed-form checks).
-PLANTS = ("dynamic", "kinematic")
+#: Plant models a scenario can use (the names of :data:`hitchtrack.models.plants.PLANTS`):
+#: ``"dynamic"`` (single track, linear tyres, the paper's simulator) or ``"kinematic"`` (no
+#: tyre slip; for closed-form checks).
+PLANTS = tuple(PLANT_KERNELS)
 #: Slowest speed a scenario runs at [m/s]. Below it the run's cost grows as 1/v² (the time
 #: limit as 1/v, and the integration sub-steps too, the tyre modes stiffening), from seconds
 #: at 1 m/s to hours at 0.01 m/s; the gyro-based γ is unusable there as well

@@ -1,39 +1,66 @@
-"""Fixed-step closed loop: sensor → path matching → sideslip source → controller → plant.
+"""The closed loop driven from Python: :func:`simulate` and the plant side :class:`PlantRun`.
 
-The loop, once per controller tick (:func:`simulate`)::
+The loop is that of every engine (:mod:`hitchtrack.simulation.step`), once per controller
+tick::
 
-    pose = sensor.measure(run.rear_pose, rng)                   # noisy pose of O
-    s, y, heading_error, c, c_ahead = observe_one(geometry, *pose, hint, MATCH_WINDOW, preview)
-    observation = Observation(y, heading_error, c, ..., sideslip estimates)
-    command = controller.step(observation)
-    run.advance(command.steering)   # PlantRun: rk4_step(plant.derivative, ...), command held
+    run = PlantRun(scenario, preview=controller.preview_distance, sideslip="observer")
+    observation = run.reset()                       # env_reset: truth, sensor, observe, β
+    while run.running:
+        command = controller.step(Observation(...))  # any controller, in Python
+        observation = run.step(command.steering)     # env_step: plant, truth, next observation
 
 The plant never sees the controller's approximations: the recorded implement error is the
-signed distance from the true implement point to its closest path point.
+signed distance from the true implement point to its closest path point. A controller with a
+registered kernel gets the same tuple the batch engine's compiled tick gets
+(:meth:`~hitchtrack.controllers.kernel.KernelController.step_at`), so both engines run the
+same arithmetic.
 """
 
 from __future__ import annotations
 
 import math
 import time as wallclock
-from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
 
 from hitchtrack.controllers import Controller
+from hitchtrack.controllers.kernel import (
+    ARC_LENGTH,
+    CURVATURE,
+    CURVATURE_AHEAD,
+    HEADING_ERROR,
+    LATERAL_ERROR,
+    POSE_HEADING,
+    POSE_X,
+    POSE_Y,
+    SIDESLIP_FRONT,
+    SIDESLIP_REAR,
+    SPEED,
+    STEERING,
+    YAW_RATE,
+    KernelController,
+)
 from hitchtrack.laws import H5Error
-from hitchtrack.models import body_point
-from hitchtrack.observers import NoSideslip, SideslipEstimator
-from hitchtrack.paths.projection import MATCH_WINDOW, observe_one
-from hitchtrack.simulation.integrators import rk4_step
+from hitchtrack.observers import NoSideslip, OracleSideslip, SideslipEstimator, SideslipObserver
 from hitchtrack.simulation.result import ControlTrace, PlantTrace, SimResult
 from hitchtrack.simulation.scenario import Scenario
+from hitchtrack.simulation.step import (
+    CLOCK_FIELDS,
+    RUNNING,
+    STATUS_NAMES,
+    STOPPED,
+    TRACE_CHANNELS,
+    compiled_loop,
+    prepare_run,
+)
 from hitchtrack.types import Observation
 
-__all__ = ["PlantRun", "simulate"]
+__all__ = ["PlantRun", "observation_of", "simulate"]
 
-
+(_TIME, _STATUS, _SAMPLES, _TRACED, _TRUE_REAR, _TRUE_FRONT) = (
+    CLOCK_FIELDS.index(name) for name in ("time", "status", "samples", "traced", "true_rear",
+                                          "true_front"))
 
 @dataclass
 class _ControlLog:
@@ -68,21 +95,34 @@ class _ControlLog:
 
 
 class PlantRun:
-    """The plant side of a closed-loop run: the state, the ground-truth log and the end checks.
+    """The plant side of a closed-loop run, one controller tick at a time (Gymnasium-like).
 
-    :func:`simulate` and :func:`hitchtrack.simulation.tracked.simulate_tracked` drive it::
+    :func:`simulate`, :func:`hitchtrack.simulation.tracked.simulate_tracked` and
+    :func:`hitchtrack.wire.sim.robot_sim` drive it::
 
         run = PlantRun(scenario, progress)
-        while run.running and run.observe():       # log the truth; False once the run ended
-            if run.is_tick: steering = ...        # the controller's tick
-            run.advance(steering)                 # one plant step dt, command held
+        observation = run.reset()           # a tuple of OBSERVATION_FIELDS
+        while run.running:
+            observation = run.step(steering)   # one control period, command held
+
+    It calls the compiled :func:`~hitchtrack.simulation.step.env_reset` and
+    :func:`~hitchtrack.simulation.step.env_step` of the scenario's plant, the kernels of the
+    batch engine.
 
     Parameters
     ----------
     scenario : Scenario
-        Path, implement, robot, ground, rates.
+        Path, implement, robot, ground, rates and sensors.
     progress : bool
         Show a progress bar of the implement's abscissa.
+    preview : float
+        The controller's preview distance, where ``curvature_ahead`` is read [m].
+    sideslip : str
+        The sideslip source computed in the step (a key of
+        :data:`~hitchtrack.simulation.step.SIDESLIP_CODES`; ``"external"``: β = 0 in the
+        observation, the caller estimates it from :attr:`true_sideslip` and the observation).
+    observer : tuple of float, optional
+        The observer's constants (default parameters and the model's wheelbase by default).
 
     Raises
     ------
@@ -91,43 +131,19 @@ class PlantRun:
         integration sub-steps.
     """
 
-    def __init__(self, scenario: Scenario, progress: bool = False) -> None:
+    def __init__(self, scenario: Scenario, progress: bool = False, *, preview: float = 0.0,
+                 sideslip: str = "none", observer: tuple[float, ...] | None = None) -> None:
         self.scenario = scenario
-        self.path = scenario.path
-        self.plant = scenario.build_plant()
-        scenario.check_work(self.plant)
-        self.substeps = scenario.substeps(self.plant)
-        self.dt = scenario.dt
-        self.sub_dt = self.dt / self.substeps
-        self.ratio = scenario.control_ratio
-        self.end = self.path.length
-        self.limit = scenario.duration_limit
+        scenario.check_work(scenario.build_plant())
+        self.kernel, self.arrays = prepare_run(scenario, preview=preview, sideslip=sideslip,
+                                               observer=observer)
+        self._reset, self._step = compiled_loop(self.kernel.name)
+        self._geometry = tuple(scenario.path.geometry)
         self.start = scenario.start_pose()
-        start = self.start
-        self.x = self.plant.initial_state(start.rear_x, start.rear_y, start.heading,
-                                          start.steering)
-        self.columns: dict[str, list[float]] = {
-            name: [] for name in (
-                "time", "rear_x", "rear_y", "heading", "implement_x", "implement_y",
-                "implement_s", "implement_error", "steering", "sideslip_rear", "sideslip_front",
-            )
-        }
-        self._implement_hint = scenario.start
-        self.status = "timeout"
-        self.step = 0
-        self.t = 0.0
-        self.rear_pose = (start.rear_x, start.rear_y, start.heading)
-        self.true_sideslip = (0.0, 0.0)
-        self._shown = scenario.start
-        actuator = scenario.actuator
-        #: Error of the steering sensor [rad]: the angle measured is δ + offset.
-        self.sensor_offset = actuator.sensor_offset
-        self.dead_time = actuator.dead_time
-        # Commands sent and not yet at the actuator, as (arrival time [s], command [rad]);
-        # before the first arrives the actuator holds the measured start angle (at rest).
-        self._pending: deque[tuple[float, float]] = deque()
-        self._acting = start.steering + actuator.sensor_offset
+        self.end = scenario.path.length
+        self._stopped = ""
         self._bar = None
+        self._shown = scenario.start
         if progress:
             from tqdm.auto import tqdm
 
@@ -137,103 +153,82 @@ class PlantRun:
                              "{remaining}]")
         self.started = wallclock.perf_counter()
 
+    def reset(self) -> tuple[float, ...]:
+        """Start the run; the first observation (``OBSERVATION_FIELDS``)."""
+        self._stopped = ""
+        return self._reset(*self.arrays.arguments(), self._geometry)
+
+    def step(self, steering: float) -> tuple[float, ...]:
+        """Send ``steering`` [rad] and run one control period; the next observation."""
+        observation = self._step(float(steering), *self.arrays.arguments(), self._geometry)
+        if self._bar is not None:
+            count = int(self.arrays.clock[_SAMPLES])
+            if count:
+                reached = min(float(self.arrays.samples[0, count - 1]), self.end)
+                if reached - self._shown >= 0.1:
+                    self._bar.update(reached - self._shown)
+                    self._shown = reached
+        return observation
+
+    def stop(self, status: str) -> None:
+        """End the run here with ``status`` (e.g. ``"h5"``, ``"stopped"``)."""
+        self._stopped = status
+        self.arrays.clock[_STATUS] = STOPPED
+
     @property
     def running(self) -> bool:
-        """Whether the time limit has not passed."""
-        return self.t <= self.limit
+        """Whether the run goes on (not ended, not stopped)."""
+        return int(self.arrays.clock[_STATUS]) == RUNNING
 
     @property
-    def measured_steering(self) -> float:
-        """The steering angle the sensor reads, δ + sensor offset [rad]."""
-        return self.plant.steering(self.x) + self.sensor_offset
+    def status(self) -> str:
+        """``"running"``, or how the run ended (``"completed"``, ``"diverged"``, ...)."""
+        return self._stopped or STATUS_NAMES[int(self.arrays.clock[_STATUS])]
 
     @property
-    def is_tick(self) -> bool:
-        """Whether the controller runs at this plant step."""
-        return self.step % self.ratio == 0
+    def t(self) -> float:
+        """Time of the last plant step [s]."""
+        return float(self.arrays.clock[_TIME])
 
-    def observe(self) -> bool:
-        """Log the ground truth at the current time; False when the run ends here.
-
-        Sets :attr:`rear_pose` (x [m], y [m], heading [rad] of O) and :attr:`true_sideslip`
-        (β_R, β_F [rad]); the run ends ``"completed"`` when the implement reaches the path end
-        and ``"diverged"`` past the divergence threshold.
-        """
-        plant = self.plant
-        x = self.x
-        implement = self.scenario.implement
-        rear_x, rear_y, heading = plant.rear_axle_pose(x)
-        implement_x, implement_y = body_point(rear_x, rear_y, math.cos(heading),
-                                              math.sin(heading), implement.forward,
-                                              implement.left)
-        matched = self.path.project((implement_x, implement_y), s_hint=self._implement_hint,
-                                    window=MATCH_WINDOW)
-        self._implement_hint = matched.s
-        beta_rear, beta_front = plant.sideslip(x)
-        columns = self.columns
-        for name, value in (
-            ("time", self.t), ("rear_x", rear_x), ("rear_y", rear_y), ("heading", heading),
-            ("implement_x", implement_x), ("implement_y", implement_y),
-            ("implement_s", matched.s), ("implement_error", matched.d),
-            ("steering", plant.steering(x)), ("sideslip_rear", beta_rear),
-            ("sideslip_front", beta_front),
-        ):
-            columns[name].append(value)
-        self.rear_pose = (rear_x, rear_y, heading)
-        self.true_sideslip = (beta_rear, beta_front)
-        if matched.s >= self.end:
-            self.status = "completed"
-            return False
-        if abs(matched.d) > self.scenario.divergence_threshold:
-            self.status = "diverged"
-            return False
-        if self._bar is not None and self.is_tick and matched.s - self._shown >= 0.1:
-            reached = min(matched.s, self.end)
-            self._bar.update(reached - self._shown)
-            self._shown = reached
-        return True
-
-    def advance(self, steering: float) -> None:
-        """Integrate the plant over one step ``dt`` with the steering command held [rad].
-
-        At a tick the command is sent: it reaches the actuator ``dead_time`` later, exactly
-        (the sub-step in which it arrives is split at that instant).
-        """
-        x = self.x
-        derivative = self.plant.derivative
-        t = self.t
-        sub_dt = self.sub_dt
-        if self.dead_time == 0.0:
-            for _ in range(self.substeps):
-                x = rk4_step(derivative, t, x, steering, sub_dt)
-        else:
-            pending = self._pending
-            if self.is_tick:
-                pending.append((t + self.dead_time, steering))
-            acting = self._acting
-            for j in range(self.substeps):
-                begin = t + j * sub_dt
-                end = begin + sub_dt
-                while pending and pending[0][0] <= begin:
-                    acting = pending.popleft()[1]
-                here = begin
-                while pending and pending[0][0] < end:
-                    when, sent = pending.popleft()
-                    x = rk4_step(derivative, t, x, acting, when - here)
-                    here = when
-                    acting = sent
-                x = rk4_step(derivative, t, x, acting, sub_dt if here == begin else end - here)
-            self._acting = acting
-        self.x = x
-        self.step += 1
-        self.t = self.step * self.dt
+    @property
+    def true_sideslip(self) -> tuple[float, float]:
+        """The plant's true β_R, β_F at the last truth record [rad]."""
+        clock = self.arrays.clock
+        return float(clock[_TRUE_REAR]), float(clock[_TRUE_FRONT])
 
     def finish(self) -> PlantTrace:
-        """Close the progress bar and return the ground truth."""
+        """Close the progress bar and return the ground truth (every plant step)."""
         if self._bar is not None:
             self._bar.close()
-        return PlantTrace(**{name: np.asarray(values, dtype=float)
-                             for name, values in self.columns.items()})
+        kept = self.arrays.trace[:int(self.arrays.clock[_TRACED])]
+        return PlantTrace(**{name: kept[:, k].copy() for k, name in enumerate(TRACE_CHANNELS)})
+
+
+def observation_of(values: tuple[float, ...], sideslip: tuple[float, float] | None = None
+                   ) -> Observation:
+    """The :class:`~hitchtrack.types.Observation` of a step's observation tuple.
+
+    ``sideslip`` (β_R, β_F [rad]) replaces the tuple's estimates when given.
+    """
+    beta_rear, beta_front = ((values[SIDESLIP_REAR], values[SIDESLIP_FRONT])
+                             if sideslip is None else sideslip)
+    return Observation(
+        lateral_error=values[LATERAL_ERROR], heading_error=values[HEADING_ERROR],
+        curvature=values[CURVATURE], speed=values[SPEED], steering=values[STEERING],
+        curvature_ahead=values[CURVATURE_AHEAD], sideslip_rear=beta_rear,
+        sideslip_front=beta_front, yaw_rate=values[YAW_RATE], arc_length=values[ARC_LENGTH])
+
+
+def _compiled_source(estimator: SideslipEstimator) -> tuple[str, tuple[float, ...] | None]:
+    """The step's sideslip source for ``estimator`` (and the observer's constants)."""
+    kind = type(estimator)
+    if kind is NoSideslip:
+        return "none", None
+    if kind is OracleSideslip:
+        return "oracle", None
+    if kind is SideslipObserver:
+        return "observer", tuple(estimator.constants)  # type: ignore[attr-defined]
+    return "external", None
 
 
 def simulate(
@@ -254,7 +249,8 @@ def simulate(
         first, so two calls give the same result.
     sideslip : SideslipEstimator, optional
         Source of the sideslip estimates given to the controller; :class:`NoSideslip` (β = 0)
-        by default.
+        by default. The three of :data:`hitchtrack.observers.SIDESLIP_SOURCES` run inside the
+        compiled step; any other estimator is called here, with the plant's true angles.
     progress : bool
         Show a progress bar (tqdm, on stderr) of the implement's abscissa along the path.
 
@@ -271,80 +267,48 @@ def simulate(
         integration sub-steps (:meth:`Scenario.check_work`).
     """
     estimator = sideslip if sideslip is not None else NoSideslip()
-    run = PlantRun(scenario, progress)
-    geometry = run.path.geometry
-    plant = run.plant
-    control_period = scenario.control_period
-    sensor = scenario.sensor
-    rng = np.random.default_rng(scenario.seed)
-    rear_s_hint = run.start.rear_hint
-
+    source, constants = _compiled_source(estimator)
     controller.reset()
     estimator.reset()
-    preview = float(controller.preview_distance)
-
+    run = PlantRun(scenario, progress, preview=float(controller.preview_distance),
+                   sideslip=source, observer=constants)
+    control_period = scenario.control_period
+    at_pose = controller.step_at if isinstance(controller, KernelController) else None
     log = _ControlLog.empty()
-    command_steering = run.start.steering
-    while run.running and run.observe():
-        if run.is_tick:
-            x = run.x
-            measured = sensor.measure(run.rear_pose, rng)
-            rear_s, rear_d, heading_error, curvature, curvature_ahead = observe_one(
-                geometry, measured[0], measured[1], measured[2], rear_s_hint, MATCH_WINDOW,
-                preview)
-            rear_s_hint = rear_s
-            raw = Observation(
-                lateral_error=rear_d,
-                heading_error=heading_error,
-                curvature=curvature,
-                speed=plant.speed,
-                steering=run.measured_steering,
-                curvature_ahead=curvature_ahead,
-                yaw_rate=plant.yaw_rate(x),
-                arc_length=rear_s,
-            )
-            estimate_rear, estimate_front = estimator.update(
-                raw, control_period, run.true_sideslip
-            )
-            observation = Observation(
-                lateral_error=raw.lateral_error,
-                heading_error=raw.heading_error,
-                curvature=curvature,
-                speed=raw.speed,
-                steering=raw.steering,
-                curvature_ahead=curvature_ahead,
-                sideslip_rear=estimate_rear,
-                sideslip_front=estimate_front,
-                yaw_rate=raw.yaw_rate,
-                arc_length=raw.arc_length,
-            )
-            tick = wallclock.perf_counter()
-            try:
+    values = run.reset()
+    while run.running:
+        t = run.t
+        beta = None
+        if source == "external":
+            beta = estimator.update(observation_of(values), control_period, run.true_sideslip)
+        observation = observation_of(values, beta)
+        tick = wallclock.perf_counter()
+        try:
+            if at_pose is not None:
+                command = at_pose(observation,
+                                  (values[POSE_X], values[POSE_Y], values[POSE_HEADING]))
+            else:
                 command = controller.step(observation)
-            except H5Error:
-                run.status = "h5"
-                break
-            elapsed = wallclock.perf_counter() - tick
-            command_steering = command.steering
-            info = command.info
-            log.time.append(run.t)
-            log.rear_s.append(rear_s)
-            log.lateral_error.append(observation.lateral_error)
-            log.heading_error.append(observation.heading_error)
-            log.curvature.append(curvature)
-            log.curvature_ahead.append(curvature_ahead)
-            log.sideslip_rear.append(estimate_rear)
-            log.sideslip_front.append(estimate_front)
-            log.steering_command.append(command_steering)
-            log.saturated.append(command.saturated)
-            log.implement_error_estimate.append(info.get("implement_error", math.nan))
-            log.desired_heading_error.append(info.get("desired_heading_error", math.nan))
-            log.step_seconds.append(elapsed)
-            log.speed.append(observation.speed)
-            log.steering.append(observation.steering)
-            log.yaw_rate.append(math.nan if observation.yaw_rate is None
-                                else observation.yaw_rate)
-        run.advance(command_steering)
+        except H5Error:
+            run.stop("h5")
+            break
+        elapsed = wallclock.perf_counter() - tick
+        info = command.info
+        for name, value in (
+            ("time", t), ("rear_s", observation.arc_length),
+            ("lateral_error", observation.lateral_error),
+            ("heading_error", observation.heading_error), ("curvature", observation.curvature),
+            ("curvature_ahead", observation.curvature_ahead),
+            ("sideslip_rear", observation.sideslip_rear),
+            ("sideslip_front", observation.sideslip_front),
+            ("steering_command", command.steering), ("saturated", command.saturated),
+            ("implement_error_estimate", info.get("implement_error", math.nan)),
+            ("desired_heading_error", info.get("desired_heading_error", math.nan)),
+            ("step_seconds", elapsed), ("speed", observation.speed),
+            ("steering", observation.steering), ("yaw_rate", observation.yaw_rate),
+        ):
+            getattr(log, name).append(value)
+        values = run.step(command.steering)
 
     trace = run.finish()
     return SimResult(

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from hitchtrack.controllers.kernel import POSE_HEADING, POSE_X, POSE_Y, SPEED, STEERING, YAW_RATE
 from hitchtrack.runtime import GnssFix, Tracker
 from hitchtrack.simulation.faults import Fault, FaultInjector, Reading
 from hitchtrack.simulation.result import ControlTrace, SimResult
@@ -107,9 +108,6 @@ def simulate_tracked(
     if tracker.path is not scenario.path or tracker.implement != scenario.implement:
         raise ValueError("the tracker must steer the scenario's path and implement")
     run = PlantRun(scenario, progress)
-    plant = run.plant
-    sensor = scenario.sensor
-    rng = np.random.default_rng(scenario.seed)
     injector = FaultInjector(list(faults), seed=scenario.seed)
     tracker.reset()
     names = ("time", "rear_s", "lateral_error", "heading_error", "curvature",
@@ -125,46 +123,44 @@ def simulate_tracked(
     stop_reason = ""
     non_finite = 0
     command_steering = run.start.steering
-    while run.running and run.observe():
-        if run.is_tick:
-            t = run.t
-            x = run.x
-            measured = sensor.measure(run.rear_pose, rng)
-            reading = injector.apply(Reading(measured[0], measured[1], measured[2],
-                                             run.measured_steering, t, "rtk-fixed"), t)
-            yaw_rate = plant.yaw_rate(x)
-            tick = wallclock.perf_counter()
-            command = tracker.step(reading.x, reading.y, reading.heading, plant.speed,
-                                   reading.steering, t, yaw_rate,
-                                   GnssFix(reading.fix_time, reading.quality))
-            elapsed = wallclock.perf_counter() - tick
-            if not math.isfinite(command.steering):  # pragma: no cover - never, by design
-                non_finite += 1
-            else:
-                command_steering = command.steering
-            for name, value in (
-                ("time", t), ("rear_s", command.rear_abscissa),
-                ("lateral_error", command.lateral_error),
-                ("heading_error", command.heading_error), ("curvature", math.nan),
-                ("curvature_ahead", math.nan), ("sideslip_rear", command.sideslip_rear),
-                ("sideslip_front", command.sideslip_front),
-                ("steering_command", command.steering),
-                ("implement_error_estimate", command.implement_error),
-                ("desired_heading_error", math.nan), ("step_seconds", elapsed),
-                ("speed", plant.speed), ("steering", reading.steering), ("yaw_rate", yaw_rate),
-            ):
-                log[name].append(value)
-            saturated.append(command.law_status == "saturated")
-            statuses.append(command.status)
-            reasons.append(command.reason)
-            active.append(injector.active(t))
-            if command.stop_requested and not stop_reason:
-                stop_time = t
-                stop_reason = command.reason
-                if stop_on_request and command.reason != "end-of-path":
-                    run.status = "stopped"
-                    break
-        run.advance(command_steering)
+    values = run.reset()  # the measured pose of O, steering angle, speed, yaw rate
+    while run.running:
+        t = run.t
+        reading = injector.apply(Reading(values[POSE_X], values[POSE_Y], values[POSE_HEADING],
+                                         values[STEERING], t, "rtk-fixed"), t)
+        speed = values[SPEED]
+        yaw_rate = values[YAW_RATE]
+        tick = wallclock.perf_counter()
+        command = tracker.step(reading.x, reading.y, reading.heading, speed, reading.steering,
+                               t, yaw_rate, GnssFix(reading.fix_time, reading.quality))
+        elapsed = wallclock.perf_counter() - tick
+        if not math.isfinite(command.steering):  # pragma: no cover - never, by design
+            non_finite += 1
+        else:
+            command_steering = command.steering
+        for name, value in (
+            ("time", t), ("rear_s", command.rear_abscissa),
+            ("lateral_error", command.lateral_error),
+            ("heading_error", command.heading_error), ("curvature", math.nan),
+            ("curvature_ahead", math.nan), ("sideslip_rear", command.sideslip_rear),
+            ("sideslip_front", command.sideslip_front),
+            ("steering_command", command.steering),
+            ("implement_error_estimate", command.implement_error),
+            ("desired_heading_error", math.nan), ("step_seconds", elapsed),
+            ("speed", speed), ("steering", reading.steering), ("yaw_rate", yaw_rate),
+        ):
+            log[name].append(value)
+        saturated.append(command.law_status == "saturated")
+        statuses.append(command.status)
+        reasons.append(command.reason)
+        active.append(injector.active(t))
+        if command.stop_requested and not stop_reason:
+            stop_time = t
+            stop_reason = command.reason
+            if stop_on_request and command.reason != "end-of-path":
+                run.stop("stopped")
+                break
+        values = run.step(command_steering)
     trace = run.finish()
     control = ControlTrace(saturated=np.asarray(saturated, dtype=bool),
                            **{name: np.asarray(values, dtype=float)

@@ -23,6 +23,7 @@ from typing import IO
 import numpy as np
 
 from hitchtrack._validation import require_range
+from hitchtrack.controllers.kernel import POSE_HEADING, POSE_X, POSE_Y, SPEED, STEERING, YAW_RATE
 from hitchtrack.geodesy import LocalFrame
 from hitchtrack.runtime import Tracker
 from hitchtrack.simulation.result import PlantTrace
@@ -191,9 +192,6 @@ def robot_sim(scenario: Scenario, gnss: object, board: SteerServer, *, frame: Lo
     """
     options = options if options is not None else WireSimOptions()
     run = PlantRun(scenario)
-    plant = run.plant
-    sensor = scenario.sensor
-    rng = np.random.default_rng(scenario.seed)
     command = run.start.steering
     engaged_seen = False
     latencies: list[float] = []
@@ -205,7 +203,7 @@ def robot_sim(scenario: Scenario, gnss: object, board: SteerServer, *, frame: Lo
     while board.peer is None and time.perf_counter() < deadline:
         board.receive(min(0.05, max(0.0, deadline - time.perf_counter())))
     if board.peer is None:
-        run.status = "no-guidance"
+        run.stop("no-guidance")
         return WireSimRun(run.finish(), run.status, 0, np.zeros(0), 0, math.nan, math.nan,
                           math.nan)
     wall_start = time.perf_counter()
@@ -227,48 +225,46 @@ def robot_sim(scenario: Scenario, gnss: object, board: SteerServer, *, frame: Lo
                     return True
         return False
 
-    while run.running and run.observe():
+    values = run.reset()  # the measured pose of O, steering angle, speed, yaw rate
+    while run.running:
         if time.perf_counter() - wall_start > options.max_wall:
-            run.status = "timeout"
+            run.stop("timeout")
             break
-        if run.is_tick:
-            t = run.t
-            if options.time_scale > 0.0:
-                delay = wall_start + t * options.time_scale - time.perf_counter()
-                if delay > 0.0:
-                    time.sleep(delay)
-            if apply(board.receive(0.0), t):
-                run.status = "stopped"
+        t = run.t
+        if options.time_scale > 0.0:
+            delay = wall_start + t * options.time_scale - time.perf_counter()
+            if delay > 0.0:
+                time.sleep(delay)
+        if apply(board.receive(0.0), t):
+            run.stop("stopped")
+            break
+        silent_gnss = _inside(options.gnss_silence, t)
+        silent_board = _inside(options.board_silence, t)
+        if (silent_gnss or silent_board) and math.isnan(silence_started):
+            silence_started = time.perf_counter()
+        if not silent_board:
+            board.send_raw(board.report(SteerReport(values[STEERING])))
+        if not silent_gnss:
+            latitude, longitude = frame.to_geodetic(values[POSE_X], values[POSE_Y])
+            compass = math.degrees(frame.heading_from_north(latitude, longitude, 0.0)
+                                   - values[POSE_HEADING]) % 360.0
+            data = nmea_epoch(options.sentences, options.start_time + t, float(latitude),
+                              float(longitude), compass, values[SPEED], values[YAW_RATE],
+                              options.fix_indicator)
+            ticks += 1
+            sent = time.perf_counter()
+            gnss.send(data)  # type: ignore[attr-defined]
+            received = _reply(board, sent + options.reply_timeout, engaged_seen)
+            answer = next((arrived for command, arrived in received
+                           if command.engaged or engaged_seen), None)
+            if answer is not None:
+                latencies.append(answer - sent)
+            else:
+                unanswered += 1
+            if apply(received, t):
+                run.stop("stopped")
                 break
-            x = run.x
-            silent_gnss = _inside(options.gnss_silence, t)
-            silent_board = _inside(options.board_silence, t)
-            if (silent_gnss or silent_board) and math.isnan(silence_started):
-                silence_started = time.perf_counter()
-            if not silent_board:
-                board.send_raw(board.report(SteerReport(run.measured_steering)))
-            measured = sensor.measure(run.rear_pose, rng)
-            if not silent_gnss:
-                latitude, longitude = frame.to_geodetic(measured[0], measured[1])
-                compass = math.degrees(frame.heading_from_north(latitude, longitude, 0.0)
-                                       - measured[2]) % 360.0
-                data = nmea_epoch(options.sentences, options.start_time + t, float(latitude),
-                                  float(longitude), compass, plant.speed, plant.yaw_rate(x),
-                                  options.fix_indicator)
-                ticks += 1
-                sent = time.perf_counter()
-                gnss.send(data)  # type: ignore[attr-defined]
-                received = _reply(board, sent + options.reply_timeout, engaged_seen)
-                answer = next((arrived for command, arrived in received
-                               if command.engaged or engaged_seen), None)
-                if answer is not None:
-                    latencies.append(answer - sent)
-                else:
-                    unanswered += 1
-                if apply(received, t):
-                    run.status = "stopped"
-                    break
-        run.advance(command)
+        values = run.step(command)
     return WireSimRun(run.finish(), run.status, ticks, np.asarray(latencies), unanswered,
                       stop_time, stop_after_silence, stop_steering)
 
