@@ -26,8 +26,8 @@ from hitchtrack.laws._numeric import kernel
 from hitchtrack.paths.segments import advance_kernel
 
 __all__ = [
-    "MATCH_WINDOW", "PathGeometry", "evaluate_path", "frenet_pose", "observe_one", "observe_pose",
-    "pose_of", "project_point", "project_points", "scan_point"]
+    "MATCH_WINDOW", "PathGeometry", "evaluate_path", "frenet_observation", "frenet_pose",
+    "observe_pose", "pose_of", "project_point", "project_points", "scan_point"]
 
 #: Half-width of the arc-length window searched around the previous match [m], the default of
 #: the simulator and of :class:`hitchtrack.runtime.Tracker`. Wide enough for anything the robot
@@ -414,12 +414,13 @@ def frenet_pose(pieces: Any, poses: Any, length: float, nodes: Any, weights: Any
 @kernel
 def observe_pose(pieces: Any, poses: Any, table: Any, length: float, table_step: float,
                  nodes: Any, weights: Any, x: float, y: float, heading: float, hint: float,
-                 window: float, preview: float) -> tuple[float, float, float, float, float]:
+                 has_hint: bool, window: float, preview: float
+                 ) -> tuple[float, float, float, float, float]:
     """The Frenet observation of O at the pose (x, y [m], heading [rad]), matched near ``hint``.
 
-    The one place a pose becomes the controller's view of the path (the scalar simulator and
-    the batch engine call it): O's match within ``window`` [m] of ``hint`` [m], the heading
-    error against the tangent there and the curvature under O and ``preview`` [m] ahead.
+    The one place a pose becomes the controller's view of the path (the simulation step and
+    the runtime tracker call it): O's match within ``window`` [m] of ``hint`` [m] (the whole
+    path and its extensions without ``has_hint``), then :func:`frenet_observation` there.
 
     Returns
     -------
@@ -427,11 +428,23 @@ def observe_pose(pieces: Any, poses: Any, table: Any, length: float, table_step:
         (s_R [m], y [m], ψ̃ [rad], c(s_R), c(s_R + preview) [1/m]).
     """
     rear_s, rear_d = project_point(pieces, poses, table, length, table_step, nodes, weights,
-                                   x, y, hint, True, window)
-    _, _, path_heading, curvature = evaluate_path(pieces, poses, length, nodes, weights,
-                                                  rear_s)
-    curvature_ahead = evaluate_path(pieces, poses, length, nodes, weights, rear_s + preview)[3]
-    return (rear_s, rear_d, wrap_angle(heading - wrap_angle(path_heading)), curvature,
+                                   x, y, hint, has_hint, window)
+    return frenet_observation(pieces, poses, length, nodes, weights, rear_s, rear_d, heading,
+                              preview)
+
+
+@kernel
+def frenet_observation(pieces: Any, poses: Any, length: float, nodes: Any, weights: Any,
+                       s: float, lateral: float, heading: float, preview: float
+                       ) -> tuple[float, float, float, float, float]:
+    """(s [m], y [m], ψ̃ [rad], c(s), c(s + preview) [1/m]) of a point matched at ``s``.
+
+    ``lateral`` is its signed distance [m]; ψ̃ is ``heading`` [rad] minus the tangent's
+    heading at ``s``, wrapped.
+    """
+    _, _, path_heading, curvature = evaluate_path(pieces, poses, length, nodes, weights, s)
+    curvature_ahead = evaluate_path(pieces, poses, length, nodes, weights, s + preview)[3]
+    return (s, lateral, wrap_angle(heading - wrap_angle(path_heading)), curvature,
             curvature_ahead)
 
 
@@ -449,7 +462,6 @@ def _project_points(pieces: Any, poses: Any, table: Any, length: float, table_st
 
 
 _compiled_point = compiled(project_point)
-_compiled_observe = compiled(observe_pose)
 _compiled_frenet_pose = compiled(frenet_pose)
 _compiled_points = compiled(_project_points)
 
@@ -464,14 +476,6 @@ def project_points(geometry: PathGeometry, xy: np.ndarray, hints: np.ndarray | N
     return _compiled_points(geometry.pieces, geometry.poses, geometry.table, geometry.length,
                             geometry.table_step, geometry.nodes, geometry.weights, points,
                             hint_array, has_hint, float(window))
-
-
-def observe_one(geometry: PathGeometry, x: float, y: float, heading: float, hint: float,
-                window: float, preview: float) -> tuple[float, float, float, float, float]:
-    """:func:`observe_pose` on ``geometry`` (compiled)."""
-    return _compiled_observe(geometry.pieces, geometry.poses, geometry.table, geometry.length,
-                             geometry.table_step, geometry.nodes, geometry.weights, x, y,
-                             heading, hint, window, preview)
 
 
 def pose_of(geometry: PathGeometry, s: float, lateral: float, heading_error: float

@@ -1,11 +1,11 @@
 """Where the robot and its implement are on the path: one compiled call per tracker tick.
 
-:func:`localise` projects the rear-axle centre O and the implement point I on the path
-(warm-started around their previous matches) and reads the path's heading under O and its
-curvature under O and at the controller's preview distance, in one compiled call. It chains the
-path's own kernels (:func:`hitchtrack.paths.projection.project_point` and
-:func:`~hitchtrack.paths.projection.evaluate_path`, the engine behind :meth:`Path.project`),
-so the numbers are those of ``Path.project``, ``heading_at`` and ``curvature_at``.
+:func:`localise` observes the rear-axle centre O on the path as the simulation step does
+(:func:`hitchtrack.paths.projection.observe_pose`: the match warm-started around the previous
+one, the heading error, the curvature under O and at the controller's preview distance) and
+projects the implement point I, in one compiled call. It chains the path's own kernels (the
+engine behind :meth:`Path.project`), so the numbers are those of ``Path.project``,
+``heading_at`` and ``curvature_at``.
 
 The projection runs on the path and its straight extensions (a robot approaching the start
 along the first tangent is matched before it, at a negative abscissa). Far from the path a
@@ -22,7 +22,12 @@ from typing import Any, NamedTuple
 from hitchtrack._compiled import compiled
 from hitchtrack.laws._numeric import kernel
 from hitchtrack.paths import Path
-from hitchtrack.paths.projection import evaluate_path, project_point
+from hitchtrack.paths.projection import (
+    evaluate_path,
+    frenet_observation,
+    observe_pose,
+    project_point,
+)
 
 __all__ = ["END_TOLERANCE", "Localisation", "localise"]
 
@@ -42,8 +47,8 @@ class Localisation(NamedTuple):
         s_R, abscissa of O's matched point [m].
     lateral_error : float
         y, signed distance of O from the path along n(s_R) [m], + left.
-    path_heading : float
-        Heading of the tangent at s_R [rad] (unwrapped: subtract it and wrap).
+    heading_error : float
+        ψ̃, heading of O minus the tangent's at s_R, wrapped [rad].
     curvature : float
         c(s_R) [1/m].
     curvature_ahead : float
@@ -67,7 +72,7 @@ class Localisation(NamedTuple):
 
     rear_abscissa: float
     lateral_error: float
-    path_heading: float
+    heading_error: float
     curvature: float
     curvature_ahead: float
     implement_abscissa: float
@@ -114,14 +119,15 @@ def _spurious(s: float, proper: float, length: float) -> bool:
 
 
 def _localise(pieces: Any, poses: Any, table: Any, length: float, table_step: float,
-              nodes: Any, weights: Any, rear_x: float, rear_y: float, rear_hint: float,
-              implement_x: float, implement_y: float, implement_hint: float, has_hint: bool,
-              window: float, preview: float
+              nodes: Any, weights: Any, rear_x: float, rear_y: float, rear_heading: float,
+              rear_hint: float, implement_x: float, implement_y: float,
+              implement_hint: float, has_hint: bool, window: float, preview: float
               ) -> tuple[float, float, float, float, float, float, float, bool, float, float,
                          float, float]:
     """Kernel of :func:`localise` (compiled)."""
-    rear_s, rear_d = project_point(pieces, poses, table, length, table_step, nodes, weights,
-                                   rear_x, rear_y, rear_hint, has_hint, window)
+    rear_s, rear_d, heading_error, curvature, curvature_ahead = observe_pose(
+        pieces, poses, table, length, table_step, nodes, weights, rear_x, rear_y,
+        rear_heading, rear_hint, has_hint, window, preview)
     on_bound = has_hint and abs(rear_s - rear_hint) >= window * (1.0 - 1e-9)
     if not has_hint:
         implement_hint = 0.0
@@ -137,14 +143,14 @@ def _localise(pieces: Any, poses: Any, table: Any, length: float, table_step: fl
     # is a shortcut across the plane (a point far off the middle of a curved path can be
     # nearer to the straight extensions than to the path): match the path itself instead.
     if _spurious(rear_s, rear_proper, length):
-        rear_s, rear_d = rear_proper, rear_distance
+        rear_s, rear_d, heading_error, curvature, curvature_ahead = frenet_observation(
+            pieces, poses, length, nodes, weights, rear_proper, rear_distance, rear_heading,
+            preview)
     if _spurious(implement_s, implement_proper, length):
         implement_s, implement_d = implement_proper, implement_distance
-    _, _, heading, curvature = evaluate_path(pieces, poses, length, nodes, weights, rear_s)
-    _, _, _, curvature_ahead = evaluate_path(pieces, poses, length, nodes, weights,
-                                             rear_s + preview)
-    return (rear_s, rear_d, heading, curvature, curvature_ahead, implement_s, implement_d,
-            on_bound, rear_proper, rear_distance, implement_proper, implement_distance)
+    return (rear_s, rear_d, heading_error, curvature, curvature_ahead, implement_s,
+            implement_d, on_bound, rear_proper, rear_distance, implement_proper,
+            implement_distance)
 
 
 _compiled = compiled(_localise)
@@ -152,8 +158,8 @@ _compiled = compiled(_localise)
 
 def localise(path: Path, rear_x: float, rear_y: float, implement_x: float, implement_y: float,
              *, rear_hint: float | None, implement_hint: float | None, window: float,
-             preview: float) -> Localisation:
-    """Project O and I on ``path`` and read the path under O and ahead of it.
+             preview: float, heading: float = 0.0) -> Localisation:
+    """Observe O on ``path`` (the Frenet observation), project I, read the path ahead of O.
 
     Parameters
     ----------
@@ -172,6 +178,8 @@ def localise(path: Path, rear_x: float, rear_y: float, implement_x: float, imple
         Half-width of the warm-started search interval [m], > 0.
     preview : float
         Distance ahead of O's match where ``curvature_ahead`` is read [m].
+    heading : float
+        Heading of O [rad], for the heading error.
 
     Returns
     -------
@@ -193,6 +201,7 @@ def localise(path: Path, rear_x: float, rear_y: float, implement_x: float, imple
     other = hint if implement_hint is None else implement_hint
     found = _compiled(geometry.pieces, geometry.poses, geometry.table, geometry.length,
                       geometry.table_step, geometry.nodes, geometry.weights, rear_x, rear_y,
-                      hint, implement_x, implement_y, other, has_hint, window, preview)
+                      heading, hint, implement_x, implement_y, other, has_hint, window,
+                      preview)
     return Localisation(*found)
 

@@ -21,6 +21,7 @@ import numpy as np
 
 from hitchtrack._angles import wrap_angle
 from hitchtrack.controllers import Controller
+from hitchtrack.controllers.kernel import KernelController
 from hitchtrack.geodesy import LocalFrame
 from hitchtrack.laws import H5Error, h5_holds
 from hitchtrack.laws.offset import h5_ratio, heading_rate_ratio_kernel
@@ -38,7 +39,7 @@ from hitchtrack.runtime.supervisor import (
     SupervisorParams,
     status_of,
 )
-from hitchtrack.types import Observation
+from hitchtrack.types import Command, Observation
 
 __all__ = ["H5_SAMPLE_SPACING", "MATCH_WINDOW", "MAX_HEADING", "MAX_LATITUDE", "MAX_LONGITUDE",
            "Tracker", "TrackerCommand"]
@@ -505,7 +506,7 @@ class Tracker:
         if self._has_pose:
             found = self._localise(relocalise)
             rear_s = found.rear_abscissa
-            heading_error = wrap_angle(self._heading - found.path_heading)
+            heading_error = found.heading_error
             self._report = (rear_s, found.lateral_error, heading_error,
                             found.implement_abscissa, found.implement_error)
             # 5. Sideslip observer, with the real time step (not on dead-reckoned poses).
@@ -532,7 +533,7 @@ class Tracker:
                                           speed, steering, found.curvature_ahead, beta_rear,
                                           beta_front, gyro, rear_s)
                 try:
-                    command = self.controller.step(observation)
+                    command = self._control(observation)
                 except H5Error:
                     reasons.append("h5")
                 except Exception:  # hold the last command
@@ -553,6 +554,16 @@ class Tracker:
         return TrackerCommand(output, status, reason, ordered, status == "stop", law_status,
                               localised, s_rear, lateral, heading_error, s_implement, error,
                               self._beta[0], self._beta[1])
+
+    def _control(self, observation: Observation) -> Command:
+        """The controller's command for ``observation`` (made at the pose of O held now).
+
+        A kernel controller's tick reads that pose, as in the simulation step.
+        """
+        controller = self.controller
+        if isinstance(controller, KernelController):
+            return controller.step_at(observation, (self._x, self._y, self._heading))
+        return controller.step(observation)
 
     def _turn(self, speed: float, steering: float, gyro: float | None,
               duration: float) -> float:
@@ -639,13 +650,13 @@ class Tracker:
         if not relocalise and self._rear_hint is not None:
             found = localise(self.path, self._x, self._y, implement_x, implement_y,
                              rear_hint=self._rear_hint, implement_hint=self._implement_hint,
-                             window=self.match_window, preview=preview)
+                             window=self.match_window, preview=preview, heading=self._heading)
             if found.rear_on_bound:
                 found = None
         if found is None:
             found = localise(self.path, self._x, self._y, implement_x, implement_y,
                              rear_hint=None, implement_hint=None, window=self.match_window,
-                             preview=preview)
+                             preview=preview, heading=self._heading)
         self._rear_hint = found.rear_abscissa
         self._implement_hint = found.implement_abscissa
         return found

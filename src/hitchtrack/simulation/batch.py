@@ -1,27 +1,22 @@
 """The batch engine: many closed-loop runs at once, in a compiled kernel.
 
 :func:`simulate_batch` advances a list of runs — different paths, speeds, implement points,
-gains, horizons, terrains, tools, sideslip sources and noise seeds — through exactly the loop of
-:func:`hitchtrack.simulation.simulate`, one run per thread of a numba ``prange``:
+gains, horizons, terrains, tools, sideslip sources and noise seeds — one run per thread of a
+numba ``prange``, each through the loop of :mod:`hitchtrack.simulation.step` (the kernels
+:func:`~hitchtrack.simulation.simulate` drives from Python)::
 
-* the plant is :func:`hitchtrack.models.dynamic.plant_derivative` (the dynamic bicycle with
-  slope, tool and actuator) on its row :func:`~hitchtrack.models.dynamic.plant_row`,
-  integrated by RK4 with the scalar engine's sub-steps;
-* the implement and the rear axle are matched on the path by
-  :func:`hitchtrack.paths.projection.project_point`, the kernel behind ``Path.project``;
-* the sideslip source is none, the oracle, or
-  :func:`hitchtrack.observers.linear_tangent.observer_update` (the observer's whole algorithm);
-* the controller is the ``tick`` of its registered
-  :class:`~hitchtrack.controllers.kernel.ControllerKernel` (the same kernel the runtime
-  controllers run): the loop is compiled once per registered kernel (:func:`_batch_kernel`),
-  with the kernel's parameter row, table and state packed by its ``pack`` and ``init_state``;
-* GNSS noise comes from one ``numpy.random.default_rng(seed)`` per run, drawn in the order
-  the scalar engine draws it, so a run's result does not depend on its batch.
+    observation = env_reset(...)
+    while running:
+        command = tick(observation)          # the registered kernel's tick
+        observation = env_step(command, ...)
 
-No equation is written twice: the kernel only wires those functions together. Each run keeps
-its own status; the batch returns the on-path samples of the true implement error (what the
-metrics need) and, on request, decimated traces, so memory grows with the number of runs
-times the path length, chunk by chunk, never with the batch as a whole.
+The loop is compiled once per registered controller kernel and plant (:func:`_batch_kernel`),
+with the kernel's parameter row, table and state packed by its ``pack`` and ``init_state``
+(with the scenario's model), the plant's row by its plant module. Nothing here is physics or
+control: a run's result is the scalar engine's by construction, and does not depend on its
+batch. The batch returns the on-path samples of the true implement error (what the metrics
+need) and, on request, decimated traces, so memory grows with the number of runs times the
+path length, chunk by chunk, never with the batch as a whole.
 """
 
 from __future__ import annotations

@@ -339,7 +339,7 @@ def _sense(loop: Any, plant: Any, observer: Any, noise: Any, steering_noise: Any
         measured_steering += loop[_STEERING_NOISE] * steering_noise[tick]
     rear_s, rear_d, heading_error, curvature, curvature_ahead = observe_pose(
         pieces, poses, table, length, table_step, nodes, weights, measured_x, measured_y,
-        measured_h, clock[_REAR_HINT], MATCH_WINDOW, loop[_PREVIEW])
+        measured_h, clock[_REAR_HINT], True, MATCH_WINDOW, loop[_PREVIEW])
     clock[_REAR_HINT] = rear_s
     speed = plant[0]
     beta_rear = 0.0
