@@ -12,7 +12,12 @@ import math
 import numpy as np
 import pytest
 
-from hitchtrack.experiments.running.runs import BATCH_CONTROLLERS, RunSpec, simulate_many
+from hitchtrack.experiments.running.runs import (
+    BATCH_CONTROLLERS,
+    EFFORT_FIELDS,
+    RunSpec,
+    simulate_many,
+)
 from hitchtrack.params import MOUNTS, ImplementPoint
 from hitchtrack.paths import Arc, Path, Straight
 from hitchtrack.simulation.batch import TRACE_CHANNELS, simulate_batch
@@ -45,7 +50,7 @@ def _specs() -> list[RunSpec]:
 def _assert_same(scalar, batch) -> None:
     assert scalar.status == batch.status
     assert scalar.samples == batch.samples
-    for name in ("median", "iqr", "rmse", "max"):
+    for name in ("median", "iqr", "rmse", "max", *EFFORT_FIELDS):
         assert abs(getattr(scalar, name) - getattr(batch, name)) <= AGREEMENT, name
     np.testing.assert_allclose(batch.transition_max, scalar.transition_max, rtol=0,
                                atol=AGREEMENT)

@@ -14,6 +14,8 @@ import pytest
 from conftest import EXACT
 from hitchtrack.controllers.kernel import STEERING
 from hitchtrack.controllers.registry import make_controller, paper_params
+from hitchtrack.experiments.analyses.effort import effort_statistics
+from hitchtrack.experiments.running.runs import EFFORT_FIELDS, RunSpec, simulate_many
 from hitchtrack.models.plants import PLANTS, plant_kernel
 from hitchtrack.observers import make_sideslip
 from hitchtrack.params import ImplementPoint, SteeringActuatorParams
@@ -100,3 +102,32 @@ def test_dead_time_holds_the_start_angle_until_the_first_command_arrives():
     expected = 0.2 * (1.0 - np.exp(-(trace.time[after] - 0.25) / actuator.time_constant))
     assert np.abs(trace.steering[after] - expected).max() < 1e-8
     assert math.isfinite(trace.implement_error[-1])
+
+
+def test_tick_truth_is_the_plant_trace_at_the_ticks():
+    """wheel_angle and centre_error of the control trace are the truth at every tick."""
+    scenario = _scenario(sensor=PoseSensor(0.02, 0.0035), seed=2)
+    controller = make_controller("predictive", IMPLEMENT,
+                                 params=paper_params("predictive", "simulation"))
+    result = simulate(scenario, controller, sideslip=make_sideslip("observer"))
+    control, trace = result.control, result.trace
+    at_ticks = np.searchsorted(trace.time, control.time)
+    np.testing.assert_array_equal(trace.time[at_ticks], control.time)
+    np.testing.assert_array_equal(control.wheel_angle, trace.steering[at_ticks])
+    rear = np.column_stack([trace.rear_x[at_ticks], trace.rear_y[at_ticks]])
+    distances = np.array([PATH.project(tuple(point)).d for point in rear])
+    np.testing.assert_allclose(control.centre_error, distances, rtol=0, atol=EXACT)
+
+
+def test_outcomes_carry_the_effort_of_the_true_wheel_angle():
+    spec = RunSpec(PATH, "step", "preview", IMPLEMENT, speed=1.2, sideslip="observer",
+                   gnss_noise=(0.02, 0.0035), seed=1)
+    scalar = simulate_many([spec], engine="scalar")[0]
+    batch = simulate_many([spec], engine="batch")[0]
+    result = simulate(spec.scenario(), make_controller("preview", IMPLEMENT, path=PATH),
+                      sideslip=make_sideslip("observer"))
+    expected = effort_statistics(result.control.time, result.control.wheel_angle,
+                                 centre_error=result.control.centre_error)
+    for name in EFFORT_FIELDS:
+        assert getattr(scalar, name) == getattr(batch, name) == getattr(expected, name)
+    assert 0.0 < scalar.steering_rate_rms <= scalar.steering_rate_max

@@ -41,6 +41,7 @@ from hitchtrack.simulation.step import (
     OVERFLOW,
     RUNNING,
     STATUS_NAMES,
+    TICK_CHANNELS,
     TRACE_CHANNELS,
     RunArrays,
     env_reset,
@@ -54,6 +55,7 @@ __all__ = ["TRACE_CHANNELS", "BatchRun", "batch_params", "batch_supports", "simu
 _STATUS = CLOCK_FIELDS.index("status")
 _SAMPLES = CLOCK_FIELDS.index("samples")
 _TRACED = CLOCK_FIELDS.index("traced")
+_TICK = CLOCK_FIELDS.index("tick")
 _LAST_TIME = CLOCK_FIELDS.index("last_time")
 
 
@@ -73,6 +75,9 @@ class BatchRun:
         Simulated time of the last plant step [s].
     trace : dict of str to ndarray or None
         With ``trace_every``: :data:`TRACE_CHANNELS` every ``trace_every`` plant steps.
+    ticks : dict of str to ndarray
+        :data:`~hitchtrack.simulation.step.TICK_CHANNELS` at every controller tick (the
+        effort statistics read them).
     """
 
     status: str
@@ -80,6 +85,7 @@ class BatchRun:
     implement_error: np.ndarray
     end_time: float
     trace: dict[str, np.ndarray] | None = None
+    ticks: dict[str, np.ndarray] | None = None
 
 
 def batch_params() -> tuple[type, ...]:
@@ -113,8 +119,8 @@ def _tick(row: np.ndarray, table: np.ndarray, state: np.ndarray, geometry: Any,
 
 def _run_one(run: int, loops: Any, plants: Any, profiles: Any, observers: Any, noise: Any,
              steering_noise: Any, states_x: Any, clocks: Any, pending: Any,
-             observer_states: Any, work: Any, samples: Any, traces: Any, rows: Any,
-             tables: Any, states: Any, geometry: Any) -> None:
+             observer_states: Any, work: Any, samples: Any, traces: Any, ticks: Any,
+             rows: Any, tables: Any, states: Any, geometry: Any) -> None:
     """Run ``run`` to its end: the loop of :mod:`hitchtrack.simulation.step`, compiled.
 
     ``_tick`` is bound to one controller's tick, ``env_reset`` / ``env_step`` to one plant's
@@ -133,12 +139,14 @@ def _run_one(run: int, loops: Any, plants: Any, profiles: Any, observers: Any, n
     scratch = work[run]
     kept = samples[run]
     trace = traces[run]
+    tick_rows = ticks[run]
     row = rows[run]
     table = tables[run]
     state = states[run]
     info = np.zeros(8)
     observation = env_reset(loop, plant, profile, observer, pose_noise, angle_noise, x, clock,
-                            in_flight, observer_state, scratch, kept, trace, geometry)
+                            in_flight, observer_state, scratch, kept, trace, tick_rows,
+                            geometry)
     while clock[_STATUS] == RUNNING:
         command, _, _, h5 = _tick(row, table, state, geometry, info, observation)
         if not h5:
@@ -146,15 +154,15 @@ def _run_one(run: int, loops: Any, plants: Any, profiles: Any, observers: Any, n
             break
         observation = env_step(command, loop, plant, profile, observer, pose_noise,
                                angle_noise, x, clock, in_flight, observer_state, scratch, kept,
-                               trace, geometry)
+                               trace, tick_rows, geometry)
 
 
 def _run_all(loops, plants, profiles, observers, noise, steering_noise, states_x, clocks,
-             pending, observer_states, work, samples, traces, rows, tables, states,
+             pending, observer_states, work, samples, traces, ticks, rows, tables, states,
              geometry):  # type: ignore[no-untyped-def]
     for run in _prange(loops.shape[0]):
         _run_one(run, loops, plants, profiles, observers, noise, steering_noise, states_x,
-                 clocks, pending, observer_states, work, samples, traces, rows, tables,
+                 clocks, pending, observer_states, work, samples, traces, ticks, rows, tables,
                  states, geometry)
 
 
@@ -269,14 +277,14 @@ def simulate_batch(
         arrays = [_stacked([getattr(item, name) for item in prepared])
                   for name in ("loop", "plant", "profile", "observer", "noise",
                                "steering_noise", "x", "clock", "pending", "observer_state",
-                               "work", "samples", "trace")]
+                               "work", "samples", "trace", "ticks")]
         rows = _stacked([item.row for item in packed])
         tables = _stacked([item.table for item in packed])
         first = kernel.init_state()
         states = np.zeros((len(members), max(1, first.shape[0])))
         states[:, :first.shape[0]] = first
         _batch_kernel(plant, kernel)(*arrays, rows, tables, states, tuple(path.geometry))
-        clocks, samples, traces = arrays[7], arrays[11], arrays[12]
+        clocks, samples, traces, ticks = arrays[7], arrays[11], arrays[12], arrays[13]
         for j, i in enumerate(members):
             status = int(clocks[j, _STATUS])
             if status == OVERFLOW:
@@ -287,10 +295,13 @@ def simulate_batch(
                 kept = traces[j, :int(clocks[j, _TRACED])]
                 trace = {name: kept[:, k].copy() for k, name in enumerate(TRACE_CHANNELS)}
             count = int(clocks[j, _SAMPLES])
+            recorded = ticks[j, :min(int(clocks[j, _TICK]), ticks.shape[1])]
             results[i] = BatchRun(status=STATUS_NAMES[status],
                                   implement_s=samples[j, 0, :count].copy(),
                                   implement_error=samples[j, 1, :count].copy(),
-                                  end_time=float(clocks[j, _LAST_TIME]), trace=trace)
+                                  end_time=float(clocks[j, _LAST_TIME]), trace=trace,
+                                  ticks={name: recorded[:, k].copy()
+                                         for k, name in enumerate(TICK_CHANNELS)})
     return [item for item in results if item is not None]
 
 
@@ -308,6 +319,9 @@ def _scalar_fallback(scenario: Scenario, params: object, sideslip: str) -> Batch
                       sideslip=make_sideslip(sideslip, vehicle=scenario.model_vehicle))
     s = result.trace.implement_s
     inside = (s >= 0.0) & (s <= scenario.path.length)
+    control = result.control
     return BatchRun(status=result.status, implement_s=s[inside],
                     implement_error=result.trace.implement_error[inside],
-                    end_time=float(result.trace.time[-1]))
+                    end_time=float(result.trace.time[-1]),
+                    ticks={"time": control.time, "wheel_angle": control.wheel_angle,
+                           "centre_error": control.centre_error})

@@ -88,6 +88,10 @@ class ControlTrace:
         Measured steering angle given to the controller, δ + sensor offset [rad].
     yaw_rate : ndarray
         Yaw rate given to the controller (the gyro's) [rad/s].
+    wheel_angle : ndarray
+        True wheel angle δ at the tick [rad] (no sensor offset or noise).
+    centre_error : ndarray
+        True signed lateral error of the rear-axle centre O at the tick [m], + left.
     """
 
     time: np.ndarray
@@ -106,6 +110,8 @@ class ControlTrace:
     speed: np.ndarray
     steering: np.ndarray
     yaw_rate: np.ndarray
+    wheel_angle: np.ndarray
+    centre_error: np.ndarray
 
 
 @dataclass(frozen=True)

@@ -50,6 +50,7 @@ from hitchtrack.simulation.step import (
     RUNNING,
     STATUS_NAMES,
     STOPPED,
+    TICK_CHANNELS,
     TRACE_CHANNELS,
     compiled_loop,
     prepare_run,
@@ -87,11 +88,12 @@ class _ControlLog:
     def empty(cls) -> _ControlLog:
         return cls(*([] for _ in range(16)))
 
-    def freeze(self) -> ControlTrace:
+    def freeze(self, truth: dict[str, np.ndarray]) -> ControlTrace:
+        """The trace, with the true ``wheel_angle`` and ``centre_error`` of the ticks."""
         return ControlTrace(
             **{name: np.asarray(value, dtype=bool if name == "saturated" else float)
-               for name, value in vars(self).items()}
-        )
+               for name, value in vars(self).items()},
+            wheel_angle=truth["wheel_angle"], centre_error=truth["centre_error"])
 
 
 class PlantRun:
@@ -195,6 +197,11 @@ class PlantRun:
         """The plant's true β_R, β_F at the last truth record [rad]."""
         clock = self.arrays.clock
         return float(clock[_TRUE_REAR]), float(clock[_TRUE_FRONT])
+
+    def tick_truth(self, count: int) -> dict[str, np.ndarray]:
+        """:data:`~hitchtrack.simulation.step.TICK_CHANNELS` of the first ``count`` ticks."""
+        kept = self.arrays.ticks[:count]
+        return {name: kept[:, k].copy() for k, name in enumerate(TICK_CHANNELS)}
 
     def finish(self) -> PlantTrace:
         """Close the progress bar and return the ground truth (every plant step)."""
@@ -313,7 +320,7 @@ def simulate(
     trace = run.finish()
     return SimResult(
         trace=trace,
-        control=log.freeze(),
+        control=log.freeze(run.tick_truth(len(log.time))),
         status=run.status,
         controller=type(controller).__name__,
         sideslip_source=getattr(estimator, "name", type(estimator).__name__),

@@ -70,6 +70,7 @@ __all__ = [
     "RUNNING",
     "SIDESLIP_CODES",
     "STATUS_NAMES",
+    "TICK_CHANNELS",
     "TRACE_CHANNELS",
     "RunArrays",
     "compiled_loop",
@@ -102,9 +103,14 @@ LOOP_FIELDS = ("implement_forward", "implement_left", "dt", "substeps", "ratio",
 #: Entries of a run's clock (its mutable scalars).
 CLOCK_FIELDS = ("time", "step", "tick", "status", "rear_hint", "implement_hint", "acting",
                 "first", "waiting", "samples", "traced", "last_time", "true_rear",
-                "true_front")
+                "true_front", "centre_hint")
 (_TIME, _STEP, _TICK, _STATUS, _REAR_HINT, _IMPLEMENT_HINT, _ACTING, _FIRST, _WAITING,
- _SAMPLES, _TRACED, _LAST_TIME, _TRUE_REAR, _TRUE_FRONT) = range(len(CLOCK_FIELDS))
+ _SAMPLES, _TRACED, _LAST_TIME, _TRUE_REAR, _TRUE_FRONT,
+ _CENTRE_HINT) = range(len(CLOCK_FIELDS))
+
+#: Channels recorded at every controller tick, in order: time [s], the true wheel angle δ
+#: [rad] and the true signed lateral error of O [m] (what the effort statistics read).
+TICK_CHANNELS = ("time", "wheel_angle", "centre_error")
 
 #: Channels of the trace, in order (those of :class:`hitchtrack.simulation.result.PlantTrace`).
 TRACE_CHANNELS = ("time", "rear_x", "rear_y", "heading", "implement_x", "implement_y",
@@ -136,6 +142,9 @@ class RunArrays:
         step where it is on the path.
     trace : ndarray
         (capacity, :data:`TRACE_CHANNELS`).
+    ticks : ndarray
+        (ticks, :data:`TICK_CHANNELS`), a row per controller tick (the clock's ``tick``
+        counts them).
     """
 
     loop: np.ndarray
@@ -151,24 +160,26 @@ class RunArrays:
     work: np.ndarray
     samples: np.ndarray
     trace: np.ndarray
+    ticks: np.ndarray
 
     @classmethod
     def empty(cls, kernel: PlantKernel, loop: np.ndarray, plant: np.ndarray,
               profile: np.ndarray, observer: np.ndarray, noise: np.ndarray,
               steering_noise: np.ndarray, slots: int, capacity: int,
-              trace_capacity: int) -> RunArrays:
+              trace_capacity: int, tick_capacity: int) -> RunArrays:
         """Fresh arrays for one run (:func:`env_reset` initialises them)."""
         return cls(loop, plant, profile, observer, noise, steering_noise,
                    np.zeros(kernel.state_size), np.zeros(len(CLOCK_FIELDS)),
                    np.zeros((2, max(1, slots))), np.zeros(OBSERVER_STATE_SIZE),
                    np.zeros((6, kernel.state_size)), np.empty((2, capacity)),
-                   np.empty((trace_capacity, len(TRACE_CHANNELS))))
+                   np.empty((trace_capacity, len(TRACE_CHANNELS))),
+                   np.empty((tick_capacity, len(TICK_CHANNELS))))
 
     def arguments(self) -> tuple[np.ndarray, ...]:
         """The arrays in the order :func:`env_reset` and :func:`env_step` take them."""
         return (self.loop, self.plant, self.profile, self.observer, self.noise,
                 self.steering_noise, self.x, self.clock, self.pending, self.observer_state,
-                self.work, self.samples, self.trace)
+                self.work, self.samples, self.trace, self.ticks)
 
 
 def prepare_run(scenario: Scenario, *, preview: float, sideslip: str = "none",
@@ -224,11 +235,12 @@ def prepare_run(scenario: Scenario, *, preview: float, sideslip: str = "none",
     steps = int(scenario.duration_limit / scenario.dt) + 2
     capacity = steps if capacity is None else capacity
     trace_capacity = capacity // trace_every + 1 if trace_every else 0
+    tick_capacity = min(ticks, capacity // scenario.control_ratio + 2)
     # Commands in flight at most: one per control period over the dead time, plus one.
     slots = math.ceil(scenario.actuator.dead_time / scenario.control_period) + 2
     arrays = RunArrays.empty(kernel, loop, plant_values, profile,
                              np.array(observer, dtype=float), noise, steering_noise, slots,
-                             capacity, trace_capacity)
+                             capacity, trace_capacity, tick_capacity)
     return kernel, arrays
 
 
@@ -312,19 +324,28 @@ def _truth(loop: Any, plant: Any, x: Any, clock: Any, geometry: Any, samples: An
 
 
 def _sense(loop: Any, plant: Any, observer: Any, noise: Any, steering_noise: Any, x: Any,
-           clock: Any, observer_state: Any, geometry: Any
+           clock: Any, observer_state: Any, ticks: Any, geometry: Any
            ) -> tuple[float, float, float, float, float, float, float, float, float, float,
                       float, float, float, float]:
     """The observation of this tick (:data:`~hitchtrack.controllers.kernel.OBSERVATION_FIELDS`).
 
     The pose of O with GNSS noise, the steering angle through its sensor (offset and noise),
-    the Frenet observation of O, and the sideslip source's estimates.
+    the Frenet observation of O, and the sideslip source's estimates. Records the tick's row
+    of ``ticks`` (:data:`TICK_CHANNELS`: the true wheel angle and the true error of O).
     """
     pieces, poses, table, length, table_step, nodes, weights = geometry
     rear_x, rear_y, heading, steering, yaw_rate, true_rear, true_front = plant_outputs(x, plant)
     _, sensor_offset = plant_actuator(plant)
     tick = int(clock[_TICK])
     clock[_TICK] = tick + 1
+    if tick < ticks.shape[0]:
+        centre_s, centre_error = project_point(pieces, poses, table, length, table_step, nodes,
+                                               weights, rear_x, rear_y, clock[_CENTRE_HINT],
+                                               True, MATCH_WINDOW)
+        clock[_CENTRE_HINT] = centre_s
+        ticks[tick, 0] = clock[_TIME]
+        ticks[tick, 1] = steering
+        ticks[tick, 2] = centre_error
     measured_x = rear_x
     measured_y = rear_y
     measured_h = heading
@@ -408,7 +429,7 @@ def _advance(loop: Any, plant: Any, profile: Any, x: Any, clock: Any, pending: A
 
 def env_reset(loop: Any, plant: Any, profile: Any, observer: Any, noise: Any,
               steering_noise: Any, x: Any, clock: Any, pending: Any, observer_state: Any,
-              work: Any, samples: Any, trace: Any, geometry: Any
+              work: Any, samples: Any, trace: Any, ticks: Any, geometry: Any
               ) -> tuple[float, float, float, float, float, float, float, float, float, float,
                          float, float, float, float]:
     """Start a run: the plant at the start pose, the truth recorded, the first observation.
@@ -423,6 +444,7 @@ def env_reset(loop: Any, plant: Any, profile: Any, observer: Any, noise: Any,
         observer_state[i] = 0.0
     clock[_STATUS] = RUNNING
     clock[_REAR_HINT] = loop[_REAR_HINT0]
+    clock[_CENTRE_HINT] = loop[_REAR_HINT0]
     clock[_IMPLEMENT_HINT] = loop[_IMPLEMENT_HINT0]
     plant_initial(loop[_REAR_X0], loop[_REAR_Y0], loop[_HEADING0], loop[_STEERING0], plant, x)
     _, sensor_offset = plant_actuator(plant)
@@ -434,12 +456,12 @@ def env_reset(loop: Any, plant: Any, profile: Any, observer: Any, noise: Any,
     if clock[_STATUS] != RUNNING:
         return _no_observation()
     return _sense(loop, plant, observer, noise, steering_noise, x, clock, observer_state,
-                  geometry)
+                  ticks, geometry)
 
 
 def env_step(command: float, loop: Any, plant: Any, profile: Any, observer: Any, noise: Any,
              steering_noise: Any, x: Any, clock: Any, pending: Any, observer_state: Any,
-             work: Any, samples: Any, trace: Any, geometry: Any
+             work: Any, samples: Any, trace: Any, ticks: Any, geometry: Any
              ) -> tuple[float, float, float, float, float, float, float, float, float, float,
                         float, float, float, float]:
     """One controller tick of the plant: ``command`` [rad] over ``ratio`` plant steps.
@@ -462,7 +484,7 @@ def env_step(command: float, loop: Any, plant: Any, profile: Any, observer: Any,
         if clock[_STATUS] != RUNNING:
             return _no_observation()
     return _sense(loop, plant, observer, noise, steering_noise, x, clock, observer_state,
-                  geometry)
+                  ticks, geometry)
 
 
 #: The kernels :func:`plant_loop` specialises (they call each other by these names).

@@ -164,7 +164,8 @@ def simulate_tracked(
     trace = run.finish()
     control = ControlTrace(saturated=np.asarray(saturated, dtype=bool),
                            **{name: np.asarray(values, dtype=float)
-                              for name, values in log.items()})
+                              for name, values in log.items()},
+                           **run.tick_truth(len(saturated)))
     result = SimResult(trace=trace, control=control, status=run.status,
                        controller=type(tracker.controller).__name__,
                        sideslip_source=getattr(tracker.sideslip, "name", "observer"),

@@ -29,6 +29,7 @@ import numpy as np
 
 from hitchtrack.controllers.parameter_sets import with_model_lag
 from hitchtrack.controllers.registry import CONTROLLERS, batch_controllers, make_controller
+from hitchtrack.experiments.analyses.effort import effort_statistics
 from hitchtrack.experiments.analyses.metrics import error_statistics, transition_maxima
 from hitchtrack.laws import H5Error
 from hitchtrack.observers import SIDESLIP_SOURCES, make_sideslip
@@ -40,6 +41,7 @@ from hitchtrack.simulation import PoseSensor, Scenario, simulate
 __all__ = [
     "BATCH_CONTROLLERS",
     "BATCH_SIZE",
+    "EFFORT_FIELDS",
     "ENGINES",
     "STATUSES",
     "RunOutcome",
@@ -180,6 +182,14 @@ class RunSpec:
         return None
 
 
+#: The effort statistics an outcome keeps (fields of
+#: :class:`~hitchtrack.experiments.analyses.effort.EffortSummary`, from the true wheel angle
+#: and the true error of O at the controller ticks). Rows written before they existed lack
+#: them: they read as NaN.
+EFFORT_FIELDS = ("steering_rate_rms", "steering_rate_max", "steering_jerk_rms",
+                 "centre_error_rms", "centre_error_max")
+
+
 @dataclass(frozen=True)
 class RunOutcome:
     """Statistics of |true implement error| over one run, and how it ended.
@@ -201,6 +211,13 @@ class RunOutcome:
         Simulated time when the run stopped [s].
     engine : str
         ``"batch"`` or ``"scalar"``.
+    steering_rate_rms, steering_rate_max : float
+        RMS and max of |dδ/dt| of the true wheel angle at the ticks [rad/s] (NaN: fewer than
+        three ticks, or a row from before they were kept).
+    steering_jerk_rms : float
+        RMS of d²δ/dt² [rad/s²].
+    centre_error_rms, centre_error_max : float
+        RMS and max of |y| of the true rear-axle centre at the ticks [m].
     """
 
     status: str
@@ -213,6 +230,11 @@ class RunOutcome:
     sum_squares: float
     end_time: float
     engine: str
+    steering_rate_rms: float = math.nan
+    steering_rate_max: float = math.nan
+    steering_jerk_rms: float = math.nan
+    centre_error_rms: float = math.nan
+    centre_error_max: float = math.nan
 
     @property
     def completed(self) -> bool:
@@ -246,7 +268,7 @@ class RunOutcome:
         if not isinstance(row, dict):
             raise ValueError(f"a run's outcome must be a JSON object, got {type(row).__name__}")
         fields = [item.name for item in dataclasses.fields(cls)]
-        missing = [name for name in fields if name not in row]
+        missing = [name for name in fields if name not in row and name not in EFFORT_FIELDS]
         unknown = [name for name in row if name not in fields]
         if missing or unknown:
             raise ValueError("the outcome " + "; ".join(
@@ -266,11 +288,13 @@ class RunOutcome:
         statistics += [(f"transition_max[{index}]", value)
                        for index, value in enumerate(row["transition_max"])]
         statistics.append(("sum_squares", row["sum_squares"]))
+        statistics += [(name, row[name]) for name in EFFORT_FIELDS if name in row]
         for name, value in statistics:
             if isinstance(value, bool) or not isinstance(value, (int, float)):
                 raise ValueError(f"{name} = {value!r} is not a number")
             if math.isnan(value):
-                if samples > 0 and not name.startswith("transition_max"):
+                if samples > 0 and not name.startswith("transition_max") \
+                        and name not in EFFORT_FIELDS:
                     raise ValueError(f"{name} is NaN although the run has {samples} samples")
             elif not 0.0 <= value < math.inf:
                 raise ValueError(f"{name} = {value!r} is not a finite number >= 0")
@@ -286,6 +310,9 @@ class RunOutcome:
         """Inverse of :meth:`to_dict`."""
         values = dict(row)
         values["transition_max"] = tuple(float(v) for v in values["transition_max"])
+        for name in EFFORT_FIELDS:
+            if values.get(name) is None:
+                values[name] = math.nan
         return cls(**values)
 
     @classmethod
@@ -296,7 +323,8 @@ class RunOutcome:
 
 
 def outcome_of(status: str, abscissa: np.ndarray, errors: np.ndarray, path: Path,
-               end_time: float, engine: str) -> RunOutcome:
+               end_time: float, engine: str,
+               ticks: dict[str, np.ndarray] | None = None) -> RunOutcome:
     """Summarise the true implement errors of one run (the samples with 0 ≤ s ≤ length).
 
     Parameters
@@ -311,6 +339,9 @@ def outcome_of(status: str, abscissa: np.ndarray, errors: np.ndarray, path: Path
         Simulated time at the end [s].
     engine : str
         Which engine produced the samples.
+    ticks : dict of str to ndarray, optional
+        ``time`` [s], ``wheel_angle`` [rad] and ``centre_error`` [m] at the controller ticks
+        (:data:`hitchtrack.simulation.step.TICK_CHANNELS`), for the effort statistics.
 
     Returns
     -------
@@ -323,10 +354,15 @@ def outcome_of(status: str, abscissa: np.ndarray, errors: np.ndarray, path: Path
     s = s[inside]
     e = e[inside]
     median, iqr, rmse, peak = error_statistics(e)
+    effort: dict[str, float] = {}
+    if ticks is not None and ticks["time"].size >= 3:
+        summary = effort_statistics(ticks["time"], ticks["wheel_angle"],
+                                    centre_error=ticks["centre_error"])
+        effort = {name: getattr(summary, name) for name in EFFORT_FIELDS}
     return RunOutcome(status=status, median=median, iqr=iqr, rmse=rmse, max=peak,
                       transition_max=transition_maxima(s, e, path.transitions),
                       samples=int(e.size), sum_squares=float(np.sum(e * e)),
-                      end_time=float(end_time), engine=engine)
+                      end_time=float(end_time), engine=engine, **effort)
 
 
 def simulate_spec(spec: RunSpec) -> RunOutcome:
@@ -343,8 +379,11 @@ def simulate_spec(spec: RunSpec) -> RunOutcome:
                           sideslip=make_sideslip(spec.sideslip, vehicle=scenario.model_vehicle))
     except H5Error:  # pragma: no cover - the feasibility check above catches H5 first
         return RunOutcome.unsimulated("h5", len(spec.path.transitions), "scalar")
+    control = result.control
     return outcome_of(result.status, result.trace.implement_s, result.trace.implement_error,
-                      spec.path, float(result.trace.time[-1]), "scalar")
+                      spec.path, float(result.trace.time[-1]), "scalar",
+                      {"time": control.time, "wheel_angle": control.wheel_angle,
+                       "centre_error": control.centre_error})
 
 
 def _check_engine(engine: str) -> None:
@@ -372,7 +411,8 @@ def _simulate_batch(specs: Sequence[RunSpec], threads: int | None) -> list[RunOu
         runs = simulate_batch([spec.scenario() for spec in part], [spec.params for spec in part],
                               [spec.sideslip for spec in part], threads=threads)
         outcomes.extend(outcome_of(run.status, run.implement_s, run.implement_error, spec.path,
-                                   run.end_time, "batch") for spec, run in zip(part, runs))
+                                   run.end_time, "batch", run.ticks)
+                        for spec, run in zip(part, runs))
     return outcomes
 
 

@@ -25,7 +25,13 @@ from typing import Any
 
 from hitchtrack.controllers.registry import CONTROLLERS, paper_params
 from hitchtrack.experiments.running.parallel import run_tasks
-from hitchtrack.experiments.running.runs import ENGINES, RunOutcome, RunSpec, simulate_many
+from hitchtrack.experiments.running.runs import (
+    EFFORT_FIELDS,
+    ENGINES,
+    RunOutcome,
+    RunSpec,
+    simulate_many,
+)
 from hitchtrack.observers import SIDESLIP_SOURCES
 from hitchtrack.params import ImplementPoint, mount, terrain, tool
 from hitchtrack.paths import Path
@@ -54,7 +60,7 @@ PATH_SETS = ("evaluation", "training", "validation", "field")
 #: Columns of a sweep's JSON rows and CSV file, in order.
 SWEEP_COLUMNS = ("controller", "path", "implement_forward", "implement_left", "speed",
                  "horizon_length", "seed", "terrain", "observer", "status", "median", "iqr",
-                 "rmse", "max", "transition_max")
+                 "rmse", "max", "transition_max", *EFFORT_FIELDS)
 
 
 # --------------------------------------------------------------------------- ranges
@@ -360,6 +366,7 @@ def sweep_row(spec: RunSpec, outcome: RunOutcome) -> dict[str, Any]:
         "rmse": outcome.rmse,
         "max": outcome.max,
         "transition_max": list(outcome.transition_max),
+        **{name: getattr(outcome, name) for name in EFFORT_FIELDS},
     }
 
 
