@@ -106,19 +106,20 @@ def test_the_controller_gets_the_curvature_under_o_and_at_its_preview_distance()
 
 def test_localise_agrees_with_the_paths_own_queries():
     path = validation_path()
-    for s, d in ((3.0, 0.2), (40.0, -0.4), (75.5, 0.1)):
+    for s, d, offset in ((3.0, 0.2, 0.05), (40.0, -0.4, -0.3), (75.5, 0.1, 3.0)):
         x, y = path.position(s, d)
         ix, iy = path.position(s - 2.0, 0.5)
+        heading = float(path.heading_at(s)) + offset
         found = localise(path, float(x), float(y), float(ix), float(iy), rear_hint=s + 1.0,
-                         implement_hint=s - 2.5, window=3.0, preview=2.0)
+                         implement_hint=s - 2.5, window=3.0, preview=2.0, heading=heading)
         assert found.rear_abscissa == pytest.approx(path.project((x, y), s_hint=s).s, abs=EXACT)
         assert found.lateral_error == pytest.approx(d, abs=EXACT)
         assert found.curvature == pytest.approx(path.curvature_at(found.rear_abscissa),
                                                 abs=EXACT)
         assert found.curvature_ahead == pytest.approx(
             path.curvature_at(found.rear_abscissa + 2.0), abs=EXACT)
-        assert math.remainder(found.path_heading - path.heading_at(found.rear_abscissa),
-                              2 * math.pi) == pytest.approx(0.0, abs=EXACT)
+        assert math.remainder(found.heading_error - offset, 2 * math.pi) == pytest.approx(
+            0.0, abs=EXACT)
         assert found.implement_error == pytest.approx(0.5, abs=EXACT)
         assert not found.rear_on_bound
 

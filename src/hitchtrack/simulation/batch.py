@@ -197,7 +197,7 @@ def _stacked(items: Sequence[np.ndarray]) -> np.ndarray:
     shape = tuple(max(item.shape[k] for item in items) for k in range(items[0].ndim))
     out = np.zeros((len(items), *shape))
     for j, item in enumerate(items):
-        out[(j, *(slice(0, size) for size in item.shape))] = item
+        out[j][tuple(slice(0, size) for size in item.shape)] = item
     return out
 
 

@@ -165,7 +165,8 @@ def simulate_tracked(
     control = ControlTrace(saturated=np.asarray(saturated, dtype=bool),
                            **{name: np.asarray(values, dtype=float)
                               for name, values in log.items()},
-                           **run.tick_truth(len(saturated)))
+                           **{name: values for name, values in
+                              run.tick_truth(len(saturated)).items() if name != "time"})
     result = SimResult(trace=trace, control=control, status=run.status,
                        controller=type(tracker.controller).__name__,
                        sideslip_source=getattr(tracker.sideslip, "name", "observer"),

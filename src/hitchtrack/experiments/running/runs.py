@@ -184,8 +184,8 @@ class RunSpec:
 
 #: The effort statistics an outcome keeps (fields of
 #: :class:`~hitchtrack.experiments.analyses.effort.EffortSummary`, from the true wheel angle
-#: and the true error of O at the controller ticks). Rows written before they existed lack
-#: them: they read as NaN.
+#: and the true error of O at the controller ticks). ``None`` when not recorded: fewer than
+#: three ticks, or a row written before they were kept.
 EFFORT_FIELDS = ("steering_rate_rms", "steering_rate_max", "steering_jerk_rms",
                  "centre_error_rms", "centre_error_max")
 
@@ -211,12 +211,12 @@ class RunOutcome:
         Simulated time when the run stopped [s].
     engine : str
         ``"batch"`` or ``"scalar"``.
-    steering_rate_rms, steering_rate_max : float
-        RMS and max of |dδ/dt| of the true wheel angle at the ticks [rad/s] (NaN: fewer than
-        three ticks, or a row from before they were kept).
-    steering_jerk_rms : float
+    steering_rate_rms, steering_rate_max : float or None
+        RMS and max of |dδ/dt| of the true wheel angle at the ticks [rad/s] (``None``: fewer
+        than three ticks, or a row from before they were kept).
+    steering_jerk_rms : float or None
         RMS of d²δ/dt² [rad/s²].
-    centre_error_rms, centre_error_max : float
+    centre_error_rms, centre_error_max : float or None
         RMS and max of |y| of the true rear-axle centre at the ticks [m].
     """
 
@@ -230,11 +230,11 @@ class RunOutcome:
     sum_squares: float
     end_time: float
     engine: str
-    steering_rate_rms: float = math.nan
-    steering_rate_max: float = math.nan
-    steering_jerk_rms: float = math.nan
-    centre_error_rms: float = math.nan
-    centre_error_max: float = math.nan
+    steering_rate_rms: float | None = None
+    steering_rate_max: float | None = None
+    steering_jerk_rms: float | None = None
+    centre_error_rms: float | None = None
+    centre_error_max: float | None = None
 
     @property
     def completed(self) -> bool:
@@ -288,13 +288,13 @@ class RunOutcome:
         statistics += [(f"transition_max[{index}]", value)
                        for index, value in enumerate(row["transition_max"])]
         statistics.append(("sum_squares", row["sum_squares"]))
-        statistics += [(name, row[name]) for name in EFFORT_FIELDS if name in row]
+        statistics += [(name, row[name]) for name in EFFORT_FIELDS
+                       if row.get(name) is not None]
         for name, value in statistics:
             if isinstance(value, bool) or not isinstance(value, (int, float)):
                 raise ValueError(f"{name} = {value!r} is not a number")
             if math.isnan(value):
-                if samples > 0 and not name.startswith("transition_max") \
-                        and name not in EFFORT_FIELDS:
+                if samples > 0 and not name.startswith("transition_max"):
                     raise ValueError(f"{name} is NaN although the run has {samples} samples")
             elif not 0.0 <= value < math.inf:
                 raise ValueError(f"{name} = {value!r} is not a finite number >= 0")
@@ -311,8 +311,7 @@ class RunOutcome:
         values = dict(row)
         values["transition_max"] = tuple(float(v) for v in values["transition_max"])
         for name in EFFORT_FIELDS:
-            if values.get(name) is None:
-                values[name] = math.nan
+            values.setdefault(name, None)
         return cls(**values)
 
     @classmethod
@@ -354,7 +353,7 @@ def outcome_of(status: str, abscissa: np.ndarray, errors: np.ndarray, path: Path
     s = s[inside]
     e = e[inside]
     median, iqr, rmse, peak = error_statistics(e)
-    effort: dict[str, float] = {}
+    effort: dict[str, float | None] = {}
     if ticks is not None and ticks["time"].size >= 3:
         summary = effort_statistics(ticks["time"], ticks["wheel_angle"],
                                     centre_error=ticks["centre_error"])
