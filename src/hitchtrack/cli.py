@@ -100,6 +100,22 @@ def _paths_from(options: argparse.Namespace, items: Sequence[str]) -> dict[str, 
     return resolve_paths(list(items), allow_crossings=options.allow_crossings)
 
 
+def _robot_options(options: argparse.Namespace, ground: Any) -> dict[str, Any]:
+    """The scenario fields of ``--robot`` / ``--model`` on ``ground`` (none without either)."""
+    if not (options.robot or options.model):
+        return {}
+    from hitchtrack.robots import load_robots
+    from hitchtrack.simulation import robot_options
+
+    return robot_options(*load_robots(options.robot, options.model), ground=ground)
+
+
+def _robots_title(options: argparse.Namespace) -> str:
+    """``", robot FILE, model FILE"`` for a table title (empty without either option)."""
+    return "".join(f", {flag} {getattr(options, flag)}" for flag in ("robot", "model")
+                   if getattr(options, flag))
+
+
 def _progress(options: argparse.Namespace) -> bool:
     """Whether to show progress bars: not with ``--quiet``, and only on a terminal."""
     return not options.quiet and sys.stderr.isatty()
@@ -153,8 +169,12 @@ def _done(count: int, what: str, started: float, written: Sequence[str], extra: 
 
 
 def _study(options: argparse.Namespace) -> int:
+    from hitchtrack.experiments.studies.experiment_studies import STUDIES
     from hitchtrack.experiments.studies.simulation_studies import SIMULATION_STUDIES
 
+    if (options.robot or options.model) and options.study not in STUDIES:
+        raise ValueError(f"--robot and --model apply to compare and to --study "
+                         f"{', '.join(STUDIES)}, not to --study {options.study}")
     if options.study in SIMULATION_STUDIES:
         return _simulation_study(options)
     started = time.perf_counter()
@@ -182,12 +202,18 @@ def _study(options: argparse.Namespace) -> int:
     else:
         from hitchtrack.experiments.studies.experiment_studies import run_study
         from hitchtrack.reports.results import format_study_table
+        from hitchtrack.robots import load_robots
 
+        robot, model = (load_robots(options.robot, options.model)
+                        if options.robot or options.model else (None, None))
         study = run_study(options.study, observer=options.observer,
                           terrain_name=options.terrain, parameter_set=options.params or "field",
                           gnss_noise=options.gnss_noise, seed=options.seed,
-                          workers=_workers(options), progress=_progress(options))
-        table, figure, rows = format_study_table(study), "plot_comparison", study.records
+                          workers=_workers(options), progress=_progress(options),
+                          robot=robot, model=model)
+        first, _, rest = format_study_table(study).partition("\n")
+        table, figure, rows = (f"{first}{_robots_title(options)}\n{rest}", "plot_comparison",
+                               study.records)
     written = _write_results(
         options, table, f"study_{options.study}",
         lambda: _plot(figure)(study, title=title or table.splitlines()[0]), study.to_json,
@@ -207,7 +233,9 @@ def _compare(options: argparse.Namespace) -> int:
     from hitchtrack.simulation import PoseSensor
 
     parameter_set = options.params or "simulation"
-    sensing: dict[str, object] = {"seed": options.seed}
+    from hitchtrack.params import WET_SOIL
+
+    sensing: dict[str, object] = {"seed": options.seed, **_robot_options(options, WET_SOIL)}
     pose = "perfect pose"
     if options.gnss_noise:
         sensing["sensor"] = PoseSensor(*options.gnss_noise)
@@ -218,7 +246,7 @@ def _compare(options: argparse.Namespace) -> int:
                          scenario_options=sensing, progress=_progress(options))
     title = (f"hitchtrack compare: validation path ({comparison.path.length:.1f} m), "
              f"{options.speed:g} m/s, wet soil (C = 7500 N/rad per axle), no sideslip observer, "
-             f"parameters: {parameter_set}, {pose}")
+             f"parameters: {parameter_set}, {pose}{_robots_title(options)}")
     table = format_comparison_table(comparison, title=title)
     written = _write_results(
         options, table, "compare", lambda: _plot("plot_comparison")(comparison, title=title),
@@ -247,14 +275,7 @@ def _simulate(options: argparse.Namespace) -> int:
                                         "tool": tool(options.tool), "seed": options.seed}
     if options.gnss_noise:
         scenario_options["sensor"] = PoseSensor(*options.gnss_noise)
-    if options.robot or options.model:
-        from hitchtrack.robots import load_robot
-        from hitchtrack.simulation import robot_options
-
-        scenario_options.update(robot_options(
-            load_robot(options.robot) if options.robot else None,
-            *([load_robot(options.model)] if options.model else []),
-            ground=scenario_options["terrain"]))
+    scenario_options.update(_robot_options(options, scenario_options["terrain"]))
     params = simulate_params(options.controller, implement, options.speed,
                              parameter_set=options.params, horizon=options.horizon,
                              model=scenario_options.get("model"))
@@ -402,6 +423,7 @@ def _sweep(options: argparse.Namespace) -> int:
     )
     from hitchtrack.io.outputs import write_json_atomic
     from hitchtrack.reports.sweeps import format_sweep_table, write_rows_csv
+    from hitchtrack.robots import load_robots
 
     if options.implements:
         implements = implement_grid(parse_range(options.implements[0]),
@@ -414,7 +436,8 @@ def _sweep(options: argparse.Namespace) -> int:
         horizons=parse_range(options.horizons) if options.horizons else None,
         seeds=tuple(int(seed) for seed in parse_range(options.seeds, integer=True)),
         terrain=options.terrain, observer=options.observer, tool=options.tool,
-        gnss_noise=tuple(options.gnss_noise) if options.gnss_noise else None)
+        gnss_noise=tuple(options.gnss_noise) if options.gnss_noise else None,
+        **dict(zip(("robot", "model"), load_robots(options.robot, options.model))))
     checkpoint = options.checkpoint or default_checkpoint(options.json, options.csv)
     started = time.perf_counter()
     result = run_sweep(grid, engine=options.engine, workers=_workers(options),

@@ -16,8 +16,8 @@ from collections.abc import Callable
 from hitchtrack.io.outputs import DEFAULT_OUT
 
 __all__ = ["OUTPUT_EPILOG", "PATH_FORMS", "add_condition_options", "add_implement_options",
-           "add_path_option", "add_workers_option", "build_parser", "name", "positive_int",
-           "protect_negative_ranges"]
+           "add_path_option", "add_robot_options", "add_workers_option", "build_parser", "name",
+           "positive_int", "protect_negative_ranges"]
 
 #: What a path item may be, for every path option's help.
 PATH_FORMS = ("a path set (validation, field, evaluation, training), a path file (CSV with "
@@ -91,6 +91,17 @@ def add_condition_options(parser: argparse.ArgumentParser, *, tool_help: str, ob
     parser.add_argument("--gnss-noise", nargs=2, type=float, metavar=("POS_STD", "HEAD_STD"),
                         help="GNSS noise: position std [m] and heading std [rad] (perfect "
                         "sensing by default)")
+
+
+def add_robot_options(parser: argparse.ArgumentParser | argparse._ArgumentGroup,
+                      what: str = "") -> None:
+    """Add ``--robot FILE`` (the plant) and ``--model FILE`` (what the controller believes)."""
+    parser.add_argument("--robot", metavar="FILE", type=name,
+                        help=f"robot file (JSON or TOML) of the simulated robot, the plant{what} "
+                        "(default: the nominal robot; docs/robots.md)")
+    parser.add_argument("--model", metavar="FILE", type=name,
+                        help=f"robot file of what the controller and observer believe{what} "
+                        "(default: the nominal robot, whatever --robot is)")
 
 
 def add_path_option(container: argparse.ArgumentParser | argparse._ArgumentGroup,
@@ -177,6 +188,8 @@ def build_parser() -> argparse.ArgumentParser:
     compare.add_argument("--seed", type=int, default=0,
                          help="seed of the noise (and, with --study, of the soil forces)")
     add_workers_option(compare, " of --study")
+    add_robot_options(compare, " (also with --study methods, mounts, rear-mpc, ablation, "
+                      "field)")
     _add_simulation_study_arguments(compare)
 
     simulate = command(
@@ -208,12 +221,7 @@ def build_parser() -> argparse.ArgumentParser:
     simulate.add_argument("--plot", metavar="FILE", help="write a figure of the run")
     simulate.add_argument("--quiet", action="store_true",
                           help="no progress bar (shown on a terminal otherwise)")
-    simulate.add_argument("--robot", metavar="FILE",
-                          help="robot file (JSON or TOML) of the simulated robot, the plant "
-                          "(default: the nominal robot; docs/robots.md)")
-    simulate.add_argument("--model", metavar="FILE",
-                          help="robot file of what the controller and observer believe "
-                          "(default: the nominal robot, whatever --robot is)")
+    add_robot_options(simulate)
     simulate.add_argument("--log", metavar="FILE.csv",
                           help="write the run as a drive log: one row per control tick, the "
                           "measured pose, speed, command, steering angle and yaw rate")
@@ -379,6 +387,7 @@ def _add_sweep_parser(command: Callable[..., argparse.ArgumentParser]) -> None:
                           "observer)")
     sweep.add_argument("--seeds", default="0", metavar="RANGE",
                        help="seeds of the noise and the soil, whole numbers (default: 0)")
+    add_robot_options(sweep)
     sweep.add_argument("--engine", choices=ENGINES, default="auto",
                        help="simulation engine (default: auto)")
     add_workers_option(sweep)

@@ -65,6 +65,9 @@ __all__ = [
     "Robot",
     "RobotRanges",
     "load_robot",
+    "load_robots",
+    "require_robots",
+    "robot_changes",
     "robot_from_mapping",
     "robot_to_mapping",
     "sample_robots",
@@ -239,6 +242,53 @@ def load_robot(path: str | pathlib.Path, *, base: Robot = NOMINAL_ROBOT) -> Robo
         return robot_from_mapping(data, base=base)
     except ValueError as error:
         raise ValueError(f"{path}: {error}") from None
+
+
+def load_robots(robot: str | pathlib.Path | None = None,
+                model: str | pathlib.Path | None = None) -> tuple[Robot, Robot]:
+    """The plant and the model of two optional robot files (``--robot`` and ``--model``).
+
+    Parameters
+    ----------
+    robot : path-like, optional
+        Robot file of the simulated robot, the plant; the nominal robot when absent.
+    model : path-like, optional
+        Robot file of what the controller and observer believe; the nominal robot when absent
+        (whatever ``robot`` is: the controller does not know the plant).
+
+    Returns
+    -------
+    tuple of (Robot, Robot)
+        ``(plant, model)``.
+
+    Raises
+    ------
+    ValueError, FileNotFoundError
+        As :func:`load_robot`.
+    """
+    return (NOMINAL_ROBOT if robot is None else load_robot(robot),
+            NOMINAL_ROBOT if model is None else load_robot(model))
+
+
+def require_robots(owner: object, *names: str) -> None:
+    """Raise ``TypeError`` unless every attribute ``names`` of ``owner`` is a :class:`Robot`."""
+    for name in names:
+        value = getattr(owner, name)
+        if not isinstance(value, Robot):
+            raise TypeError(f"{type(owner).__name__}.{name} must be a hitchtrack.robots.Robot, "
+                            f"got {value!r}")
+
+
+def robot_changes(robot: Robot, base: Robot = NOMINAL_ROBOT) -> dict[str, float | None]:
+    """The robot-file keys where ``robot`` differs from ``base`` (empty for the same robot).
+
+    Examples
+    --------
+    >>> robot_changes(Robot(steering_dead_time=0.1))
+    {'steering_dead_time': 0.1}
+    """
+    return {name: getattr(robot, name) for name in _FIELDS
+            if getattr(robot, name) != getattr(base, name)}
 
 
 def save_robot(path: str | pathlib.Path, robot: Robot, *,

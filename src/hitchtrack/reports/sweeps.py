@@ -76,6 +76,7 @@ def format_sweep_table(result: SweepResult, *, max_rows: int = 40) -> str:
     (``inf`` when a run failed) and the largest max |e| [m]. At most ``max_rows`` lines.
     """
     from hitchtrack.experiments.studies.simulation_studies import aggregate_outcomes
+    from hitchtrack.robots import robot_changes
 
     grid = result.grid
     groups: dict[tuple, list[int]] = {}
@@ -90,7 +91,10 @@ def format_sweep_table(result: SweepResult, *, max_rows: int = 40) -> str:
                      str(stats["statuses"].get("completed", 0)),
                      _m(stats["median_completed"]), _m(stats["rmse"]), _m(stats["max"])))
     lines = [f"hitchtrack sweep: {grid.controller}, {len(grid.paths)} path(s), {grid.size} runs; "
-             f"terrain {grid.terrain}, sideslip {grid.observer}"]
+             f"terrain {grid.terrain}, sideslip {grid.observer}" + "".join(
+                 f"; {what} " + ", ".join(f"{key} = {value}" for key, value in changes.items())
+                 for what, changes in (("plant", robot_changes(grid.robot)),
+                                       ("model", robot_changes(grid.model))) if changes)]
     lines += _table(("I_s", "I_y", "speed", "s_h", "runs", "completed", "median",
                      "RMSE", "max"), rows[:max_rows])
     if len(rows) > max_rows:

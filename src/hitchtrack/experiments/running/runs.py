@@ -34,7 +34,7 @@ from hitchtrack.laws import H5Error
 from hitchtrack.observers import SIDESLIP_SOURCES, make_sideslip
 from hitchtrack.params import ImplementPoint, terrain, tool
 from hitchtrack.paths import Path
-from hitchtrack.robots import NOMINAL_ROBOT, Robot
+from hitchtrack.robots import NOMINAL_ROBOT, Robot, require_robots
 from hitchtrack.simulation import PoseSensor, Scenario, simulate
 
 __all__ = [
@@ -115,10 +115,7 @@ class RunSpec:
     model: Robot = NOMINAL_ROBOT
 
     def __post_init__(self) -> None:
-        for name in ("robot", "model"):
-            if not isinstance(getattr(self, name), Robot):
-                raise TypeError(f"RunSpec.{name} must be a hitchtrack.robots.Robot, got "
-                                f"{getattr(self, name)!r}")
+        require_robots(self, "robot", "model")
         if self.controller not in CONTROLLERS:
             raise ValueError(f"unknown controller {self.controller!r}; choose one of "
                              f"{sorted(CONTROLLERS)}")

@@ -23,12 +23,14 @@ from dataclasses import dataclass
 from decimal import Decimal, InvalidOperation
 from typing import Any
 
+from hitchtrack.controllers.parameter_sets import with_model_lag
 from hitchtrack.controllers.registry import CONTROLLERS, paper_params
 from hitchtrack.experiments.running.parallel import run_tasks
 from hitchtrack.experiments.running.runs import ENGINES, RunOutcome, RunSpec, simulate_many
 from hitchtrack.observers import SIDESLIP_SOURCES
 from hitchtrack.params import ImplementPoint, mount, terrain, tool
 from hitchtrack.paths import Path
+from hitchtrack.robots import NOMINAL_ROBOT, Robot, require_robots, robot_to_mapping
 
 __all__ = [
     "MAX_RANGE_VALUES",
@@ -182,13 +184,22 @@ class SweepGrid:
         (position std [m], heading std [rad]) of the GNSS pose; ``None``: perfect.
     params : dataclass or None
         The controller's parameters; ``None``: :func:`~hitchtrack.controllers.registry.
-        paper_params` for each implement.
+        paper_params` for each implement, with the model's steering lag where the controller
+        models it (:func:`~hitchtrack.controllers.parameter_sets.with_model_lag`).
+    robot : Robot
+        The simulated robot, the plant (default: the nominal robot).
+    model : Robot
+        What the controller and the observer are built with (default: the nominal robot).
+        Both reach every run's checkpoint key (:meth:`RunSpec.key`), so a sweep resumed with
+        another robot or model runs again.
 
     Raises
     ------
     ValueError
         For an unknown controller, sideslip source, terrain or tool, an empty axis, or
         horizons given for a controller without a prediction horizon.
+    TypeError
+        For an implement that is not an ImplementPoint, a robot or model that is not a Robot.
     """
 
     controller: str
@@ -202,8 +213,11 @@ class SweepGrid:
     tool: str = "none"
     gnss_noise: tuple[float, float] | None = None
     params: Any = None
+    robot: Robot = NOMINAL_ROBOT
+    model: Robot = NOMINAL_ROBOT
 
     def __post_init__(self) -> None:
+        require_robots(self, "robot", "model")
         if self.controller not in CONTROLLERS:
             raise ValueError(f"unknown controller {self.controller!r}; choose one of "
                              f"{sorted(CONTROLLERS)}")
@@ -248,8 +262,8 @@ def build_specs(grid: SweepGrid) -> list[RunSpec]:
     specs = []
     for path_name, path in grid.paths.items():
         for implement in grid.implements:
-            base = grid.params if grid.params is not None else paper_params(
-                grid.controller, implement)
+            base = grid.params if grid.params is not None else with_model_lag(
+                paper_params(grid.controller, implement), grid.model.actuator)
             variants = ([base] if grid.horizons is None else
                         [dataclasses.replace(base, horizon_length=h) for h in grid.horizons])
             for speed in grid.speeds:
@@ -259,7 +273,8 @@ def build_specs(grid: SweepGrid) -> list[RunSpec]:
                             path=path, path_name=path_name, controller=grid.controller,
                             implement=implement, speed=speed, params=params,
                             sideslip=grid.observer, terrain=grid.terrain, tool=grid.tool,
-                            gnss_noise=grid.gnss_noise, seed=seed))
+                            gnss_noise=grid.gnss_noise, seed=seed, robot=grid.robot,
+                            model=grid.model))
     return specs
 
 
@@ -386,8 +401,9 @@ class SweepResult:
         return [sweep_row(spec, outcome) for spec, outcome in zip(self.specs, self.outcomes)]
 
     def to_json(self) -> dict[str, Any]:
-        """``{"runs": [row, ...]}``."""
-        return {"runs": self.rows()}
+        """``{"robot": {...}, "model": {...}, "runs": [row, ...]}`` (robot-file keys)."""
+        return {"robot": robot_to_mapping(self.grid.robot),
+                "model": robot_to_mapping(self.grid.model), "runs": self.rows()}
 
 
 def run_sweep(

@@ -24,7 +24,11 @@ from typing import Any
 
 import numpy as np
 
-from hitchtrack.controllers.parameter_sets import PARAMETER_SETS, parameter_set_params
+from hitchtrack.controllers.parameter_sets import (
+    PARAMETER_SETS,
+    parameter_set_params,
+    with_model_lag,
+)
 from hitchtrack.controllers.registry import CONTROLLER_LABELS
 from hitchtrack.experiments.running.parallel import run_tasks
 from hitchtrack.experiments.studies.compare import Comparison, RunRecord, simulate_case
@@ -32,7 +36,8 @@ from hitchtrack.observers import make_sideslip
 from hitchtrack.params import ImplementPoint, mount, terrain, tool
 from hitchtrack.paths import Path, field_path, validation_path
 from hitchtrack.paths.library import FIELD_SECTIONS
-from hitchtrack.simulation import PoseSensor, SimResult
+from hitchtrack.robots import NOMINAL_ROBOT, Robot, require_robots
+from hitchtrack.simulation import PoseSensor, SimResult, robot_options
 
 __all__ = [
     "STUDIES",
@@ -136,10 +141,15 @@ def _milliseconds(values: Sequence[float] | np.ndarray) -> tuple[float, float]:
 
 @dataclass(frozen=True)
 class _Sensing:
-    """GNSS noise (position std [m], heading std [rad]) and the seed of every run."""
+    """GNSS noise (position std [m], heading std [rad]), seed, plant and model of every run.
+
+    ``robot`` and ``model`` ``None``: the scenario's own robot, the controller built with it.
+    """
 
     gnss_noise: tuple[float, float] | None = None
     seed: int = 0
+    robot: Robot | None = None
+    model: Robot | None = None
 
 
 def _run(task: tuple[str, Case, str, _Sensing]) -> tuple[RunRecord, SimResult]:
@@ -154,6 +164,11 @@ def _run(task: tuple[str, Case, str, _Sensing]) -> tuple[RunRecord, SimResult]:
                                "seed": sensing.seed}
     if sensing.gnss_noise is not None:
         options["sensor"] = PoseSensor(*sensing.gnss_noise)
+    if sensing.robot is not None or sensing.model is not None:
+        model = sensing.model or NOMINAL_ROBOT
+        options.update(robot_options(sensing.robot, model, ground=chosen_terrain))
+        if case.params is None:
+            params = with_model_lag(params, model.actuator)
     record, result, controller = simulate_case(
         path, case.controller, case.implement, speed=case.speed, params=params,
         sideslip=make_sideslip(case.observer), scenario_options=options)
@@ -319,6 +334,8 @@ def run_study(
     workers: int = 1,
     progress: bool = False,
     exclude_controllers: Sequence[str] = (),
+    robot: Robot | None = None,
+    model: Robot | None = None,
 ) -> StudyResult:
     """Run the study called ``name``.
 
@@ -346,6 +363,14 @@ def run_study(
         Show a progress bar.
     exclude_controllers : sequence of str
         Registry names whose cases are left out (e.g. ``("mpc",)`` without CasADi).
+    robot : Robot, optional
+        The simulated robot, the plant, of every run (its tyres where it has its own, else the
+        study's ground's); by default the scenario's own (the nominal robot).
+    model : Robot, optional
+        What the controllers and the observer are built with (their lag through the
+        parameter set's parameters, :func:`~hitchtrack.controllers.parameter_sets.
+        with_model_lag`; cases with explicit parameters keep theirs); the nominal robot when
+        only ``robot`` is given.
 
     Returns
     -------
@@ -359,7 +384,11 @@ def run_study(
     if parameter_set not in PARAMETER_SETS:
         raise ValueError(f"parameter_set must be one of {PARAMETER_SETS}, got {parameter_set!r}")
     sensing = _Sensing(gnss_noise=None if gnss_noise is None else
-                       (float(gnss_noise[0]), float(gnss_noise[1])), seed=int(seed))
+                       (float(gnss_noise[0]), float(gnss_noise[1])), seed=int(seed),
+                       robot=robot, model=model)
+    if robot is not None or model is not None:
+        require_robots(sensing, *(name for name in ("robot", "model")
+                                  if getattr(sensing, name) is not None))
     if sensing.gnss_noise is not None:
         PoseSensor(*sensing.gnss_noise)  # range check before starting the workers
     cases = [case for case in spec.cases(observer, terrain_name)
