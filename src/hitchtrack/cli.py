@@ -179,16 +179,30 @@ def _study(options: argparse.Namespace) -> int:
         return _simulation_study(options)
     started = time.perf_counter()
     title: str | None = None
+    fixed = {"faults": "docs/runtime.md", "paper-robot": "docs/studies.md"}
+    for flag in ("observer", "terrain", "params", "gnss_noise"):
+        if options.study in fixed and getattr(options, flag, None):
+            raise ValueError(f"--{flag.replace('_', '-')} does not apply to --study "
+                             f"{options.study} (its conditions are fixed: "
+                             f"{fixed[options.study]})")
     if options.study == "faults":
         from hitchtrack.experiments.studies.faults import format_fault_table, run_fault_study
 
-        for flag in ("observer", "terrain", "params", "gnss_noise"):
-            if getattr(options, flag, None):
-                raise ValueError(f"--{flag.replace('_', '-')} does not apply to --study faults "
-                                 "(its conditions are fixed: docs/runtime.md)")
         study: Any = run_fault_study(seed=options.seed, workers=_workers(options),
                                      progress=_progress(options))
         table, figure, rows = format_fault_table(study), "plot_fault_study", study.rows
+    elif options.study == "paper-robot":
+        from hitchtrack.experiments.studies.paper_robot import run_paper_robot_search
+        from hitchtrack.reports.paper_robot import format_paper_robot_table
+
+        os.makedirs(options.out, exist_ok=True)
+        study = run_paper_robot_search(
+            quick=options.quick, seed=options.seed, workers=_workers(options),
+            progress=_progress(options),
+            checkpoint=os.path.join(options.out, "study_paper-robot_checkpoint.jsonl"))
+        table, figure, rows = (format_paper_robot_table(study),
+                               "paper_robot.plot_paper_robot_study", study.rows)
+        title = "paper-robot search: FL, validation path, damp grass, observer, field gains"
     elif options.study == "limit":
         from hitchtrack.experiments.studies.limit_study import format_limit_table, run_limit_study
 
@@ -217,8 +231,9 @@ def _study(options: argparse.Namespace) -> int:
     written = _write_results(
         options, table, f"study_{options.study}",
         lambda: _plot(figure)(study, title=title or table.splitlines()[0]), study.to_json,
-        always_json=options.study == "faults")
-    _done(len(rows), "runs" if options.study != "limit" else "rows", started, written)
+        always_json=options.study in ("faults", "paper-robot"))
+    _done(len(rows), {"limit": "rows", "paper-robot": "variants"}.get(options.study, "runs"),
+          started, written)
     return 0
 
 

@@ -164,14 +164,18 @@ def build_parser() -> argparse.ArgumentParser:
     compare.add_argument("--no-figure", action="store_true", help="skip the figure")
     compare.add_argument("--quiet", action="store_true", help="no progress bar")
     compare.add_argument(
-        "--study", choices=sorted({*STUDIES, *SIMULATION_STUDIES, "limit", "faults"}),
+        "--study", choices=sorted({*STUDIES, *SIMULATION_STUDIES, "limit", "faults",
+                                   "paper-robot"}),
         help="run one of the paper's studies instead: " + "; ".join(
             f"{name}: {spec.description}" for name, spec in STUDIES.items()) + "; " + "; ".join(
             f"{name}: {text}" for name, text in SIMULATION_STUDIES.items())
         + "; limit: the preview controller, the predictive law, the lag-aware MPC, "
         "backstepping and Stanley beside the optimal-control limit (validation and evaluation "
         "paths, four mounts; --quick: 3 evaluation paths); faults: the tracker and its supervisor "
-        "through GNSS and steering-sensor faults on the validation and field paths")
+        "through GNSS and steering-sensor faults on the validation and field paths; "
+        "paper-robot: which plant (steering lag, dead time, dead zone, offset, wheelbase, "
+        "tyres, speed, readings of the law) gives the paper's experimental predictive / "
+        "backstepping ratios (--quick: 20 robots per population)")
     compare.add_argument("--observer", choices=SIDESLIP_SOURCES,
                          help="with --study: sideslip source of the cases that use one "
                          "(default: the study's)")
@@ -243,6 +247,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _add_identify_parser(command: Callable[..., argparse.ArgumentParser]) -> None:
+    from hitchtrack.io.rosbag import TIME_SOURCES
+
     identify = command(
         "identify", "the robot's steering actuator, sensor offset and wheelbase from a drive log",
         "Fit the steering actuator (lag, dead time, dead zone, rate limit) to the commanded "
@@ -250,8 +256,31 @@ def _add_identify_parser(command: Callable[..., argparse.ArgumentParser]) -> Non
         "wheelbase to the gyro yaw rate; print the values with one standard deviation and what "
         "the log does not excite (and how to drive to get it). The log is a CSV with the "
         "columns t,x,y,heading,speed,steering_command,steering,yaw_rate, one row per control "
-        "tick (docs/robots.md). --json writes a robot file that --model and --robot read.")
-    identify.add_argument("log", metavar="LOG", help="the drive log (CSV)")
+        "tick (docs/robots.md), or a ROS 2 bag with the steering command "
+        "(ackermann_msgs/AckermannDriveStamped), the measured angle (sensor_msgs/JointState), "
+        "the pose (nav_msgs/Odometry or geometry_msgs/PoseStamped) and optionally the gyro "
+        "(sensor_msgs/Imu). --json writes a robot file that --model and --robot read.")
+    identify.add_argument("log", metavar="LOG",
+                          help="the drive log: CSV file, or ROS 2 bag folder (or its .mcap/.db3 "
+                          "file)")
+    bag = identify.add_argument_group("ROS 2 bags (docs/robots.md); each topic defaults to the "
+                                      "only one of its type")
+    bag.add_argument("--command-topic", metavar="TOPIC",
+                     help="steering command: AckermannDriveStamped, or std_msgs Float64/Float32 "
+                     "[rad] (default: the only AckermannDriveStamped topic)")
+    bag.add_argument("--steering-topic", metavar="TOPIC",
+                     help="measured steering angle: JointState, or std_msgs Float64/Float32 "
+                     "[rad] (default: the only JointState topic)")
+    bag.add_argument("--steering-joint", metavar="NAME",
+                     help="the JointState joint of the steering angle (default: the only joint)")
+    bag.add_argument("--pose-topic", metavar="TOPIC",
+                     help="pose: Odometry (its twist gives the speed), PoseStamped or "
+                     "PoseWithCovarianceStamped (default: the only one)")
+    bag.add_argument("--yaw-rate-topic", metavar="TOPIC",
+                     help="gyro: sensor_msgs/Imu (default: the only Imu topic; none: no yaw rate)")
+    bag.add_argument("--time-source", choices=TIME_SOURCES, default="auto",
+                     help="bag stamps: header.stamp, recording time, or auto (header when every "
+                     "used topic has one)")
     identify.add_argument("--json", metavar="MODEL",
                           help="write the identified robot file (JSON, with its uncertainty "
                           "under 'uncertainty')")

@@ -159,10 +159,12 @@ def _robot_sim(options: argparse.Namespace) -> int:
 #: Sub-command name → handler (each returns the exit status).
 def _identify(options: argparse.Namespace) -> int:
     from hitchtrack.experiments.analyses.identify import identify
-    from hitchtrack.io.drive_log import read_drive_log
+    from hitchtrack.io.drive_bag import read_drive
     from hitchtrack.io.outputs import write_json_atomic
 
-    log = read_drive_log(options.log)
+    log = read_drive(options.log, **{name: getattr(options, name) for name in (
+        "command_topic", "steering_topic", "steering_joint", "pose_topic", "yaw_rate_topic",
+        "time_source")})
     found = identify(log)
     print(found.format())
     if options.json:

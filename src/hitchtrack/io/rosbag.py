@@ -24,7 +24,9 @@ Messages are decoded with the message definitions of a fixed type store
 (:data:`TYPE_STORE`, rosbags' ROS 2 Humble types), never with types built from the
 definitions a bag stores: the stored definition (and type hash) of every topic read must be
 the store's, or the bag is refused (:class:`~hitchtrack.io.logs.LogError` naming the topic and
-the type).
+the type). The few standard types the store lacks are registered from
+:data:`REGISTERED_TYPES`, under the same rule. :mod:`hitchtrack.io.drive_bag` reads drive logs
+(steering command, measured angle, pose, yaw rate) from bags with the same reader.
 """
 
 from __future__ import annotations
@@ -56,6 +58,7 @@ __all__ = [
     "EXAMPLE_POSE_TOPIC",
     "HEADING_MESSAGE_TYPES",
     "POSE_MESSAGE_TYPES",
+    "REGISTERED_TYPES",
     "STORAGES",
     "TIME_SOURCES",
     "TYPE_STORE",
@@ -97,14 +100,27 @@ EXAMPLE_HEADING_TOPIC = "/gnss/heading"
 TYPE_STORE = "ROS2_HUMBLE"
 
 
+#: Message definitions registered on top of :data:`TYPE_STORE`, by type name: the standard ROS
+#: 2 packages that store lacks (``ackermann_msgs``, as released for Humble). A bag's own
+#: definition of one of these must equal this one, as for the store's types.
+REGISTERED_TYPES = {
+    "ackermann_msgs/msg/AckermannDrive": "float32 steering_angle\nfloat32 steering_angle_velocity"
+                                         "\nfloat32 speed\nfloat32 acceleration\nfloat32 jerk\n",
+    "ackermann_msgs/msg/AckermannDriveStamped": "std_msgs/Header header\nAckermannDrive drive\n",
+}
+
+
 def _rosbags() -> tuple[Any, Any, Any, Any]:
     try:
         from rosbags.rosbag2 import Reader, StoragePlugin, Writer
-        from rosbags.typesys import Stores, get_typestore
+        from rosbags.typesys import Stores, get_types_from_msg, get_typestore
     except ImportError as error:  # pragma: no cover - the extra is installed in CI
         raise ImportError("reading or writing ROS 2 bags needs rosbags: "
                           "pip install 'hitchtrack[ros]'") from error
-    return Reader, Writer, StoragePlugin, get_typestore(getattr(Stores, TYPE_STORE))
+    typestore = get_typestore(getattr(Stores, TYPE_STORE))
+    for name, definition in REGISTERED_TYPES.items():
+        typestore.register(get_types_from_msg(definition, name))
+    return Reader, Writer, StoragePlugin, typestore
 
 
 class _FixedTypesReader:
