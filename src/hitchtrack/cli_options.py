@@ -16,8 +16,9 @@ from collections.abc import Callable
 from hitchtrack.io.outputs import DEFAULT_OUT
 
 __all__ = ["OUTPUT_EPILOG", "PATH_FORMS", "add_condition_options", "add_implement_options",
-           "add_path_option", "add_robot_options", "add_workers_option", "build_parser", "name",
-           "positive_int", "protect_negative_ranges"]
+           "add_path_option", "add_robot_options", "add_time_source_option",
+           "add_workers_option", "build_parser", "name", "positive_int",
+           "protect_negative_ranges"]
 
 #: What a path item may be, for every path option's help.
 PATH_FORMS = ("a path set (validation, field, evaluation, training), a path file (CSV with "
@@ -246,9 +247,16 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _add_identify_parser(command: Callable[..., argparse.ArgumentParser]) -> None:
+def add_time_source_option(parser: argparse.ArgumentParser | argparse._ArgumentGroup) -> None:
+    """Add ``--time-source`` (which stamps of a ROS 2 bag are used)."""
     from hitchtrack.io.rosbag import TIME_SOURCES
 
+    parser.add_argument("--time-source", choices=TIME_SOURCES, default="auto",
+                        help="bag stamps: header.stamp, recording time, or auto (header when "
+                        "every used topic has one)")
+
+
+def _add_identify_parser(command: Callable[..., argparse.ArgumentParser]) -> None:
     identify = command(
         "identify", "the robot's steering actuator, sensor offset and wheelbase from a drive log",
         "Fit the steering actuator (lag, dead time, dead zone, rate limit) to the commanded "
@@ -278,9 +286,7 @@ def _add_identify_parser(command: Callable[..., argparse.ArgumentParser]) -> Non
                      "PoseWithCovarianceStamped (default: the only one)")
     bag.add_argument("--yaw-rate-topic", metavar="TOPIC",
                      help="gyro: sensor_msgs/Imu (default: the only Imu topic; none: no yaw rate)")
-    bag.add_argument("--time-source", choices=TIME_SOURCES, default="auto",
-                     help="bag stamps: header.stamp, recording time, or auto (header when every "
-                     "used topic has one)")
+    add_time_source_option(bag)
     identify.add_argument("--json", metavar="MODEL",
                           help="write the identified robot file (JSON, with its uncertainty "
                           "under 'uncertainty')")
@@ -546,7 +552,7 @@ def _add_bound_parser(command: Callable[..., argparse.ArgumentParser]) -> None:
 
 def _add_evaluate_parser(command: Callable[..., argparse.ArgumentParser]) -> None:
     from hitchtrack.io.logs import HEADING_CONVENTIONS, MAX_HEADING_GAP
-    from hitchtrack.io.rosbag import STORAGES, TIME_SOURCES
+    from hitchtrack.io.rosbag import STORAGES
 
     evaluate = command(
         "evaluate", "the implement error of a recorded run (CSV or ROS 2 bag of poses)",
@@ -581,9 +587,7 @@ def _add_evaluate_parser(command: Callable[..., argparse.ArgumentParser]) -> Non
     evaluate.add_argument("--max-heading-gap", type=float, default=MAX_HEADING_GAP,
                           metavar="SECONDS", help="largest time between a fix and its heading "
                           f"[s] (default: {MAX_HEADING_GAP:g})")
-    evaluate.add_argument("--time-source", choices=TIME_SOURCES, default="auto",
-                          help="bag stamps: header.stamp, recording time, or auto (header "
-                          "when every used topic has one)")
+    add_time_source_option(evaluate)
     evaluate.add_argument("--out", default=DEFAULT_OUT,
                           help=f"output folder of the table and figure (default: {DEFAULT_OUT})")
     evaluate.add_argument("--json", metavar="FILE", help="also write the results as JSON")

@@ -42,7 +42,7 @@ from hitchtrack.io.drive_log import DriveLog
 from hitchtrack.io.logs import LogError
 from hitchtrack.io.rosbag import (
     STORAGES,
-    TIME_SOURCES,
+    _check_time_source,
     _choose,
     _header,
     _opened,
@@ -51,6 +51,7 @@ from hitchtrack.io.rosbag import (
     _rosbags,
     _Samples,
     _topic_list,
+    _use_header,
     _yaw,
 )
 
@@ -103,21 +104,21 @@ def _stream(reader: Any, name: str, topic: str | None, types: tuple[str, ...],
                    option)
 
 
-def _scalar(message: Any, samples: _Samples) -> tuple[float, ...] | None:
-    value = float(message.data)
+def _finite(value: float, samples: _Samples) -> tuple[float, ...] | None:
+    """``(value,)``, or None (counted as skipped) when it is not finite."""
     if not math.isfinite(value):
         samples.skip("invalid")
         return None
     return (value,)
 
 
+def _scalar(message: Any, samples: _Samples) -> tuple[float, ...] | None:
+    return _finite(float(message.data), samples)
+
+
 def _command(msgtype: str) -> Any:
     def ackermann(message: Any, samples: _Samples) -> tuple[float, ...] | None:
-        value = float(message.drive.steering_angle)
-        if not math.isfinite(value):
-            samples.skip("invalid")
-            return None
-        return (value,)
+        return _finite(float(message.drive.steering_angle), samples)
 
     return ackermann if msgtype == _ACKERMANN else _scalar
 
@@ -134,11 +135,8 @@ def _steering(msgtype: str, joint: str | None, where: str) -> Any:
             index = names.index(joint)
         else:
             raise LogError(f"{where}: no joint {joint!r} among {names}")
-        value = float(message.position[index]) if len(message.position) > index else math.nan
-        if not math.isfinite(value):
-            samples.skip("invalid")
-            return None
-        return (value,)
+        return _finite(float(message.position[index]) if len(message.position) > index
+                       else math.nan, samples)
 
     return joint_state if msgtype == _JOINT_STATE else _scalar
 
@@ -157,11 +155,7 @@ def _pose(msgtype: str) -> Any:
 
 
 def _yaw_rate(message: Any, samples: _Samples) -> tuple[float, ...] | None:
-    value = float(message.angular_velocity.z)
-    if not math.isfinite(value):
-        samples.skip("invalid")
-        return None
-    return (value,)
+    return _finite(float(message.angular_velocity.z), samples)
 
 
 def _series(samples: _Samples, use_header: bool) -> tuple[np.ndarray, np.ndarray]:
@@ -216,10 +210,8 @@ def read_drive_bag(
         Without the ``ros`` extra.
     """
     name = os.fspath(source)
-    if time_source not in TIME_SOURCES:
-        raise LogError(f"{name}: time source must be one of {', '.join(TIME_SOURCES)}, got "
-                       f"{time_source!r}")
-    with _opened(name) as reader:
+    _check_time_source(name, time_source)
+    with _opened(name, registered=True) as reader:
         command = _stream(reader, name, command_topic, COMMAND_MESSAGE_TYPES, (_ACKERMANN,),
                           "steering command", "--command-topic")
         steering = _stream(reader, name, steering_topic, STEERING_MESSAGE_TYPES,
@@ -236,12 +228,7 @@ def read_drive_bag(
                    "pose": _read_topic(reader, name, pose, _pose(pose[0].msgtype))}
         if gyro is not None:
             streams["yaw_rate"] = _read_topic(reader, name, gyro, _yaw_rate)
-    headers_ok = all(stamp is not None and stamp > 0 for samples in streams.values()
-                     for stamp in samples.header)
-    if time_source == "header" and not headers_ok:
-        raise LogError(f"{name}: time source 'header' but a used topic has no header stamp "
-                       "(std_msgs) or a zero stamp; use time source 'bag' or 'auto'")
-    use_header = time_source == "header" or (time_source == "auto" and headers_ok)
+    use_header = _use_header(name, time_source, list(streams.values()))
     series = {key: _series(samples, use_header) for key, samples in streams.items()}
     ticks, commands = series["command"]
     inside = np.ones(ticks.shape, dtype=bool)
@@ -352,7 +339,7 @@ def write_drive_bag(
     target = pathlib.Path(directory)
     if target.exists():
         raise ValueError(f"{target}: exists already; give a new folder for the bag")
-    _, writer_type, storage_plugin, typestore = _rosbags()
+    _, writer_type, storage_plugin, typestore = _rosbags(registered=True)
     types = typestore.types
     plugin = storage_plugin.MCAP if storage == "mcap" else storage_plugin.SQLITE3
     start_ns = round(start_time * 1e9)

@@ -24,9 +24,9 @@ Messages are decoded with the message definitions of a fixed type store
 (:data:`TYPE_STORE`, rosbags' ROS 2 Humble types), never with types built from the
 definitions a bag stores: the stored definition (and type hash) of every topic read must be
 the store's, or the bag is refused (:class:`~hitchtrack.io.logs.LogError` naming the topic and
-the type). The few standard types the store lacks are registered from
-:data:`REGISTERED_TYPES`, under the same rule. :mod:`hitchtrack.io.drive_bag` reads drive logs
-(steering command, measured angle, pose, yaw rate) from bags with the same reader.
+the type). :mod:`hitchtrack.io.drive_bag` reads drive logs (steering command, measured angle,
+pose, yaw rate) with the same reader, its few standard types that the store lacks registered
+from :data:`REGISTERED_TYPES`, under the same rule.
 """
 
 from __future__ import annotations
@@ -110,7 +110,11 @@ REGISTERED_TYPES = {
 }
 
 
-def _rosbags() -> tuple[Any, Any, Any, Any]:
+def _rosbags(*, registered: bool = False) -> tuple[Any, Any, Any, Any]:
+    """The rosbags reader, writer, storage plugins and type store.
+
+    With ``registered``, the store also holds :data:`REGISTERED_TYPES`.
+    """
     try:
         from rosbags.rosbag2 import Reader, StoragePlugin, Writer
         from rosbags.typesys import Stores, get_types_from_msg, get_typestore
@@ -118,7 +122,7 @@ def _rosbags() -> tuple[Any, Any, Any, Any]:
         raise ImportError("reading or writing ROS 2 bags needs rosbags: "
                           "pip install 'hitchtrack[ros]'") from error
     typestore = get_typestore(getattr(Stores, TYPE_STORE))
-    for name, definition in REGISTERED_TYPES.items():
+    for name, definition in REGISTERED_TYPES.items() if registered else ():
         typestore.register(get_types_from_msg(definition, name))
     return Reader, Writer, StoragePlugin, typestore
 
@@ -203,8 +207,8 @@ def _bag_folder(source: str) -> pathlib.Path:
 
 
 @contextmanager
-def _opened(source: str) -> Iterator[Any]:
-    bag_reader, _, _, typestore = _rosbags()
+def _opened(source: str, *, registered: bool = False) -> Iterator[Any]:
+    bag_reader, _, _, typestore = _rosbags(registered=registered)
     folder = _bag_folder(source)
     try:
         reader = bag_reader(folder)
@@ -359,6 +363,22 @@ def _heading_extractor(msgtype: str) -> Any:
     return scalar if msgtype in _SCALAR_HEADINGS else orientation
 
 
+def _check_time_source(name: str, time_source: str) -> None:
+    if time_source not in TIME_SOURCES:
+        raise LogError(f"{name}: time source must be one of {', '.join(TIME_SOURCES)}, got "
+                       f"{time_source!r}")
+
+
+def _use_header(name: str, time_source: str, used: Sequence[_Samples]) -> bool:
+    """Whether the header stamps are used (``time_source``'s rule), or a LogError."""
+    headers_ok = all(stamp is not None and stamp > 0 for samples in used
+                     for stamp in samples.header)
+    if time_source == "header" and not headers_ok:
+        raise LogError(f"{name}: time source 'header' but a used topic has no header stamp "
+                       "(std_msgs) or a zero stamp; use time source 'bag' or 'auto'")
+    return time_source == "header" or (time_source == "auto" and headers_ok)
+
+
 def _times(samples: _Samples, use_header: bool) -> np.ndarray:
     stamps = samples.header if use_header else samples.bag
     return np.array(stamps, dtype=np.int64)
@@ -412,9 +432,7 @@ def read_pose_bag(
         Without the ``ros`` extra.
     """
     name = os.fspath(source)
-    if time_source not in TIME_SOURCES:
-        raise LogError(f"{name}: time source must be one of {', '.join(TIME_SOURCES)}, got "
-                       f"{time_source!r}")
+    _check_time_source(name, time_source)
     if heading_convention is not None and heading_convention not in HEADING_CONVENTIONS:
         raise LogError(f"{name}: unknown heading convention {heading_convention!r}; choose "
                        f"one of {', '.join(HEADING_CONVENTIONS)}")
@@ -452,13 +470,8 @@ def read_pose_bag(
                                "orientation in ENU)")
             heading_samples = _read_topic(reader, name, heading_connections,
                                           _heading_extractor(heading_type))
-    used = [poses] + ([heading_samples] if heading_samples is not None else [])
-    headers_ok = all(stamp is not None and stamp > 0 for samples in used
-                     for stamp in samples.header)
-    if time_source == "header" and not headers_ok:
-        raise LogError(f"{name}: time source 'header' but a used topic has no header stamp "
-                       "(std_msgs) or a zero stamp; use time source 'bag' or 'auto'")
-    use_header = time_source == "header" or (time_source == "auto" and headers_ok)
+    use_header = _use_header(name, time_source, [poses] + (
+        [heading_samples] if heading_samples is not None else []))
     skipped = dict(poses.skipped)
     if not poses.values:
         raise LogError(f"{name}: topic {chosen_pose}: no usable pose among "

@@ -21,6 +21,7 @@ it would on a real robot whose controller was written for the paper's simulator.
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import math
 import os
 from collections.abc import Sequence
@@ -43,6 +44,7 @@ from hitchtrack.robots import (
 )
 
 __all__ = [
+    "IMPLEMENT_HORIZON",
     "MATCH_FACTOR",
     "METRIC_LABELS",
     "PAPER_RATIOS",
@@ -151,7 +153,12 @@ def _robot(**fields: Any) -> Robot:
 
 
 def one_factor_variants(*, quick: bool = False) -> list[Variant]:
-    """The nominal conditions and one change at a time: plant, speed, ground, readings."""
+    """The nominal conditions and one change at a time: plant, speed, ground, readings.
+
+    Also the corners of lag, dead time, dead zone and stiffness together (family
+    ``"corners"``), and longer horizons s_h, which are not the paper's (family ``"horizon (not
+    the paper's)"``: what the paper's other gains need in this simulator).
+    """
     stiffness = terrain("damp-grass").cornering_stiffness_front
 
     def grid(full: Sequence[Any], short: Sequence[Any]) -> Sequence[Any]:
@@ -198,35 +205,62 @@ def one_factor_variants(*, quick: bool = False) -> list[Variant]:
     variants += _factor("reading", grid((1, 3, 30), (1,)), lambda v: f"n_h = {v}",
                         horizon_points=int)
     # Not a plant: the horizon the paper's other gains would need in this simulator.
-    variants += _factor("horizon (not the paper's)", grid((1.0, 1.5, 2.0, 3.0), (2.0,)),
+    variants += _corners(quick=quick)
+    variants += _factor("horizon (not the paper's)", grid((1.0, 1.5, 2.0, 2.5, 3.0, 4.0),
+                                                          (2.0, 3.0)),
                         lambda v: f"s_h = {v:g} m", horizon_length=float)
+    return variants
+
+
+def _corners(*, quick: bool) -> list[Variant]:
+    """Every combination of extreme lag, dead time, dead zone and tyre stiffness."""
+    stiffness = terrain("damp-grass").cornering_stiffness_front
+    variants = []
+    for lag, dead, zone, factor in itertools.product(
+            (0.3, 2.0), (0.0, 0.3), (0.0, 1.0) if not quick else (0.0,), (0.5, 2.0)):
+        variants.append(Variant(
+            f"lag {lag:g} s, dead time {dead:g} s, dead zone {zone:g} deg, stiffness "
+            f"{factor:g}x", "corners", robot=_robot(
+                steering_time_constant=lag, steering_dead_time=dead,
+                steering_deadband=math.radians(zone), cornering_stiffness_front=factor
+                * stiffness, cornering_stiffness_rear=factor * stiffness)))
     return variants
 
 
 def population_variants(count: int, seed: int, *, ranges: RobotRanges = DEFAULT_RANGES,
                         family: str = "population", readings: Sequence[str] = ("steering",
                                                                                 "gyro"),
-                        ) -> list[Variant]:
+                        horizon_length: float = 0.5) -> list[Variant]:
     """``count`` sampled plants on damp grass, each with every γ source of ``readings``.
 
-    The plants are :func:`~hitchtrack.robots.sample_robots` ``(count, seed, ranges=ranges)``.
+    The plants are :func:`~hitchtrack.robots.sample_robots` ``(count, seed, ranges=ranges)``;
+    ``horizon_length`` is the predictive law's s_h [m].
     """
     robots = sample_robots(count, seed, ranges=ranges, ground=terrain("damp-grass"))
     return [Variant(f"{family} #{index}" + ("" if source == "steering" else ", gyro"), family,
-                    robot=robot, yaw_rate_source=source)
+                    robot=robot, yaw_rate_source=source, horizon_length=horizon_length)
             for index, robot in enumerate(robots) for source in readings]
+
+
+#: s_h [m] that puts the end of the paper's 0.5 m horizon 0.5 m ahead of the FL implement
+#: (I_s = 2 m) instead of the rear axle: the reading "the horizon starts at the implement",
+#: approximated by a longer horizon (the law still integrates over all of it).
+IMPLEMENT_HORIZON = 0.5 + 2.0
 
 
 def search_variants(*, quick: bool = False, population: int | None = None,
                     seed: int = 0) -> list[Variant]:
     """Every variant of the search: one factor at a time, the default and the wide population.
 
-    ``population`` robots of each population (default 500, 20 with ``quick``).
+    ``population`` robots of each population (default 500, 20 with ``quick``); the default
+    population again with s_h = :data:`IMPLEMENT_HORIZON`.
     """
     count = population if population is not None else (20 if quick else 500)
     return [*one_factor_variants(quick=quick),
             *population_variants(count, seed),
-            *population_variants(count, seed + 1, ranges=WIDE_RANGES, family="wide population")]
+            *population_variants(count, seed + 1, ranges=WIDE_RANGES, family="wide population"),
+            *population_variants(count, seed, family="population, s_h from the implement",
+                                 readings=("steering",), horizon_length=IMPLEMENT_HORIZON)]
 
 
 def _within(values: Sequence[float], references: Sequence[float], factor: float) -> bool:
