@@ -7,6 +7,7 @@ import math
 import numpy as np
 from matplotlib import colormaps
 from matplotlib.figure import Figure
+from matplotlib.patches import Rectangle
 
 from hitchtrack.experiments.studies.paper_robot import (
     MATCH_FACTOR,
@@ -68,9 +69,7 @@ def plot_paper_robot_study(search: PaperRobotSearch, *, title: str | None = None
     return FigureHandle(figure, {"ratios": ax})
 
 
-def _box(x: float, y: float) -> object:
-    from matplotlib.patches import Rectangle
-
+def _box(x: float, y: float) -> Rectangle:
     return Rectangle((x / MATCH_FACTOR, y / MATCH_FACTOR), x * MATCH_FACTOR - x / MATCH_FACTOR,
                      y * MATCH_FACTOR - y / MATCH_FACTOR, fill=False, linestyle="--",
                      edgecolor="k", linewidth=0.8)
