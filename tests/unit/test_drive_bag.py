@@ -74,6 +74,36 @@ def test_a_drive_without_a_gyro_reads_back_without_a_yaw_rate(tmp_path):
     assert not read.has_gyro and np.all(np.isnan(read.yaw_rate))
 
 
+def test_scalar_steering_topics_and_a_pose_without_twist(tmp_path):
+    count = 200
+    time = 0.1 * np.arange(count)
+    heading = 0.3 * np.sin(0.2 * time)
+    speed = 1.2
+    # A path driven at 1.2 m/s: positions integrated exactly for a heading known in closed form.
+    fine = np.linspace(0.0, time[-1], 100 * (count - 1) + 1)
+    dx, dy = speed * np.cos(0.3 * np.sin(0.2 * fine)), speed * np.sin(0.3 * np.sin(0.2 * fine))
+    step = fine[1] - fine[0]
+    x = np.concatenate(([0.0], np.cumsum(0.5 * (dx[1:] + dx[:-1]) * step)))[::100]
+    y = np.concatenate(([0.0], np.cumsum(0.5 * (dy[1:] + dy[:-1]) * step)))[::100]
+    command = 0.1 * np.sin(time)
+    log = DriveLog(time, x, y, heading, np.full(count, speed), command, np.roll(command, 1),
+                   np.full(count, np.nan))
+    topics = {"command": "/steering/command", "steering": "/steering/angle", "pose": "/pose"}
+    write_drive_bag(tmp_path / "bag", log, topics=topics, scalars=True,
+                    pose_message="geometry_msgs/msg/PoseStamped")
+    with pytest.raises(LogError, match="no steering command topic"):
+        read_drive_bag(tmp_path / "bag")  # Float64 topics are read only when named
+    with pytest.raises(LogError, match="no header stamp"):
+        read_drive_bag(tmp_path / "bag", command_topic=topics["command"],
+                       steering_topic=topics["steering"], time_source="header")
+    back = read_drive_bag(tmp_path / "bag", command_topic=topics["command"],
+                          steering_topic=topics["steering"])
+    np.testing.assert_allclose(back.steering_command, command, rtol=0, atol=EXACT)
+    np.testing.assert_allclose(back.steering, log.steering, rtol=0, atol=EXACT)
+    # The speed is the pose's forward rate: second-order differences of a 0.1 s pose log.
+    np.testing.assert_allclose(back.speed[1:-1], speed, rtol=1e-3)
+
+
 def test_a_bag_without_the_steering_topics_says_what_identify_needs(tmp_path):
     poses = PoseLog(time=np.arange(5.0), x=np.arange(5.0), y=np.zeros(5),
                     heading=np.zeros(5), source="poses")

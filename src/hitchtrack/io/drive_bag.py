@@ -302,6 +302,8 @@ def write_drive_bag(
     start_time: float = 0.0,
     topics: Mapping[str, str] = DRIVE_BAG_TOPICS,
     steering_joint: str = STEERING_JOINT,
+    scalars: bool = False,
+    pose_message: str = _ODOMETRY,
 ) -> None:
     """Write a drive log as a ROS 2 bag that :func:`read_drive_bag` reads back.
 
@@ -324,17 +326,25 @@ def write_drive_bag(
         Topic of each stream (keys of :data:`DRIVE_BAG_TOPICS`).
     steering_joint : str
         Name of the steering joint.
+    scalars : bool
+        Write the command and the measured angle as ``std_msgs/msg/Float64`` instead (no
+        header, no speed).
+    pose_message : str
+        ``nav_msgs/msg/Odometry`` or ``geometry_msgs/msg/PoseStamped`` (no speed).
 
     Raises
     ------
     ValueError
-        For an unknown storage or stream, or an existing ``directory``.
+        For an unknown storage, stream or pose message, or an existing ``directory``.
     """
     if storage not in STORAGES:
         raise ValueError(f"storage must be one of {', '.join(STORAGES)}, got {storage!r}")
     unknown = sorted(set(topics) - set(DRIVE_BAG_TOPICS))
     if unknown:
         raise ValueError(f"unknown streams {unknown}; the streams are {sorted(DRIVE_BAG_TOPICS)}")
+    if pose_message not in DRIVE_POSE_MESSAGE_TYPES[:2]:
+        raise ValueError(f"pose_message must be one of {DRIVE_POSE_MESSAGE_TYPES[:2]}, got "
+                         f"{pose_message!r}")
     names = {**DRIVE_BAG_TOPICS, **topics}
     target = pathlib.Path(directory)
     if target.exists():
@@ -344,50 +354,57 @@ def write_drive_bag(
     plugin = storage_plugin.MCAP if storage == "mcap" else storage_plugin.SQLITE3
     start_ns = round(start_time * 1e9)
     covariance9, covariance36 = np.zeros(9), np.zeros(36)
+    unknown_orientation = covariance9.copy()
+    unknown_orientation[0] = -1.0
+    scalar = _SCALARS[0]
+    message_types = {"command": scalar if scalars else _ACKERMANN,
+                     "steering": scalar if scalars else _JOINT_STATE, "pose": pose_message,
+                     "yaw_rate": _IMU}
+    if not np.isfinite(log.yaw_rate).any():
+        del message_types["yaw_rate"]
 
     def vector(z: float = 0.0, x: float = 0.0) -> Any:
         return types["geometry_msgs/msg/Vector3"](x=x, y=0.0, z=z)
 
+    def messages(index: int, stamp: int) -> dict[str, Any]:
+        header = _header(typestore, stamp, "base_link")
+        command, measured = float(log.steering_command[index]), float(log.steering[index])
+        pose = types["geometry_msgs/msg/Pose"](
+            position=types["geometry_msgs/msg/Point"](x=float(log.x[index]),
+                                                      y=float(log.y[index]), z=0.0),
+            orientation=_quaternion(typestore, float(log.heading[index])))
+        found: dict[str, Any] = {
+            "command": types[scalar](data=command) if scalars else types[_ACKERMANN](
+                header=header, drive=types["ackermann_msgs/msg/AckermannDrive"](
+                    steering_angle=command, steering_angle_velocity=0.0,
+                    speed=float(log.speed[index]), acceleration=0.0, jerk=0.0)),
+            "steering": types[scalar](data=measured) if scalars else types[_JOINT_STATE](
+                header=header, name=[steering_joint], position=np.array([measured]),
+                velocity=np.zeros(0), effort=np.zeros(0)),
+            "pose": types[pose_message](header=_header(typestore, stamp, "map"), pose=pose)
+            if pose_message != _ODOMETRY else types[_ODOMETRY](
+                header=_header(typestore, stamp, "map"), child_frame_id="base_link",
+                pose=types["geometry_msgs/msg/PoseWithCovariance"](pose=pose,
+                                                                    covariance=covariance36),
+                twist=types["geometry_msgs/msg/TwistWithCovariance"](
+                    twist=types["geometry_msgs/msg/Twist"](
+                        linear=vector(x=float(log.speed[index])), angular=vector()),
+                    covariance=covariance36)),
+        }
+        if "yaw_rate" in message_types and math.isfinite(float(log.yaw_rate[index])):
+            found["yaw_rate"] = types[_IMU](
+                header=header, orientation=_quaternion(typestore, 0.0),
+                orientation_covariance=unknown_orientation,
+                angular_velocity=vector(float(log.yaw_rate[index])),
+                angular_velocity_covariance=covariance9, linear_acceleration=vector(),
+                linear_acceleration_covariance=covariance9)
+        return found
+
     with writer_type(target, version=8, storage_plugin=plugin) as writer:
         connections = {key: writer.add_connection(names[key], msgtype, typestore=typestore)
-                       for key, msgtype in (("command", _ACKERMANN), ("steering", _JOINT_STATE),
-                                            ("pose", _ODOMETRY), ("yaw_rate", _IMU))
-                       if key != "yaw_rate" or np.isfinite(log.yaw_rate).any()}
+                       for key, msgtype in message_types.items()}
         for index, t in enumerate(log.time.tolist()):
             stamp = start_ns + round(t * 1e9)
-            header = _header(typestore, stamp, "base_link")
-            messages = {
-                "command": types[_ACKERMANN](header=header, drive=types[
-                    "ackermann_msgs/msg/AckermannDrive"](
-                    steering_angle=float(log.steering_command[index]),
-                    steering_angle_velocity=0.0, speed=float(log.speed[index]),
-                    acceleration=0.0, jerk=0.0)),
-                "steering": types[_JOINT_STATE](
-                    header=header, name=[steering_joint],
-                    position=np.array([log.steering[index]]), velocity=np.zeros(0),
-                    effort=np.zeros(0)),
-                "pose": types[_ODOMETRY](
-                    header=_header(typestore, stamp, "map"), child_frame_id="base_link",
-                    pose=types["geometry_msgs/msg/PoseWithCovariance"](
-                        pose=types["geometry_msgs/msg/Pose"](
-                            position=types["geometry_msgs/msg/Point"](
-                                x=float(log.x[index]), y=float(log.y[index]), z=0.0),
-                            orientation=_quaternion(typestore, float(log.heading[index]))),
-                        covariance=covariance36),
-                    twist=types["geometry_msgs/msg/TwistWithCovariance"](
-                        twist=types["geometry_msgs/msg/Twist"](
-                            linear=vector(x=float(log.speed[index])), angular=vector()),
-                        covariance=covariance36)),
-            }
-            if "yaw_rate" in connections and math.isfinite(float(log.yaw_rate[index])):
-                unknown_orientation = covariance9.copy()
-                unknown_orientation[0] = -1.0
-                messages["yaw_rate"] = types[_IMU](
-                    header=header, orientation=_quaternion(typestore, 0.0),
-                    orientation_covariance=unknown_orientation,
-                    angular_velocity=vector(float(log.yaw_rate[index])),
-                    angular_velocity_covariance=covariance9, linear_acceleration=vector(),
-                    linear_acceleration_covariance=covariance9)
-            for key, message in messages.items():
+            for key, message in messages(index, stamp).items():
                 writer.write(connections[key], stamp,
                              typestore.serialize_cdr(message, message.__msgtype__))
