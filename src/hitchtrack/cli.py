@@ -310,10 +310,9 @@ def _simulate(options: argparse.Namespace) -> int:
               + "; ".join(fault.label() for fault in faults))
     else:
         from hitchtrack.experiments.studies.compare import run_case
-        from hitchtrack.observers import make_sideslip
 
         record, result = run_case(path, options.controller, implement, speed=options.speed,
-                                  params=params, sideslip=make_sideslip(options.observer),
+                                  params=params, sideslip=options.observer,
                                   scenario_options=scenario_options,
                                   progress=_progress(options))
         print(where.format(""))

@@ -169,3 +169,24 @@ def test_a_study_with_a_robot_file(files):
     assert errors(study("nominal", "--robot", files["nominal"])) == errors(plain)
     odd = study("odd", "--robot", files["odd"])
     assert all(abs(a[2] - b[2]) > 1e-3 for a, b in zip(errors(plain), errors(odd)))
+
+
+def test_the_scalar_observer_is_built_with_the_model_as_on_the_batch_engine():
+    from hitchtrack.controllers.registry import paper_params
+    from hitchtrack.experiments.running.runs import RunSpec, simulate_many
+    from hitchtrack.experiments.studies.compare import run_case
+    from hitchtrack.simulation import robot_options
+
+    longer = Robot(wheelbase=2.2)
+    implement = mount("FL")
+    params = paper_params("backstepping", implement)
+    batch, = simulate_many([RunSpec(SHORT, "short", "backstepping", implement, params=params,
+                                    sideslip="observer", model=longer)], engine="batch")
+    record, _ = run_case(SHORT, "backstepping", implement, params=params, sideslip="observer",
+                         scenario_options=robot_options(None, longer))
+    # The engines agree within 1e-6 m (tests/integration/test_batch_agreement.py) only when
+    # both observers take the model's wheelbase.
+    assert record.summary.rmse == pytest.approx(batch.rmse, abs=1e-6)
+    nominal, _ = run_case(SHORT, "backstepping", implement, params=params, sideslip="observer",
+                          scenario_options=robot_options(None, NOMINAL_ROBOT))
+    assert abs(nominal.summary.rmse - batch.rmse) > 1e-4

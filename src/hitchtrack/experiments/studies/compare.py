@@ -19,7 +19,7 @@ from tqdm.auto import tqdm
 from hitchtrack.controllers.parameter_sets import PARAMETER_SETS, parameter_set_params
 from hitchtrack.controllers.registry import make_controller
 from hitchtrack.experiments.analyses.metrics import RunRecord, summarize
-from hitchtrack.observers import NoSideslip, SideslipEstimator
+from hitchtrack.observers import NoSideslip, SideslipEstimator, make_sideslip
 from hitchtrack.params import ImplementPoint, mount
 from hitchtrack.paths import Path
 from hitchtrack.paths.library import validation_path
@@ -72,7 +72,7 @@ def run_case(
     *,
     speed: float = 1.0,
     params: Any = None,
-    sideslip: SideslipEstimator | None = None,
+    sideslip: SideslipEstimator | str | None = None,
     scenario_options: dict[str, Any] | None = None,
     progress: bool = False,
 ) -> tuple[RunRecord, SimResult]:
@@ -92,8 +92,9 @@ def run_case(
         Controller parameters; when omitted, those ``hitchtrack simulate`` runs
         (:func:`~hitchtrack.experiments.analyses.horizon_fit.simulate_params`: the paper's
         simulation set, the predictive law with the fitted s_h*(v, I_s)).
-    sideslip : SideslipEstimator, optional
-        Sideslip source (none by default).
+    sideslip : SideslipEstimator or str, optional
+        Sideslip source (none by default), or its name (built with the scenario's model, as
+        :func:`simulate_case` does).
     scenario_options : dict, optional
         Extra :class:`~hitchtrack.simulation.Scenario` fields (``terrain``, ``dt``, …).
     progress : bool
@@ -121,11 +122,14 @@ def simulate_case(
     *,
     speed: float = 1.0,
     params: Any = None,
-    sideslip: SideslipEstimator | None = None,
+    sideslip: SideslipEstimator | str | None = None,
     scenario_options: dict[str, Any] | None = None,
     progress: bool = False,
 ) -> tuple[RunRecord, SimResult, Any]:
     """:func:`run_case`, also returning the controller after the run (for its diagnostics).
+
+    ``sideslip`` may also be a name of :data:`~hitchtrack.observers.SIDESLIP_SOURCES`: the
+    source is then built with the scenario's model (the observer takes its wheelbase).
 
     Returns
     -------
@@ -135,6 +139,8 @@ def simulate_case(
     scenario = Scenario(path=path, implement=implement, speed=speed, **(scenario_options or {}))
     built = make_controller(controller, implement, vehicle=scenario.model_vehicle, params=params,
                             path=path)
+    if isinstance(sideslip, str):
+        sideslip = make_sideslip(sideslip, vehicle=scenario.model_vehicle)
     result = simulate(scenario, built, sideslip=sideslip if sideslip is not None else NoSideslip(),
                       progress=progress)
     chosen = getattr(built, "params", None)

@@ -32,7 +32,6 @@ from hitchtrack.controllers.parameter_sets import (
 from hitchtrack.controllers.registry import CONTROLLER_LABELS
 from hitchtrack.experiments.running.parallel import run_tasks
 from hitchtrack.experiments.studies.compare import Comparison, RunRecord, simulate_case
-from hitchtrack.observers import make_sideslip
 from hitchtrack.params import ImplementPoint, mount, terrain, tool
 from hitchtrack.paths import Path, field_path, validation_path
 from hitchtrack.paths.library import FIELD_SECTIONS
@@ -171,7 +170,7 @@ def _run(task: tuple[str, Case, str, _Sensing]) -> tuple[RunRecord, SimResult]:
             params = with_model_lag(params, model.actuator)
     record, result, controller = simulate_case(
         path, case.controller, case.implement, speed=case.speed, params=params,
-        sideslip=make_sideslip(case.observer), scenario_options=options)
+        sideslip=case.observer, scenario_options=options)
     step_median, step_max = _milliseconds(result.control.step_seconds)
     extra: dict[str, Any] = {
         "study": study,
