@@ -172,9 +172,11 @@ def _study(options: argparse.Namespace) -> int:
     from hitchtrack.experiments.studies.experiment_studies import STUDIES
     from hitchtrack.experiments.studies.simulation_studies import SIMULATION_STUDIES
 
-    if (options.robot or options.model) and options.study not in STUDIES:
+    if (options.robot or options.model) and options.study not in {*STUDIES,
+                                                                   *SIMULATION_STUDIES}:
         raise ValueError(f"--robot and --model apply to compare and to --study "
-                         f"{', '.join(STUDIES)}, not to --study {options.study}")
+                         f"{', '.join([*STUDIES, *SIMULATION_STUDIES])}, not to --study "
+                         f"{options.study}")
     if options.study in SIMULATION_STUDIES:
         return _simulation_study(options)
     started = time.perf_counter()
@@ -484,10 +486,13 @@ def _simulation_study(options: argparse.Namespace) -> int:
                               horizon_step=options.horizon_step,
                               speeds=grid_range(options.speeds),
                               offsets=grid_range(options.offsets), offsets_speed=options.speed)
+    from hitchtrack.robots import load_robots
+
     conditions = studies.SimulationConditions(
         **{key: value for key, value in (("terrain", options.terrain),
                                          ("observer", options.observer)) if value},
-        gnss_noise=tuple(options.gnss_noise) if options.gnss_noise else None, seed=options.seed)
+        gnss_noise=tuple(options.gnss_noise) if options.gnss_noise else None, seed=options.seed,
+        **dict(zip(("robot", "model"), load_robots(options.robot, options.model))))
     started = time.perf_counter()
     run = studies.run_simulation_study(
         options.study, options.out, grid=grid, conditions=conditions, mounts=options.mounts,

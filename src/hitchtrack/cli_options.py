@@ -194,7 +194,7 @@ def build_parser() -> argparse.ArgumentParser:
                          help="seed of the noise (and, with --study, of the soil forces)")
     add_workers_option(compare, " of --study")
     add_robot_options(compare, " (also with --study methods, mounts, rear-mpc, ablation, "
-                      "field)")
+                      "field, horizon, speed, offsets)")
     _add_simulation_study_arguments(compare)
 
     simulate = command(

@@ -190,3 +190,27 @@ def test_the_scalar_observer_is_built_with_the_model_as_on_the_batch_engine():
     nominal, _ = run_case(SHORT, "backstepping", implement, params=params, sideslip="observer",
                           scenario_options=robot_options(None, NOMINAL_ROBOT))
     assert abs(nominal.summary.rmse - batch.rmse) > 1e-4
+
+
+def test_the_simulation_studies_take_the_robots_into_their_runs_and_caches(files):
+    from hitchtrack.experiments.studies.simulation_studies import SimulationConditions
+
+    odd = SimulationConditions(robot=ODD, model=Robot(steering_time_constant=1.2))
+    assert odd.spec("short", SHORT, "predictive", mount("FL"), 1.0, 2.0).robot == ODD
+    assert SimulationConditions.from_json(odd.to_json()) == odd
+    assert odd.comparable() != SimulationConditions().comparable()
+    assert "robot" not in SimulationConditions().to_json()  # nominal caches stay valid
+
+    def study(name, *extra):
+        out = files["dir"] / f"{name}.json"
+        assert main(["compare", "--study", "horizon", "--quick", "--horizons", "2:3:1",
+                     "--speeds", "1", "--mounts", "FL", "--training-paths", files["path"],
+                     "--workers", "1", "--quiet", "--no-figure", "--out",
+                     str(files["dir"] / name), "--json", str(out), *extra]) == 0
+        return json.loads(out.read_text(encoding="utf-8"))["searches"]
+
+    plain = study("plain")[0]["rmse_by_horizon"]
+    assert study("nominal", "--robot", files["nominal"])[0]["rmse_by_horizon"] == plain
+    odd_rmse = study("odd", "--robot", files["odd"])[0]["rmse_by_horizon"]
+    assert odd_rmse.keys() == plain.keys()
+    assert all(abs(odd_rmse[key] - plain[key]) > 1e-3 for key in plain)

@@ -37,12 +37,20 @@ from typing import Any
 import numpy as np
 
 from hitchtrack.controllers import PREDICTIVE_PRESETS, PredictiveParams
+from hitchtrack.controllers.parameter_sets import with_model_lag
 from hitchtrack.controllers.registry import paper_params
 from hitchtrack.experiments.running.runs import RunOutcome, RunSpec
 from hitchtrack.experiments.running.sweep import parse_range, run_specs, sweep_row
 from hitchtrack.observers import SIDESLIP_SOURCES
 from hitchtrack.params import ImplementPoint, mount, terrain, tool
 from hitchtrack.paths import Path
+from hitchtrack.robots import (
+    NOMINAL_ROBOT,
+    Robot,
+    require_robots,
+    robot_from_mapping,
+    robot_to_mapping,
+)
 
 __all__ = [
     "BASELINES",
@@ -236,6 +244,12 @@ class SimulationConditions:
         (position std [m], heading std [rad]); ``None``: perfect pose.
     seed : int
         Seed of the sensor noise and the soil.
+    robot : Robot
+        The simulated robot, the plant (default: the nominal robot).
+    model : Robot
+        What the controllers and the observer are built with (default: the nominal robot).
+        Both are in :meth:`to_json` when they are not nominal, so an s_h search is reused only
+        for the same robots.
     """
 
     terrain: str = "wet-soil"
@@ -244,8 +258,11 @@ class SimulationConditions:
     params: PredictiveParams = field(default_factory=lambda: PREDICTIVE_PRESETS["simulation"])
     gnss_noise: tuple[float, float] | None = None
     seed: int = 0
+    robot: Robot = NOMINAL_ROBOT
+    model: Robot = NOMINAL_ROBOT
 
     def __post_init__(self) -> None:
+        require_robots(self, "robot", "model")
         terrain(self.terrain)
         tool(self.tool)
         if self.observer not in SIDESLIP_SOURCES:
@@ -267,16 +284,24 @@ class SimulationConditions:
         else:
             params = paper_params(controller, implement)
         return RunSpec(path=path, path_name=path_name, controller=controller,
-                       implement=implement, speed=float(speed), params=params,
+                       implement=implement, speed=float(speed),
+                       params=with_model_lag(params, self.model.actuator),
                        sideslip=self.observer, terrain=self.terrain, tool=self.tool,
-                       gnss_noise=self.gnss_noise, seed=self.seed)
+                       gnss_noise=self.gnss_noise, seed=self.seed, robot=self.robot,
+                       model=self.model)
 
     def to_json(self) -> dict[str, Any]:
-        """A JSON-serialisable dict (inverse: :meth:`from_json`)."""
-        return {"terrain": self.terrain, "observer": self.observer, "tool": self.tool,
+        """A JSON-serialisable dict (inverse: :meth:`from_json`).
+
+        ``robot`` and ``model`` (robot-file keys) only when they are not the nominal robot.
+        """
+        data = {"terrain": self.terrain, "observer": self.observer, "tool": self.tool,
                 "params": dataclasses.asdict(self.params),
                 "gnss_noise": None if self.gnss_noise is None else list(self.gnss_noise),
                 "seed": self.seed}
+        data.update({name: robot_to_mapping(getattr(self, name)) for name in ("robot", "model")
+                     if getattr(self, name) != NOMINAL_ROBOT})
+        return data
 
     @classmethod
     def from_json(cls, data: Mapping[str, Any]) -> SimulationConditions:
@@ -285,7 +310,9 @@ class SimulationConditions:
         return cls(terrain=data["terrain"], observer=data["observer"], tool=data["tool"],
                    params=PredictiveParams(**data["params"]),
                    gnss_noise=None if noise is None else (noise[0], noise[1]),
-                   seed=int(data["seed"]))
+                   seed=int(data["seed"]),
+                   **{name: robot_from_mapping(data[name]) for name in ("robot", "model")
+                      if name in data})
 
     def comparable(self) -> dict[str, Any]:
         """Everything but s_h (what must match for a horizon search to be reused)."""
