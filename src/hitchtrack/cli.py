@@ -441,6 +441,7 @@ def _sweep(options: argparse.Namespace) -> int:
     from hitchtrack.reports.sweeps import format_sweep_table, write_rows_csv
     from hitchtrack.robots import load_robots
 
+    plant, model = load_robots(options.robot, options.model)
     if options.implements:
         implements = implement_grid(parse_range(options.implements[0]),
                                     parse_range(options.implements[1]))
@@ -453,7 +454,7 @@ def _sweep(options: argparse.Namespace) -> int:
         seeds=tuple(int(seed) for seed in parse_range(options.seeds, integer=True)),
         terrain=options.terrain, observer=options.observer, tool=options.tool,
         gnss_noise=tuple(options.gnss_noise) if options.gnss_noise else None,
-        **dict(zip(("robot", "model"), load_robots(options.robot, options.model))))
+        robot=plant, model=model)
     checkpoint = options.checkpoint or default_checkpoint(options.json, options.csv)
     started = time.perf_counter()
     result = run_sweep(grid, engine=options.engine, workers=_workers(options),
@@ -488,11 +489,12 @@ def _simulation_study(options: argparse.Namespace) -> int:
                               offsets=grid_range(options.offsets), offsets_speed=options.speed)
     from hitchtrack.robots import load_robots
 
+    plant, model = load_robots(options.robot, options.model)
     conditions = studies.SimulationConditions(
         **{key: value for key, value in (("terrain", options.terrain),
                                          ("observer", options.observer)) if value},
         gnss_noise=tuple(options.gnss_noise) if options.gnss_noise else None, seed=options.seed,
-        **dict(zip(("robot", "model"), load_robots(options.robot, options.model))))
+        robot=plant, model=model)
     started = time.perf_counter()
     run = studies.run_simulation_study(
         options.study, options.out, grid=grid, conditions=conditions, mounts=options.mounts,
