@@ -136,11 +136,14 @@ class Variant:
                                          yaw_rate_source=self.yaw_rate_source,
                                          horizon_points=self.horizon_points,
                                          horizon_length=self.horizon_length)
-        return tuple(RunSpec(path=validation_path(), path_name="validation", controller=name,
-                             implement=implement, speed=self.speed, params=params,
-                             sideslip=self.observer, terrain=self.terrain, robot=self.robot)
-                     for name, params in (("backstepping", backstepping),
-                                          ("predictive", predictive)))  # type: ignore[return-value]
+        path = validation_path()
+
+        def run(controller: str, params: Any) -> RunSpec:
+            return RunSpec(path=path, path_name="validation", controller=controller,
+                           implement=implement, speed=self.speed, params=params,
+                           sideslip=self.observer, terrain=self.terrain, robot=self.robot)
+
+        return run("backstepping", backstepping), run("predictive", predictive)
 
 
 def _factor(family: str, values: Sequence[Any], label: Any, **change: Any) -> list[Variant]:
