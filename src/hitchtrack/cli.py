@@ -100,6 +100,22 @@ def _paths_from(options: argparse.Namespace, items: Sequence[str]) -> dict[str, 
     return resolve_paths(list(items), allow_crossings=options.allow_crossings)
 
 
+def _robot_options(options: argparse.Namespace, ground: Any) -> dict[str, Any]:
+    """The scenario fields of ``--robot`` / ``--model`` on ``ground`` (none without either)."""
+    if not (options.robot or options.model):
+        return {}
+    from hitchtrack.robots import load_robots
+    from hitchtrack.simulation import robot_options
+
+    return robot_options(*load_robots(options.robot, options.model), ground=ground)
+
+
+def _robots_title(options: argparse.Namespace) -> str:
+    """``", robot FILE, model FILE"`` for a table title (empty without either option)."""
+    return "".join(f", {flag} {getattr(options, flag)}" for flag in ("robot", "model")
+                   if getattr(options, flag))
+
+
 def _progress(options: argparse.Namespace) -> bool:
     """Whether to show progress bars: not with ``--quiet``, and only on a terminal."""
     return not options.quiet and sys.stderr.isatty()
@@ -153,22 +169,42 @@ def _done(count: int, what: str, started: float, written: Sequence[str], extra: 
 
 
 def _study(options: argparse.Namespace) -> int:
+    from hitchtrack.experiments.studies.experiment_studies import STUDIES
     from hitchtrack.experiments.studies.simulation_studies import SIMULATION_STUDIES
 
+    if (options.robot or options.model) and options.study not in {*STUDIES,
+                                                                   *SIMULATION_STUDIES}:
+        raise ValueError(f"--robot and --model apply to compare and to --study "
+                         f"{', '.join([*STUDIES, *SIMULATION_STUDIES])}, not to --study "
+                         f"{options.study}")
     if options.study in SIMULATION_STUDIES:
         return _simulation_study(options)
     started = time.perf_counter()
     title: str | None = None
+    fixed = {"faults": "docs/runtime.md", "paper-robot": "docs/studies.md"}
+    for flag in ("observer", "terrain", "params", "gnss_noise"):
+        if options.study in fixed and getattr(options, flag, None):
+            raise ValueError(f"--{flag.replace('_', '-')} does not apply to --study "
+                             f"{options.study} (its conditions are fixed: "
+                             f"{fixed[options.study]})")
     if options.study == "faults":
         from hitchtrack.experiments.studies.faults import format_fault_table, run_fault_study
 
-        for flag in ("observer", "terrain", "params", "gnss_noise"):
-            if getattr(options, flag, None):
-                raise ValueError(f"--{flag.replace('_', '-')} does not apply to --study faults "
-                                 "(its conditions are fixed: docs/runtime.md)")
         study: Any = run_fault_study(seed=options.seed, workers=_workers(options),
                                      progress=_progress(options))
         table, figure, rows = format_fault_table(study), "plot_fault_study", study.rows
+    elif options.study == "paper-robot":
+        from hitchtrack.experiments.studies.paper_robot import run_paper_robot_search
+        from hitchtrack.reports.paper_robot import format_paper_robot_table
+
+        os.makedirs(options.out, exist_ok=True)
+        study = run_paper_robot_search(
+            quick=options.quick, seed=options.seed, workers=_workers(options),
+            progress=_progress(options),
+            checkpoint=os.path.join(options.out, "study_paper-robot_checkpoint.jsonl"))
+        table, figure, rows = (format_paper_robot_table(study),
+                               "paper_robot.plot_paper_robot_study", study.rows)
+        title = "paper-robot search: FL, validation path, damp grass, observer, field gains"
     elif options.study == "limit":
         from hitchtrack.experiments.studies.limit_study import format_limit_table, run_limit_study
 
@@ -182,17 +218,24 @@ def _study(options: argparse.Namespace) -> int:
     else:
         from hitchtrack.experiments.studies.experiment_studies import run_study
         from hitchtrack.reports.results import format_study_table
+        from hitchtrack.robots import load_robots
 
+        robot, model = (load_robots(options.robot, options.model)
+                        if options.robot or options.model else (None, None))
         study = run_study(options.study, observer=options.observer,
                           terrain_name=options.terrain, parameter_set=options.params or "field",
                           gnss_noise=options.gnss_noise, seed=options.seed,
-                          workers=_workers(options), progress=_progress(options))
-        table, figure, rows = format_study_table(study), "plot_comparison", study.records
+                          workers=_workers(options), progress=_progress(options),
+                          robot=robot, model=model)
+        first, _, rest = format_study_table(study).partition("\n")
+        table, figure, rows = (f"{first}{_robots_title(options)}\n{rest}", "plot_comparison",
+                               study.records)
     written = _write_results(
         options, table, f"study_{options.study}",
         lambda: _plot(figure)(study, title=title or table.splitlines()[0]), study.to_json,
-        always_json=options.study == "faults")
-    _done(len(rows), "runs" if options.study != "limit" else "rows", started, written)
+        always_json=options.study in ("faults", "paper-robot"))
+    _done(len(rows), {"limit": "rows", "paper-robot": "variants"}.get(options.study, "runs"),
+          started, written)
     return 0
 
 
@@ -207,7 +250,9 @@ def _compare(options: argparse.Namespace) -> int:
     from hitchtrack.simulation import PoseSensor
 
     parameter_set = options.params or "simulation"
-    sensing: dict[str, object] = {"seed": options.seed}
+    from hitchtrack.params import WET_SOIL
+
+    sensing: dict[str, object] = {"seed": options.seed, **_robot_options(options, WET_SOIL)}
     pose = "perfect pose"
     if options.gnss_noise:
         sensing["sensor"] = PoseSensor(*options.gnss_noise)
@@ -218,7 +263,7 @@ def _compare(options: argparse.Namespace) -> int:
                          scenario_options=sensing, progress=_progress(options))
     title = (f"hitchtrack compare: validation path ({comparison.path.length:.1f} m), "
              f"{options.speed:g} m/s, wet soil (C = 7500 N/rad per axle), no sideslip observer, "
-             f"parameters: {parameter_set}, {pose}")
+             f"parameters: {parameter_set}, {pose}{_robots_title(options)}")
     table = format_comparison_table(comparison, title=title)
     written = _write_results(
         options, table, "compare", lambda: _plot("plot_comparison")(comparison, title=title),
@@ -247,14 +292,7 @@ def _simulate(options: argparse.Namespace) -> int:
                                         "tool": tool(options.tool), "seed": options.seed}
     if options.gnss_noise:
         scenario_options["sensor"] = PoseSensor(*options.gnss_noise)
-    if options.robot or options.model:
-        from hitchtrack.robots import load_robot
-        from hitchtrack.simulation import robot_options
-
-        scenario_options.update(robot_options(
-            load_robot(options.robot) if options.robot else None,
-            *([load_robot(options.model)] if options.model else []),
-            ground=scenario_options["terrain"]))
+    scenario_options.update(_robot_options(options, scenario_options["terrain"]))
     params = simulate_params(options.controller, implement, options.speed,
                              parameter_set=options.params, horizon=options.horizon,
                              model=scenario_options.get("model"))
@@ -274,10 +312,9 @@ def _simulate(options: argparse.Namespace) -> int:
               + "; ".join(fault.label() for fault in faults))
     else:
         from hitchtrack.experiments.studies.compare import run_case
-        from hitchtrack.observers import make_sideslip
 
         record, result = run_case(path, options.controller, implement, speed=options.speed,
-                                  params=params, sideslip=make_sideslip(options.observer),
+                                  params=params, sideslip=options.observer,
                                   scenario_options=scenario_options,
                                   progress=_progress(options))
         print(where.format(""))
@@ -402,7 +439,9 @@ def _sweep(options: argparse.Namespace) -> int:
     )
     from hitchtrack.io.outputs import write_json_atomic
     from hitchtrack.reports.sweeps import format_sweep_table, write_rows_csv
+    from hitchtrack.robots import load_robots
 
+    plant, model = load_robots(options.robot, options.model)
     if options.implements:
         implements = implement_grid(parse_range(options.implements[0]),
                                     parse_range(options.implements[1]))
@@ -414,7 +453,8 @@ def _sweep(options: argparse.Namespace) -> int:
         horizons=parse_range(options.horizons) if options.horizons else None,
         seeds=tuple(int(seed) for seed in parse_range(options.seeds, integer=True)),
         terrain=options.terrain, observer=options.observer, tool=options.tool,
-        gnss_noise=tuple(options.gnss_noise) if options.gnss_noise else None)
+        gnss_noise=tuple(options.gnss_noise) if options.gnss_noise else None,
+        robot=plant, model=model)
     checkpoint = options.checkpoint or default_checkpoint(options.json, options.csv)
     started = time.perf_counter()
     result = run_sweep(grid, engine=options.engine, workers=_workers(options),
@@ -447,10 +487,14 @@ def _simulation_study(options: argparse.Namespace) -> int:
                               horizon_step=options.horizon_step,
                               speeds=grid_range(options.speeds),
                               offsets=grid_range(options.offsets), offsets_speed=options.speed)
+    from hitchtrack.robots import load_robots
+
+    plant, model = load_robots(options.robot, options.model)
     conditions = studies.SimulationConditions(
         **{key: value for key, value in (("terrain", options.terrain),
                                          ("observer", options.observer)) if value},
-        gnss_noise=tuple(options.gnss_noise) if options.gnss_noise else None, seed=options.seed)
+        gnss_noise=tuple(options.gnss_noise) if options.gnss_noise else None, seed=options.seed,
+        robot=plant, model=model)
     started = time.perf_counter()
     run = studies.run_simulation_study(
         options.study, options.out, grid=grid, conditions=conditions, mounts=options.mounts,

@@ -16,7 +16,8 @@ from collections.abc import Callable
 from hitchtrack.io.outputs import DEFAULT_OUT
 
 __all__ = ["OUTPUT_EPILOG", "PATH_FORMS", "add_condition_options", "add_implement_options",
-           "add_path_option", "add_workers_option", "build_parser", "name", "positive_int",
+           "add_path_option", "add_robot_options", "add_time_source_option",
+           "add_workers_option", "build_parser", "name", "positive_int",
            "protect_negative_ranges"]
 
 #: What a path item may be, for every path option's help.
@@ -93,6 +94,17 @@ def add_condition_options(parser: argparse.ArgumentParser, *, tool_help: str, ob
                         "sensing by default)")
 
 
+def add_robot_options(parser: argparse.ArgumentParser | argparse._ArgumentGroup,
+                      what: str = "") -> None:
+    """Add ``--robot FILE`` (the plant) and ``--model FILE`` (what the controller believes)."""
+    parser.add_argument("--robot", metavar="FILE", type=name,
+                        help=f"robot file (JSON or TOML) of the simulated robot, the plant{what} "
+                        "(default: the nominal robot; docs/robots.md)")
+    parser.add_argument("--model", metavar="FILE", type=name,
+                        help=f"robot file of what the controller and observer believe{what} "
+                        "(default: the nominal robot, whatever --robot is)")
+
+
 def add_path_option(container: argparse.ArgumentParser | argparse._ArgumentGroup,
                     flag: str, *, what: str, nargs: str | None = "+", dest: str | None = None,
                     default: list[str] | None = None, required: bool = False,
@@ -153,14 +165,18 @@ def build_parser() -> argparse.ArgumentParser:
     compare.add_argument("--no-figure", action="store_true", help="skip the figure")
     compare.add_argument("--quiet", action="store_true", help="no progress bar")
     compare.add_argument(
-        "--study", choices=sorted({*STUDIES, *SIMULATION_STUDIES, "limit", "faults"}),
+        "--study", choices=sorted({*STUDIES, *SIMULATION_STUDIES, "limit", "faults",
+                                   "paper-robot"}),
         help="run one of the paper's studies instead: " + "; ".join(
             f"{name}: {spec.description}" for name, spec in STUDIES.items()) + "; " + "; ".join(
             f"{name}: {text}" for name, text in SIMULATION_STUDIES.items())
         + "; limit: the preview controller, the predictive law, the lag-aware MPC, "
         "backstepping and Stanley beside the optimal-control limit (validation and evaluation "
         "paths, four mounts; --quick: 3 evaluation paths); faults: the tracker and its supervisor "
-        "through GNSS and steering-sensor faults on the validation and field paths")
+        "through GNSS and steering-sensor faults on the validation and field paths; "
+        "paper-robot: which plant (steering lag, dead time, dead zone, offset, wheelbase, "
+        "tyres, speed, readings of the law) gives the paper's experimental predictive / "
+        "backstepping ratios (--quick: 20 robots per population)")
     compare.add_argument("--observer", choices=SIDESLIP_SOURCES,
                          help="with --study: sideslip source of the cases that use one "
                          "(default: the study's)")
@@ -177,6 +193,8 @@ def build_parser() -> argparse.ArgumentParser:
     compare.add_argument("--seed", type=int, default=0,
                          help="seed of the noise (and, with --study, of the soil forces)")
     add_workers_option(compare, " of --study")
+    add_robot_options(compare, " (also with --study methods, mounts, rear-mpc, ablation, "
+                      "field, horizon, speed, offsets)")
     _add_simulation_study_arguments(compare)
 
     simulate = command(
@@ -208,12 +226,7 @@ def build_parser() -> argparse.ArgumentParser:
     simulate.add_argument("--plot", metavar="FILE", help="write a figure of the run")
     simulate.add_argument("--quiet", action="store_true",
                           help="no progress bar (shown on a terminal otherwise)")
-    simulate.add_argument("--robot", metavar="FILE",
-                          help="robot file (JSON or TOML) of the simulated robot, the plant "
-                          "(default: the nominal robot; docs/robots.md)")
-    simulate.add_argument("--model", metavar="FILE",
-                          help="robot file of what the controller and observer believe "
-                          "(default: the nominal robot, whatever --robot is)")
+    add_robot_options(simulate)
     simulate.add_argument("--log", metavar="FILE.csv",
                           help="write the run as a drive log: one row per control tick, the "
                           "measured pose, speed, command, steering angle and yaw rate")
@@ -234,6 +247,15 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def add_time_source_option(parser: argparse.ArgumentParser | argparse._ArgumentGroup) -> None:
+    """Add ``--time-source`` (which stamps of a ROS 2 bag are used)."""
+    from hitchtrack.io.rosbag import TIME_SOURCES
+
+    parser.add_argument("--time-source", choices=TIME_SOURCES, default="auto",
+                        help="bag stamps: header.stamp, recording time, or auto (header when "
+                        "every used topic has one)")
+
+
 def _add_identify_parser(command: Callable[..., argparse.ArgumentParser]) -> None:
     identify = command(
         "identify", "the robot's steering actuator, sensor offset and wheelbase from a drive log",
@@ -242,8 +264,29 @@ def _add_identify_parser(command: Callable[..., argparse.ArgumentParser]) -> Non
         "wheelbase to the gyro yaw rate; print the values with one standard deviation and what "
         "the log does not excite (and how to drive to get it). The log is a CSV with the "
         "columns t,x,y,heading,speed,steering_command,steering,yaw_rate, one row per control "
-        "tick (docs/robots.md). --json writes a robot file that --model and --robot read.")
-    identify.add_argument("log", metavar="LOG", help="the drive log (CSV)")
+        "tick (docs/robots.md), or a ROS 2 bag with the steering command "
+        "(ackermann_msgs/AckermannDriveStamped), the measured angle (sensor_msgs/JointState), "
+        "the pose (nav_msgs/Odometry or geometry_msgs/PoseStamped) and optionally the gyro "
+        "(sensor_msgs/Imu). --json writes a robot file that --model and --robot read.")
+    identify.add_argument("log", metavar="LOG",
+                          help="the drive log: CSV file, or ROS 2 bag folder (or its .mcap/.db3 "
+                          "file)")
+    bag = identify.add_argument_group("ROS 2 bags (docs/robots.md); each topic defaults to the "
+                                      "only one of its type")
+    bag.add_argument("--command-topic", metavar="TOPIC",
+                     help="steering command: AckermannDriveStamped, or std_msgs Float64/Float32 "
+                     "[rad] (default: the only AckermannDriveStamped topic)")
+    bag.add_argument("--steering-topic", metavar="TOPIC",
+                     help="measured steering angle: JointState, or std_msgs Float64/Float32 "
+                     "[rad] (default: the only JointState topic)")
+    bag.add_argument("--steering-joint", metavar="NAME",
+                     help="the JointState joint of the steering angle (default: the only joint)")
+    bag.add_argument("--pose-topic", metavar="TOPIC",
+                     help="pose: Odometry (its twist gives the speed), PoseStamped or "
+                     "PoseWithCovarianceStamped (default: the only one)")
+    bag.add_argument("--yaw-rate-topic", metavar="TOPIC",
+                     help="gyro: sensor_msgs/Imu (default: the only Imu topic; none: no yaw rate)")
+    add_time_source_option(bag)
     identify.add_argument("--json", metavar="MODEL",
                           help="write the identified robot file (JSON, with its uncertainty "
                           "under 'uncertainty')")
@@ -379,6 +422,7 @@ def _add_sweep_parser(command: Callable[..., argparse.ArgumentParser]) -> None:
                           "observer)")
     sweep.add_argument("--seeds", default="0", metavar="RANGE",
                        help="seeds of the noise and the soil, whole numbers (default: 0)")
+    add_robot_options(sweep)
     sweep.add_argument("--engine", choices=ENGINES, default="auto",
                        help="simulation engine (default: auto)")
     add_workers_option(sweep)
@@ -516,7 +560,7 @@ def _add_bound_parser(command: Callable[..., argparse.ArgumentParser]) -> None:
 
 def _add_evaluate_parser(command: Callable[..., argparse.ArgumentParser]) -> None:
     from hitchtrack.io.logs import HEADING_CONVENTIONS, MAX_HEADING_GAP
-    from hitchtrack.io.rosbag import STORAGES, TIME_SOURCES
+    from hitchtrack.io.rosbag import STORAGES
 
     evaluate = command(
         "evaluate", "the implement error of a recorded run (CSV or ROS 2 bag of poses)",
@@ -551,9 +595,7 @@ def _add_evaluate_parser(command: Callable[..., argparse.ArgumentParser]) -> Non
     evaluate.add_argument("--max-heading-gap", type=float, default=MAX_HEADING_GAP,
                           metavar="SECONDS", help="largest time between a fix and its heading "
                           f"[s] (default: {MAX_HEADING_GAP:g})")
-    evaluate.add_argument("--time-source", choices=TIME_SOURCES, default="auto",
-                          help="bag stamps: header.stamp, recording time, or auto (header "
-                          "when every used topic has one)")
+    add_time_source_option(evaluate)
     evaluate.add_argument("--out", default=DEFAULT_OUT,
                           help=f"output folder of the table and figure (default: {DEFAULT_OUT})")
     evaluate.add_argument("--json", metavar="FILE", help="also write the results as JSON")
