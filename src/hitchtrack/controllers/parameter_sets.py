@@ -39,6 +39,8 @@ from hitchtrack.controllers import (
 from hitchtrack.params import ImplementPoint, SteeringActuatorParams, mount
 
 __all__ = [
+    "ADAPTIVE_PREVIEW",
+    "DEAD_TIME_FIELD",
     "PARAMETERISED_CONTROLLERS",
     "PARAMETER_SETS",
     "PRESETS_RESOURCE",
@@ -55,6 +57,14 @@ __all__ = [
 #: The parameter field through which a controller models the steering lag τ [s] (the preview
 #: law and the MPC); :func:`with_model_lag` sets it from the model robot.
 LAG_FIELD = "actuator_time_constant"
+
+#: The parameter field through which the preview law models the steering dead time T_d [s].
+DEAD_TIME_FIELD = "actuator_dead_time"
+
+#: The adapting preview controller ("preview-adaptive"): the steering lag and dead time
+#: estimated online, the sideslip scale fitted only once the predicted sideslip has varied by
+#: more than ≈ 1.4 mrad (a noisy pose on a straight does not move it).
+ADAPTIVE_PREVIEW = PreviewParams(adaptation=True, sideslip_scale_prior=2e-6)
 
 #: The named parameter sets, in the order the CLI lists them.
 PARAMETER_SETS = ("simulation", "field", "tuned")
@@ -93,6 +103,7 @@ _SIMULATION: dict[str, Callable[[ImplementPoint], Any]] = {
     "pure-pursuit": lambda implement: PurePursuitParams(),
     "stanley": lambda implement: StanleyParams(),
     "preview": lambda implement: PreviewParams(),
+    "preview-adaptive": lambda implement: ADAPTIVE_PREVIEW,
 }
 
 #: Controller name → ``implement -> params`` of the paper's experiments.
@@ -106,6 +117,8 @@ _FIELD: dict[str, Callable[[ImplementPoint], Any]] = {
     # The field scenario's tools push the implement sideways with the soil: a stiffer
     # feedback and a longer sideslip memory (docs/choices.md).
     "preview": lambda implement: PreviewParams(bandwidth=1.0, sideslip_memory=60.0),
+    "preview-adaptive": lambda implement: dataclasses.replace(
+        ADAPTIVE_PREVIEW, bandwidth=1.0, sideslip_memory=60.0),
 }
 
 #: The controllers that have parameter sets (the registry's names, checked by the tests).
@@ -199,6 +212,8 @@ def parameter_set_params(name: str, implement: ImplementPoint, parameter_set: st
         _check_name(name)
         if name == "preview":
             return PreviewParams()
+        if name == "preview-adaptive":
+            return ADAPTIVE_PREVIEW
         return tuned_params(name, implement)
     raise ValueError(f"parameter_set must be one of {PARAMETER_SETS}, got {parameter_set!r}")
 
@@ -317,9 +332,18 @@ def with_model_lag(params: Any, actuator: SteeringActuatorParams) -> Any:
     -------
     dataclass
         ``params`` with :data:`LAG_FIELD` set to ``actuator.time_constant`` [s] when it has
-        that field (preview, MPC); ``params`` itself otherwise (the other laws ignore the lag).
+        that field (preview, MPC), and for the preview law :data:`DEAD_TIME_FIELD` to
+        ``actuator.dead_time`` [s] and ``steering_max_rate`` to the rate limit [rad/s] (0
+        when none); ``params`` itself otherwise (the other laws ignore the lag).
     """
-    if (dataclasses.is_dataclass(params) and not isinstance(params, type)
-            and any(item.name == LAG_FIELD for item in dataclasses.fields(params))):
-        return dataclasses.replace(params, **{LAG_FIELD: actuator.time_constant})
-    return params
+    if not dataclasses.is_dataclass(params) or isinstance(params, type):
+        return params
+    names = {item.name for item in dataclasses.fields(params)}
+    if LAG_FIELD not in names:
+        return params
+    changes: dict[str, float] = {LAG_FIELD: actuator.time_constant}
+    if DEAD_TIME_FIELD in names:
+        changes[DEAD_TIME_FIELD] = actuator.dead_time
+        rate = actuator.rate_limit
+        changes["steering_max_rate"] = rate if math.isfinite(rate) else 0.0
+    return dataclasses.replace(params, **changes)

@@ -38,7 +38,16 @@ from hitchtrack.laws._numeric import kernel
 from hitchtrack.laws.preview import preview_command, steering_of_curvature
 from hitchtrack.models.dynamic import quasi_steady_sideslip_gains
 from hitchtrack.models.frames import body_point
-from hitchtrack.params import ALPO, WET_SOIL, ImplementPoint, VehicleParams
+from hitchtrack.observers.steering_lag import (
+    LAG_STATE_SIZE,
+    lag_estimates,
+    lag_init,
+    lag_predict,
+    lag_sent,
+    lag_started,
+    lag_update,
+)
+from hitchtrack.params import ALPO, MAX_DEAD_TIME, WET_SOIL, ImplementPoint, VehicleParams
 from hitchtrack.paths import Path
 from hitchtrack.paths.compensated import (
     MIN_PROGRESS_RATIO,
@@ -50,7 +59,7 @@ from hitchtrack.paths.projection import evaluate_path, project_point
 from hitchtrack.types import Command, Observation
 
 __all__ = ["PREVIEW_KERNEL", "Preview", "PreviewParams", "preview_reference", "preview_tick",
-           "sideslip_fit"]
+           "sideslip_fit", "sideslip_fit_with_prior"]
 
 #: Half-width of the warm-started search for the implement's match [m].
 MATCH_WINDOW = 5.0
@@ -101,6 +110,30 @@ class PreviewParams:
         k β_predicted + b; 0 takes the observed sideslip as it is.
     adapt_sideslip_scale : bool
         Fit the scale k (``False``: k = 1, only the biases are fitted).
+    sideslip_scale_prior : float
+        Weight of the prior k = 1 in that fit, as a variance of the predicted sideslip
+        [rad²], in (0, 1] (:data:`SLIP_SCALE_PRIOR` by default): k moves away from 1 only
+        once the predicted sideslip has varied by more than its square root within the
+        memory, so a larger value makes the fit wait for more excitation.
+    actuator_dead_time : float
+        T_d, the steering command's dead time the feed-forward reads ahead for and the
+        steering is predicted over [s], in [0, 0.5] (the simulator's: 0).
+    adaptation : bool
+        Estimate τ and T_d online from the commands sent and the measured steering
+        (:mod:`hitchtrack.observers.steering_lag`, starting from ``actuator_time_constant``
+        and ``actuator_dead_time``) and use the estimates in place of them.
+    adaptation_memory : float
+        Memory of that estimate, counted over the samples it accepts [s], in (0, 10⁴].
+    adaptation_excitation : float
+        Smallest command-to-angle difference a sample must carry to update it [rad], in
+        [0, 0.5].
+    min_time_constant, max_time_constant : float
+        Range the estimated τ is clipped to [s], 0 < min < max ≤ 10.
+    max_dead_time : float
+        Largest estimated T_d [s], in [0, 0.5].
+    steering_max_rate : float
+        The steering rate limit, if known [rad/s], ≥ 0 (0: none known); samples turning at it
+        are left out of the estimate.
     """
 
     bandwidth: float = 0.5
@@ -113,6 +146,15 @@ class PreviewParams:
     cornering_stiffness_rear: float = WET_SOIL.cornering_stiffness_rear
     sideslip_memory: float = 20.0
     adapt_sideslip_scale: bool = True
+    sideslip_scale_prior: float = SLIP_SCALE_PRIOR
+    actuator_dead_time: float = 0.0
+    adaptation: bool = False
+    adaptation_memory: float = 30.0
+    adaptation_excitation: float = 0.002
+    min_time_constant: float = 0.2
+    max_time_constant: float = 5.0
+    max_dead_time: float = MAX_DEAD_TIME
+    steering_max_rate: float = 0.0
 
     def __post_init__(self) -> None:
         owner = type(self).__name__
@@ -136,6 +178,28 @@ class PreviewParams:
         if not isinstance(self.adapt_sideslip_scale, bool):
             raise TypeError(f"{owner}.adapt_sideslip_scale must be a bool, got "
                             f"{self.adapt_sideslip_scale!r}")
+        require_range(owner, "sideslip_scale_prior", self.sideslip_scale_prior, low=0.0,
+                      high=1.0, low_inclusive=False, unit="rad²")
+        require_range(owner, "actuator_dead_time", self.actuator_dead_time, low=0.0,
+                      high=MAX_DEAD_TIME, unit="s")
+        if not isinstance(self.adaptation, bool):
+            raise TypeError(f"{owner}.adaptation must be a bool, got {self.adaptation!r}")
+        require_range(owner, "adaptation_memory", self.adaptation_memory, low=0.0, high=1e4,
+                      low_inclusive=False, unit="s")
+        require_range(owner, "adaptation_excitation", self.adaptation_excitation, low=0.0,
+                      high=0.5, unit="rad")
+        require_range(owner, "min_time_constant", self.min_time_constant, low=0.0, high=10.0,
+                      low_inclusive=False, unit="s")
+        require_range(owner, "max_time_constant", self.max_time_constant,
+                      low=self.min_time_constant, high=10.0, low_inclusive=False, unit="s")
+        require_range(owner, "max_dead_time", self.max_dead_time, low=0.0, high=MAX_DEAD_TIME,
+                      unit="s")
+        require_range(owner, "steering_max_rate", self.steering_max_rate, low=0.0, unit="rad/s")
+
+    @property
+    def adaptation_decay(self) -> float:
+        """Weight e^(−T/τ_a) the lag estimate keeps of its past per accepted sample."""
+        return math.exp(-self.control_period / self.adaptation_memory)
 
     @property
     def memory_decay(self) -> float:
@@ -163,7 +227,21 @@ def sideslip_fit(state: np.ndarray, predicted_rear: float, predicted_front: floa
 
     ``state`` holds the exponentially weighted sums (weight; per axle Σx, Σy, Σx², Σxy) and is
     updated in place; ``decay`` = e^(−T/τ_m) (0: no memory, k = 1 and b = observed − predicted).
-    Non-finite samples are skipped.
+    Non-finite samples are skipped. The prior on k is :data:`SLIP_SCALE_PRIOR`
+    (:func:`sideslip_fit_with_prior`).
+    """
+    return sideslip_fit_with_prior(state, predicted_rear, predicted_front, observed_rear,
+                                   observed_front, decay, adapt_scale, SLIP_SCALE_PRIOR)
+
+
+@kernel
+def sideslip_fit_with_prior(state: np.ndarray, predicted_rear: float, predicted_front: float,
+                            observed_rear: float, observed_front: float, decay: float,
+                            adapt_scale: bool, prior: float) -> tuple[float, float, float]:
+    """:func:`sideslip_fit` with the prior k = 1 weighed as a variance ``prior`` [rad²].
+
+    k = (cov(x, y) + prior) / (var(x) + prior) over both axles, clipped to
+    [:data:`MIN_SLIP_SCALE`, :data:`MAX_SLIP_SCALE`].
     """
     if not (math.isfinite(predicted_rear) and math.isfinite(predicted_front)
             and math.isfinite(observed_rear) and math.isfinite(observed_front)):
@@ -194,7 +272,7 @@ def sideslip_fit(state: np.ndarray, predicted_rear: float, predicted_front: floa
                       + state[8] / weight - mean_x_front * mean_y_front)
         variance = (state[3] / weight - mean_x_rear * mean_x_rear
                     + state[7] / weight - mean_x_front * mean_x_front)
-        scale = (covariance + SLIP_SCALE_PRIOR) / (variance + SLIP_SCALE_PRIOR)
+        scale = (covariance + prior) / (variance + prior)
         if scale < MIN_SLIP_SCALE:
             scale = MIN_SLIP_SCALE
         elif scale > MAX_SLIP_SCALE:
@@ -209,13 +287,18 @@ def preview_tick(table: np.ndarray, start: float, spacing: float, sigma: float,
                  memory_decay: float, adapt_scale: bool, implement_forward: float,
                  implement_left: float, wheelbase: float, max_steering: float,
                  time_constant: float, control_period: float, bandwidth: float,
-                 damping: float) -> tuple[float, bool, int, float, float, float]:
+                 damping: float, dead_time: float, slip_prior: float
+                 ) -> tuple[float, bool, int, float, float, float]:
     """One tick of :class:`Preview` from the implement's match on (both engines call it).
 
-    Fits the observed sideslip to the reference's prediction at σ (:func:`sideslip_fit`,
-    ``slip_state`` updated in place), reads the reference at σ and one control period ahead
-    with the fitted scale, forms the reference steering with the sideslip the robot has and
-    calls :func:`hitchtrack.laws.preview.preview_command`.
+    Fits the observed sideslip to the reference's prediction at σ
+    (:func:`sideslip_fit_with_prior`, ``slip_state`` updated in place), reads the reference
+    at σ and one control period ahead with the fitted scale, forms the reference steering with
+    the sideslip the robot has and calls :func:`hitchtrack.laws.preview.preview_command`.
+    With a dead time T_d [s] > 0 the feed-forward's two steering angles and the reference
+    curvature are read where the robot will be T_d later (the command acts from then on), and
+    ``steering`` should be the angle predicted for then
+    (:func:`hitchtrack.observers.steering_lag.lag_predict`).
 
     Returns
     -------
@@ -225,20 +308,29 @@ def preview_tick(table: np.ndarray, start: float, spacing: float, sigma: float,
     """
     square = speed * speed
     nominal = reference_at(table, start, spacing, sigma, square)
-    scale, bias_rear, bias_front = sideslip_fit(slip_state, nominal[4], nominal[5],
-                                                observed_rear, observed_front, memory_decay,
-                                                adapt_scale)
+    scale, bias_rear, bias_front = sideslip_fit_with_prior(
+        slip_state, nominal[4], nominal[5], observed_rear, observed_front, memory_decay,
+        adapt_scale, slip_prior)
     effective = scale * square
     offset, curvature, _, progress, slip_rear, slip_front = reference_at(
         table, start, spacing, sigma, effective)
     if progress < MIN_PROGRESS_RATIO:
         progress = MIN_PROGRESS_RATIO
-    ahead = sigma + math.fabs(speed) * control_period / progress
-    _, next_curvature, _, _, next_rear, next_front = reference_at(table, start, spacing, ahead,
-                                                                  effective)
     rear_now = slip_rear + bias_rear
     front_now = slip_front + bias_front
     reference_steering = steering_of_curvature(curvature, rear_now, front_now, wheelbase)
+    if dead_time > 0.0:
+        # The command acts from T_d on: the reference where the robot will be then.
+        arrival = sigma + math.fabs(speed) * dead_time / progress
+        _, curvature, _, _, later_rear, later_front = reference_at(table, start, spacing,
+                                                                   arrival, effective)
+        reference_steering = steering_of_curvature(curvature, later_rear + bias_rear,
+                                                   later_front + bias_front, wheelbase)
+        ahead = arrival + math.fabs(speed) * control_period / progress
+    else:
+        ahead = sigma + math.fabs(speed) * control_period / progress
+    _, next_curvature, _, _, next_rear, next_front = reference_at(table, start, spacing, ahead,
+                                                                  effective)
     next_steering = steering_of_curvature(next_curvature, next_rear + bias_rear,
                                           next_front + bias_front, wheelbase)
     command, saturated, status, commanded, course = preview_command(
@@ -252,10 +344,12 @@ def preview_tick(table: np.ndarray, start: float, spacing: float, sigma: float,
 # -- The kernel of the engines (hitchtrack.controllers.kernel) ------------------------------
 
 (_REFERENCE_START, _REFERENCE_SPACING, _MEMORY_DECAY, _ADAPT_SCALE, _TIME_CONSTANT, _PERIOD,
- _BANDWIDTH, _DAMPING) = range(FIRST_PARAM, FIRST_PARAM + 8)
+ _BANDWIDTH, _DAMPING, _SLIP_PRIOR, _DEAD_TIME, _ADAPTATION, _ADAPTATION_DECAY, _EXCITATION,
+ _MIN_LAG, _MAX_LAG, _MAX_DEAD_TIME, _MAX_RATE) = range(FIRST_PARAM, FIRST_PARAM + 17)
 #: Where the tick keeps the implement's last match (NaN before the first); the sideslip fit's
-#: sums follow.
+#: sums follow, then the steering-lag estimator's state (started on the first tick).
 _HINT = 0
+_LAG = 1 + SLIP_STATE_SIZE
 
 
 def preview_pack(params: PreviewParams, implement: ImplementPoint, vehicle: VehicleParams,
@@ -266,20 +360,29 @@ def preview_pack(params: PreviewParams, implement: ImplementPoint, vehicle: Vehi
                             vehicle.max_steering, reference.start, reference.spacing,
                             params.memory_decay, float(params.adapt_sideslip_scale),
                             params.actuator_time_constant, params.control_period,
-                            params.bandwidth, params.damping]),
+                            params.bandwidth, params.damping, params.sideslip_scale_prior,
+                            params.actuator_dead_time, float(params.adaptation),
+                            params.adaptation_decay, params.adaptation_excitation,
+                            params.min_time_constant, params.max_time_constant,
+                            params.max_dead_time, params.steering_max_rate]),
                   reference.table, extra=reference)
 
 
 def preview_init_state() -> np.ndarray:
-    """No match yet, an empty sideslip fit."""
-    state = np.zeros(1 + SLIP_STATE_SIZE)
+    """No match yet, an empty sideslip fit, the lag estimator not started."""
+    state = np.zeros(1 + SLIP_STATE_SIZE + LAG_STATE_SIZE)
     state[_HINT] = math.nan
     return state
 
 
 def preview_step_tick(row: np.ndarray, table: np.ndarray, state: np.ndarray, geometry: Any,
                       info: np.ndarray, observation: Any) -> tuple[float, bool, int, bool]:
-    """One tick of :class:`Preview`: the implement matched from the pose, :func:`preview_tick`."""
+    """One tick of :class:`Preview`: the implement matched from the pose, :func:`preview_tick`.
+
+    The steering-lag estimator sees every tick's measured angle and sent command; with
+    adaptation on, its τ and T_d replace the row's. With T_d > 0 the steering is predicted
+    over T_d from the commands in flight.
+    """
     pieces, poses, path_table, length, table_step, nodes, weights = geometry
     i_s = row[IMPLEMENT_FORWARD]
     i_y = row[IMPLEMENT_LEFT]
@@ -294,17 +397,34 @@ def preview_step_tick(row: np.ndarray, table: np.ndarray, state: np.ndarray, geo
     state[_HINT] = sigma
     tangent = evaluate_path(pieces, poses, length, nodes, weights, sigma)[2]
     offset = wrap_angle(heading - wrap_angle(tangent))
+    lag_state = state[_LAG:]
+    if not lag_started(lag_state):
+        lag_init(lag_state, row[_TIME_CONSTANT], row[_DEAD_TIME], row[_PERIOD], row[_MIN_LAG],
+                 row[_MAX_LAG], row[_MAX_DEAD_TIME])
+    measured = observation[STEERING]
+    time_constant = row[_TIME_CONSTANT]
+    dead_time = row[_DEAD_TIME]
+    if row[_ADAPTATION] != 0.0:
+        lag_update(lag_state, measured, row[_EXCITATION], row[_ADAPTATION_DECAY],
+                   row[_MAX_RATE])
+        time_constant, dead_time, _, _ = lag_estimates(lag_state)
+    steering = measured
+    if dead_time > 0.0:
+        steering = lag_predict(lag_state, measured, time_constant, dead_time)
     command, saturated, status, curvature, course, scale = preview_tick(
         table, row[_REFERENCE_START], row[_REFERENCE_SPACING], sigma, error, offset,
-        observation[SPEED], observation[STEERING], observation[SIDESLIP_REAR],
-        observation[SIDESLIP_FRONT], state[1:], row[_MEMORY_DECAY], row[_ADAPT_SCALE] != 0.0,
-        i_s, i_y, row[WHEELBASE], row[MAX_STEERING], row[_TIME_CONSTANT], row[_PERIOD],
-        row[_BANDWIDTH], row[_DAMPING])
+        observation[SPEED], steering, observation[SIDESLIP_REAR],
+        observation[SIDESLIP_FRONT], state[1:_LAG], row[_MEMORY_DECAY],
+        row[_ADAPT_SCALE] != 0.0, i_s, i_y, row[WHEELBASE], row[MAX_STEERING], time_constant,
+        row[_PERIOD], row[_BANDWIDTH], row[_DAMPING], dead_time, row[_SLIP_PRIOR])
+    lag_sent(lag_state, command)
     info[0] = error
     info[1] = sigma
     info[2] = course
     info[3] = scale
     info[4] = curvature
+    info[5] = time_constant
+    info[6] = dead_time
     return command, saturated, status, True
 
 
@@ -312,7 +432,8 @@ def preview_step_tick(row: np.ndarray, table: np.ndarray, state: np.ndarray, geo
 PREVIEW_KERNEL = ControllerKernel(PreviewParams, preview_step_tick, preview_pack,
                                   preview_init_state,
                                   info=("implement_error", "implement_s", "course_error",
-                                        "sideslip_scale", "commanded_curvature"),
+                                        "sideslip_scale", "commanded_curvature",
+                                        "lag_estimate", "dead_time_estimate"),
                                   needs_path=True)
 
 
@@ -336,6 +457,10 @@ class Preview(KernelController):
     sideslip_scale : float
         The fitted sideslip scale k of the last tick (1 before the first; ``docs/preview.md``
         §2b); also in every command's ``info``.
+    lag_estimate, dead_time_estimate : float
+        The steering lag τ and dead time T_d the last tick used [s] (the estimates with
+        ``params.adaptation``, the parameters' values otherwise; before the first tick the
+        parameters'); also in every command's ``info``.
     preview_distance : float
         0: the controller reads the path ahead itself, ``curvature_ahead`` is not used.
     reference : RobotReference
@@ -356,15 +481,19 @@ class Preview(KernelController):
                          path=path)
         self.reference: RobotReference = self._packed.extra
         self.path_influence = 25.0 * abs(implement.forward)
-        self.sideslip_scale = 1.0
+        self.reset()
 
     def reset(self) -> None:
-        """Forget the implement's last match and the sideslip fit (start afresh)."""
+        """Forget the implement's last match, the sideslip fit and the lag estimate."""
         super().reset()
         self.sideslip_scale = 1.0
+        self.lag_estimate = self.params.actuator_time_constant
+        self.dead_time_estimate = self.params.actuator_dead_time
 
     def step(self, observation: Observation) -> Command:
         """Steering for one tick; needs ``observation.arc_length``."""
         command = self._run(observation)
         self.sideslip_scale = command.info["sideslip_scale"]
+        self.lag_estimate = command.info["lag_estimate"]
+        self.dead_time_estimate = command.info["dead_time_estimate"]
         return command

@@ -86,6 +86,10 @@ CONTROLLERS: dict[str, ControllerSpec] = {
     "stanley": ControllerSpec("hitchtrack.controllers.geometric:Stanley", True, "Stanley"),
     "preview": ControllerSpec("hitchtrack.controllers.preview:Preview", True, "Preview",
                               "hitchtrack.controllers.preview:PREVIEW_KERNEL"),
+    # The same controller estimating the steering lag and dead time online.
+    "preview-adaptive": ControllerSpec("hitchtrack.controllers.preview:Preview", True,
+                                       "Preview (adaptive)",
+                                       "hitchtrack.controllers.preview:PREVIEW_KERNEL"),
 }
 
 #: Display names used in tables and figures.
