@@ -15,6 +15,8 @@ from __future__ import annotations
 import bisect
 import copy
 import math
+from collections.abc import Mapping
+from types import MappingProxyType
 from typing import NamedTuple
 
 import numpy as np
@@ -52,6 +54,8 @@ MAX_LONGITUDE = 180.0
 #: Spacing of the samples where H5 is checked along the path at construction [m].
 H5_SAMPLE_SPACING = 0.05
 _ZERO_SLIP = (0.0, 0.0)
+#: The ``law_info`` of a tick whose law did not run.
+_NO_INFO: Mapping[str, float] = MappingProxyType({})
 
 
 class TrackerCommand(NamedTuple):
@@ -92,6 +96,9 @@ class TrackerCommand(NamedTuple):
         start and its end, and the errors the true distances from them.
     sideslip_rear, sideslip_front : float
         The sideslip estimates given to the law [rad].
+    law_info : mapping of str to float
+        The law's ``Command.info`` of this tick (empty when it did not run), e.g. the preview
+        controller's ``lag_estimate`` and ``dead_time_estimate`` [s].
     """
 
     steering: float
@@ -108,6 +115,7 @@ class TrackerCommand(NamedTuple):
     implement_error: float
     sideslip_rear: float
     sideslip_front: float
+    law_info: Mapping[str, float] = _NO_INFO
 
 
 def _number(value: object) -> float:
@@ -502,6 +510,7 @@ class Tracker:
         # 4. Where O and I are on the path.
         law_steering: float | None = None
         law_status = "not-run"
+        law_info = _NO_INFO
         if self._has_pose:
             found = self._localise(relocalise)
             rear_s = found.rear_abscissa
@@ -539,6 +548,7 @@ class Tracker:
                     reasons.append("law-error")
                 else:
                     law_status = command.status
+                    law_info = command.info
                     if law_status == "non-finite" or not math.isfinite(command.steering):
                         reasons.append("law-non-finite")
                     else:
@@ -552,7 +562,7 @@ class Tracker:
         s_rear, lateral, heading_error, s_implement, error = self._report
         return TrackerCommand(output, status, reason, ordered, status == "stop", law_status,
                               localised, s_rear, lateral, heading_error, s_implement, error,
-                              self._beta[0], self._beta[1])
+                              self._beta[0], self._beta[1], law_info)
 
     def _turn(self, speed: float, steering: float, gyro: float | None,
               duration: float) -> float:
