@@ -110,9 +110,9 @@ def test_the_tracker_reports_the_estimates():
     path = CURVES
     implement = MOUNTS["RR"]
     controller = make_controller("preview-adaptive", implement, path=path)
-    tracker = Tracker(path, implement, controller=controller)
+    tracker = Tracker(path, controller)
     command = tracker.step(x=-2.0, y=0.0, heading=0.0, speed=1.0, steering=0.0, t=0.0)
-    assert command.law_info["lag_estimate"] == 1.0
-    assert command.law_info["dead_time_estimate"] == 0.0
+    assert command.law_info["lag_estimate"] == pytest.approx(1.0, abs=EXACT)
+    assert command.law_info["dead_time_estimate"] == pytest.approx(0.0, abs=EXACT)
     assert command.law_info["implement_error"] == pytest.approx(command.implement_error,
                                                                 abs=1e-9)
