@@ -11,6 +11,9 @@ starts from a reset, so its first step searches the whole path). Rows, per mount
   (projection, observer, law, supervisor, the law's own path look-ups);
 * ``preview.step``: ``Preview.step`` alone, on the ``Observation``\\ s the tracker built in
   one lap of that replay;
+* ``tracker+preview-adaptive``, ``preview-adaptive.step``: the same two with the adapting
+  preview controller (``controllers.parameter_sets.ADAPTIVE_PREVIEW``: the steering lag and
+  dead time estimated online), on the same recording;
 * ``mpc.step``: the lag-aware MPC (``MPC_PRESETS["expe3-actuator"]``) on the same
   observations, for comparison (fewer steps: it solves an NLP each tick).
 
@@ -21,7 +24,7 @@ reported too: its tail leaves out the OS's preemptions. Targets for the preview 
 OK / SLOW on the wall clock and never asserted in the unit tests (issue #8: "Step cost
 (runtime, including its path look-ups): median ≤ 50 µs in Python, p99.9 ≤ 3× the median"):
 
-* median ≤ 50 µs;
+* median ≤ 50 µs (≤ 40 µs for ``tracker+preview-adaptive``);
 * 99.9th percentile ≤ 3 × the median.
 
 The MPC rows have no target; the speed-up factor is the MPC's median over the preview's.
@@ -46,12 +49,15 @@ import recording
 from recording import Tick
 
 from hitchtrack.controllers import Preview
+from hitchtrack.controllers.parameter_sets import ADAPTIVE_PREVIEW
 from hitchtrack.params import MOUNTS, ImplementPoint
 from hitchtrack.paths import validation_path
 from hitchtrack.runtime import Tracker
 from hitchtrack.types import Command, Observation
 
 MEDIAN_TARGET_US = 50.0
+#: Median target of the tracker with the adapting preview controller [µs].
+ADAPTIVE_MEDIAN_TARGET_US = 40.0
 TAIL_FACTOR = 3.0
 DEFAULT_STEPS = 200_000
 DEFAULT_MPC_STEPS = 2_000
@@ -59,7 +65,12 @@ MPC_PRESET = "expe3-actuator"
 #: Steps of the MPC run untimed before its timed loop (its solver is built with the object).
 MPC_WARMUP = 20
 #: Row names, in the order they are printed and written.
-ROWS = ("tracker+preview", "preview.step", "mpc.step")
+ROWS = ("tracker+preview", "preview.step", "tracker+preview-adaptive",
+        "preview-adaptive.step", "mpc.step")
+#: The preview rows and their median targets [µs].
+PREVIEW_TARGETS = {"tracker+preview": MEDIAN_TARGET_US, "preview.step": MEDIAN_TARGET_US,
+                   "tracker+preview-adaptive": ADAPTIVE_MEDIAN_TARGET_US,
+                   "preview-adaptive.step": MEDIAN_TARGET_US}
 #: Keys of every row's summary (:func:`summarize`).
 SUMMARY_KEYS = ("steps", "median_us", "p99_us", "p999_us", "max_us", "tail_ratio")
 
@@ -76,9 +87,10 @@ def summarize(samples_ns: Sequence[int] | np.ndarray) -> dict[str, float]:
             "tail_ratio": p999 / median if median > 0.0 else float("inf")}
 
 
-def verdicts(summary: dict[str, float]) -> dict[str, bool]:
-    """Whether ``summary`` meets issue #8's targets (median, and tail against the median)."""
-    return {"median_ok": summary["median_us"] <= MEDIAN_TARGET_US,
+def verdicts(summary: dict[str, float], target: float = MEDIAN_TARGET_US) -> dict[str, bool]:
+    """Whether ``summary`` meets issue #8's targets (median ≤ ``target`` [µs], and tail
+    against the median)."""
+    return {"median_ok": summary["median_us"] <= target,
             "tail_ok": summary["p999_us"] <= TAIL_FACTOR * summary["median_us"]}
 
 
@@ -181,6 +193,13 @@ def bench_mount(name: str, steps: int, mpc_steps: int,
                                    warmup=len(observations))
     rows["observations"] = len(observations)
 
+    adaptive = Tracker(path, Preview(ADAPTIVE_PREVIEW, implement=implement, path=path))
+    rows["tracker+preview-adaptive"] = measure(adaptive.step, run, steps, adaptive.reset,
+                                               warmup=lap)
+    alone = Preview(ADAPTIVE_PREVIEW, implement=implement, path=path)
+    rows["preview-adaptive.step"] = measure(alone.step, observations, steps, alone.reset,
+                                            warmup=len(observations))
+
     if mpc is not None and mpc_steps > 0:
         controller = mpc(implement)
         rows["mpc.step"] = measure(controller.step, observations, mpc_steps, controller.reset,
@@ -191,8 +210,8 @@ def bench_mount(name: str, steps: int, mpc_steps: int,
     else:
         rows["mpc.step"] = None
         rows["speedup"] = None
-    for row in ("tracker+preview", "preview.step"):
-        rows[row].update(verdicts(rows[row]))
+    for row, target in PREVIEW_TARGETS.items():
+        rows[row].update(verdicts(rows[row], target))
     return rows
 
 
@@ -202,7 +221,7 @@ def _ok(flag: bool) -> str:
 
 def _print_row(mount: str, row: str, values: dict[str, Any], extra: str) -> None:
     cpu = values["cpu"]
-    print(f"{mount:<3} {row:<16} {values['steps']:>8d} {values['median_us']:9.1f} "
+    print(f"{mount:<3} {row:<24} {values['steps']:>8d} {values['median_us']:9.1f} "
           f"{values['p99_us']:9.1f} {values['p999_us']:9.1f} {values['max_us']:10.1f} "
           f"{values['tail_ratio']:7.2f} {cpu['median_us']:9.1f} {cpu['p999_us']:9.1f}   {extra}",
           flush=True)
@@ -210,10 +229,10 @@ def _print_row(mount: str, row: str, values: dict[str, Any], extra: str) -> None
 
 def report(mount: str, rows: dict[str, Any]) -> None:
     """Print the rows of one mount."""
-    for row in ("tracker+preview", "preview.step"):
+    for row, target in PREVIEW_TARGETS.items():
         values = rows[row]
         _print_row(mount, row, values,
-                   f"[{_ok(values['median_ok'])}: median <= {MEDIAN_TARGET_US:g} µs; "
+                   f"[{_ok(values['median_ok'])}: median <= {target:g} µs; "
                    f"{_ok(values['tail_ok'])}: p99.9 <= {TAIL_FACTOR:g} x median]")
     if rows["mpc.step"] is not None:
         speedup = rows["speedup"]
@@ -245,9 +264,9 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
           "timed loops, after a warm-up lap; CPU = the thread's CPU time")
     if options.mpc_steps > 0 and mpc is None:
         print("mpc.step rows skipped: the mpc extra (CasADi) is not installed")
-    print(f"{'':<3} {'row':<16} {'steps':>8} {'median':>9} {'p99':>9} {'p99.9':>9} "
+    print(f"{'':<3} {'row':<24} {'steps':>8} {'median':>9} {'p99':>9} {'p99.9':>9} "
           f"{'max':>10} {'p99.9/':>7} {'CPU med':>9} {'CPU p99.9':>9}")
-    print(f"{'':<3} {'':<16} {'':>8} {'µs':>9} {'µs':>9} {'µs':>9} {'µs':>10} "
+    print(f"{'':<3} {'':<24} {'':>8} {'µs':>9} {'µs':>9} {'µs':>9} {'µs':>10} "
           f"{'median':>7} {'µs':>9} {'µs':>9}")
     results: dict[str, Any] = {}
     for name in options.mounts:

@@ -120,8 +120,11 @@ def test_a_run_without_the_mpc_writes_its_numbers(tmp_path):
     assert list(numbers["mounts"]) == ["RR"]
     rows = numbers["mounts"]["RR"]
     assert rows["mpc.step"] is None and rows["speedup"] is None
-    for name in ("tracker+preview", "preview.step"):
+    for name in ("tracker+preview", "preview.step", "tracker+preview-adaptive",
+                 "preview-adaptive.step"):
         _check_row(rows[name], 30)
+    assert rows["tracker+preview-adaptive"]["median_ok"] == (
+        rows["tracker+preview-adaptive"]["median_us"] <= bench_preview.ADAPTIVE_MEDIAN_TARGET_US)
     # One observation per recorded tick: the tracker ran the law on every tick of the run.
     assert rows["observations"] == rows["recording_ticks"] > 30
 
