@@ -61,10 +61,14 @@ LAG_FIELD = "actuator_time_constant"
 #: The parameter field through which the preview law models the steering dead time T_d [s].
 DEAD_TIME_FIELD = "actuator_dead_time"
 
-#: The adapting preview controller ("preview-adaptive"): the steering lag and dead time
-#: estimated online, the sideslip scale fitted only once the predicted sideslip has varied by
-#: more than ≈ 1.4 mrad (a noisy pose on a straight does not move it).
-ADAPTIVE_PREVIEW = PreviewParams(adaptation=True, sideslip_scale_prior=2e-6)
+#: The adapting preview controller ("preview-adaptive"): the steering lag, dead time and dead
+#: zone estimated online (the dead zone compensated), the sideslip scale fitted only once the
+#: predicted sideslip has varied by more than ≈ 1.4 mrad and the biases grown from 0 over
+#: 10 s of samples (a noisy pose on the first straight moves neither), a stiffer feedback
+#: (ω = 0.85 1/m) and a longer sideslip memory (60 s) than the defaults (``docs/preview.md``).
+ADAPTIVE_PREVIEW = PreviewParams(bandwidth=0.85, sideslip_memory=60.0, adaptation=True,
+                                 sideslip_scale_prior=2e-6, sideslip_bias_prior=10.0,
+                                 compensate_deadband=True)
 
 #: The named parameter sets, in the order the CLI lists them.
 PARAMETER_SETS = ("simulation", "field", "tuned")
@@ -117,8 +121,7 @@ _FIELD: dict[str, Callable[[ImplementPoint], Any]] = {
     # The field scenario's tools push the implement sideways with the soil: a stiffer
     # feedback and a longer sideslip memory (docs/choices.md).
     "preview": lambda implement: PreviewParams(bandwidth=1.0, sideslip_memory=60.0),
-    "preview-adaptive": lambda implement: dataclasses.replace(
-        ADAPTIVE_PREVIEW, bandwidth=1.0, sideslip_memory=60.0),
+    "preview-adaptive": lambda implement: dataclasses.replace(ADAPTIVE_PREVIEW, bandwidth=1.0),
 }
 
 #: The controllers that have parameter sets (the registry's names, checked by the tests).

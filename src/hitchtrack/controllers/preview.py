@@ -115,6 +115,10 @@ class PreviewParams:
         [rad²], in (0, 1] (:data:`SLIP_SCALE_PRIOR` by default): k moves away from 1 only
         once the predicted sideslip has varied by more than its square root within the
         memory, so a larger value makes the fit wait for more excitation.
+    sideslip_bias_prior : float
+        Weight of the prior b = 0 in that fit, in seconds of samples [s], in [0, 1000]
+        (0: none): the biases grow from 0 as the fit's memory fills, instead of following the
+        first, noisy observations.
     actuator_dead_time : float
         T_d, the steering command's dead time the feed-forward reads ahead for and the
         steering is predicted over [s], in [0, 0.5] (the simulator's: 0).
@@ -134,6 +138,9 @@ class PreviewParams:
     steering_max_rate : float
         The steering rate limit, if known [rad/s], ≥ 0 (0: none known); samples turning at it
         are left out of the estimate.
+    compensate_deadband : bool
+        With ``adaptation``, add the estimated dead zone b̂ to the command in the direction the
+        wheel has to move (:func:`deadband_compensation`).
     """
 
     bandwidth: float = 0.5
@@ -147,6 +154,7 @@ class PreviewParams:
     sideslip_memory: float = 20.0
     adapt_sideslip_scale: bool = True
     sideslip_scale_prior: float = SLIP_SCALE_PRIOR
+    sideslip_bias_prior: float = 0.0
     actuator_dead_time: float = 0.0
     adaptation: bool = False
     adaptation_memory: float = 30.0
@@ -155,6 +163,7 @@ class PreviewParams:
     max_time_constant: float = 5.0
     max_dead_time: float = MAX_DEAD_TIME
     steering_max_rate: float = 0.0
+    compensate_deadband: bool = False
 
     def __post_init__(self) -> None:
         owner = type(self).__name__
@@ -180,6 +189,8 @@ class PreviewParams:
                             f"{self.adapt_sideslip_scale!r}")
         require_range(owner, "sideslip_scale_prior", self.sideslip_scale_prior, low=0.0,
                       high=1.0, low_inclusive=False, unit="rad²")
+        require_range(owner, "sideslip_bias_prior", self.sideslip_bias_prior, low=0.0,
+                      high=1000.0, unit="s")
         require_range(owner, "actuator_dead_time", self.actuator_dead_time, low=0.0,
                       high=MAX_DEAD_TIME, unit="s")
         if not isinstance(self.adaptation, bool):
@@ -195,6 +206,9 @@ class PreviewParams:
         require_range(owner, "max_dead_time", self.max_dead_time, low=0.0, high=MAX_DEAD_TIME,
                       unit="s")
         require_range(owner, "steering_max_rate", self.steering_max_rate, low=0.0, unit="rad/s")
+        if not isinstance(self.compensate_deadband, bool):
+            raise TypeError(f"{owner}.compensate_deadband must be a bool, got "
+                            f"{self.compensate_deadband!r}")
 
     @property
     def adaptation_decay(self) -> float:
@@ -231,17 +245,21 @@ def sideslip_fit(state: np.ndarray, predicted_rear: float, predicted_front: floa
     (:func:`sideslip_fit_with_prior`).
     """
     return sideslip_fit_with_prior(state, predicted_rear, predicted_front, observed_rear,
-                                   observed_front, decay, adapt_scale, SLIP_SCALE_PRIOR)
+                                   observed_front, decay, adapt_scale, SLIP_SCALE_PRIOR, 0.0)
 
 
 @kernel
 def sideslip_fit_with_prior(state: np.ndarray, predicted_rear: float, predicted_front: float,
                             observed_rear: float, observed_front: float, decay: float,
-                            adapt_scale: bool, prior: float) -> tuple[float, float, float]:
-    """:func:`sideslip_fit` with the prior k = 1 weighed as a variance ``prior`` [rad²].
+                            adapt_scale: bool, prior: float, bias_weight: float
+                            ) -> tuple[float, float, float]:
+    """:func:`sideslip_fit` with priors k = 1 (weighed as a variance ``prior`` [rad²]) and b = 0.
 
     k = (cov(x, y) + prior) / (var(x) + prior) over both axles, clipped to
-    [:data:`MIN_SLIP_SCALE`, :data:`MAX_SLIP_SCALE`].
+    [:data:`MIN_SLIP_SCALE`, :data:`MAX_SLIP_SCALE`]; b = (ȳ − k x̄) W / (W + w₀), W the
+    samples' weight and w₀ = ``bias_weight`` that of the prior b = 0 [samples] (0: none), so
+    that the biases grow from 0 as the fit's memory fills instead of taking the first noisy
+    samples as they are.
     """
     if not (math.isfinite(predicted_rear) and math.isfinite(predicted_front)
             and math.isfinite(observed_rear) and math.isfinite(observed_front)):
@@ -277,7 +295,13 @@ def sideslip_fit_with_prior(state: np.ndarray, predicted_rear: float, predicted_
             scale = MIN_SLIP_SCALE
         elif scale > MAX_SLIP_SCALE:
             scale = MAX_SLIP_SCALE
-    return (scale, mean_y_rear - scale * mean_x_rear, mean_y_front - scale * mean_x_front)
+    bias_rear = mean_y_rear - scale * mean_x_rear
+    bias_front = mean_y_front - scale * mean_x_front
+    if bias_weight > 0.0:
+        share = weight / (weight + bias_weight)
+        bias_rear *= share
+        bias_front *= share
+    return scale, bias_rear, bias_front
 
 
 @kernel
@@ -287,7 +311,7 @@ def preview_tick(table: np.ndarray, start: float, spacing: float, sigma: float,
                  memory_decay: float, adapt_scale: bool, implement_forward: float,
                  implement_left: float, wheelbase: float, max_steering: float,
                  time_constant: float, control_period: float, bandwidth: float,
-                 damping: float, dead_time: float, slip_prior: float
+                 damping: float, dead_time: float, slip_prior: float, bias_weight: float
                  ) -> tuple[float, bool, int, float, float, float]:
     """One tick of :class:`Preview` from the implement's match on (both engines call it).
 
@@ -310,7 +334,7 @@ def preview_tick(table: np.ndarray, start: float, spacing: float, sigma: float,
     nominal = reference_at(table, start, spacing, sigma, square)
     scale, bias_rear, bias_front = sideslip_fit_with_prior(
         slip_state, nominal[4], nominal[5], observed_rear, observed_front, memory_decay,
-        adapt_scale, slip_prior)
+        adapt_scale, slip_prior, bias_weight)
     effective = scale * square
     offset, curvature, _, progress, slip_rear, slip_front = reference_at(
         table, start, spacing, sigma, effective)
@@ -341,11 +365,35 @@ def preview_tick(table: np.ndarray, start: float, spacing: float, sigma: float,
     return command, saturated, status, commanded, course, scale
 
 
+@kernel
+def deadband_compensation(command: float, steering: float, deadband: float,
+                          max_steering: float) -> float:
+    """The command [rad] plus the dead zone b [rad] towards where the wheel has to move.
+
+    u + b clip((u − δ) / (b/2), ±1), δ the angle [rad] when the command starts to act: beyond
+    b/2 from δ the actuator then acts on u − δ as if it had no dead zone; closer, the dead
+    zone it still has is b/3 (not b). Clipped to ±``max_steering``.
+    """
+    reach = 0.5 * deadband
+    push = (command - steering) / reach
+    if push > 1.0:
+        push = 1.0
+    elif push < -1.0:
+        push = -1.0
+    out = command + deadband * push
+    if out > max_steering:
+        return max_steering
+    if out < -max_steering:
+        return -max_steering
+    return out
+
+
 # -- The kernel of the engines (hitchtrack.controllers.kernel) ------------------------------
 
 (_REFERENCE_START, _REFERENCE_SPACING, _MEMORY_DECAY, _ADAPT_SCALE, _TIME_CONSTANT, _PERIOD,
  _BANDWIDTH, _DAMPING, _SLIP_PRIOR, _DEAD_TIME, _ADAPTATION, _ADAPTATION_DECAY, _EXCITATION,
- _MIN_LAG, _MAX_LAG, _MAX_DEAD_TIME, _MAX_RATE) = range(FIRST_PARAM, FIRST_PARAM + 17)
+ _MIN_LAG, _MAX_LAG, _MAX_DEAD_TIME, _MAX_RATE, _BIAS_WEIGHT, _COMPENSATE) = range(
+    FIRST_PARAM, FIRST_PARAM + 19)
 #: Where the tick keeps the implement's last match (NaN before the first); the sideslip fit's
 #: sums follow, then the steering-lag estimator's state (started on the first tick).
 _HINT = 0
@@ -364,7 +412,9 @@ def preview_pack(params: PreviewParams, implement: ImplementPoint, vehicle: Vehi
                             params.actuator_dead_time, float(params.adaptation),
                             params.adaptation_decay, params.adaptation_excitation,
                             params.min_time_constant, params.max_time_constant,
-                            params.max_dead_time, params.steering_max_rate]),
+                            params.max_dead_time, params.steering_max_rate,
+                            params.sideslip_bias_prior / params.control_period,
+                            float(params.compensate_deadband)]),
                   reference.table, extra=reference)
 
 
@@ -404,10 +454,11 @@ def preview_step_tick(row: np.ndarray, table: np.ndarray, state: np.ndarray, geo
     measured = observation[STEERING]
     time_constant = row[_TIME_CONSTANT]
     dead_time = row[_DEAD_TIME]
+    deadband = 0.0
     if row[_ADAPTATION] != 0.0:
         lag_update(lag_state, measured, row[_EXCITATION], row[_ADAPTATION_DECAY],
                    row[_MAX_RATE])
-        time_constant, dead_time, _, _ = lag_estimates(lag_state)
+        time_constant, dead_time, _, deadband = lag_estimates(lag_state)
     steering = measured
     if dead_time > 0.0:
         steering = lag_predict(lag_state, measured, time_constant, dead_time)
@@ -416,7 +467,10 @@ def preview_step_tick(row: np.ndarray, table: np.ndarray, state: np.ndarray, geo
         observation[SPEED], steering, observation[SIDESLIP_REAR],
         observation[SIDESLIP_FRONT], state[1:_LAG], row[_MEMORY_DECAY],
         row[_ADAPT_SCALE] != 0.0, i_s, i_y, row[WHEELBASE], row[MAX_STEERING], time_constant,
-        row[_PERIOD], row[_BANDWIDTH], row[_DAMPING], dead_time, row[_SLIP_PRIOR])
+        row[_PERIOD], row[_BANDWIDTH], row[_DAMPING], dead_time, row[_SLIP_PRIOR],
+        row[_BIAS_WEIGHT])
+    if row[_COMPENSATE] != 0.0 and deadband > 0.0:
+        command = deadband_compensation(command, steering, deadband, row[MAX_STEERING])
     lag_sent(lag_state, command)
     info[0] = error
     info[1] = sigma
