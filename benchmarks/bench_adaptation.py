@@ -7,7 +7,8 @@ Each robot of ``hitchtrack.robots.sample_robots(N, S)`` is driven on each path w
 the four mounts, wet soil, the sideslip observer and RTK-like GNSS noise (0.02 m, 0.0035 rad),
 by the preview controller built with the nominal model (``preview``), the same controller
 adapting online (``preview-adaptive``) and the predictive law, on the batch engine; the
-controllers believe the nominal robot. The worst transition peak of every run is summarised
+controllers believe the nominal robot. The worst transition peak of every run (its largest
+error on a path without transitions) is summarised
 (p50 / p95 / max) per controller, and the targets are printed OK / MISS (never asserted):
 
 * adaptive: p95 ≤ 0.03 m and max ≤ 0.06 m, every run completed;
@@ -60,7 +61,8 @@ def run(robots: int, seed: int, path_names: list[str]) -> dict[str, Any]:
     cases: list[str] = []
     for spec, outcome in zip(specs, outcomes):
         peaks = [value for value in outcome.transition_max if np.isfinite(value)]
-        worst[spec.controller].append(max(peaks) if peaks else float("nan"))
+        # A path without transitions (a circle, a sine row): the run's largest error.
+        worst[spec.controller].append(max(peaks) if peaks else float(outcome.max))
         status[spec.controller].append(outcome.status)
         if spec.controller == CONTROLLERS[0]:
             cases.append(f"{spec.seed}/{spec.path_name}/{spec.implement.name}")

@@ -31,7 +31,7 @@ def test_registered_controllers_pass_the_contract(name, implement):
     if name == "mpc":
         pytest.importorskip("casadi")
     path = validation_path()
-    if name == "preview":
+    if name in ("preview", "preview-adaptive"):
         # Its reference relaxes over |I_s|: straight driving is checked 25 |I_s| from curves.
         path = Path.from_segments([Straight(200.0), Arc(radius=12.0, angle=1.0),
                                    Straight(20.0)])
