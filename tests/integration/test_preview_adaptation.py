@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from conftest import EXACT
-from hitchtrack.controllers.parameter_sets import ADAPTIVE_PREVIEW
+from hitchtrack.controllers import PreviewParams
 from hitchtrack.controllers.registry import make_controller
 from hitchtrack.experiments.analyses.metrics import transition_maxima
 from hitchtrack.experiments.running.runs import RunSpec, simulate_many
@@ -96,14 +96,17 @@ def test_the_adapting_controller_agrees_on_both_engines(sideslip):
 
 
 def test_adaptation_off_is_the_plain_preview_controller():
-    # The adaptive fields unused: the same numbers as the default parameters, to the bit.
+    # The estimator's settings unused: the same numbers as the default parameters, to the bit.
     base = dict(path=CURVES, path_name="off", controller="preview", implement=MOUNTS["FR"],
                 speed=1.5, sideslip="observer", robot=SLOW, gnss_noise=(0.02, 0.0035))
-    plain = simulate_many([RunSpec(**base)], engine="batch")[0]
-    off = dataclasses.replace(ADAPTIVE_PREVIEW, adaptation=False,
-                              sideslip_scale_prior=RunSpec(**base).params.sideslip_scale_prior)
-    same = simulate_many([RunSpec(**base, params=off)], engine="batch")[0]
-    assert dataclasses.astuple(plain) == dataclasses.astuple(same)
+    off = dataclasses.replace(PreviewParams(), adaptation=False, adaptation_memory=5.0,
+                              adaptation_excitation=0.01, min_time_constant=0.5,
+                              max_time_constant=3.0, max_dead_time=0.3, steering_max_rate=0.3,
+                              compensate_deadband=True)
+    for engine in ("scalar", "batch"):
+        plain, same = simulate_many([RunSpec(**base), RunSpec(**base, params=off)],
+                                    engine=engine)
+        assert dataclasses.astuple(plain) == dataclasses.astuple(same)
 
 
 def test_the_tracker_reports_the_estimates():
