@@ -5,7 +5,9 @@ implement exactly on the path (:func:`hitchtrack.paths.compensated.robot_referen
 each tick matches the implement on the path, reads the reference there and steers with
 :func:`hitchtrack.laws.preview.preview_command`: lag-inverted curvature feed-forward plus
 feedback on the implement's true distance to the path. ``docs/preview.md`` derives it and
-says what happens at I_s = 0 and at steering saturation.
+says what happens at I_s = 0 and at steering saturation. With ``PreviewParams.adaptation`` it
+estimates the steering lag and dead time online
+(:mod:`hitchtrack.observers.steering_lag`) and inverts those (``docs/preview.md`` §6).
 """
 
 from __future__ import annotations
