@@ -13,6 +13,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from hitchtrack.controllers import PreviewParams
 from hitchtrack.models.actuator import actuator_response
 from hitchtrack.observers.steering_lag import (
     LAG_STATE_SIZE,
@@ -206,3 +207,13 @@ def test_the_estimates_stay_within_their_bounds_and_are_never_nan(samples, lag, 
         predicted = lag_predict(state, 0.1, estimate, delay)
         assert math.isfinite(predicted)
         lag_sent(state, command)
+
+
+@pytest.mark.parametrize(("field", "value"), [
+    ("adaptation", 1), ("compensate_deadband", "yes"), ("adaptation_memory", 0.0),
+    ("adaptation_excitation", -0.1), ("min_time_constant", 0.0), ("max_time_constant", 0.1),
+    ("max_dead_time", 0.6), ("actuator_dead_time", 0.7), ("steering_max_rate", -1.0),
+    ("sideslip_bias_prior", -1.0), ("sideslip_scale_prior", 0.0)])
+def test_the_preview_parameters_of_adaptation_are_checked(field, value):
+    with pytest.raises((TypeError, ValueError), match=field):
+        PreviewParams(**{field: value})

@@ -178,25 +178,17 @@ class PreviewParams:
                       low_inclusive=False, unit="s")
         require_range(owner, "reference_spacing", self.reference_spacing, low=0.0, high=1.0,
                       low_inclusive=False, unit="m")
-        if not isinstance(self.predict_sideslip, bool):
-            raise TypeError(f"{owner}.predict_sideslip must be a bool, got "
-                            f"{self.predict_sideslip!r}")
         for name in ("cornering_stiffness_front", "cornering_stiffness_rear"):
             require_range(owner, name, getattr(self, name), low=0.0, high=1e6,
                           low_inclusive=False, unit="N/rad")
         require_range(owner, "sideslip_memory", self.sideslip_memory, low=0.0, high=1000.0,
                       unit="s")
-        if not isinstance(self.adapt_sideslip_scale, bool):
-            raise TypeError(f"{owner}.adapt_sideslip_scale must be a bool, got "
-                            f"{self.adapt_sideslip_scale!r}")
         require_range(owner, "sideslip_scale_prior", self.sideslip_scale_prior, low=0.0,
                       high=1.0, low_inclusive=False, unit="rad²")
         require_range(owner, "sideslip_bias_prior", self.sideslip_bias_prior, low=0.0,
                       high=1000.0, unit="s")
         require_range(owner, "actuator_dead_time", self.actuator_dead_time, low=0.0,
                       high=MAX_DEAD_TIME, unit="s")
-        if not isinstance(self.adaptation, bool):
-            raise TypeError(f"{owner}.adaptation must be a bool, got {self.adaptation!r}")
         require_range(owner, "adaptation_memory", self.adaptation_memory, low=0.0, high=1e4,
                       low_inclusive=False, unit="s")
         require_range(owner, "adaptation_excitation", self.adaptation_excitation, low=0.0,
@@ -208,9 +200,10 @@ class PreviewParams:
         require_range(owner, "max_dead_time", self.max_dead_time, low=0.0, high=MAX_DEAD_TIME,
                       unit="s")
         require_range(owner, "steering_max_rate", self.steering_max_rate, low=0.0, unit="rad/s")
-        if not isinstance(self.compensate_deadband, bool):
-            raise TypeError(f"{owner}.compensate_deadband must be a bool, got "
-                            f"{self.compensate_deadband!r}")
+        for name in ("predict_sideslip", "adapt_sideslip_scale", "adaptation",
+                     "compensate_deadband"):
+            if not isinstance(getattr(self, name), bool):
+                raise TypeError(f"{owner}.{name} must be a bool, got {getattr(self, name)!r}")
 
     @property
     def adaptation_decay(self) -> float:
