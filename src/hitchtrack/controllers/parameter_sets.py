@@ -63,11 +63,11 @@ DEAD_TIME_FIELD = "actuator_dead_time"
 
 #: The adapting preview controller ("preview-adaptive"): the steering lag, dead time and dead
 #: zone estimated online (the dead zone compensated), the sideslip scale fitted only once the
-#: predicted sideslip has varied by more than ≈ 1.4 mrad and the biases grown from 0 over
+#: predicted sideslip has varied by more than ≈ 3 mrad and the biases grown from 0 over
 #: 10 s of samples (a noisy pose on the first straight moves neither), a stiffer feedback
 #: (ω = 0.85 1/m) and a longer sideslip memory (60 s) than the defaults (``docs/preview.md``).
 ADAPTIVE_PREVIEW = PreviewParams(bandwidth=0.85, sideslip_memory=60.0, adaptation=True,
-                                 sideslip_scale_prior=2e-6, sideslip_bias_prior=10.0,
+                                 sideslip_scale_prior=1e-5, sideslip_bias_prior=10.0,
                                  compensate_deadband=True)
 
 #: The named parameter sets, in the order the CLI lists them.
