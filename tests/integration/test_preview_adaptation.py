@@ -29,7 +29,7 @@ pytestmark = pytest.mark.slow
 #: The slow, delayed robot of the issue's worst single case.
 SLOW = Robot(steering_time_constant=1.6, steering_dead_time=0.2)
 #: The adapting controller's worst transition, as a share of the fixed-model one's (measured
-#: 0.09–0.18 on the four mounts with the observer and RTK noise).
+#: 0.09–0.14 on the four mounts with the observer and RTK noise).
 IMPROVEMENT = 0.4
 #: The estimates at the path's end: τ within 5 %, T_d within 20 ms (measured 0.3 %, 1 ms).
 LAG_TOLERANCE = 0.05
