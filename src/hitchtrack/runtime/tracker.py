@@ -15,6 +15,8 @@ from __future__ import annotations
 import bisect
 import copy
 import math
+from collections.abc import Mapping
+from types import MappingProxyType
 from typing import NamedTuple
 
 import numpy as np
@@ -53,6 +55,8 @@ MAX_LONGITUDE = 180.0
 #: Spacing of the samples where H5 is checked along the path at construction [m].
 H5_SAMPLE_SPACING = 0.05
 _ZERO_SLIP = (0.0, 0.0)
+#: The ``law_info`` of a tick whose law did not run.
+_NO_INFO: Mapping[str, float] = MappingProxyType({})
 
 
 class TrackerCommand(NamedTuple):
@@ -93,6 +97,9 @@ class TrackerCommand(NamedTuple):
         start and its end, and the errors the true distances from them.
     sideslip_rear, sideslip_front : float
         The sideslip estimates given to the law [rad].
+    law_info : mapping of str to float
+        The law's ``Command.info`` of this tick (empty when it did not run), e.g. the preview
+        controller's ``lag_estimate`` and ``dead_time_estimate`` [s].
     """
 
     steering: float
@@ -109,6 +116,7 @@ class TrackerCommand(NamedTuple):
     implement_error: float
     sideslip_rear: float
     sideslip_front: float
+    law_info: Mapping[str, float] = _NO_INFO
 
 
 def _number(value: object) -> float:
@@ -503,6 +511,7 @@ class Tracker:
         # 4. Where O and I are on the path.
         law_steering: float | None = None
         law_status = "not-run"
+        law_info = _NO_INFO
         if self._has_pose:
             found = self._localise(relocalise)
             rear_s = found.rear_abscissa
@@ -540,6 +549,7 @@ class Tracker:
                     reasons.append("law-error")
                 else:
                     law_status = command.status
+                    law_info = command.info
                     if law_status == "non-finite" or not math.isfinite(command.steering):
                         reasons.append("law-non-finite")
                     else:
@@ -553,7 +563,7 @@ class Tracker:
         s_rear, lateral, heading_error, s_implement, error = self._report
         return TrackerCommand(output, status, reason, ordered, status == "stop", law_status,
                               localised, s_rear, lateral, heading_error, s_implement, error,
-                              self._beta[0], self._beta[1])
+                              self._beta[0], self._beta[1], law_info)
 
     def _control(self, observation: Observation) -> Command:
         """The controller's command for ``observation`` (made at the pose of O held now).
