@@ -3,13 +3,17 @@
 Both follow the path shifted laterally by −I_y (so that the implement's lateral offset is
 compensated on straight rows) and ignore the implement's longitudinal offset I_s. They read the
 path geometry themselves, so they are built with the path and need
-``Observation.arc_length``.
+``Observation.arc_length``. Stanley is a kernel controller (:data:`STANLEY_KERNEL`): it runs on
+the batch engine too; pure pursuit runs on the scalar engine only.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
 
 from hitchtrack._angles import wrap_angle
 from hitchtrack._validation import require_range
@@ -18,17 +22,34 @@ from hitchtrack.controllers.base import (
     matched_abscissa,
     rear_axle_pose,
 )
-from hitchtrack.laws import pure_pursuit_steering, stanley_steering
+from hitchtrack.controllers.kernel import (
+    ARC_LENGTH,
+    FIRST_PARAM,
+    IMPLEMENT_LEFT,
+    MAX_STEERING,
+    SPEED,
+    WHEELBASE,
+    ControllerKernel,
+    KernelController,
+    observed_pose,
+)
+from hitchtrack.laws import pure_pursuit_steering
 from hitchtrack.laws.commands import finish_command
+from hitchtrack.laws.geometric import stanley_steering_kernel
 from hitchtrack.params import ALPO, ImplementPoint, VehicleParams
 from hitchtrack.paths import Path
+from hitchtrack.paths.path import check_query_point
+from hitchtrack.paths.projection import evaluate_path, project_point
 from hitchtrack.types import COMMAND_STATUSES, Command, Observation
 
 __all__ = [
+    "STANLEY_FRONT_WINDOW",
+    "STANLEY_KERNEL",
     "PurePursuit",
     "PurePursuitParams",
     "Stanley",
     "StanleyParams",
+    "stanley_tick",
 ]
 
 #: Step of the forward scan for the pure-pursuit target [m].
@@ -176,7 +197,51 @@ class StanleyParams:
                       low_inclusive=False, unit="m/s")
 
 
-class Stanley(_ShiftedPathController):
+#: Half-width of the front axle's match window around s_R + wheelbase [m].
+STANLEY_FRONT_WINDOW = 3.0
+
+(_GAIN, _SOFTENING, _FEEDFORWARD) = range(FIRST_PARAM, FIRST_PARAM + 3)
+
+
+def stanley_tick(row: np.ndarray, table: np.ndarray, state: np.ndarray, geometry: Any,
+                 info: np.ndarray, observation: Any) -> tuple[float, bool, int, bool]:
+    """One tick of :class:`Stanley` (both engines): match the front axle, apply the law.
+
+    The front-axle centre (wheelbase ahead of O along the heading) is matched on the path
+    within :data:`STANLEY_FRONT_WINDOW` of s_R + wheelbase; its cross-track error from the
+    path shifted by −I_y and its heading error go into
+    :func:`hitchtrack.laws.geometric.stanley_steering_kernel`, plus arctan(L c) at the match
+    with the curvature feedforward. ``info`` gets the two errors.
+    """
+    pieces, poses, path_table, length, table_step, nodes, weights = geometry
+    x, y, heading = observed_pose(geometry, observation)
+    wheelbase = row[WHEELBASE]
+    front_x = x + wheelbase * math.cos(heading)
+    front_y = y + wheelbase * math.sin(heading)
+    s, d = project_point(pieces, poses, path_table, length, table_step, nodes, weights,
+                         front_x, front_y, observation[ARC_LENGTH] + wheelbase, True,
+                         STANLEY_FRONT_WINDOW)
+    _, _, tangent, curvature = evaluate_path(pieces, poses, length, nodes, weights, s)
+    heading_error = wrap_angle(heading - wrap_angle(tangent))
+    # The followed path is the reference shifted by −I_y: e_F = d − (−I_y).
+    cross_track = d + row[IMPLEMENT_LEFT]
+    steering = stanley_steering_kernel(heading_error, cross_track, observation[SPEED],
+                                       row[_GAIN], row[_SOFTENING])
+    if row[_FEEDFORWARD] != 0.0:
+        steering += math.atan(wheelbase * curvature)
+    command, saturated, status = finish_command(steering, row[MAX_STEERING], False)
+    info[0] = cross_track
+    info[1] = heading_error
+    return command, saturated, status, True
+
+
+#: Stanley on the engines (row: :func:`~hitchtrack.controllers.kernel.default_pack`).
+STANLEY_KERNEL = ControllerKernel(StanleyParams, stanley_tick,
+                                  info=("front_lateral_error", "front_heading_error"),
+                                  needs_path=True)
+
+
+class Stanley(KernelController):
     """Stanley on the front-axle centre, following the path shifted by −I_y.
 
     Parameters
@@ -193,25 +258,23 @@ class Stanley(_ShiftedPathController):
 
     def __init__(self, params: StanleyParams | None = None, *, implement: ImplementPoint,
                  vehicle: VehicleParams = ALPO, path: Path) -> None:
-        super().__init__(implement, vehicle, path)
-        self.params = checked_params(params, StanleyParams)
+        if not isinstance(path, Path):
+            raise TypeError(f"path must be a hitchtrack.paths.Path, got {path!r}")
+        super().__init__(STANLEY_KERNEL, params, implement=implement, vehicle=vehicle,
+                         path=path)
 
-    def step(self, observation: Observation) -> Command:
-        """Return the steering command (``ValueError`` on NaN input or without arc_length)."""
-        observation.validate()
+    def reset(self) -> None:
+        """Nothing to forget: the law is memoryless."""
+
+    def _pose(self, observation: Observation) -> tuple[float, float, float]:
+        """The pose of O rebuilt from the observation, its front-axle match checked.
+
+        Raises ``ValueError`` (as :meth:`Path.project` does) when the front axle or its hint
+        is not a finite coordinate within the path's range.
+        """
         x, y, heading = rear_axle_pose(self.path, observation)
         wheelbase = self.vehicle.wheelbase
-        front = (x + wheelbase * math.cos(heading), y + wheelbase * math.sin(heading))
-        matched = self.path.project(front, s_hint=matched_abscissa(observation) + wheelbase,
-                                    window=3.0)
-        heading_error = wrap_angle(heading - float(self.path.heading_at(matched.s)))
-        cross_track = matched.d - self.shift
-        steering = stanley_steering(heading_error=heading_error, lateral_error=cross_track,
-                                    speed=observation.speed, gain=self.params.gain,
-                                    softening=self.params.softening)
-        if self.params.curvature_feedforward:
-            steering += math.atan(wheelbase * float(self.path.curvature_at(matched.s)))
-        clipped, saturated, status = finish_command(steering, self.vehicle.max_steering, False)
-        return Command(steering=clipped, saturated=saturated, status=COMMAND_STATUSES[status],
-                       info={"front_lateral_error": cross_track,
-                             "front_heading_error": heading_error})
+        check_query_point(x + wheelbase * math.cos(heading), "x")
+        check_query_point(y + wheelbase * math.sin(heading), "y")
+        check_query_point(matched_abscissa(observation) + wheelbase, "s_hint")
+        return x, y, heading

@@ -83,7 +83,8 @@ CONTROLLERS: dict[str, ControllerSpec] = {
         "hitchtrack.controllers.offset_point:PREDICTIVE_KERNEL"),
     "pure-pursuit": ControllerSpec(
         "hitchtrack.controllers.geometric:PurePursuit", True, "Pure pursuit"),
-    "stanley": ControllerSpec("hitchtrack.controllers.geometric:Stanley", True, "Stanley"),
+    "stanley": ControllerSpec("hitchtrack.controllers.geometric:Stanley", True, "Stanley",
+                              "hitchtrack.controllers.geometric:STANLEY_KERNEL"),
     "preview": ControllerSpec("hitchtrack.controllers.preview:Preview", True, "Preview",
                               "hitchtrack.controllers.preview:PREVIEW_KERNEL"),
 }

@@ -38,7 +38,8 @@ from hitchtrack.paths.segments import (
     advance_many,
 )
 
-__all__ = ["FrenetPoint", "Path", "PathSamples", "SegmentSpan", "transition_labels"]
+__all__ = ["FrenetPoint", "Path", "PathSamples", "SegmentSpan", "check_query_point",
+           "transition_labels"]
 
 #: Spacing of the coarse lookup table used by :meth:`Path.project` [m] (upper bound; it is
 #: reduced on sharply curved paths so that it stays below a quarter of the smallest radius).
@@ -155,8 +156,15 @@ def _query_abscissa(s: ArrayLike, method: str) -> float | np.ndarray:
     return array
 
 
-def _query_point(value: object, name: str, unit: str = "m") -> float:
-    """A coordinate or hint given to :meth:`Path.project`: finite and within MAX_COORDINATE."""
+def check_query_point(value: object, name: str, unit: str = "m") -> float:
+    """A coordinate or hint given to :meth:`Path.project` [m], as a float.
+
+    Raises
+    ------
+    ValueError
+        Naming ``Path.project`` and ``name``, when ``value`` is not a number, not finite, or
+        larger in magnitude than :data:`MAX_COORDINATE`.
+    """
     try:
         number = float(value)  # type: ignore[arg-type]
     except (TypeError, ValueError):
@@ -765,13 +773,13 @@ class Path:
         the smallest radius) is found and refined the same way. All evaluations are exact; a
         global search scans the whole table. ``benchmarks/bench_paths.py`` prints the cost.
         """
-        x = _query_point(xy[0], "x")
-        y = _query_point(xy[1], "y")
+        x = check_query_point(xy[0], "x")
+        y = check_query_point(xy[1], "y")
         hint = None
         if s_hint is not None:
             if not window > 0.0:
                 raise ValueError(f"window must be > 0 [m], got {window!r}")
-            hint = _query_point(s_hint, "s_hint")
+            hint = check_query_point(s_hint, "s_hint")
             window = min(float(window), MAX_COORDINATE)
         s, d = project_one(self._geometry, x, y, hint, float(window))
         return FrenetPoint(s, d)
