@@ -179,6 +179,19 @@ def _study(options: argparse.Namespace) -> int:
                                                         "study_limit_checkpoint.jsonl"))
         table, figure, rows = format_limit_table(study), "plot_limit_study", study.rows
         title = "limit study: worst transition peak, validation path, 1 m/s"
+    elif options.study == "robustness":
+        from hitchtrack.experiments.studies.robustness import (
+            format_robustness_table,
+            run_robustness_study,
+        )
+
+        os.makedirs(options.out, exist_ok=True)
+        study = run_robustness_study(
+            robots=options.robots, seed=options.seed, quick=options.quick,
+            workers=_workers(options), progress=_progress(options),
+            checkpoint=os.path.join(options.out, "study_robustness_checkpoint.jsonl"))
+        table, figure, rows = format_robustness_table(study), "plot_robustness_study", study.runs
+        title = table.splitlines()[0]
     else:
         from hitchtrack.experiments.studies.experiment_studies import run_study
         from hitchtrack.reports.results import format_study_table
@@ -191,7 +204,7 @@ def _study(options: argparse.Namespace) -> int:
     written = _write_results(
         options, table, f"study_{options.study}",
         lambda: _plot(figure)(study, title=title or table.splitlines()[0]), study.to_json,
-        always_json=options.study == "faults")
+        always_json=options.study in ("faults", "robustness"))
     _done(len(rows), "runs" if options.study != "limit" else "rows", started, written)
     return 0
 

@@ -153,14 +153,18 @@ def build_parser() -> argparse.ArgumentParser:
     compare.add_argument("--no-figure", action="store_true", help="skip the figure")
     compare.add_argument("--quiet", action="store_true", help="no progress bar")
     compare.add_argument(
-        "--study", choices=sorted({*STUDIES, *SIMULATION_STUDIES, "limit", "faults"}),
+        "--study", choices=sorted({*STUDIES, *SIMULATION_STUDIES, "limit", "faults",
+                                   "robustness"}),
         help="run one of the paper's studies instead: " + "; ".join(
             f"{name}: {spec.description}" for name, spec in STUDIES.items()) + "; " + "; ".join(
             f"{name}: {text}" for name, text in SIMULATION_STUDIES.items())
         + "; limit: the preview controller, the predictive law, the lag-aware MPC, "
         "backstepping and Stanley beside the optimal-control limit (validation and evaluation "
         "paths, four mounts; --quick: 3 evaluation paths); faults: the tracker and its supervisor "
-        "through GNSS and steering-sensor faults on the validation and field paths")
+        "through GNSS and steering-sensor faults on the validation and field paths; robustness: "
+        "the preview controller (nominal, adapting, identified and true models) and the other "
+        "laws on sampled robots, validation and evaluation paths, four mounts, wet soil, "
+        "observer, RTK noise, with one-factor sensitivity curves (docs/studies.md)")
     compare.add_argument("--observer", choices=SIDESLIP_SOURCES,
                          help="with --study: sideslip source of the cases that use one "
                          "(default: the study's)")
@@ -175,7 +179,11 @@ def build_parser() -> argparse.ArgumentParser:
                          help="GNSS noise, position std [m] and heading std [rad] (RTK: 0.02 "
                          "0.0035); perfect sensing by default")
     compare.add_argument("--seed", type=int, default=0,
-                         help="seed of the noise (and, with --study, of the soil forces)")
+                         help="seed of the noise (and, with --study, of the soil forces; "
+                         "robustness: of the sampled robots)")
+    compare.add_argument("--robots", type=int, metavar="N",
+                         help="--study robustness: how many sampled robots (default: 100; "
+                         "--quick: 3)")
     add_workers_option(compare, " of --study")
     _add_simulation_study_arguments(compare)
 
@@ -405,7 +413,7 @@ def _add_simulation_study_arguments(compare: argparse.ArgumentParser) -> None:
     group.add_argument("--quick", action="store_true",
                        help="coarse grids for a first look, as 'reproduce --quick': s_h every "
                        "10 cm, 3 speeds, 5x5 offsets, 3 training and 4 evaluation paths "
-                       "(limit: 3 evaluation paths)")
+                       "(limit: 3 evaluation paths; robustness: 3 robots, 3 evaluation paths)")
     add_path_option(group, "--paths", allow_crossings=False,
                     what="evaluation paths of speed/offsets (default: evaluation)")
     add_path_option(group, "--training-paths",

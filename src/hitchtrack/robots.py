@@ -62,9 +62,11 @@ __all__ = [
     "DEFAULT_RANGES",
     "DESCRIPTION_KEYS",
     "NOMINAL_ROBOT",
+    "SENSITIVITY_FACTORS",
     "Robot",
     "RobotRanges",
     "load_robot",
+    "one_factor_robots",
     "robot_from_mapping",
     "robot_to_mapping",
     "sample_robots",
@@ -363,4 +365,60 @@ def sample_robots(count: int, seed: int, *, nominal: Robot = NOMINAL_ROBOT,
             cornering_stiffness_rear=stiff.cornering_stiffness_rear
             * math.exp(within((log_low, log_high), u[8])),
         ))
+    return robots
+
+
+#: The factors :func:`one_factor_robots` varies, each over its :class:`RobotRanges` range:
+#: lag [s], dead time [s], dead zone [rad], sensor offset [rad], wheelbase (relative change),
+#: cornering stiffness (factor on both axles).
+SENSITIVITY_FACTORS = ("steering_time_constant", "steering_dead_time", "steering_deadband",
+                       "steering_offset", "wheelbase", "cornering_stiffness")
+
+
+def one_factor_robots(factor: str, count: int, *, nominal: Robot = NOMINAL_ROBOT,
+                      ranges: RobotRanges = DEFAULT_RANGES,
+                      ground: TerrainParams = WET_SOIL) -> list[tuple[float, Robot]]:
+    """``count`` robots that differ from ``nominal`` in ``factor`` alone, across its range.
+
+    Parameters
+    ----------
+    factor : str
+        One of :data:`SENSITIVITY_FACTORS`.
+    count : int
+        How many values, >= 2, evenly spaced from the low to the high end of the range
+        (log-evenly for the cornering stiffness).
+    nominal : Robot
+        The robot every other parameter comes from.
+    ranges : RobotRanges
+        Where ``factor`` goes.
+    ground : TerrainParams
+        Ground whose cornering stiffness the factor multiplies (when ``nominal`` has none).
+
+    Returns
+    -------
+    list of (float, Robot)
+        The factor's value (in the unit of its range: an absolute value for the actuator, the
+        relative change for the wheelbase, the factor for the stiffness) and the robot.
+    """
+    if factor not in SENSITIVITY_FACTORS:
+        raise ValueError(f"unknown factor {factor!r}; choose one of {SENSITIVITY_FACTORS}")
+    if isinstance(count, bool) or not isinstance(count, int) or count < 2:
+        raise ValueError(f"count must be an int >= 2, got {count!r}")
+    low, high = getattr(ranges, factor)
+    if factor == "cornering_stiffness":
+        values = np.exp(np.linspace(math.log(low), math.log(high), count))
+    else:
+        values = np.linspace(low, high, count)
+    stiff = nominal.terrain(ground)
+    robots = []
+    for value in (float(item) for item in values):
+        if factor == "wheelbase":
+            robot = dataclasses.replace(nominal, wheelbase=nominal.wheelbase * (1.0 + value))
+        elif factor == "cornering_stiffness":
+            robot = dataclasses.replace(
+                nominal, cornering_stiffness_front=stiff.cornering_stiffness_front * value,
+                cornering_stiffness_rear=stiff.cornering_stiffness_rear * value)
+        else:
+            robot = dataclasses.replace(nominal, **{factor: value})
+        robots.append((value, robot))
     return robots

@@ -20,9 +20,11 @@ from hitchtrack.params import FIRST_ORDER_1S, WET_SOIL, SteeringActuatorParams
 from hitchtrack.robots import (
     DEFAULT_RANGES,
     NOMINAL_ROBOT,
+    SENSITIVITY_FACTORS,
     Robot,
     RobotRanges,
     load_robot,
+    one_factor_robots,
     robot_from_mapping,
     robot_to_mapping,
     sample_robots,
@@ -91,6 +93,42 @@ def test_the_sampler_is_reproducible_prefix_stable_and_within_its_ranges():
         sample_robots(0, seed=1)
     with pytest.raises(ValueError, match="low <= high"):
         RobotRanges(mass=(0.3, -0.3))
+
+
+#: The robot-file keys each sensitivity factor moves.
+_FACTOR_KEYS = {factor: {factor} for factor in SENSITIVITY_FACTORS}
+_FACTOR_KEYS["cornering_stiffness"] = {"cornering_stiffness_front", "cornering_stiffness_rear"}
+
+
+@pytest.mark.parametrize("factor", SENSITIVITY_FACTORS)
+def test_a_sensitivity_curve_varies_exactly_one_factor_across_its_range(factor):
+    curve = one_factor_robots(factor, 5, ground=WET_SOIL)
+    nominal = robot_to_mapping(NOMINAL_ROBOT)
+    low, high = getattr(DEFAULT_RANGES, factor)
+    values = [value for value, _ in curve]
+    assert values[0] == pytest.approx(low) and values[-1] == pytest.approx(high)
+    assert np.all(np.diff(values) > 0.0)
+    moved = []
+    for value, robot in curve:
+        mapping = robot_to_mapping(robot)
+        changed = {key for key in mapping if mapping[key] != nominal[key]}
+        assert changed <= _FACTOR_KEYS[factor]
+        moved.append(bool(changed))
+        if factor == "wheelbase":
+            assert robot.wheelbase == pytest.approx(NOMINAL_ROBOT.wheelbase * (1 + value))
+        elif factor == "cornering_stiffness":
+            assert robot.cornering_stiffness_front == pytest.approx(
+                WET_SOIL.cornering_stiffness_front * value)
+            assert robot.cornering_stiffness_rear == pytest.approx(
+                WET_SOIL.cornering_stiffness_rear * value)
+        else:
+            assert getattr(robot, factor) == value
+    # Every value but one that happens to be nominal moves the factor.
+    assert sum(moved) >= len(curve) - 1
+    with pytest.raises(ValueError, match="unknown factor"):
+        one_factor_robots("mass_ratio", 3)
+    with pytest.raises(ValueError, match="count"):
+        one_factor_robots(factor, 1)
 
 
 @settings(max_examples=200, deadline=None)

@@ -7,6 +7,7 @@ from hitchtrack.plots.faults import plot_fault_study
 from hitchtrack.plots.identify import plot_identification
 from hitchtrack.plots.limit import plot_limit_study
 from hitchtrack.plots.paths import plot_path_set
+from hitchtrack.plots.robustness import plot_robustness_study
 from hitchtrack.plots.tuning import plot_tuning
 
 __all__ = [
@@ -19,6 +20,7 @@ __all__ = [
     "plot_identification",
     "plot_limit_study",
     "plot_path_set",
+    "plot_robustness_study",
     "plot_run",
     "plot_tuning",
 ]

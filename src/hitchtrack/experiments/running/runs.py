@@ -35,7 +35,7 @@ from hitchtrack.observers import SIDESLIP_SOURCES, make_sideslip
 from hitchtrack.params import ImplementPoint, terrain, tool
 from hitchtrack.paths import Path
 from hitchtrack.robots import NOMINAL_ROBOT, Robot
-from hitchtrack.simulation import PoseSensor, Scenario, simulate
+from hitchtrack.simulation import PoseSensor, Scenario, SimResult, simulate
 
 __all__ = [
     "BATCH_CONTROLLERS",
@@ -48,6 +48,7 @@ __all__ = [
     "outcome_of",
     "simulate_many",
     "simulate_spec",
+    "simulate_spec_result",
 ]
 
 #: Engines :func:`simulate_many` accepts.
@@ -329,18 +330,31 @@ def outcome_of(status: str, abscissa: np.ndarray, errors: np.ndarray, path: Path
                       end_time=float(end_time), engine=engine)
 
 
+def simulate_spec_result(spec: RunSpec) -> SimResult:
+    """Run one spec on the scalar engine and return its full result (traces, control log).
+
+    Raises
+    ------
+    ValueError
+        When the run cannot start (:meth:`RunSpec.feasibility`).
+    H5Error
+        When the implement leaves hypothesis H5 during the run.
+    """
+    scenario = spec.scenario()
+    controller = make_controller(spec.controller, spec.implement,
+                                 vehicle=scenario.model_vehicle, params=spec.params,
+                                 path=spec.path)
+    return simulate(scenario, controller,
+                    sideslip=make_sideslip(spec.sideslip, vehicle=scenario.model_vehicle))
+
+
 def simulate_spec(spec: RunSpec) -> RunOutcome:
     """Run one spec on the scalar engine."""
     reason = spec.feasibility()
     if reason is not None:
         return RunOutcome.unsimulated(reason, len(spec.path.transitions), "scalar")
-    scenario = spec.scenario()
-    controller = make_controller(spec.controller, spec.implement,
-                                 vehicle=scenario.model_vehicle, params=spec.params,
-                                 path=spec.path)
     try:
-        result = simulate(scenario, controller,
-                          sideslip=make_sideslip(spec.sideslip, vehicle=scenario.model_vehicle))
+        result = simulate_spec_result(spec)
     except H5Error:  # pragma: no cover - the feasibility check above catches H5 first
         return RunOutcome.unsimulated("h5", len(spec.path.transitions), "scalar")
     return outcome_of(result.status, result.trace.implement_s, result.trace.implement_error,

@@ -42,6 +42,7 @@ __all__ = [
     "mounts_of",
     "parse_range",
     "resolve_path_items",
+    "run_distinct_specs",
     "run_specs",
     "run_sweep",
     "sweep_row",
@@ -331,6 +332,32 @@ def run_specs(
                      chunk_function=functools.partial(_outcome_rows, engine=engine,
                                                       threads=threads))
     return [RunOutcome.from_dict(row) for row in rows]
+
+
+def run_distinct_specs(specs: Sequence[RunSpec], **options: Any) -> list[RunOutcome]:
+    """:func:`run_specs` for specs that may repeat: each distinct run once, in spec order.
+
+    Parameters
+    ----------
+    specs : sequence of RunSpec
+        The runs; equal keys (:meth:`RunSpec.key`) are the same run.
+    **options
+        Passed to :func:`run_specs`.
+
+    Returns
+    -------
+    list of RunOutcome
+        Aligned with ``specs`` (repeated specs share one outcome).
+    """
+    unique: dict[str, int] = {}
+    distinct: list[RunSpec] = []
+    for spec in specs:
+        key = spec.key()
+        if key not in unique:
+            unique[key] = len(distinct)
+            distinct.append(spec)
+    ran = run_specs(distinct, **options)
+    return [ran[unique[spec.key()]] for spec in specs]
 
 
 def default_checkpoint(*outputs: str | os.PathLike[str] | None) -> str | None:

@@ -29,7 +29,7 @@ import numpy as np
 
 from hitchtrack.controllers.parameter_sets import parameter_set_params
 from hitchtrack.experiments.running.runs import RunOutcome, RunSpec
-from hitchtrack.experiments.running.sweep import run_specs
+from hitchtrack.experiments.running.sweep import run_distinct_specs
 from hitchtrack.params import MOUNTS
 from hitchtrack.paths import Path, evaluation_paths, validation_path
 
@@ -204,13 +204,8 @@ def run_limit_study(
                                          params=_params("preview", implement, speed)))
                     labels.append(("speeds", path_name, "preview", mount_name, speed))
     # The completion count at 1 m/s repeats the ``paper`` runs: run each spec once.
-    unique: dict[str, int] = {}
-    for spec in specs:
-        unique.setdefault(spec.key(), len(unique))
-    distinct = list({spec.key(): spec for spec in specs}.values())
-    ran = run_specs(distinct, workers=workers, progress=progress, checkpoint=checkpoint,
-                    desc="study limit")
-    outcomes = [ran[unique[spec.key()]] for spec in specs]
+    outcomes = run_distinct_specs(specs, workers=workers, progress=progress,
+                                  checkpoint=checkpoint, desc="study limit")
     rows = [LimitRow(condition, path_name, controller, mount_name, speed, outcome.status,
                      _worst(outcome), outcome.rmse, outcome.max)
             for (condition, path_name, controller, mount_name, speed), outcome
