@@ -33,9 +33,11 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
+from hitchtrack._compiled import compiled
 from hitchtrack.laws._numeric import kernel
 from hitchtrack.models.frames import body_point
 from hitchtrack.paths.path import Path
@@ -129,6 +131,7 @@ class RobotReference:
         return self.table[:, :CHANNEL_COUNT] + float(speed) ** 2 * self.table[:, CHANNEL_COUNT:]
 
 
+@kernel
 def _relax(previous: float, turn: float, step: float, ratio_previous: float,
            ratio_next: float, slip_previous: float, slip_next: float) -> float:
     """One step of dε/dσ = −sin(ε + β) / Λ − κ in the stable direction.
@@ -160,6 +163,45 @@ def _relax(previous: float, turn: float, step: float, ratio_previous: float,
     return value
 
 
+@kernel
+def _relax_along(tangent: np.ndarray, ratio: np.ndarray, slip: np.ndarray, spacing: float,
+                 forward: bool, offset: np.ndarray) -> None:
+    """ε on the whole grid by :func:`_relax`, from its first point (forward) or its last.
+
+    ``offset`` [rad] is filled in place; ε starts at −β_R where the relaxation starts.
+    """
+    count = tangent.shape[0]
+    first = 0 if forward else count - 1
+    direction = 1 if forward else -1
+    previous = -slip[first]
+    offset[first] = previous
+    previous_k = first
+    for step in range(1, count):
+        k = first + direction * step
+        previous = _relax(previous, tangent[k] - tangent[previous_k], spacing,
+                          ratio[previous_k], ratio[k], slip[previous_k], slip[k])
+        offset[k] = previous
+        previous_k = k
+
+
+#: :func:`_relax_along`, compiled on first use.
+_compiled_relax_along: Any = None
+
+
+def _relaxed_offset(tangent: np.ndarray, ratio: np.ndarray, slip: np.ndarray, spacing: float,
+                    forward: bool) -> np.ndarray:
+    """:func:`_relax_along` compiled: ε [rad] on the grid."""
+    global _compiled_relax_along
+    if _compiled_relax_along is None:
+        _compiled_relax_along = compiled(_relax_along)
+    offset = np.empty(tangent.shape[0])
+    _compiled_relax_along(np.ascontiguousarray(tangent, dtype=float),
+                          np.ascontiguousarray(ratio, dtype=float),
+                          np.ascontiguousarray(slip, dtype=float), float(spacing),
+                          bool(forward), offset)
+    return offset
+
+
 @dataclass(frozen=True)
 class _Channels:
     """The reference's channels on the grid for one sideslip profile (internal)."""
@@ -183,19 +225,7 @@ def _integrate(tangent: np.ndarray, curvature: np.ndarray, i_s: float, i_y: floa
         lever = i_s * np.cos(slip) + i_y * np.sin(slip)
         lever = np.where(lever * i_s > 0.25 * i_s * i_s, lever, 0.5 * i_s)
         ratio = spacing / np.abs(lever)
-        if i_s > 0.0:
-            order, first = range(1, count), 0
-        else:
-            order, first = range(count - 2, -1, -1), count - 1
-        previous = -float(slip[first])
-        offset[first] = previous
-        previous_k = first
-        for k in order:
-            previous = _relax(previous, float(tangent[k] - tangent[previous_k]), spacing,
-                              float(ratio[previous_k]), float(ratio[k]),
-                              float(slip[previous_k]), float(slip[k]))
-            offset[k] = previous
-            previous_k = k
+        offset = _relaxed_offset(tangent, ratio, slip, spacing, i_s > 0.0)
         course = offset + slip
         heading_rate = -np.sin(course) / lever
         # dε/dσ = dθ/dσ − κ, and the derivative of dθ/dσ = −sin(ε + β)/Λ that follows.

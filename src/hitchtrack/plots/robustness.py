@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 from matplotlib.figure import Figure
+from matplotlib.ticker import NullFormatter
 
 from hitchtrack.experiments.studies.robustness import (
     ADAPTIVE_MAX,
@@ -74,6 +75,7 @@ def plot_robustness_study(study: RobustnessStudy, *, title: str | None = None) -
             ax.axvline(bound, color="0.5", linestyle="--", linewidth=0.8)
         ax.axhline(0.95, color="0.8", linewidth=0.6)
         ax.set_xscale("log")
+        ax.xaxis.set_minor_formatter(NullFormatter())
         ax.set_ylim(0.0, 1.02)
         ax.set_title(variant)
         ax.set_xlabel("worst transition peak [m]")
@@ -102,8 +104,9 @@ def plot_robustness_study(study: RobustnessStudy, *, title: str | None = None) -
             if bad.any():
                 ax.plot(shown[bad], np.asarray(curve)[bad], "x", color="k")
         ax.set_yscale("log")
+        ax.yaxis.set_minor_formatter(NullFormatter())
         ax.set_xlabel(label)
-        ax.set_ylabel("worst transition peak, max over mounts [m]")
+        ax.set_ylabel("worst transition, max of mounts [m]", fontsize=8)
         ax.set_title(f"sensitivity: {factor}", fontsize=9)
         axes[f"sensitivity {factor}"] = ax
     if factors:

@@ -38,16 +38,23 @@ from hitchtrack.experiments.studies.experiment_studies import StudyResult
 from hitchtrack.experiments.studies.reproduce import (
     ALTERNATIVE_KEY,
     ALTERNATIVE_PARAMETER_SET,
+    CHECKPOINTED_STUDIES,
     EXPERIMENT_PARAMETER_SET,
     EXPERIMENT_STUDIES,
     REPRODUCED_STUDIES,
+    ROBUSTNESS_STUDY,
     SIMULATION_STUDY_NAMES,
     StudyOutcome,
     excluded_controllers,
     mpc_available,
     planned_runs,
     run_experiment_study,
+    run_robustness,
     run_simulation_study,
+)
+from hitchtrack.experiments.studies.robustness import (
+    RobustnessStudy,
+    format_robustness_table,
 )
 from hitchtrack.experiments.studies.simulation_studies import (
     FULL_GRID,
@@ -194,7 +201,9 @@ def write_study_outputs(outcome: StudyOutcome, out: str, *, figures: bool = True
         Write the figure (needs matplotlib).
     """
     result = outcome.result
-    if isinstance(result, StudyResult):
+    if isinstance(result, RobustnessStudy):
+        table = format_robustness_table(result)
+    elif isinstance(result, StudyResult):
         table = format_study_table(result)
     elif isinstance(result, HorizonStudy):
         table = tables.format_horizon_table(result)
@@ -208,7 +217,9 @@ def write_study_outputs(outcome: StudyOutcome, out: str, *, figures: bool = True
     from hitchtrack import plots
     from hitchtrack.plots import sweeps as sweep_figures
 
-    if isinstance(result, StudyResult):
+    if isinstance(result, RobustnessStudy):
+        figure = plots.plot_robustness_study(result, title=table.splitlines()[0])
+    elif isinstance(result, StudyResult):
         figure = plots.plot_comparison(result, title=table.splitlines()[0])
     elif isinstance(result, HorizonStudy):
         figure = sweep_figures.plot_horizon_study(result)
@@ -297,7 +308,7 @@ def reproduce(
             horizon_study = HorizonStudy.from_json(previous) if previous else None
         reused = name == "speed" and horizon_study is not None
         checkpoint = os.path.join(folder, f"{name}_checkpoint.jsonl")
-        before = _checkpoint_lines(checkpoint) if name in SIMULATION_STUDY_NAMES else 0
+        before = _checkpoint_lines(checkpoint) if name in CHECKPOINTED_STUDIES else 0
         resumed = f", {before} already in its checkpoint" if before else ""
         planned = planned_runs(name, chosen, excluded=excluded, horizon_reused=reused)
         say(f"{tag}: starting, {planned}{resumed}")
@@ -305,6 +316,9 @@ def reproduce(
         if name in EXPERIMENT_STUDIES:
             outcome = run_experiment_study(name, workers=workers, progress=progress,
                                            excluded=excluded)
+        elif name == ROBUSTNESS_STUDY:
+            outcome = run_robustness(chosen, checkpoint=checkpoint, workers=workers,
+                                     progress=progress)
         else:
             outcome = run_simulation_study(name, chosen, checkpoint=checkpoint,
                                            horizon_study=horizon_study, engine=engine,
@@ -355,6 +369,9 @@ _DESCRIPTIONS = {
              "\"erreur_en_fonction_vitesse\" and its text",
     "offsets": "median and IQR on the evaluation paths vs implement position; paper: Fig. "
                "\"error_colormap_ts_ty\" and its text",
+    "robustness": "hitchtrack's own study, not the paper's: the preview controller (nominal, "
+                  "adapting, identified and true models) and the other laws on sampled robots "
+                  "the controllers do not know; `hitchtrack compare --study robustness`",
 }
 
 _MARK = {True: "✔", False: "✘", None: "–"}
@@ -380,6 +397,13 @@ def _compared(name: str, data: Mapping[str, Any]
 
 def _conditions_text(name: str, data: Mapping[str, Any]) -> str:
     conditions = data.get("conditions") or {}
+    if name == ROBUSTNESS_STUDY:
+        noise = conditions.get("gnss_noise") or []
+        return (f"{conditions.get('robots')} sampled robots (seed {conditions.get('seed')}), "
+                f"{len(conditions.get('paths', []))} paths × "
+                f"{len(conditions.get('mounts', []))} mounts, {conditions.get('speed')} m/s, "
+                f"terrain {conditions.get('terrain')}, sideslip {conditions.get('sideslip')}, "
+                f"GNSS noise {' m / '.join(str(value) for value in noise)} rad")
     if name in EXPERIMENT_STUDIES:
         join = lambda key: ", ".join(str(v) for v in conditions.get(key, []))  # noqa: E731
         return (f"parameter set `{conditions.get('parameter_set', data.get('parameter_set'))}` "
@@ -463,6 +487,16 @@ def _offsets_table(data: Mapping[str, Any]) -> list[str]:
                                              else str(c.get("status"))))
         lines.append(f"| {y:g} | " + " | ".join(row) + " |")
     return lines
+
+
+def _robustness_targets(data: Mapping[str, Any]) -> list[str]:
+    """The robustness study's targets as a list (from its JSON)."""
+    targets = data.get("targets") or []
+    if not targets:
+        return ["No target measured (the controllers they are about did not run)."]
+    return ["Targets:", ""] + [
+        f"- {'OK' if target.get('met') else 'SLOW'}: {target.get('name')} — "
+        f"{target.get('detail')}" for target in targets]
 
 
 def _statuses(data: Mapping[str, Any]) -> str:
@@ -623,6 +657,8 @@ def build_report(data: Mapping[str, Mapping[str, Any]], *, grid: StudyGrid,
             lines += [*_speed_table(study), ""]
         elif name == "offsets":
             lines += [*_offsets_table(study), ""]
+        elif name == ROBUSTNESS_STUDY:
+            lines += [*_robustness_targets(study), ""]
         checks = paper.check_claims(name, study)
         if checks:
             lines += ["Claims of the paper:", ""]

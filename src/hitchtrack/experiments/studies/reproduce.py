@@ -9,7 +9,9 @@ The five experiment studies of ``hitchtrack compare --study`` (``methods``, ``mo
 :class:`~hitchtrack.experiments.studies.simulation_studies.StudyGrid`. Each returns a
 :class:`StudyOutcome`: the result, its JSON (with the study's conditions) and how many runs it
 took. :func:`hitchtrack.reports.reproduce.reproduce` writes their tables, figures and JSON and
-the report.
+the report. The ``robustness`` study (hitchtrack's own, not the paper's: sampled robots the
+controllers do not know, :mod:`hitchtrack.experiments.studies.robustness`) runs last,
+:func:`run_robustness` (its ``--quick`` form on any grid but the full one).
 
 Grids
 -----
@@ -28,6 +30,14 @@ from typing import Any, TypedDict
 
 from hitchtrack.experiments.studies import simulation_studies as studies
 from hitchtrack.experiments.studies.experiment_studies import STUDIES, StudyResult, run_study
+from hitchtrack.experiments.studies.robustness import (
+    QUICK_EVALUATION_PATHS,
+    QUICK_ROBOTS,
+    ROBOTS,
+    RobustnessStudy,
+    run_robustness_study,
+    study_variants,
+)
 from hitchtrack.experiments.studies.simulation_studies import (
     BASELINES,
     MOUNT_NAMES,
@@ -44,16 +54,19 @@ from hitchtrack.paths import evaluation_paths, training_paths
 __all__ = [
     "ALTERNATIVE_KEY",
     "ALTERNATIVE_PARAMETER_SET",
+    "CHECKPOINTED_STUDIES",
     "EXPERIMENT_PARAMETER_SET",
     "EXPERIMENT_STUDIES",
     "MPC_STUDIES",
     "REPRODUCED_STUDIES",
+    "ROBUSTNESS_STUDY",
     "SIMULATION_STUDY_NAMES",
     "StudyOutcome",
     "excluded_controllers",
     "mpc_available",
     "planned_runs",
     "run_experiment_study",
+    "run_robustness",
     "run_simulation_study",
 ]
 
@@ -61,8 +74,12 @@ __all__ = [
 EXPERIMENT_STUDIES = ("methods", "mounts", "rear-mpc", "ablation", "field")
 #: The studies of the paper's SIMULATIONS section.
 SIMULATION_STUDY_NAMES = ("horizon", "speed", "offsets")
+#: hitchtrack's study of robots the controllers do not know.
+ROBUSTNESS_STUDY = "robustness"
+#: The studies that checkpoint their runs (and resume from them).
+CHECKPOINTED_STUDIES = (*SIMULATION_STUDY_NAMES, ROBUSTNESS_STUDY)
 #: Every study, in the order they run and appear in the report.
-REPRODUCED_STUDIES = (*EXPERIMENT_STUDIES, *SIMULATION_STUDY_NAMES)
+REPRODUCED_STUDIES = (*EXPERIMENT_STUDIES, *SIMULATION_STUDY_NAMES, ROBUSTNESS_STUDY)
 #: Parameter set of the experiment studies: the paper's experimental Tables.
 EXPERIMENT_PARAMETER_SET = "field"
 #: The studies with MPC cases (left out without CasADi).
@@ -103,7 +120,7 @@ class StudyOutcome:
     """
 
     name: str
-    result: StudyResult | SimulationStudy
+    result: StudyResult | SimulationStudy | RobustnessStudy
     data: dict[str, Any]
     runs: int
     notes: tuple[str, ...] = field(default=())
@@ -221,6 +238,36 @@ class _SimulationOptions(TypedDict):
     horizons: tuple[float, ...]
 
 
+def _robustness_quick(grid: StudyGrid) -> bool:
+    return grid.name != studies.FULL_GRID.name
+
+
+def run_robustness(grid: StudyGrid, *, checkpoint: str | None = None, workers: int = 1,
+                   progress: bool = False) -> StudyOutcome:
+    """Run the ``robustness`` study: in full on the full grid, its ``--quick`` form otherwise.
+
+    Parameters
+    ----------
+    grid : StudyGrid
+        Which form (:data:`~hitchtrack.experiments.studies.simulation_studies.FULL_GRID`:
+        :data:`~hitchtrack.experiments.studies.robustness.ROBOTS` robots, every path).
+    checkpoint : str, optional
+        JSON-lines checkpoint of its runs.
+    workers : int
+        Worker processes.
+    progress : bool
+        Progress bars.
+
+    Returns
+    -------
+    StudyOutcome
+    """
+    study = run_robustness_study(quick=_robustness_quick(grid), workers=workers,
+                                 progress=progress, checkpoint=checkpoint)
+    return StudyOutcome(ROBUSTNESS_STUDY, study, study.to_json(),
+                        len(study.runs) + len(study.sensitivity), study.notes)
+
+
 def run_simulation_study(name: str, grid: StudyGrid, *, checkpoint: str | None = None,
                          horizon_study: HorizonStudy | None = None, engine: str = "auto",
                          workers: int = 1, scheduler: str | None = None,
@@ -310,6 +357,13 @@ def planned_runs(name: str, grid: StudyGrid, *, excluded: Sequence[str] = (),
         left_out = excluded_controllers(name, excluded)
         cases = [c for c in STUDIES[name].cases(None, None) if c.controller not in left_out]
         return f"{len(cases)} runs"
+    if name == ROBUSTNESS_STUDY:
+        quick = _robustness_quick(grid)
+        paths = 1 + (QUICK_EVALUATION_PATHS if quick else len(evaluation_paths()))
+        robots = QUICK_ROBOTS if quick else ROBOTS
+        return (f"{robots * len(study_variants()) * paths * len(MOUNT_NAMES)} runs ({robots} "
+                f"robots × {len(study_variants())} controllers × {paths} paths × "
+                f"{len(MOUNT_NAMES)} mounts) + the sensitivity curves")
     training = len(_training(grid))
     evaluation = grid.evaluation_paths or 17
     search = len(MOUNT_NAMES) * len(grid.speeds) * len(grid.horizons) * training
