@@ -220,6 +220,12 @@ class RunOutcome:
         """Whether the implement reached the end of the path."""
         return self.status == "completed"
 
+    @property
+    def worst_transition(self) -> float:
+        """The largest of :attr:`transition_max` [m]; NaN when the path has no transition."""
+        peaks = [value for value in self.transition_max if not math.isnan(value)]
+        return max(peaks) if peaks else math.nan
+
     def to_dict(self) -> dict[str, Any]:
         """A JSON-serialisable dict (NaN stays NaN; ``json`` writes it as ``NaN``)."""
         row = dataclasses.asdict(self)

@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 
 from hitchtrack.controllers.parameter_sets import parameter_set_params
-from hitchtrack.experiments.running.runs import RunOutcome, RunSpec
+from hitchtrack.experiments.running.runs import RunSpec
 from hitchtrack.experiments.running.sweep import run_distinct_specs
 from hitchtrack.params import MOUNTS
 from hitchtrack.paths import Path, evaluation_paths, validation_path
@@ -107,11 +107,6 @@ class LimitStudy:
         return {"study": "limit", "rows": [row.to_json() for row in self.rows],
                 "targets": [target.to_json() for target in limit_targets(self)],
                 "notes": list(self.notes)}
-
-
-def _worst(outcome: RunOutcome) -> float:
-    peaks = [value for value in outcome.transition_max if not math.isnan(value)]
-    return max(peaks) if peaks else math.nan
 
 
 def _params(controller: str, implement: Any, speed: float) -> Any:
@@ -207,7 +202,7 @@ def run_limit_study(
     outcomes = run_distinct_specs(specs, workers=workers, progress=progress,
                                   checkpoint=checkpoint, desc="study limit")
     rows = [LimitRow(condition, path_name, controller, mount_name, speed, outcome.status,
-                     _worst(outcome), outcome.rmse, outcome.max)
+                     outcome.worst_transition, outcome.rmse, outcome.max)
             for (condition, path_name, controller, mount_name, speed), outcome
             in zip(labels, outcomes)]
     if bound:

@@ -38,7 +38,7 @@ import numpy as np
 
 from hitchtrack.controllers.registry import CONTROLLERS
 from hitchtrack.experiments.running.parallel import run_tasks
-from hitchtrack.experiments.running.runs import RunOutcome, RunSpec, simulate_spec_result
+from hitchtrack.experiments.running.runs import RunSpec, simulate_spec_result
 from hitchtrack.experiments.running.sweep import run_distinct_specs
 from hitchtrack.experiments.studies.limit_study import CONDITIONS, Target
 from hitchtrack.io.drive_log import DriveLog
@@ -407,11 +407,6 @@ def _check_robot_file(row: object) -> None:
     robot_from_mapping(row)
 
 
-def _worst(outcome: RunOutcome) -> float:
-    peaks = [value for value in outcome.transition_max if not math.isnan(value)]
-    return max(peaks) if peaks else math.nan
-
-
 def _spec(path: Path, path_name: str, variant: Variant, mount_name: str, robot: Robot,
           model: Robot, seed: int) -> RunSpec:
     return RunSpec(path, path_name, variant.controller, MOUNTS[mount_name], speed=SPEED,
@@ -521,11 +516,11 @@ def run_robustness_study(
     outcomes = run_distinct_specs(specs, workers=workers, progress=progress,
                                   checkpoint=checkpoint, desc="study robustness")
     runs = tuple(RobustnessRun(index, label, path_name, mount_name, outcome.status,
-                               _worst(outcome), outcome.median)
+                               outcome.worst_transition, outcome.median)
                  for (index, label, path_name, mount_name), outcome
                  in zip(labels, outcomes))
     curves = tuple(SensitivityPoint(factor, value, label, mount_name, outcome.status,
-                                    _worst(outcome), outcome.median)
+                                    outcome.worst_transition, outcome.median)
                    for (factor, value, label, mount_name), outcome
                    in zip(points, outcomes[len(labels):]))
     return RobustnessStudy(tuple(population), tuple(identified), int(seed),
