@@ -33,15 +33,17 @@ from hitchtrack.experiments.running.sweep import run_distinct_specs
 from hitchtrack.params import MOUNTS
 from hitchtrack.paths import Path, evaluation_paths, validation_path
 
-__all__ = ["LIMIT_CONTROLLERS", "LimitRow", "LimitStudy", "format_limit_table",
+__all__ = ["LIMIT_CONTROLLERS", "RTK_NOISE", "LimitRow", "LimitStudy", "format_limit_table",
            "limit_targets", "run_limit_study"]
 
 #: The controllers of the study, in table order.
 LIMIT_CONTROLLERS = ("preview", "predictive", "mpc", "backstepping", "stanley")
+#: RTK-like GNSS noise: position std [m], heading std [rad] (dual antenna, 0.2°).
+RTK_NOISE = (0.02, 0.0035)
 #: Conditions: terrain, sideslip source, GNSS noise (position [m], heading [rad]) or None.
 CONDITIONS: dict[str, tuple[str, str, tuple[float, float] | None]] = {
     "paper": ("wet-soil", "observer", None),
-    "rtk": ("damp-grass", "observer", (0.02, 0.0035)),
+    "rtk": ("damp-grass", "observer", RTK_NOISE),
 }
 #: Speeds of the completion count [m/s] (those of the ``speed`` study).
 SPEEDS = (0.25, 0.5, 0.75, 1.0, 1.25, 1.5, 1.75, 2.0)

@@ -2,7 +2,8 @@
 
 ``hitchtrack compare --study robustness`` draws N plausible robots
 (:func:`hitchtrack.robots.sample_robots`, N = :data:`ROBOTS` by default) and drives each, at
-1 m/s on wet soil with the sideslip observer and RTK-like GNSS noise (:data:`RTK_NOISE`), on
+1 m/s on wet soil with the sideslip observer and RTK-like GNSS noise
+(:data:`~hitchtrack.experiments.studies.limit_study.RTK_NOISE`), on
 the validation path and the 17 evaluation paths with the four mounts, on the batch engine, with
 the controllers of :data:`VARIANTS` that are registered:
 
@@ -40,7 +41,7 @@ from hitchtrack.controllers.registry import CONTROLLERS
 from hitchtrack.experiments.running.parallel import run_tasks
 from hitchtrack.experiments.running.runs import RunSpec, simulate_spec_result
 from hitchtrack.experiments.running.sweep import run_distinct_specs
-from hitchtrack.experiments.studies.limit_study import CONDITIONS, Target
+from hitchtrack.experiments.studies.limit_study import RTK_NOISE, Target
 from hitchtrack.io.drive_log import DriveLog
 from hitchtrack.params import MOUNTS, terrain
 from hitchtrack.paths import Path, evaluation_paths, validation_path
@@ -60,7 +61,6 @@ __all__ = [
     "MODELS",
     "QUICK_ROBOTS",
     "ROBOTS",
-    "RTK_NOISE",
     "VARIANTS",
     "RobustnessRun",
     "RobustnessStudy",
@@ -87,8 +87,6 @@ QUICK_SENSITIVITY_POINTS = 3
 TERRAIN = "wet-soil"
 SIDESLIP = "observer"
 SPEED = 1.0
-#: RTK-like GNSS noise (position std [m], heading std [rad]) of the ``limit`` study.
-RTK_NOISE: tuple[float, float] = CONDITIONS["rtk"][2]  # type: ignore[assignment]
 #: The registry name of the preview controller adapting online (in the study when registered).
 ADAPTIVE = "preview-adaptive"
 #: Mount of the identification drive.
