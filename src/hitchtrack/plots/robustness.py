@@ -86,10 +86,10 @@ def plot_robustness_study(study: RobustnessStudy, *, title: str | None = None) -
         ax = figure.add_subplot(rows, COLUMNS, len(study.variants) + offset + 1)
         label, scale = _FACTOR_AXES[factor]
         points = [point for point in study.sensitivity if point.factor == factor]
-        values = sorted({point.value for point in points})
+        levels = sorted({point.value for point in points})
         for number, variant in enumerate(study.variants):
             curve, failed = [], []
-            for value in values:
+            for value in levels:
                 here = [point for point in points
                         if point.variant == variant and point.value == value]
                 worst = [point.worst_transition for point in here]
@@ -97,7 +97,7 @@ def plot_robustness_study(study: RobustnessStudy, *, title: str | None = None) -
                 failed.append(any(point.status != "completed" for point in here))
             if all(math.isnan(value) for value in curve):
                 continue
-            shown = np.asarray(values) * scale
+            shown = np.asarray(levels) * scale
             ax.plot(shown, curve, marker="o", markersize=3, label=variant,
                     color=colour_of(variant, number))
             bad = np.asarray(failed)
