@@ -11,6 +11,12 @@ EXACT = 1e-9
 DISCRETE = 1e-3
 
 
+def nonblank_lines(file: str) -> int:
+    """How many non-blank lines ``file`` has (e.g. the runs in a checkpoint)."""
+    with open(file, encoding="utf-8") as stream:
+        return sum(1 for line in stream if line.strip())
+
+
 @pytest.fixture
 def rng() -> np.random.Generator:
     """A seeded random generator, so that every test run sees the same numbers."""

@@ -7,6 +7,7 @@ import re
 
 import pytest
 
+from conftest import nonblank_lines
 from hitchtrack.cli import main
 from hitchtrack.experiments.studies.reproduce import (
     REPRODUCED_STUDIES,
@@ -15,11 +16,6 @@ from hitchtrack.experiments.studies.reproduce import (
 )
 
 pytestmark = pytest.mark.slow
-
-
-def _lines(file: str) -> int:
-    with open(file, encoding="utf-8") as stream:
-        return sum(1 for line in stream if line.strip())
 
 
 def test_reproduce_quick_writes_everything_and_resumes(tmp_path, capsys):
@@ -39,7 +35,7 @@ def test_reproduce_quick_writes_everything_and_resumes(tmp_path, capsys):
     if not mpc_available():
         assert "CasADi is not installed" in report
 
-    checkpoints = {name: _lines(os.path.join(out, f"{name}_checkpoint.jsonl"))
+    checkpoints = {name: nonblank_lines(os.path.join(out, f"{name}_checkpoint.jsonl"))
                    for name in SIMULATION_STUDY_NAMES}
     stamps = {name: os.stat(os.path.join(out, f"{name}.json")).st_mtime_ns
               for name in REPRODUCED_STUDIES}
@@ -60,7 +56,7 @@ def test_reproduce_quick_writes_everything_and_resumes(tmp_path, capsys):
     third = capsys.readouterr().out
     assert f"{checkpoints['offsets']} already in its checkpoint" in third
     assert "1 study, " in third and " runs in " in third
-    assert {name: _lines(os.path.join(out, f"{name}_checkpoint.jsonl"))
+    assert {name: nonblank_lines(os.path.join(out, f"{name}_checkpoint.jsonl"))
             for name in SIMULATION_STUDY_NAMES} == checkpoints
 
 

@@ -8,6 +8,7 @@ import os
 
 import pytest
 
+from conftest import nonblank_lines
 from hitchtrack.cli import main
 from hitchtrack.experiments.analyses.identify import identify
 from hitchtrack.experiments.studies.robustness import (
@@ -20,11 +21,6 @@ from hitchtrack.params import MOUNTS
 from hitchtrack.robots import SENSITIVITY_FACTORS, sample_robots
 
 pytestmark = pytest.mark.slow
-
-
-def _lines(file: str) -> int:
-    with open(file, encoding="utf-8") as stream:
-        return sum(1 for line in stream if line.strip())
 
 
 def test_the_quick_study_runs_its_rows_add_up_and_it_resumes(tmp_path, capsys):
@@ -67,15 +63,16 @@ def test_the_quick_study_runs_its_rows_add_up_and_it_resumes(tmp_path, capsys):
     assert "targets:" in printed
     assert any(line.strip().startswith(("[OK]", "[SLOW]")) for line in printed.splitlines())
 
-    runs_before = _lines(os.path.join(out, "study_robustness_checkpoint.jsonl"))
-    identified_before = _lines(os.path.join(out, "study_robustness_checkpoint.identify.jsonl"))
-    assert identified_before == robots
+    runs_file = os.path.join(out, "study_robustness_checkpoint.jsonl")
+    identify_file = os.path.join(out, "study_robustness_checkpoint.identify.jsonl")
+    runs_before = nonblank_lines(runs_file)
+    assert nonblank_lines(identify_file) == robots
     assert main(["compare", "--study", "robustness", "--quick", "--robots", str(robots),
                  "--out", out, "--quiet", "--no-figure"]) == 0
     capsys.readouterr()
     # Everything came from the checkpoints: nothing ran again.
-    assert _lines(os.path.join(out, "study_robustness_checkpoint.jsonl")) == runs_before
-    assert _lines(os.path.join(out, "study_robustness_checkpoint.identify.jsonl")) == robots
+    assert nonblank_lines(runs_file) == runs_before
+    assert nonblank_lines(identify_file) == robots
     again = json.load(open(os.path.join(out, "study_robustness.json"), encoding="utf-8"))
     assert again["rows"] == rows
 

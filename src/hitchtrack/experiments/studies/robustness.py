@@ -29,6 +29,7 @@ and the accuracy targets (:func:`robustness_targets`).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 from collections.abc import Sequence
@@ -151,6 +152,13 @@ def _number(value: float | None) -> float:
     return math.nan if value is None else float(value)
 
 
+def _fields_json(row: Any) -> dict[str, Any]:
+    """A dataclass of plain fields as JSON, its float NaNs as null."""
+    return {item.name: _plain(value) if isinstance(value, float) else value
+            for item in dataclasses.fields(row)
+            for value in (getattr(row, item.name),)}
+
+
 @dataclass(frozen=True)
 class RobustnessRun:
     """One run: robot, controller, path, mount, how it ended and its two metrics.
@@ -179,10 +187,7 @@ class RobustnessRun:
 
     def to_json(self) -> dict[str, Any]:
         """The run as JSON (NaN as null)."""
-        return {"robot": self.robot, "variant": self.variant, "path": self.path,
-                "mount": self.mount, "status": self.status,
-                "worst_transition": _plain(self.worst_transition),
-                "median": _plain(self.median)}
+        return _fields_json(self)
 
     @classmethod
     def from_json(cls, row: dict[str, Any]) -> RobustnessRun:
@@ -217,10 +222,7 @@ class SensitivityPoint:
 
     def to_json(self) -> dict[str, Any]:
         """The point as JSON (NaN as null)."""
-        return {"factor": self.factor, "value": self.value, "variant": self.variant,
-                "mount": self.mount, "status": self.status,
-                "worst_transition": _plain(self.worst_transition),
-                "median": _plain(self.median)}
+        return _fields_json(self)
 
 
 @dataclass(frozen=True)
