@@ -152,15 +152,18 @@ def _number(value: float | None) -> float:
     return math.nan if value is None else float(value)
 
 
-def _fields_json(row: Any) -> dict[str, Any]:
-    """A dataclass of plain fields as JSON, its float NaNs as null."""
-    return {item.name: _plain(value) if isinstance(value, float) else value
-            for item in dataclasses.fields(row)
-            for value in (getattr(row, item.name),)}
+class _JsonRow:
+    """``to_json`` of a dataclass of plain fields."""
+
+    def to_json(self) -> dict[str, Any]:
+        """The row as JSON (its float NaNs as null)."""
+        return {item.name: _plain(value) if isinstance(value, float) else value
+                for item in dataclasses.fields(self)  # type: ignore[arg-type]
+                for value in (getattr(self, item.name),)}
 
 
 @dataclass(frozen=True)
-class RobustnessRun:
+class RobustnessRun(_JsonRow):
     """One run: robot, controller, path, mount, how it ended and its two metrics.
 
     Attributes
@@ -185,10 +188,6 @@ class RobustnessRun:
     worst_transition: float
     median: float
 
-    def to_json(self) -> dict[str, Any]:
-        """The run as JSON (NaN as null)."""
-        return _fields_json(self)
-
     @classmethod
     def from_json(cls, row: dict[str, Any]) -> RobustnessRun:
         """Inverse of :meth:`to_json`."""
@@ -197,7 +196,7 @@ class RobustnessRun:
 
 
 @dataclass(frozen=True)
-class SensitivityPoint:
+class SensitivityPoint(_JsonRow):
     """One run of a sensitivity curve: ``factor`` at ``value``, the others nominal.
 
     Attributes
@@ -219,10 +218,6 @@ class SensitivityPoint:
     status: str
     worst_transition: float
     median: float
-
-    def to_json(self) -> dict[str, Any]:
-        """The point as JSON (NaN as null)."""
-        return _fields_json(self)
 
 
 @dataclass(frozen=True)
