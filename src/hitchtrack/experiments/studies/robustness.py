@@ -336,7 +336,7 @@ def drive_log_of(robot: Robot, *, seed: int, speeds: Sequence[float] = (SPEED,),
                  path: Path | None = None) -> DriveLog:
     """The drive log of ``robot`` driven on ``path`` by the preview controller (nominal model).
 
-    The study's conditions (wet soil, sideslip observer, :data:`RTK_NOISE`), the
+    The study's conditions (wet soil, sideslip observer, RTK-like GNSS noise), the
     :data:`IDENTIFICATION_MOUNT`, on the scalar engine; with several ``speeds``, one drive at
     each, the logs one after the other (each later one shifted in time to follow the one
     before by a control period).
@@ -365,8 +365,8 @@ def drive_log_of(robot: Robot, *, seed: int, speeds: Sequence[float] = (SPEED,),
         logs.append(simulate_spec_result(spec).drive_log(path))
     if len(logs) == 1:
         return logs[0]
-    columns: dict[str, list[np.ndarray]] = {name: [] for name in (
-        "time", "x", "y", "heading", "speed", "steering_command", "steering", "yaw_rate")}
+    columns: dict[str, list[np.ndarray]] = {item.name: [] for item in dataclasses.fields(DriveLog)
+                                            if item.name != "source"}
     shift = 0.0
     for log in logs:
         period = float(np.median(np.diff(log.time)))
