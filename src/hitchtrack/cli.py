@@ -155,17 +155,21 @@ def _done(count: int, what: str, started: float, written: Sequence[str], extra: 
 def _study(options: argparse.Namespace) -> int:
     from hitchtrack.experiments.studies.simulation_studies import SIMULATION_STUDIES
 
+    if options.robots is not None and options.study != "robustness":
+        raise ValueError("--robots applies to --study robustness only")
     if options.study in SIMULATION_STUDIES:
         return _simulation_study(options)
     started = time.perf_counter()
     title: str | None = None
+    if options.study in ("faults", "robustness"):
+        where = "docs/runtime.md" if options.study == "faults" else "docs/studies.md"
+        for flag in ("observer", "terrain", "params", "gnss_noise"):
+            if getattr(options, flag, None):
+                raise ValueError(f"--{flag.replace('_', '-')} does not apply to --study "
+                                 f"{options.study} (its conditions are fixed: {where})")
     if options.study == "faults":
         from hitchtrack.experiments.studies.faults import format_fault_table, run_fault_study
 
-        for flag in ("observer", "terrain", "params", "gnss_noise"):
-            if getattr(options, flag, None):
-                raise ValueError(f"--{flag.replace('_', '-')} does not apply to --study faults "
-                                 "(its conditions are fixed: docs/runtime.md)")
         study: Any = run_fault_study(seed=options.seed, workers=_workers(options),
                                      progress=_progress(options))
         table, figure, rows = format_fault_table(study), "plot_fault_study", study.rows
@@ -212,8 +216,8 @@ def _study(options: argparse.Namespace) -> int:
 def _compare(options: argparse.Namespace) -> int:
     if options.study:
         return _study(options)
-    for flag in ("observer", "terrain"):
-        if getattr(options, flag):
+    for flag in ("observer", "terrain", "robots"):
+        if getattr(options, flag) is not None:
             raise ValueError(f"--{flag} applies to --study runs only")
     from hitchtrack.experiments.studies.compare import compare
     from hitchtrack.reports.results import format_comparison_table

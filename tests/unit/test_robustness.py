@@ -99,3 +99,20 @@ def test_the_variants_are_registry_names_and_unregistered_ones_are_left_out():
     with pytest.raises(ValueError, match="model"):
         Variant("x", "preview", "guessed")
     assert math.isnan(_study(dict.fromkeys(MOUNTS, math.nan)).summary()[0].worst[0])
+
+
+@pytest.mark.parametrize(("arguments", "message"), [
+    (["--study", "robustness", "--gnss-noise", "0.02", "0.0035"],
+     "--gnss-noise does not apply to --study robustness"),
+    (["--study", "robustness", "--terrain", "damp-grass"],
+     "--terrain does not apply to --study robustness"),
+    (["--study", "limit", "--robots", "3"], "--robots applies to --study robustness only"),
+    (["--study", "horizon", "--robots", "3"], "--robots applies to --study robustness only"),
+    (["--robots", "3"], "--robots applies to --study runs only"),
+])
+def test_options_that_do_not_apply_to_the_robustness_study_are_errors(arguments, message,
+                                                                       tmp_path, capsys):
+    from hitchtrack.cli import main
+
+    assert main(["compare", *arguments, "--out", str(tmp_path), "--quiet"]) != 0
+    assert message in capsys.readouterr().err
