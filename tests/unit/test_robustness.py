@@ -116,3 +116,19 @@ def test_options_that_do_not_apply_to_the_robustness_study_are_errors(arguments,
 
     assert main(["compare", *arguments, "--out", str(tmp_path), "--quiet"]) != 0
     assert message in capsys.readouterr().err
+
+
+def test_the_adaptive_controller_joins_the_study_once_registered():
+    from hitchtrack.controllers.preview import PREVIEW_KERNEL
+    from hitchtrack.controllers.registry import CONTROLLERS, register, unregister
+
+    added = ADAPTIVE not in CONTROLLERS
+    if added:  # until the adapting controller is merged, a stand-in under its name
+        register(ADAPTIVE, PREVIEW_KERNEL)
+    try:
+        labels = [variant.label for variant in study_variants()]
+        assert labels.index(ADAPTIVE) == 1 and labels[0] == "preview"
+    finally:
+        if added:
+            unregister(ADAPTIVE)
+    assert (ADAPTIVE in [variant.label for variant in study_variants()]) == (not added)
