@@ -177,11 +177,14 @@ def _study(options: argparse.Namespace) -> int:
         raise ValueError(f"--robot and --model apply to compare and to --study "
                          f"{', '.join([*STUDIES, *SIMULATION_STUDIES])}, not to --study "
                          f"{options.study}")
+    if options.robots is not None and options.study != "robustness":
+        raise ValueError("--robots applies to --study robustness only")
     if options.study in SIMULATION_STUDIES:
         return _simulation_study(options)
     started = time.perf_counter()
     title: str | None = None
-    fixed = {"faults": "docs/runtime.md", "paper-robot": "docs/studies.md"}
+    fixed = {"faults": "docs/runtime.md", "paper-robot": "docs/studies.md",
+             "robustness": "docs/studies.md"}
     for flag in ("observer", "terrain", "params", "gnss_noise"):
         if options.study in fixed and getattr(options, flag, None):
             raise ValueError(f"--{flag.replace('_', '-')} does not apply to --study "
@@ -215,6 +218,19 @@ def _study(options: argparse.Namespace) -> int:
                                                         "study_limit_checkpoint.jsonl"))
         table, figure, rows = format_limit_table(study), "plot_limit_study", study.rows
         title = "limit study: worst transition peak, validation path, 1 m/s"
+    elif options.study == "robustness":
+        from hitchtrack.experiments.studies.robustness import (
+            format_robustness_table,
+            run_robustness_study,
+        )
+
+        os.makedirs(options.out, exist_ok=True)
+        study = run_robustness_study(
+            robots=options.robots, seed=options.seed, quick=options.quick,
+            workers=_workers(options), progress=_progress(options),
+            checkpoint=os.path.join(options.out, "study_robustness_checkpoint.jsonl"))
+        table, figure, rows = format_robustness_table(study), "plot_robustness_study", study.runs
+        title = table.splitlines()[0]
     else:
         from hitchtrack.experiments.studies.experiment_studies import run_study
         from hitchtrack.reports.results import format_study_table
@@ -233,7 +249,7 @@ def _study(options: argparse.Namespace) -> int:
     written = _write_results(
         options, table, f"study_{options.study}",
         lambda: _plot(figure)(study, title=title or table.splitlines()[0]), study.to_json,
-        always_json=options.study in ("faults", "paper-robot"))
+        always_json=options.study in ("faults", "paper-robot", "robustness"))
     _done(len(rows), {"limit": "rows", "paper-robot": "variants"}.get(options.study, "runs"),
           started, written)
     return 0
@@ -242,8 +258,8 @@ def _study(options: argparse.Namespace) -> int:
 def _compare(options: argparse.Namespace) -> int:
     if options.study:
         return _study(options)
-    for flag in ("observer", "terrain"):
-        if getattr(options, flag):
+    for flag in ("observer", "terrain", "robots"):
+        if getattr(options, flag) is not None:
             raise ValueError(f"--{flag} applies to --study runs only")
     from hitchtrack.experiments.studies.compare import compare
     from hitchtrack.reports.results import format_comparison_table

@@ -166,7 +166,7 @@ def build_parser() -> argparse.ArgumentParser:
     compare.add_argument("--quiet", action="store_true", help="no progress bar")
     compare.add_argument(
         "--study", choices=sorted({*STUDIES, *SIMULATION_STUDIES, "limit", "faults",
-                                   "paper-robot"}),
+                                   "paper-robot", "robustness"}),
         help="run one of the paper's studies instead: " + "; ".join(
             f"{name}: {spec.description}" for name, spec in STUDIES.items()) + "; " + "; ".join(
             f"{name}: {text}" for name, text in SIMULATION_STUDIES.items())
@@ -176,7 +176,10 @@ def build_parser() -> argparse.ArgumentParser:
         "through GNSS and steering-sensor faults on the validation and field paths; "
         "paper-robot: which plant (steering lag, dead time, dead zone, offset, wheelbase, "
         "tyres, speed, readings of the law) gives the paper's experimental predictive / "
-        "backstepping ratios (--quick: 20 robots per population)")
+        "backstepping ratios (--quick: 20 robots per population); robustness: "
+        "the preview controller (nominal, adapting, identified and true models) and the other "
+        "laws on sampled robots, validation and evaluation paths, four mounts, wet soil, "
+        "observer, RTK noise, with one-factor sensitivity curves (docs/studies.md)")
     compare.add_argument("--observer", choices=SIDESLIP_SOURCES,
                          help="with --study: sideslip source of the cases that use one "
                          "(default: the study's)")
@@ -191,7 +194,11 @@ def build_parser() -> argparse.ArgumentParser:
                          help="GNSS noise, position std [m] and heading std [rad] (RTK: 0.02 "
                          "0.0035); perfect sensing by default")
     compare.add_argument("--seed", type=int, default=0,
-                         help="seed of the noise (and, with --study, of the soil forces)")
+                         help="seed of the noise (and, with --study, of the soil forces; "
+                         "robustness: of the sampled robots)")
+    compare.add_argument("--robots", type=int, metavar="N",
+                         help="--study robustness: how many sampled robots (default: 100; "
+                         "--quick: 3)")
     add_workers_option(compare, " of --study")
     add_robot_options(compare, " (also with --study methods, mounts, rear-mpc, ablation, "
                       "field, horizon, speed, offsets)")
@@ -449,7 +456,7 @@ def _add_simulation_study_arguments(compare: argparse.ArgumentParser) -> None:
     group.add_argument("--quick", action="store_true",
                        help="coarse grids for a first look, as 'reproduce --quick': s_h every "
                        "10 cm, 3 speeds, 5x5 offsets, 3 training and 4 evaluation paths "
-                       "(limit: 3 evaluation paths)")
+                       "(limit: 3 evaluation paths; robustness: 3 robots, 3 evaluation paths)")
     add_path_option(group, "--paths", allow_crossings=False,
                     what="evaluation paths of speed/offsets (default: evaluation)")
     add_path_option(group, "--training-paths",

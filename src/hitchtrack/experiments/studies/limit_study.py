@@ -28,20 +28,22 @@ from typing import Any
 import numpy as np
 
 from hitchtrack.controllers.parameter_sets import parameter_set_params
-from hitchtrack.experiments.running.runs import RunOutcome, RunSpec
-from hitchtrack.experiments.running.sweep import run_specs
+from hitchtrack.experiments.running.runs import RunSpec
+from hitchtrack.experiments.running.sweep import run_distinct_specs
 from hitchtrack.params import MOUNTS
 from hitchtrack.paths import Path, evaluation_paths, validation_path
 
-__all__ = ["LIMIT_CONTROLLERS", "LimitRow", "LimitStudy", "format_limit_table",
+__all__ = ["LIMIT_CONTROLLERS", "RTK_NOISE", "LimitRow", "LimitStudy", "format_limit_table",
            "limit_targets", "run_limit_study"]
 
 #: The controllers of the study, in table order.
 LIMIT_CONTROLLERS = ("preview", "predictive", "mpc", "backstepping", "stanley")
+#: RTK-like GNSS noise: position std [m], heading std [rad] (dual antenna, 0.2°).
+RTK_NOISE = (0.02, 0.0035)
 #: Conditions: terrain, sideslip source, GNSS noise (position [m], heading [rad]) or None.
 CONDITIONS: dict[str, tuple[str, str, tuple[float, float] | None]] = {
     "paper": ("wet-soil", "observer", None),
-    "rtk": ("damp-grass", "observer", (0.02, 0.0035)),
+    "rtk": ("damp-grass", "observer", RTK_NOISE),
 }
 #: Speeds of the completion count [m/s] (those of the ``speed`` study).
 SPEEDS = (0.25, 0.5, 0.75, 1.0, 1.25, 1.5, 1.75, 2.0)
@@ -107,11 +109,6 @@ class LimitStudy:
         return {"study": "limit", "rows": [row.to_json() for row in self.rows],
                 "targets": [target.to_json() for target in limit_targets(self)],
                 "notes": list(self.notes)}
-
-
-def _worst(outcome: RunOutcome) -> float:
-    peaks = [value for value in outcome.transition_max if not math.isnan(value)]
-    return max(peaks) if peaks else math.nan
 
 
 def _params(controller: str, implement: Any, speed: float) -> Any:
@@ -204,15 +201,10 @@ def run_limit_study(
                                          params=_params("preview", implement, speed)))
                     labels.append(("speeds", path_name, "preview", mount_name, speed))
     # The completion count at 1 m/s repeats the ``paper`` runs: run each spec once.
-    unique: dict[str, int] = {}
-    for spec in specs:
-        unique.setdefault(spec.key(), len(unique))
-    distinct = list({spec.key(): spec for spec in specs}.values())
-    ran = run_specs(distinct, workers=workers, progress=progress, checkpoint=checkpoint,
-                    desc="study limit")
-    outcomes = [ran[unique[spec.key()]] for spec in specs]
+    outcomes = run_distinct_specs(specs, workers=workers, progress=progress,
+                                  checkpoint=checkpoint, desc="study limit")
     rows = [LimitRow(condition, path_name, controller, mount_name, speed, outcome.status,
-                     _worst(outcome), outcome.rmse, outcome.max)
+                     outcome.worst_transition, outcome.rmse, outcome.max)
             for (condition, path_name, controller, mount_name, speed), outcome
             in zip(labels, outcomes)]
     if bound:
