@@ -14,12 +14,25 @@ import argparse
 import os
 import sys
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from typing import Any
 
 from hitchtrack import cli_options as opt
+from hitchtrack.cli_common import (
+    _check_destinations,
+    _done,
+    _implement_from,
+    _paths_from,
+    _plot,
+    _progress,
+    _robot_options,
+    _robots_title,
+    _workers,
+    _write_results,
+)
 from hitchtrack.cli_options import build_parser
 from hitchtrack.cli_robot import HANDLERS as ROBOT_HANDLERS
+from hitchtrack.cli_studies import _study
 
 __all__ = ["build_parser", "main"]
 
@@ -56,203 +69,9 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 # ---- reading options: outputs, implement, paths, workers, progress --------------------------
 
-#: Options naming an output file, checked before anything is computed (some for one command).
-_OUTPUT_FILES = ("json", "csv", "geojson", "checkpoint", "write_presets", "record")
-_COMMAND_OUTPUT_FILES = {"drive": ("log",), "simulate": ("log",)}
-#: Options naming an output folder.
-_OUTPUT_FOLDERS = ("out", "example_bag")
-
-
-def _check_destinations(options: argparse.Namespace) -> None:
-    """Check every output of the command can be written; ``--plot`` becomes the real file."""
-    from hitchtrack.io.outputs import check_output_file, check_output_folder, figure_file
-
-    def flag(key: str) -> str:
-        return "--" + key.replace("_", "-")
-
-    for key in _OUTPUT_FOLDERS:
-        if getattr(options, key, None) is not None:
-            check_output_folder(getattr(options, key), what=flag(key))
-    for key in (*_OUTPUT_FILES, *_COMMAND_OUTPUT_FILES.get(options.command, ())):
-        if getattr(options, key, None) is not None:
-            check_output_file(getattr(options, key), what=flag(key))
-    if getattr(options, "plot", None) is not None:
-        if getattr(options, "no_figure", False):
-            raise ValueError("--plot writes the figure that --no-figure skips; give one of them")
-        options.plot = figure_file(options.plot, what="--plot")
-
-
-def _implement_from(options: argparse.Namespace) -> Any:
-    """The implement point of ``--mount`` or ``--implement`` (an ImplementPoint)."""
-    from hitchtrack.params import ImplementPoint, mount
-
-    if options.mount:
-        return mount(options.mount)
-    if options.implement:
-        return ImplementPoint(*options.implement)
-    raise ValueError(f"{options.command} needs the implement: --mount M or --implement I_S I_Y")
-
-
-def _paths_from(options: argparse.Namespace, items: Sequence[str]) -> dict[str, Any]:
-    """The named paths of path-option items (:func:`hitchtrack.io.paths.resolve_paths`)."""
-    from hitchtrack.io.paths import resolve_paths
-
-    return resolve_paths(list(items), allow_crossings=options.allow_crossings)
-
-
-def _robot_options(options: argparse.Namespace, ground: Any) -> dict[str, Any]:
-    """The scenario fields of ``--robot`` / ``--model`` on ``ground`` (none without either)."""
-    if not (options.robot or options.model):
-        return {}
-    from hitchtrack.robots import load_robots
-    from hitchtrack.simulation import robot_options
-
-    return robot_options(*load_robots(options.robot, options.model), ground=ground)
-
-
-def _robots_title(options: argparse.Namespace) -> str:
-    """``", robot FILE, model FILE"`` for a table title (empty without either option)."""
-    return "".join(f", {flag} {getattr(options, flag)}" for flag in ("robot", "model")
-                   if getattr(options, flag))
-
-
-def _progress(options: argparse.Namespace) -> bool:
-    """Whether to show progress bars: not with ``--quiet``, and only on a terminal."""
-    return not options.quiet and sys.stderr.isatty()
-
-
-def _workers(options: argparse.Namespace) -> int:
-    """``--workers`` (≥ 1 by its argparse type), else every CPU."""
-    from hitchtrack.experiments.running.parallel import default_workers
-
-    return options.workers or default_workers()
-
-
-def _plot(name: str) -> Any:
-    """The figure function ``hitchtrack.plots.<name>``, imported on use (matplotlib)."""
-    import importlib
-
-    module, _, function = f"hitchtrack.plots.{name}".rpartition(".")
-    return getattr(importlib.import_module(module), function)
-
-
-def _write_results(options: argparse.Namespace, table: str, name: str, figure: Callable[[], Any],
-                   document: Callable[[], Any], *, figure_file: str | None = None,
-                   always_json: bool = False) -> list[str]:
-    """Print a command's table; write it, its figure and its JSON; return the files written.
-
-    The table goes to ``OUT/<name>_table.txt``; the figure ``figure()`` to ``figure_file``
-    (default ``OUT/<name>.png``) unless ``--no-figure``; the JSON ``document()`` to ``--json``
-    (with ``always_json``, by default to ``OUT/<name>.json``).
-    """
-    from hitchtrack.io.outputs import write_json_atomic, write_text_atomic
-
-    print(table)
-    stem = os.path.join(options.out, name)
-    written = [write_text_atomic(table + "\n", stem + "_table.txt")]
-    if not options.no_figure:
-        written.append(figure().save(figure_file or stem + ".png"))
-    json_file = options.json or (stem + ".json" if always_json else None)
-    if json_file:
-        write_json_atomic(document(), json_file)
-        written.append(json_file)
-    return written
-
-
-def _done(count: int, what: str, started: float, written: Sequence[str], extra: str = "") -> None:
-    """The last line of a command: how many runs, how long, which files."""
-    print(f"\n{count} {what} in {time.perf_counter() - started:.1f} s{extra}"
-          + ("; wrote " + ", ".join(written) if written else ""))
 
 
 # --------------------------------------------------------------------------- hitchtrack compare
-
-
-def _study(options: argparse.Namespace) -> int:
-    from hitchtrack.experiments.studies.experiment_studies import STUDIES
-    from hitchtrack.experiments.studies.simulation_studies import SIMULATION_STUDIES
-
-    if (options.robot or options.model) and options.study not in {*STUDIES,
-                                                                   *SIMULATION_STUDIES}:
-        raise ValueError(f"--robot and --model apply to compare and to --study "
-                         f"{', '.join([*STUDIES, *SIMULATION_STUDIES])}, not to --study "
-                         f"{options.study}")
-    if options.robots is not None and options.study != "robustness":
-        raise ValueError("--robots applies to --study robustness only")
-    if options.study in SIMULATION_STUDIES:
-        return _simulation_study(options)
-    started = time.perf_counter()
-    title: str | None = None
-    fixed = {"faults": "docs/runtime.md", "paper-robot": "docs/studies.md",
-             "robustness": "docs/studies.md"}
-    for flag in ("observer", "terrain", "params", "gnss_noise"):
-        if options.study in fixed and getattr(options, flag, None):
-            raise ValueError(f"--{flag.replace('_', '-')} does not apply to --study "
-                             f"{options.study} (its conditions are fixed: "
-                             f"{fixed[options.study]})")
-    if options.study == "faults":
-        from hitchtrack.experiments.studies.faults import format_fault_table, run_fault_study
-
-        study: Any = run_fault_study(seed=options.seed, workers=_workers(options),
-                                     progress=_progress(options))
-        table, figure, rows = format_fault_table(study), "plot_fault_study", study.rows
-    elif options.study == "paper-robot":
-        from hitchtrack.experiments.studies.paper_robot import run_paper_robot_search
-        from hitchtrack.reports.paper_robot import format_paper_robot_table
-
-        os.makedirs(options.out, exist_ok=True)
-        study = run_paper_robot_search(
-            quick=options.quick, seed=options.seed, workers=_workers(options),
-            progress=_progress(options),
-            checkpoint=os.path.join(options.out, "study_paper-robot_checkpoint.jsonl"))
-        table, figure, rows = (format_paper_robot_table(study),
-                               "paper_robot.plot_paper_robot_study", study.rows)
-        title = "paper-robot search: FL, validation path, damp grass, observer, field gains"
-    elif options.study == "limit":
-        from hitchtrack.experiments.studies.limit_study import format_limit_table, run_limit_study
-
-        os.makedirs(options.out, exist_ok=True)
-        study = run_limit_study(quick=options.quick, workers=_workers(options),
-                                progress=_progress(options),
-                                checkpoint=os.path.join(options.out,
-                                                        "study_limit_checkpoint.jsonl"))
-        table, figure, rows = format_limit_table(study), "plot_limit_study", study.rows
-        title = "limit study: worst transition peak, validation path, 1 m/s"
-    elif options.study == "robustness":
-        from hitchtrack.experiments.studies.robustness import (
-            format_robustness_table,
-            run_robustness_study,
-        )
-
-        os.makedirs(options.out, exist_ok=True)
-        study = run_robustness_study(
-            robots=options.robots, seed=options.seed, quick=options.quick,
-            workers=_workers(options), progress=_progress(options),
-            checkpoint=os.path.join(options.out, "study_robustness_checkpoint.jsonl"))
-        table, figure, rows = format_robustness_table(study), "plot_robustness_study", study.runs
-        title = table.splitlines()[0]
-    else:
-        from hitchtrack.experiments.studies.experiment_studies import run_study
-        from hitchtrack.reports.results import format_study_table
-        from hitchtrack.robots import load_robots
-
-        robot, model = (load_robots(options.robot, options.model)
-                        if options.robot or options.model else (None, None))
-        study = run_study(options.study, observer=options.observer,
-                          terrain_name=options.terrain, parameter_set=options.params or "field",
-                          gnss_noise=options.gnss_noise, seed=options.seed,
-                          workers=_workers(options), progress=_progress(options),
-                          robot=robot, model=model)
-        first, _, rest = format_study_table(study).partition("\n")
-        table, figure, rows = (f"{first}{_robots_title(options)}\n{rest}", "plot_comparison",
-                               study.records)
-    written = _write_results(
-        options, table, f"study_{options.study}",
-        lambda: _plot(figure)(study, title=title or table.splitlines()[0]), study.to_json,
-        always_json=options.study in ("faults", "paper-robot", "robustness"))
-    _done(len(rows), {"limit": "rows", "paper-robot": "variants"}.get(options.study, "runs"),
-          started, written)
-    return 0
 
 
 def _compare(options: argparse.Namespace) -> int:
@@ -489,47 +308,6 @@ def _sweep(options: argparse.Namespace) -> int:
 
 
 # --------------------------------------------------------------- compare --study horizon|...
-
-
-def _simulation_study(options: argparse.Namespace) -> int:
-    from hitchtrack.experiments.running.sweep import parse_range
-    from hitchtrack.experiments.studies import simulation_studies as studies
-    from hitchtrack.reports import sweeps as tables
-
-    def grid_range(text: str | None) -> Any:
-        return None if text is None else parse_range(text)
-
-    grid = studies.study_grid(quick=options.quick, horizons=grid_range(options.horizons),
-                              horizon_step=options.horizon_step,
-                              speeds=grid_range(options.speeds),
-                              offsets=grid_range(options.offsets), offsets_speed=options.speed)
-    from hitchtrack.robots import load_robots
-
-    plant, model = load_robots(options.robot, options.model)
-    conditions = studies.SimulationConditions(
-        **{key: value for key, value in (("terrain", options.terrain),
-                                         ("observer", options.observer)) if value},
-        gnss_noise=tuple(options.gnss_noise) if options.gnss_noise else None, seed=options.seed,
-        robot=plant, model=model)
-    started = time.perf_counter()
-    run = studies.run_simulation_study(
-        options.study, options.out, grid=grid, conditions=conditions, mounts=options.mounts,
-        training_paths=(_paths_from(options, options.training_paths)
-                        if options.training_paths else None),
-        paths=_paths_from(options, options.paths) if options.paths else None,
-        wide_horizons=grid_range(options.wide_horizons), horizon=options.horizon,
-        coarse_step=options.coarse_step, full_horizon_search=options.full_horizon_search,
-        horizons_from=options.horizons_from,
-        baselines=() if options.no_baselines else studies.BASELINES, engine=options.engine,
-        workers=_workers(options), scheduler=options.scheduler,
-        checkpoint=options.checkpoint, progress=_progress(options))
-    table = getattr(tables, f"format_{run.name}_table")(run.result)
-    written = _write_results(options, table, f"study_{run.name}",
-                             lambda: _plot(f"sweeps.plot_{run.name}_study")(run.result),
-                             run.result.to_json)
-    _done(run.runs, "runs", started, written,
-          f" (checkpoint {run.checkpoint}, s_h cache {run.cache})")
-    return 0
 
 
 # --------------------------------------------------------------------------- hitchtrack reproduce

@@ -58,7 +58,9 @@ LAYERS = (
     "testing",
     # The argument parsers, then the commands that call the library.
     "cli_options",
+    "cli_common",
     "cli_robot",
+    "cli_studies",
     "cli",
 )
 
