@@ -12,21 +12,47 @@ the loop of :mod:`hitchtrack.simulation.step` its state layout and four jitable 
 * ``plant_actuator(row)``: the dead time [s] the loop delays commands by and the steering
   sensor's offset [rad].
 
+A robot carrying a side-shift frame is a plant too (:func:`framed_kernel`, named
+``"<robot>+side-shift"``): the robot's state and row, then the frame's
+(:mod:`hitchtrack.models.side_shift`); its two more kernels, ``plant_frame(x, row)`` (q [m],
+stroke [m], the frame sensor's and the antenna's noise [m]) and ``plant_hold_shift(x, q_c)``
+(the shift command held over the tick), are :func:`no_frame` and :func:`no_hold` for a robot
+without frame, so its runs are those of the loop without frame, to the bit.
+
 A new plant (a skid-steer robot, a trailed implement) is one such module plus one entry in
 :data:`PLANTS`; the loop is compiled for it (:func:`hitchtrack.simulation.step.plant_loop`).
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-from hitchtrack.models import dynamic, kinematic
+from hitchtrack._compiled import jitable, specialised
+from hitchtrack.models import dynamic, kinematic, side_shift
 
-__all__ = ["PLANTS", "PlantKernel", "plant_kernel"]
+__all__ = ["FRAMED_SUFFIX", "PLANTS", "PlantKernel", "framed_kernel", "no_frame", "no_hold",
+           "plant_kernel"]
+
+#: Suffix of the name of a robot plant carrying a side-shift frame.
+FRAMED_SUFFIX = "+side-shift"
+
+
+def no_frame(x: np.ndarray, row: np.ndarray) -> tuple[float, float, float, float]:
+    """A robot without frame: q = 0, no stroke, no frame sensor, no antenna (NaN)."""
+    return 0.0, 0.0, 0.0, math.nan
+
+
+def no_hold(x: np.ndarray, command: float) -> None:
+    """A robot without frame ignores the shift command."""
+
+
+for _kernel_function in (no_frame, no_hold):
+    jitable(_kernel_function)
 
 
 @dataclass(frozen=True)
@@ -47,6 +73,10 @@ class PlantKernel:
         ``row(plant) -> (row, table)``.
     initial, outputs, derivative, actuator : callable
         The jitable kernels (module docstring).
+    frame, hold_shift : callable
+        ``plant_frame`` and ``plant_hold_shift`` (module docstring).
+    framed : bool
+        Whether the plant carries a side-shift frame.
     """
 
     name: str
@@ -58,6 +88,9 @@ class PlantKernel:
     outputs: Callable[..., tuple[float, ...]]
     derivative: Callable[..., None]
     actuator: Callable[[np.ndarray], tuple[float, float]]
+    frame: Callable[..., tuple[float, float, float, float]] = no_frame
+    hold_shift: Callable[..., None] = no_hold
+    framed: bool = False
 
     def __post_init__(self) -> None:
         if self.row_fields[:1] != ("speed",):
@@ -67,7 +100,8 @@ class PlantKernel:
     def bindings(self) -> dict[str, Any]:
         """The kernels under the names the loop calls them by."""
         return {"plant_initial": self.initial, "plant_outputs": self.outputs,
-                "plant_derivative": self.derivative, "plant_actuator": self.actuator}
+                "plant_derivative": self.derivative, "plant_actuator": self.actuator,
+                "plant_frame": self.frame, "plant_hold_shift": self.hold_shift}
 
 
 def _kernel_of(name: str, module: Any, plant_type: type) -> PlantKernel:
@@ -76,15 +110,41 @@ def _kernel_of(name: str, module: Any, plant_type: type) -> PlantKernel:
                        module.plant_actuator)
 
 
-#: name → plant kernel. Names are those of :attr:`hitchtrack.simulation.Scenario.plant`.
+def framed_kernel(robot: PlantKernel, shifted_derivative: Callable[..., None]) -> PlantKernel:
+    """The plant ``robot`` carrying a side-shift frame (module docstring).
+
+    ``shifted_derivative(t, x, u, q_c, row, table, shift_row, out)`` is the robot's derivative
+    with the frame (:func:`~hitchtrack.models.side_shift.shifted_plant_derivative` or its
+    kinematic twin); the frame's kernels of :mod:`hitchtrack.models.side_shift` are
+    specialised to it. The row is the robot's; the loop appends the frame's
+    (:func:`~hitchtrack.models.side_shift.side_shift_row`).
+    """
+    kernels = specialised({"frame_initial": side_shift.frame_initial,
+                           "frame_derivative": side_shift.frame_derivative},
+                          robot_initial=robot.initial,
+                          robot_shifted_derivative=shifted_derivative)
+    return PlantKernel(robot.name + FRAMED_SUFFIX, robot.plant_type,
+                       robot.state_size + side_shift.FRAME_STATE_SIZE,
+                       robot.row_fields + side_shift.SHIFT_ROW_FIELDS, robot.row,
+                       kernels["frame_initial"], robot.outputs, kernels["frame_derivative"],
+                       robot.actuator, side_shift.frame_state, side_shift.frame_hold, True)
+
+
+_DYNAMIC = _kernel_of("dynamic", dynamic, dynamic.DynamicBicycle)
+_KINEMATIC = _kernel_of("kinematic", kinematic, kinematic.KinematicBicycle)
+#: name → plant kernel. Names are those of :attr:`hitchtrack.simulation.Scenario.plant`, and
+#: each with :data:`FRAMED_SUFFIX` for the robot carrying a side-shift frame.
 PLANTS: dict[str, PlantKernel] = {
-    "dynamic": _kernel_of("dynamic", dynamic, dynamic.DynamicBicycle),
-    "kinematic": _kernel_of("kinematic", kinematic, kinematic.KinematicBicycle),
+    "dynamic": _DYNAMIC,
+    "kinematic": _KINEMATIC,
+    "dynamic" + FRAMED_SUFFIX: framed_kernel(_DYNAMIC, side_shift.shifted_plant_derivative),
+    "kinematic" + FRAMED_SUFFIX: framed_kernel(_KINEMATIC,
+                                               side_shift.kinematic_shifted_derivative),
 }
 
 
-def plant_kernel(plant: object) -> PlantKernel:
-    """The :class:`PlantKernel` of a plant object (by its type).
+def plant_kernel(plant: object, framed: bool = False) -> PlantKernel:
+    """The :class:`PlantKernel` of a plant object (by its type), with a frame when ``framed``.
 
     Raises
     ------
@@ -92,7 +152,7 @@ def plant_kernel(plant: object) -> PlantKernel:
         For a plant type no entry of :data:`PLANTS` has.
     """
     for entry in PLANTS.values():
-        if type(plant) is entry.plant_type:
+        if type(plant) is entry.plant_type and entry.framed == framed:
             return entry
     raise ValueError(f"no plant kernel for {type(plant).__name__}; known: "
                      f"{[entry.plant_type.__name__ for entry in PLANTS.values()]}")

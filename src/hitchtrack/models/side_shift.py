@@ -35,18 +35,25 @@ import numpy as np
 from hitchtrack._compiled import jitable
 from hitchtrack._validation import require_range
 from hitchtrack.laws._numeric import kernel
+from hitchtrack.models import kinematic
 from hitchtrack.models.actuator import actuator_rate_kernel
-from hitchtrack.models.dynamic import STATE_SIZE, DynamicBicycle, plant_derivative_shifted
+from hitchtrack.models.dynamic import STATE_SIZE, plant_derivative_shifted
 from hitchtrack.models.frames import body_point
 from hitchtrack.params import _preset
 
 __all__ = [
+    "FRAME_STATE_SIZE",
     "SHIFTED_STATE_SIZE",
     "SHIFT_ROW_FIELDS",
     "SHIFT_STATE_SIZE",
     "SIDE_SHIFTS",
     "ShiftState",
     "SideShiftParams",
+    "frame_derivative",
+    "frame_hold",
+    "frame_initial",
+    "frame_state",
+    "kinematic_shifted_derivative",
     "shift_measurement",
     "shift_rate",
     "shift_rate_kernel",
@@ -219,7 +226,7 @@ SHIFT_ROW_FIELDS = ("stroke", "time_constant", "max_rate", "deadband", "sensor_n
  _TOOL_ON_FRAME) = range(len(SHIFT_ROW_FIELDS))
 
 
-def side_shift_row(params: SideShiftParams, plant: DynamicBicycle | None = None) -> np.ndarray:
+def side_shift_row(params: SideShiftParams, plant: object = None) -> np.ndarray:
     """The shift's parameter row (:data:`SHIFT_ROW_FIELDS`).
 
     Parameters
@@ -228,8 +235,8 @@ def side_shift_row(params: SideShiftParams, plant: DynamicBicycle | None = None)
         The frame.
     plant : DynamicBicycle, optional
         The robot carrying it: its engaged tool moves with the frame when the tool's forces
-        act at the implement (``tool.force_point`` is ``None``). ``None`` (a kinematic plant):
-        no tool on the frame.
+        act at the implement (``tool.force_point`` is ``None``). ``None`` or a plant without
+        a tool (the kinematic plant): no tool on the frame.
 
     Returns
     -------
@@ -238,7 +245,8 @@ def side_shift_row(params: SideShiftParams, plant: DynamicBicycle | None = None)
     """
     if not isinstance(params, SideShiftParams):
         raise TypeError(f"params must be a SideShiftParams, got {params!r}")
-    on_frame = (plant is not None and plant.tool.engaged and plant.tool.force_point is None)
+    tool = getattr(plant, "tool", None)
+    on_frame = tool is not None and tool.engaged and tool.force_point is None
     values = {"stroke": params.stroke, "time_constant": params.time_constant,
               "max_rate": params.max_rate, "deadband": params.deadband,
               "sensor_noise": params.sensor_noise, "has_antenna": float(params.has_antenna),
@@ -300,6 +308,80 @@ def shifted_plant_derivative(t: float, x: np.ndarray, u: float, shift_command: f
     out[STATE_SIZE] = rate
 
 
+def kinematic_shifted_derivative(t: float, x: np.ndarray, u: float, shift_command: float,
+                                 row: np.ndarray, table: np.ndarray, shift_row: np.ndarray,
+                                 out: np.ndarray) -> None:
+    """:func:`shifted_plant_derivative` of the kinematic bicycle: it does not feel the frame.
+
+    ``x`` holds the kinematic state (:data:`hitchtrack.models.kinematic.STATE_SIZE` entries),
+    then q [m].
+    """
+    kinematic.plant_derivative(t, x, u, row, table, out)
+    size = kinematic.STATE_SIZE
+    out[size] = shift_rate_kernel(x[size], shift_command, shift_row[_STROKE],
+                                  shift_row[_TIME_CONSTANT], shift_row[_MAX_RATE],
+                                  shift_row[_DEADBAND])
+
+
+# -- A robot plant carrying a frame, as one plant of the step loop ---------------------------
+#
+# The loop (:mod:`hitchtrack.simulation.step`) runs a robot carrying a frame as one more plant
+# (:data:`hitchtrack.models.plants.PLANTS`): its state is the robot's, then q [m] and the shift
+# command q_c [m] the loop holds over the tick (dq_c/dt = 0, so RK4 keeps it exactly); its row
+# is the robot's, then :data:`SHIFT_ROW_FIELDS`. The kernels below are written once and
+# specialised to a robot module (``robot_initial``, ``robot_shifted_derivative`` rebound by
+# :func:`hitchtrack.models.plants.framed_kernel`); the robot's own kernels read only their
+# leading entries of the state and row.
+
+#: Entries a frame adds to its robot's state: q [m] and the held shift command q_c [m].
+FRAME_STATE_SIZE = 2
+
+
+def robot_initial(rear_x: float, rear_y: float, heading: float, steering: float,
+                  row: np.ndarray, x: np.ndarray) -> None:
+    """Placeholder: :func:`~hitchtrack.models.plants.framed_kernel` binds a robot's here."""
+    raise NotImplementedError("bound to a robot module's plant_initial")
+
+
+def robot_shifted_derivative(t: float, x: np.ndarray, u: float, shift_command: float,
+                             row: np.ndarray, table: np.ndarray, shift_row: np.ndarray,
+                             out: np.ndarray) -> None:
+    """Placeholder: :func:`~hitchtrack.models.plants.framed_kernel` binds a robot's here."""
+    raise NotImplementedError("bound to shifted_plant_derivative or its kinematic twin")
+
+
+def frame_initial(rear_x: float, rear_y: float, heading: float, steering: float,
+                  row: np.ndarray, x: np.ndarray) -> None:
+    """The robot at the pose of O, the frame centred and commanded to the centre."""
+    robot_initial(rear_x, rear_y, heading, steering, row, x)
+    size = x.shape[0] - FRAME_STATE_SIZE
+    side_shift_initial(0.0, row[row.shape[0] - len(SHIFT_ROW_FIELDS):], x[size:])
+    x[size + 1] = 0.0
+
+
+def frame_derivative(t: float, x: np.ndarray, u: float, row: np.ndarray, table: np.ndarray,
+                     out: np.ndarray) -> None:
+    """dx/dt of the robot with its frame under the steering command ``u`` [rad]."""
+    size = x.shape[0] - FRAME_STATE_SIZE
+    robot_shifted_derivative(t, x, u, x[size + 1], row, table,
+                             row[row.shape[0] - len(SHIFT_ROW_FIELDS):], out)
+    out[size + 1] = 0.0
+
+
+def frame_state(x: np.ndarray, row: np.ndarray) -> tuple[float, float, float, float]:
+    """(q [m], stroke [m], frame sensor noise [m], antenna noise [m], NaN: no antenna)."""
+    shift_row = row[row.shape[0] - len(SHIFT_ROW_FIELDS):]
+    shift, sensor, antenna = side_shift_outputs(x[x.shape[0] - FRAME_STATE_SIZE:], shift_row)
+    return shift, shift_row[_STROKE], sensor, antenna
+
+
+def frame_hold(x: np.ndarray, command: float) -> None:
+    """Hold the shift command ``command`` [m] over the coming tick (no dead time)."""
+    x[x.shape[0] - 1] = command
+
+
 for _kernel_function in (side_shift_initial, side_shift_derivative, side_shift_outputs,
-                         shifted_plant_derivative):
+                         shifted_plant_derivative, kinematic_shifted_derivative,
+                         robot_initial, robot_shifted_derivative, frame_initial,
+                         frame_derivative, frame_state, frame_hold):
     jitable(_kernel_function)

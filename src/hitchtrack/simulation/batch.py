@@ -8,9 +8,11 @@ numba ``prange``, each through the loop of :mod:`hitchtrack.simulation.step` (th
     observation = env_reset(...)
     while running:
         command = tick(observation)          # the registered kernel's tick
-        observation = env_step(command, ...)
+        shift = shift_tick(shift_observation(observation, ...))   # a frame's, or 0
+        observation = env_step(command, shift, ...)
 
-The loop is compiled once per registered controller kernel and plant (:func:`_batch_kernel`),
+The loop is compiled once per registered controller kernel, shift controller kernel and plant
+(:func:`_batch_kernel`),
 with the kernel's parameter row, table and state packed by its ``pack`` and ``init_state``
 (with the scenario's model), the plant's row by its plant module. Nothing here is physics or
 control: a run's result is the scalar engine's by construction, and does not depend on its
@@ -29,9 +31,11 @@ from typing import Any
 import numba
 import numpy as np
 
-from hitchtrack._compiled import compiled, rebound
+from hitchtrack._compiled import compiled, jitable, rebound
 from hitchtrack.controllers.kernel import ControllerKernel
 from hitchtrack.controllers.registry import CONTROLLERS, kernel_of
+from hitchtrack.controllers.side_shift.kernel import ShiftControllerKernel
+from hitchtrack.controllers.side_shift.registry import shift_kernel_of
 from hitchtrack.models.plants import PLANTS
 from hitchtrack.observers import SIDESLIP_SOURCES
 from hitchtrack.simulation.scenario import Scenario
@@ -48,6 +52,7 @@ from hitchtrack.simulation.step import (
     env_step,
     plant_loop,
     prepare_run,
+    shift_observation,
 )
 
 __all__ = ["TRACE_CHANNELS", "BatchRun", "batch_params", "batch_supports", "simulate_batch"]
@@ -117,14 +122,27 @@ def _tick(row: np.ndarray, table: np.ndarray, state: np.ndarray, geometry: Any,
     raise NotImplementedError("the batch loop runs with a registered controller's tick bound")
 
 
+def _shift_tick(row: np.ndarray, table: np.ndarray, state: np.ndarray, geometry: Any,
+                info: np.ndarray, observation: Any) -> tuple[float, bool, int]:
+    """Where :func:`_run_one` calls the shift controller; :func:`_batch_kernel` binds one.
+
+    This one stands for no shift controller: the frame, if any, is held centred.
+    """
+    return 0.0, False, 0
+
+
+jitable(_shift_tick)
+
+
 def _run_one(run: int, loops: Any, plants: Any, profiles: Any, observers: Any, noise: Any,
-             steering_noise: Any, states_x: Any, clocks: Any, pending: Any,
+             steering_noise: Any, frame_noise: Any, states_x: Any, clocks: Any, pending: Any,
              observer_states: Any, work: Any, samples: Any, traces: Any, ticks: Any,
-             rows: Any, tables: Any, states: Any, geometry: Any) -> None:
+             rows: Any, tables: Any, states: Any, shift_rows: Any, shift_tables: Any,
+             shift_states: Any, geometry: Any) -> None:
     """Run ``run`` to its end: the loop of :mod:`hitchtrack.simulation.step`, compiled.
 
-    ``_tick`` is bound to one controller's tick, ``env_reset`` / ``env_step`` to one plant's
-    by :func:`_batch_kernel`.
+    ``_tick`` is bound to one controller's tick, ``_shift_tick`` to one shift controller's
+    (or none), ``env_reset`` / ``env_step`` to one plant's by :func:`_batch_kernel`.
     """
     loop = loops[run]
     plant = plants[run]
@@ -132,6 +150,7 @@ def _run_one(run: int, loops: Any, plants: Any, profiles: Any, observers: Any, n
     observer = observers[run]
     pose_noise = noise[run]
     angle_noise = steering_noise[run]
+    shift_noise = frame_noise[run]
     x = states_x[run]
     clock = clocks[run]
     in_flight = pending[run]
@@ -143,27 +162,35 @@ def _run_one(run: int, loops: Any, plants: Any, profiles: Any, observers: Any, n
     row = rows[run]
     table = tables[run]
     state = states[run]
+    shift_row = shift_rows[run]
+    shift_table = shift_tables[run]
+    shift_state = shift_states[run]
     info = np.zeros(8)
-    observation = env_reset(loop, plant, profile, observer, pose_noise, angle_noise, x, clock,
-                            in_flight, observer_state, scratch, kept, trace, tick_rows,
-                            geometry)
+    shift_info = np.zeros(8)
+    observation = env_reset(loop, plant, profile, observer, pose_noise, angle_noise,
+                            shift_noise, x, clock, in_flight, observer_state, scratch, kept,
+                            trace, tick_rows, geometry)
     while clock[_STATUS] == RUNNING:
         command, _, _, h5 = _tick(row, table, state, geometry, info, observation)
         if not h5:
             clock[_STATUS] = H5
             break
-        observation = env_step(command, loop, plant, profile, observer, pose_noise,
-                               angle_noise, x, clock, in_flight, observer_state, scratch, kept,
-                               trace, tick_rows, geometry)
+        shift, _, _ = _shift_tick(shift_row, shift_table, shift_state, geometry, shift_info,
+                                  shift_observation(observation, clock, observation[6],
+                                                    observation[7]))
+        observation = env_step(command, shift, loop, plant, profile, observer, pose_noise,
+                               angle_noise, shift_noise, x, clock, in_flight, observer_state,
+                               scratch, kept, trace, tick_rows, geometry)
 
 
-def _run_all(loops, plants, profiles, observers, noise, steering_noise, states_x, clocks,
-             pending, observer_states, work, samples, traces, ticks, rows, tables, states,
+def _run_all(loops, plants, profiles, observers, noise, steering_noise, frame_noise, states_x,
+             clocks, pending, observer_states, work, samples, traces, ticks, rows, tables,
+             states, shift_rows, shift_tables, shift_states,
              geometry):  # type: ignore[no-untyped-def]
     for run in _prange(loops.shape[0]):
-        _run_one(run, loops, plants, profiles, observers, noise, steering_noise, states_x,
-                 clocks, pending, observer_states, work, samples, traces, ticks, rows, tables,
-                 states, geometry)
+        _run_one(run, loops, plants, profiles, observers, noise, steering_noise, frame_noise,
+                 states_x, clocks, pending, observer_states, work, samples, traces, ticks,
+                 rows, tables, states, shift_rows, shift_tables, shift_states, geometry)
 
 
 # Sweeps fork worker processes after this process has run the parallel kernel: GNU OpenMP,
@@ -175,20 +202,27 @@ if "NUMBA_THREADING_LAYER" not in os.environ:
 _prange = numba.prange
 
 
-_KERNELS: dict[tuple[str, int], Any] = {}
+_KERNELS: dict[tuple[str, int, int], Any] = {}
 
 
-def _batch_kernel(plant: str, kernel: ControllerKernel) -> Any:
-    """The parallel loop compiled for one plant around ``kernel.tick`` (once each, cached)."""
-    found = _KERNELS.get((plant, id(kernel)))
+def _batch_kernel(plant: str, kernel: ControllerKernel,
+                  shift: ShiftControllerKernel | None = None) -> Any:
+    """The parallel loop compiled for one plant around two ticks (once each, cached).
+
+    ``kernel.tick`` steers; ``shift.tick`` commands the frame (``None``: held centred).
+    """
+    key = (plant, id(kernel), id(shift))
+    found = _KERNELS.get(key)
     if found is None:
         loop = plant_loop(plant)
         one = rebound(_run_one, _tick=kernel.tick, env_reset=loop["env_reset"],
-                      env_step=loop["env_step"])
-        tick = "".join(char if char.isalnum() else "_" for char in kernel.tick.__qualname__)
+                      env_step=loop["env_step"],
+                      _shift_tick=_shift_tick if shift is None else shift.tick)
+        ticks = kernel.tick.__qualname__ + ("" if shift is None else shift.tick.__qualname__)
+        tag = "".join(char if char.isalnum() else "_" for char in f"{plant}_{ticks}")
         found = compiled(_run_all, parallel=True, namespace=dict(globals(), _run_one=one),
-                         name=f"{plant}_{tick}")
-        _KERNELS[(plant, id(kernel))] = found
+                         name=tag)
+        _KERNELS[key] = found
     return found
 
 
@@ -208,6 +242,7 @@ def simulate_batch(
     *,
     trace_every: int = 0,
     threads: int | None = None,
+    shift: Sequence[object | None] | None = None,
 ) -> list[BatchRun]:
     """Run many closed loops at once; each exactly as :func:`hitchtrack.simulation.simulate`.
 
@@ -226,6 +261,12 @@ def simulate_batch(
         none.
     threads : int, optional
         Threads the kernel runs on (numba's default, all CPUs, when omitted).
+    shift : sequence of dataclass or None, optional
+        The shift controller of each run: parameters of a registered shift controller
+        (:data:`~hitchtrack.controllers.side_shift.registry.SHIFT_CONTROLLERS`, picked by
+        their type), packed with the run's centred implement, model and frame; ``None`` (and
+        by default): none, a frame, if any, is held centred. A run with a shift controller
+        needs a scenario with a ``side_shift``.
 
     Returns
     -------
@@ -239,6 +280,13 @@ def simulate_batch(
     """
     if not (len(scenarios) == len(params) == len(sideslip)):
         raise ValueError("scenarios, params and sideslip must have the same length")
+    shifts = list(shift) if shift is not None else [None] * len(scenarios)
+    if len(shifts) != len(scenarios):
+        raise ValueError("shift must have the length of scenarios")
+    for index, (scenario, chosen_shift) in enumerate(zip(scenarios, shifts)):
+        if chosen_shift is not None and scenario.side_shift is None:
+            raise ValueError(f"run {index}: a shift controller needs a scenario with a "
+                             "side_shift")
     if isinstance(trace_every, bool) or not isinstance(trace_every, int) or trace_every < 0:
         raise ValueError(f"trace_every must be an int >= 0, got {trace_every!r}")
     for index, (scenario, chosen, source) in enumerate(zip(scenarios, params, sideslip)):
@@ -250,16 +298,22 @@ def simulate_batch(
     if threads is not None:
         numba.set_num_threads(max(1, min(int(threads), numba.config.NUMBA_NUM_THREADS)))  # type: ignore[attr-defined]
     results: list[BatchRun | None] = [None] * len(scenarios)
-    groups: dict[tuple[int, str, int], list[int]] = {}
+    groups: dict[tuple[int, str, int, int], list[int]] = {}
     kernels: dict[int, ControllerKernel] = {}
+    shift_kernels: dict[int, ShiftControllerKernel | None] = {id(None): None}
     for index, scenario in enumerate(scenarios):
         kernel = kernel_of(params[index])
         assert kernel is not None  # batch_supports() checked it
         kernels[id(kernel)] = kernel
-        groups.setdefault((id(scenario.path), scenario.plant, id(kernel)), []).append(index)
+        chosen_shift = shifts[index]
+        found_shift = None if chosen_shift is None else shift_kernel_of(chosen_shift)
+        shift_kernels[id(found_shift)] = found_shift
+        groups.setdefault((id(scenario.path), scenario.plant_kernel_name, id(kernel),
+                           id(found_shift)), []).append(index)
     packs: dict[tuple[Any, ...], Any] = {}
-    for (_, plant, kernel_id), members in groups.items():
+    for (_, plant, kernel_id, shift_id), members in groups.items():
         kernel = kernels[kernel_id]
+        shift_controller = shift_kernels[shift_id]
         path = scenarios[members[0]].path
         packed = []
         for i in members:
@@ -276,19 +330,22 @@ def simulate_batch(
             for i, item in zip(members, packed)]
         arrays = [_stacked([getattr(item, name) for item in prepared])
                   for name in ("loop", "plant", "profile", "observer", "noise",
-                               "steering_noise", "x", "clock", "pending", "observer_state",
-                               "work", "samples", "trace", "ticks")]
+                               "steering_noise", "frame_noise", "x", "clock", "pending",
+                               "observer_state", "work", "samples", "trace", "ticks")]
         rows = _stacked([item.row for item in packed])
         tables = _stacked([item.table for item in packed])
-        first = kernel.init_state()
-        states = np.zeros((len(members), max(1, first.shape[0])))
-        states[:, :first.shape[0]] = first
-        _batch_kernel(plant, kernel)(*arrays, rows, tables, states, tuple(path.geometry))
-        clocks, samples, traces, ticks = arrays[7], arrays[11], arrays[12], arrays[13]
+        states = _initial_states(kernel.init_state(), len(members))
+        shift_rows, shift_tables, shift_states = _shift_arrays(
+            shift_controller, [scenarios[i] for i in members], [shifts[i] for i in members],
+            path)
+        _batch_kernel(plant, kernel, shift_controller)(
+            *arrays, rows, tables, states, shift_rows, shift_tables, shift_states,
+            tuple(path.geometry))
+        clocks, samples, traces, ticks = arrays[8], arrays[12], arrays[13], arrays[14]
         for j, i in enumerate(members):
             status = int(clocks[j, _STATUS])
             if status == OVERFLOW:
-                results[i] = _scalar_fallback(scenarios[i], params[i], sideslip[i])
+                results[i] = _scalar_fallback(scenarios[i], params[i], sideslip[i], shifts[i])
                 continue
             trace = None
             if trace_every:
@@ -305,9 +362,32 @@ def simulate_batch(
     return [item for item in results if item is not None]
 
 
-def _scalar_fallback(scenario: Scenario, params: object, sideslip: str) -> BatchRun:
+def _initial_states(first: np.ndarray, runs: int) -> np.ndarray:
+    """``runs`` copies of a tick's initial state (at least one entry each)."""
+    states = np.zeros((runs, max(1, first.shape[0])))
+    states[:, :first.shape[0]] = first
+    return states
+
+
+def _shift_arrays(kernel: ShiftControllerKernel | None, scenarios: Sequence[Scenario],
+                  params: Sequence[object | None], path: Any
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The shift ticks' rows, tables and states of a group (placeholders without one)."""
+    if kernel is None:
+        return np.zeros((len(scenarios), 1)), np.zeros((len(scenarios), 1, 1)), np.zeros(
+            (len(scenarios), 1))
+    packs = [kernel.pack(chosen, scenario.implement, scenario.model_vehicle,
+                         scenario.side_shift, path)
+             for scenario, chosen in zip(scenarios, params)]
+    return (_stacked([item.row for item in packs]), _stacked([item.table for item in packs]),
+            _initial_states(kernel.init_state(), len(scenarios)))
+
+
+def _scalar_fallback(scenario: Scenario, params: object, sideslip: str,
+                     shift: object | None = None) -> BatchRun:
     """A run whose samples outgrew the batch buffer, redone on the scalar engine."""
     from hitchtrack.controllers.registry import make_controller
+    from hitchtrack.controllers.side_shift.registry import ShiftController, shift_name_of
     from hitchtrack.observers import make_sideslip
     from hitchtrack.simulation.simulator import simulate
 
@@ -315,8 +395,14 @@ def _scalar_fallback(scenario: Scenario, params: object, sideslip: str) -> Batch
                 if spec.controller_kernel() is kernel_of(params))
     controller = make_controller(name, scenario.implement, vehicle=scenario.model_vehicle,
                                  params=params, path=scenario.path)
+    shifter = None
+    if shift is not None and scenario.side_shift is not None:
+        shifter = ShiftController(shift_name_of(shift), implement=scenario.implement,
+                                  shift=scenario.side_shift, path=scenario.path, params=shift,
+                                  vehicle=scenario.model_vehicle)
     result = simulate(scenario, controller,
-                      sideslip=make_sideslip(sideslip, vehicle=scenario.model_vehicle))
+                      sideslip=make_sideslip(sideslip, vehicle=scenario.model_vehicle),
+                      shift=shifter)
     s = result.trace.implement_s
     inside = (s >= 0.0) & (s <= scenario.path.length)
     control = result.control
@@ -324,4 +410,6 @@ def _scalar_fallback(scenario: Scenario, params: object, sideslip: str) -> Batch
                     implement_error=result.trace.implement_error[inside],
                     end_time=float(result.trace.time[-1]),
                     ticks={"time": control.time, "wheel_angle": control.wheel_angle,
-                           "centre_error": control.centre_error})
+                           "centre_error": control.centre_error,
+                           "shift": (np.zeros_like(control.time) if control.shift is None
+                                     else control.shift)})

@@ -92,6 +92,9 @@ class ControlTrace:
         True wheel angle δ at the tick [rad] (no sensor offset or noise).
     centre_error : ndarray
         True signed lateral error of the rear-axle centre O at the tick [m], + left.
+    shift, shift_command : ndarray or None
+        With a side-shift frame: its true position q and the shift command q_c at the tick
+        [m], + left (``None`` without frame).
     """
 
     time: np.ndarray
@@ -112,6 +115,8 @@ class ControlTrace:
     yaw_rate: np.ndarray
     wheel_angle: np.ndarray
     centre_error: np.ndarray
+    shift: np.ndarray | None = None
+    shift_command: np.ndarray | None = None
 
 
 @dataclass(frozen=True)

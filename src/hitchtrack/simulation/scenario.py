@@ -10,7 +10,9 @@ import numpy as np
 
 from hitchtrack._validation import require_range
 from hitchtrack.models import DynamicBicycle, KinematicBicycle, Plant, body_point
+from hitchtrack.models.plants import FRAMED_SUFFIX
 from hitchtrack.models.plants import PLANTS as PLANT_KERNELS
+from hitchtrack.models.side_shift import SideShiftParams
 from hitchtrack.models.soil import draft_multipliers
 from hitchtrack.params import (
     ALPO,
@@ -32,7 +34,7 @@ __all__ = ["MAX_SUBSTEPS", "MIN_SPEED", "PLANTS", "Scenario", "StartPose", "robo
 #: Plant models a scenario can use (the names of :data:`hitchtrack.models.plants.PLANTS`):
 #: ``"dynamic"`` (single track, linear tyres, the paper's simulator) or ``"kinematic"`` (no
 #: tyre slip; for closed-form checks).
-PLANTS = tuple(PLANT_KERNELS)
+PLANTS = tuple(name for name, kernel in PLANT_KERNELS.items() if not kernel.framed)
 #: Slowest speed a scenario runs at [m/s]. Below it the run's cost grows as 1/v² (the time
 #: limit as 1/v, and the integration sub-steps too, the tyre modes stiffening), from seconds
 #: at 1 m/s to hours at 0.01 m/s; the gyro-based γ is unusable there as well
@@ -117,6 +119,10 @@ class Scenario:
         :attr:`model_actuator`); ``None`` means the plant's own ``vehicle`` and ``actuator``.
         ``vehicle``, ``terrain`` and ``actuator`` are always the plant, the true robot
         (:meth:`from_robot` builds them from a :class:`~hitchtrack.robots.Robot`).
+    side_shift : SideShiftParams or None
+        A side-shift frame carrying the implement (:mod:`hitchtrack.models.side_shift`): the
+        implement is then (I_s, I_y0 + q), ``implement`` its centred point; ``None``: a
+        fixed implement.
     """
 
     path: Path
@@ -137,9 +143,13 @@ class Scenario:
     time_limit: float | None = None
     tool: ToolParams = NO_TOOL
     model: Robot | None = None
+    side_shift: SideShiftParams | None = None
 
     def __post_init__(self) -> None:
         owner = type(self).__name__
+        if self.side_shift is not None and not isinstance(self.side_shift, SideShiftParams):
+            raise TypeError(f"{owner}.side_shift must be a SideShiftParams or None, got "
+                            f"{self.side_shift!r}")
         if self.model is not None and not isinstance(self.model, Robot):
             raise TypeError(f"{owner}.model must be a hitchtrack.robots.Robot or None, got "
                             f"{self.model!r}")
@@ -251,6 +261,14 @@ class Scenario:
         rear_hint = self.start - self.implement.forward
         steering = math.atan(self.vehicle.wheelbase * float(path.curvature_at(rear_hint)))
         return StartPose(rear_x, rear_y, heading, steering, rear_hint)
+
+    @property
+    def plant_kernel_name(self) -> str:
+        """The loop's plant, a key of :data:`hitchtrack.models.plants.PLANTS`.
+
+        The robot's, with the frame's suffix when a side-shift carries the implement.
+        """
+        return self.plant + (FRAMED_SUFFIX if self.side_shift is not None else "")
 
     @property
     def control_ratio(self) -> int:

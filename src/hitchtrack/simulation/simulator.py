@@ -41,6 +41,7 @@ from hitchtrack.controllers.kernel import (
     YAW_RATE,
     KernelController,
 )
+from hitchtrack.controllers.side_shift.registry import ShiftController
 from hitchtrack.laws import H5Error
 from hitchtrack.observers import NoSideslip, OracleSideslip, SideslipEstimator, SideslipObserver
 from hitchtrack.simulation.result import ControlTrace, PlantTrace, SimResult
@@ -54,6 +55,7 @@ from hitchtrack.simulation.step import (
     TRACE_CHANNELS,
     compiled_loop,
     prepare_run,
+    shift_observation,
 )
 from hitchtrack.types import Observation
 
@@ -88,12 +90,19 @@ class _ControlLog:
     def empty(cls) -> _ControlLog:
         return cls(*([] for _ in range(16)))
 
-    def freeze(self, truth: dict[str, np.ndarray]) -> ControlTrace:
-        """The trace, with the true ``wheel_angle`` and ``centre_error`` of the ticks."""
+    def freeze(self, truth: dict[str, np.ndarray],
+               shift_command: list[float] | None = None) -> ControlTrace:
+        """The trace, with the true ``wheel_angle`` and ``centre_error`` of the ticks.
+
+        With a frame (``shift_command`` given), its true ``shift`` and the commands too.
+        """
+        framed = shift_command is not None
         return ControlTrace(
             **{name: np.asarray(value, dtype=bool if name == "saturated" else float)
                for name, value in vars(self).items()},
-            wheel_angle=truth["wheel_angle"], centre_error=truth["centre_error"])
+            wheel_angle=truth["wheel_angle"], centre_error=truth["centre_error"],
+            shift=truth["shift"] if framed else None,
+            shift_command=np.asarray(shift_command, dtype=float) if framed else None)
 
 
 class PlantRun:
@@ -106,6 +115,8 @@ class PlantRun:
         observation = run.reset()           # a tuple of OBSERVATION_FIELDS
         while run.running:
             observation = run.step(steering)   # one control period, command held
+            # with a side-shift: run.step(steering, shift_command), the shift controller
+            # reading run.shift_observation(observation)
 
     It calls the compiled :func:`~hitchtrack.simulation.step.env_reset` and
     :func:`~hitchtrack.simulation.step.env_step` of the scenario's plant, the kernels of the
@@ -160,9 +171,13 @@ class PlantRun:
         self._stopped = ""
         return self._reset(*self.arrays.arguments(), self._geometry)
 
-    def step(self, steering: float) -> tuple[float, ...]:
-        """Send ``steering`` [rad] and run one control period; the next observation."""
-        observation = self._step(float(steering), *self.arrays.arguments(), self._geometry)
+    def step(self, steering: float, shift: float = 0.0) -> tuple[float, ...]:
+        """Send ``steering`` [rad] and run one control period; the next observation.
+
+        ``shift`` [m] is the frame's command over the period (ignored without frame).
+        """
+        observation = self._step(float(steering), float(shift), *self.arrays.arguments(),
+                                 self._geometry)
         if self._bar is not None:
             count = int(self.arrays.clock[_SAMPLES])
             if count:
@@ -171,6 +186,18 @@ class PlantRun:
                     self._bar.update(reached - self._shown)
                     self._shown = reached
         return observation
+
+    def shift_observation(self, values: tuple[float, ...],
+                          sideslip: tuple[float, float] | None = None) -> tuple[float, ...]:
+        """The shift controller's observation of this tick.
+
+        :data:`~hitchtrack.controllers.side_shift.kernel.SHIFT_OBSERVATION_FIELDS`, from the
+        step's observation ``values`` and the frame's readings; ``sideslip`` (β_R, β_F [rad])
+        replaces the tuple's estimates when given.
+        """
+        beta_rear, beta_front = ((values[SIDESLIP_REAR], values[SIDESLIP_FRONT])
+                                 if sideslip is None else sideslip)
+        return shift_observation(values, self.arrays.clock, beta_rear, beta_front)
 
     def stop(self, status: str) -> None:
         """End the run here with ``status`` (e.g. ``"h5"``, ``"stopped"``)."""
@@ -244,6 +271,7 @@ def simulate(
     *,
     sideslip: SideslipEstimator | None = None,
     progress: bool = False,
+    shift: ShiftController | None = None,
 ) -> SimResult:
     """Run ``controller`` in closed loop on ``scenario`` until the implement reaches the path end.
 
@@ -260,6 +288,10 @@ def simulate(
         compiled step; any other estimator is called here, with the plant's true angles.
     progress : bool
         Show a progress bar (tqdm, on stderr) of the implement's abscissa along the path.
+    shift : ShiftController, optional
+        The side-shift frame's controller, ticked after the robot's at every tick (the
+        scenario needs a ``side_shift``); without it a frame is held centred. It is reset
+        first.
 
     Returns
     -------
@@ -275,13 +307,18 @@ def simulate(
     """
     estimator = sideslip if sideslip is not None else NoSideslip()
     source, constants = _compiled_source(estimator)
+    if shift is not None and scenario.side_shift is None:
+        raise ValueError("a shift controller needs a scenario with a side_shift")
     controller.reset()
+    if shift is not None:
+        shift.reset()
     estimator.reset()
     run = PlantRun(scenario, progress, preview=float(controller.preview_distance),
                    sideslip=source, observer=constants)
     control_period = scenario.control_period
     at_pose = controller.step_at if isinstance(controller, KernelController) else None
     log = _ControlLog.empty()
+    shift_commands: list[float] | None = [] if scenario.side_shift is not None else None
     values = run.reset()
     while run.running:
         t = run.t
@@ -315,12 +352,17 @@ def simulate(
             ("steering", observation.steering), ("yaw_rate", observation.yaw_rate),
         ):
             getattr(log, name).append(value)
-        values = run.step(command.steering)
+        shift_command = 0.0
+        if shift is not None:
+            shift_command = shift.step(run.shift_observation(values, beta))[0]
+        if shift_commands is not None:
+            shift_commands.append(shift_command)
+        values = run.step(command.steering, shift_command)
 
     trace = run.finish()
     return SimResult(
         trace=trace,
-        control=log.freeze(run.tick_truth(len(log.time))),
+        control=log.freeze(run.tick_truth(len(log.time)), shift_commands),
         status=run.status,
         controller=type(controller).__name__,
         sideslip_source=getattr(estimator, "name", type(estimator).__name__),

@@ -16,6 +16,14 @@ sensor (GNSS noise of the pose of O, steering-angle noise), the one observe kern
 :func:`~hitchtrack.observers.linear_tangent.observer_update`, the oracle, or the caller's) and
 the measured steering (wheel angle plus the sensor's offset).
 
+A robot carrying a side-shift frame is one more plant (``"<robot>+side-shift"`` in
+:data:`~hitchtrack.models.plants.PLANTS`): :func:`env_step` then takes a second input, the
+shift command q_c [m], held over the tick (no dead time); the truth's implement is
+(I_s, I_y0 + q) (:func:`~hitchtrack.models.side_shift.shifted_implement_point` at the true q);
+the sensor reads the frame (q_m) and, with a second antenna, the implement point, their noise
+from their own random stream; the shift controller reads :func:`shift_observation`. Without a
+frame q = 0 and the shift command is ignored: the numbers are those of the loop without it.
+
 Every loop is then the same two lines, whatever drives it::
 
     observation = env_reset(...)
@@ -45,15 +53,31 @@ from typing import Any
 import numpy as np
 
 from hitchtrack._angles import wrap_angle
-from hitchtrack._compiled import compiled, specialised
+from hitchtrack._compiled import compiled, jitable, specialised
+from hitchtrack.controllers.kernel import (
+    ARC_LENGTH,
+    HAS_YAW_RATE,
+    POSE_HEADING,
+    POSE_X,
+    POSE_Y,
+    SPEED,
+    STEERING,
+    YAW_RATE,
+)
 from hitchtrack.models.dynamic import (  # the default binding; plant_loop rebinds them
     plant_actuator,
     plant_derivative,
     plant_initial,
     plant_outputs,
 )
-from hitchtrack.models.frames import body_point
-from hitchtrack.models.plants import PLANTS, PlantKernel, plant_kernel
+from hitchtrack.models.plants import PLANTS, PlantKernel
+from hitchtrack.models.plants import no_frame as plant_frame  # rebound by plant_loop
+from hitchtrack.models.plants import no_hold as plant_hold_shift
+from hitchtrack.models.side_shift import (
+    shift_measurement,
+    shifted_implement_point,
+    side_shift_row,
+)
 from hitchtrack.observers.linear_tangent import (
     OBSERVER_PRESETS,
     observer_constants,
@@ -78,6 +102,7 @@ __all__ = [
     "env_step",
     "plant_loop",
     "prepare_run",
+    "shift_observation",
 ]
 
 #: Status codes of a run.
@@ -103,14 +128,15 @@ LOOP_FIELDS = ("implement_forward", "implement_left", "dt", "substeps", "ratio",
 #: Entries of a run's clock (its mutable scalars).
 CLOCK_FIELDS = ("time", "step", "tick", "status", "rear_hint", "implement_hint", "acting",
                 "first", "waiting", "samples", "traced", "last_time", "true_rear",
-                "true_front", "centre_hint")
+                "true_front", "centre_hint", "shift_reading", "antenna_x", "antenna_y")
 (_TIME, _STEP, _TICK, _STATUS, _REAR_HINT, _IMPLEMENT_HINT, _ACTING, _FIRST, _WAITING,
- _SAMPLES, _TRACED, _LAST_TIME, _TRUE_REAR, _TRUE_FRONT,
- _CENTRE_HINT) = range(len(CLOCK_FIELDS))
+ _SAMPLES, _TRACED, _LAST_TIME, _TRUE_REAR, _TRUE_FRONT, _CENTRE_HINT, _SHIFT_READING,
+ _ANTENNA_X, _ANTENNA_Y) = range(len(CLOCK_FIELDS))
 
 #: Channels recorded at every controller tick, in order: time [s], the true wheel angle δ
-#: [rad] and the true signed lateral error of O [m] (what the effort statistics read).
-TICK_CHANNELS = ("time", "wheel_angle", "centre_error")
+#: [rad], the true signed lateral error of O [m] and the true frame position q [m] (0 without
+#: frame): what the effort statistics read.
+TICK_CHANNELS = ("time", "wheel_angle", "centre_error", "shift")
 
 #: Channels of the trace, in order (those of :class:`hitchtrack.simulation.result.PlantTrace`).
 TRACE_CHANNELS = ("time", "rear_x", "rear_y", "heading", "implement_x", "implement_y",
@@ -127,13 +153,15 @@ class RunArrays:
     loop : ndarray
         The loop row (:data:`LOOP_FIELDS`).
     plant : ndarray
-        The plant's parameter row; ``profile`` its table.
+        The plant's parameter row (with a frame: then the frame's,
+        :data:`~hitchtrack.models.side_shift.SHIFT_ROW_FIELDS`); ``profile`` its table.
     observer : ndarray
         The observer's constants (:func:`~hitchtrack.observers.linear_tangent.
         observer_constants`).
     noise : ndarray
         Standard normal draws of the pose sensor, three per tick, in the order the ticks
-        use them; ``steering_noise`` one per tick for the steering sensor.
+        use them; ``steering_noise`` one per tick for the steering sensor; ``frame_noise``
+        three per tick for the frame sensor and the second antenna (x, y).
     x, clock, pending, observer_state, work : ndarray
         The plant state, :data:`CLOCK_FIELDS`, the commands in flight (2 × slots: arrival
         time [s], command [rad]), the observer's state and the RK4's scratch (6 × state).
@@ -153,6 +181,7 @@ class RunArrays:
     observer: np.ndarray
     noise: np.ndarray
     steering_noise: np.ndarray
+    frame_noise: np.ndarray
     x: np.ndarray
     clock: np.ndarray
     pending: np.ndarray
@@ -165,10 +194,10 @@ class RunArrays:
     @classmethod
     def empty(cls, kernel: PlantKernel, loop: np.ndarray, plant: np.ndarray,
               profile: np.ndarray, observer: np.ndarray, noise: np.ndarray,
-              steering_noise: np.ndarray, slots: int, capacity: int,
-              trace_capacity: int, tick_capacity: int) -> RunArrays:
+              steering_noise: np.ndarray, frame_noise: np.ndarray, slots: int,
+              capacity: int, trace_capacity: int, tick_capacity: int) -> RunArrays:
         """Fresh arrays for one run (:func:`env_reset` initialises them)."""
-        return cls(loop, plant, profile, observer, noise, steering_noise,
+        return cls(loop, plant, profile, observer, noise, steering_noise, frame_noise,
                    np.zeros(kernel.state_size), np.zeros(len(CLOCK_FIELDS)),
                    np.zeros((2, max(1, slots))), np.zeros(OBSERVER_STATE_SIZE),
                    np.zeros((6, kernel.state_size)), np.empty((2, capacity)),
@@ -178,8 +207,8 @@ class RunArrays:
     def arguments(self) -> tuple[np.ndarray, ...]:
         """The arrays in the order :func:`env_reset` and :func:`env_step` take them."""
         return (self.loop, self.plant, self.profile, self.observer, self.noise,
-                self.steering_noise, self.x, self.clock, self.pending, self.observer_state,
-                self.work, self.samples, self.trace, self.ticks)
+                self.steering_noise, self.frame_noise, self.x, self.clock, self.pending,
+                self.observer_state, self.work, self.samples, self.trace, self.ticks)
 
 
 def prepare_run(scenario: Scenario, *, preview: float, sideslip: str = "none",
@@ -205,9 +234,12 @@ def prepare_run(scenario: Scenario, *, preview: float, sideslip: str = "none",
         run cannot overflow).
     """
     plant = scenario.build_plant()
-    kernel = plant_kernel(plant)
+    kernel = PLANTS[scenario.plant_kernel_name]
     start = scenario.start_pose()
     plant_values, profile = kernel.row(plant)
+    frame = scenario.side_shift
+    if frame is not None:
+        plant_values = np.concatenate([plant_values, side_shift_row(frame, plant)])
     sensor = scenario.sensor
     values = {
         "implement_forward": scenario.implement.forward,
@@ -232,6 +264,9 @@ def prepare_run(scenario: Scenario, *, preview: float, sideslip: str = "none",
              if sensor.position_noise != 0.0 or sensor.heading_noise != 0.0 else np.zeros(1))
     steering_noise = (np.random.default_rng([scenario.seed, 2]).standard_normal(ticks)
                       if sensor.steering_noise != 0.0 else np.zeros(1))
+    frame_noise = (np.random.default_rng([scenario.seed, 3]).standard_normal(3 * ticks)
+                   if frame is not None and (frame.sensor_noise or frame.antenna_noise)
+                   else np.zeros(1))
     steps = int(scenario.duration_limit / scenario.dt) + 2
     capacity = steps if capacity is None else capacity
     trace_capacity = capacity // trace_every + 1 if trace_every else 0
@@ -239,8 +274,8 @@ def prepare_run(scenario: Scenario, *, preview: float, sideslip: str = "none",
     # Commands in flight at most: one per control period over the dead time, plus one.
     slots = math.ceil(scenario.actuator.dead_time / scenario.control_period) + 2
     arrays = RunArrays.empty(kernel, loop, plant_values, profile,
-                             np.array(observer, dtype=float), noise, steering_noise, slots,
-                             capacity, trace_capacity, tick_capacity)
+                             np.array(observer, dtype=float), noise, steering_noise,
+                             frame_noise, slots, capacity, trace_capacity, tick_capacity)
     return kernel, arrays
 
 
@@ -277,9 +312,9 @@ def _truth(loop: Any, plant: Any, x: Any, clock: Any, geometry: Any, samples: An
            trace: Any) -> None:
     """Record the ground truth at the clock's time; end the run when the implement is done.
 
-    The implement error is the signed distance from the true implement point to its closest
-    path point; ``"completed"`` when that point reaches the path end, ``"diverged"`` past the
-    divergence threshold.
+    The implement error is the signed distance from the true implement point (with the
+    frame at its true q) to its closest path point; ``"completed"`` when that point reaches
+    the path end, ``"diverged"`` past the divergence threshold.
     """
     pieces, poses, table, length, table_step, nodes, weights = geometry
     t = clock[_TIME]
@@ -287,8 +322,9 @@ def _truth(loop: Any, plant: Any, x: Any, clock: Any, geometry: Any, samples: An
     rear_x, rear_y, heading, steering, _, true_rear, true_front = plant_outputs(x, plant)
     clock[_TRUE_REAR] = true_rear
     clock[_TRUE_FRONT] = true_front
-    implement_x, implement_y = body_point(rear_x, rear_y, math.cos(heading), math.sin(heading),
-                                          loop[_I_S], loop[_I_Y])
+    shift = plant_frame(x, plant)[0]
+    implement_x, implement_y = shifted_implement_point(
+        rear_x, rear_y, math.cos(heading), math.sin(heading), loop[_I_S], loop[_I_Y], shift)
     matched_s, matched_d = project_point(pieces, poses, table, length, table_step, nodes,
                                          weights, implement_x, implement_y,
                                          clock[_IMPLEMENT_HINT], True, MATCH_WINDOW)
@@ -323,15 +359,18 @@ def _truth(loop: Any, plant: Any, x: Any, clock: Any, geometry: Any, samples: An
         clock[_STATUS] = DIVERGED
 
 
-def _sense(loop: Any, plant: Any, observer: Any, noise: Any, steering_noise: Any, x: Any,
-           clock: Any, observer_state: Any, ticks: Any, geometry: Any
+def _sense(loop: Any, plant: Any, observer: Any, noise: Any, steering_noise: Any,
+           frame_noise: Any, x: Any, clock: Any, observer_state: Any, ticks: Any,
+           geometry: Any
            ) -> tuple[float, float, float, float, float, float, float, float, float, float,
                       float, float, float, float]:
     """The observation of this tick (:data:`~hitchtrack.controllers.kernel.OBSERVATION_FIELDS`).
 
     The pose of O with GNSS noise, the steering angle through its sensor (offset and noise),
     the Frenet observation of O, and the sideslip source's estimates. Records the tick's row
-    of ``ticks`` (:data:`TICK_CHANNELS`: the true wheel angle and the true error of O).
+    of ``ticks`` (:data:`TICK_CHANNELS`: the true wheel angle, the true error of O, the true
+    q) and the frame's readings in the clock (``shift_reading``, ``antenna_x``/``_y``, NaN
+    without antenna; :func:`shift_observation`).
     """
     pieces, poses, table, length, table_step, nodes, weights = geometry
     rear_x, rear_y, heading, steering, yaw_rate, true_rear, true_front = plant_outputs(x, plant)
@@ -346,6 +385,24 @@ def _sense(loop: Any, plant: Any, observer: Any, noise: Any, steering_noise: Any
         ticks[tick, 0] = clock[_TIME]
         ticks[tick, 1] = steering
         ticks[tick, 2] = centre_error
+    shift, stroke, shift_noise, antenna_noise = plant_frame(x, plant)
+    if tick < ticks.shape[0]:
+        ticks[tick, 3] = shift
+    reading = 0.0
+    if shift_noise != 0.0:
+        reading = shift_noise * frame_noise[3 * tick]
+    clock[_SHIFT_READING] = shift_measurement(shift, reading, stroke)
+    antenna_x = math.nan
+    antenna_y = math.nan
+    if not math.isnan(antenna_noise):
+        antenna_x, antenna_y = shifted_implement_point(
+            rear_x, rear_y, math.cos(heading), math.sin(heading), loop[_I_S], loop[_I_Y],
+            shift)
+        if antenna_noise != 0.0:
+            antenna_x += antenna_noise * frame_noise[3 * tick + 1]
+            antenna_y += antenna_noise * frame_noise[3 * tick + 2]
+    clock[_ANTENNA_X] = antenna_x
+    clock[_ANTENNA_Y] = antenna_y
     measured_x = rear_x
     measured_y = rear_y
     measured_h = heading
@@ -428,8 +485,8 @@ def _advance(loop: Any, plant: Any, profile: Any, x: Any, clock: Any, pending: A
 
 
 def env_reset(loop: Any, plant: Any, profile: Any, observer: Any, noise: Any,
-              steering_noise: Any, x: Any, clock: Any, pending: Any, observer_state: Any,
-              work: Any, samples: Any, trace: Any, ticks: Any, geometry: Any
+              steering_noise: Any, frame_noise: Any, x: Any, clock: Any, pending: Any,
+              observer_state: Any, work: Any, samples: Any, trace: Any, ticks: Any, geometry: Any
               ) -> tuple[float, float, float, float, float, float, float, float, float, float,
                          float, float, float, float]:
     """Start a run: the plant at the start pose, the truth recorded, the first observation.
@@ -455,16 +512,19 @@ def env_reset(loop: Any, plant: Any, profile: Any, observer: Any, noise: Any,
     _truth(loop, plant, x, clock, geometry, samples, trace)
     if clock[_STATUS] != RUNNING:
         return _no_observation()
-    return _sense(loop, plant, observer, noise, steering_noise, x, clock, observer_state,
-                  ticks, geometry)
+    return _sense(loop, plant, observer, noise, steering_noise, frame_noise, x, clock,
+                  observer_state, ticks, geometry)
 
 
-def env_step(command: float, loop: Any, plant: Any, profile: Any, observer: Any, noise: Any,
-             steering_noise: Any, x: Any, clock: Any, pending: Any, observer_state: Any,
-             work: Any, samples: Any, trace: Any, ticks: Any, geometry: Any
+def env_step(command: float, shift_command: float, loop: Any, plant: Any, profile: Any,
+             observer: Any, noise: Any, steering_noise: Any, frame_noise: Any, x: Any,
+             clock: Any, pending: Any, observer_state: Any, work: Any, samples: Any,
+             trace: Any, ticks: Any, geometry: Any
              ) -> tuple[float, float, float, float, float, float, float, float, float, float,
                         float, float, float, float]:
     """One controller tick of the plant: ``command`` [rad] over ``ratio`` plant steps.
+
+    ``shift_command`` [m] is the frame's command over the tick (ignored without frame).
 
     After every plant step the truth is recorded and the end conditions checked; past the time
     limit the run ends ``"timeout"``. Returns the next tick's observation (all NaN once the run
@@ -472,6 +532,7 @@ def env_step(command: float, loop: Any, plant: Any, profile: Any, observer: Any,
     """
     dt = loop[_DT]
     limit = loop[_TIME_LIMIT]
+    plant_hold_shift(x, shift_command)
     for r in range(int(loop[_RATIO])):
         _advance(loop, plant, profile, x, clock, pending, work, command, r == 0)
         step = int(clock[_STEP]) + 1
@@ -483,8 +544,26 @@ def env_step(command: float, loop: Any, plant: Any, profile: Any, observer: Any,
         _truth(loop, plant, x, clock, geometry, samples, trace)
         if clock[_STATUS] != RUNNING:
             return _no_observation()
-    return _sense(loop, plant, observer, noise, steering_noise, x, clock, observer_state,
-                  ticks, geometry)
+    return _sense(loop, plant, observer, noise, steering_noise, frame_noise, x, clock,
+                  observer_state, ticks, geometry)
+
+
+def shift_observation(observation: Any, clock: Any, beta_rear: float, beta_front: float
+                      ) -> tuple[float, float, float, float, float, float, float, float, float,
+                                 float, float, float, float]:
+    """A shift controller's observation of this tick.
+
+    :data:`~hitchtrack.controllers.side_shift.kernel.SHIFT_OBSERVATION_FIELDS`, from the
+    robot's observation tuple, the clock's frame readings and the sideslip estimates β_R, β_F
+    [rad].
+    """
+    return (observation[POSE_X], observation[POSE_Y], observation[POSE_HEADING],
+            observation[SPEED], observation[STEERING], observation[YAW_RATE],
+            observation[HAS_YAW_RATE], beta_rear, beta_front, clock[_SHIFT_READING],
+            clock[_ANTENNA_X], clock[_ANTENNA_Y], observation[ARC_LENGTH])
+
+
+jitable(shift_observation)
 
 
 #: The kernels :func:`plant_loop` specialises (they call each other by these names).

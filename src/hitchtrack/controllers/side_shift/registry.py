@@ -22,7 +22,8 @@ from hitchtrack.params import ALPO, ImplementPoint, VehicleParams, _preset
 from hitchtrack.paths import Path
 from hitchtrack.types import COMMAND_STATUSES
 
-__all__ = ["SHIFT_CONTROLLERS", "SHIFT_CONTROLLER_LABELS", "ShiftController", "shift_kernel"]
+__all__ = ["SHIFT_CONTROLLERS", "SHIFT_CONTROLLER_LABELS", "ShiftController", "shift_kernel",
+           "shift_kernel_of", "shift_name_of"]
 
 #: name → kernel.
 SHIFT_CONTROLLERS: dict[str, ShiftControllerKernel] = {
@@ -38,6 +39,21 @@ SHIFT_CONTROLLER_LABELS: dict[str, str] = {name: kernel.label
 def shift_kernel(name: str) -> ShiftControllerKernel:
     """The kernel of the shift controller ``name`` (``ValueError`` listing the choices)."""
     return _preset(SHIFT_CONTROLLERS, name, "shift controller")
+
+
+def shift_kernel_of(params: object) -> ShiftControllerKernel:
+    """The kernel whose parameters type ``params`` is (``TypeError`` for another object)."""
+    for kernel in SHIFT_CONTROLLERS.values():
+        if type(params) is kernel.params:
+            return kernel
+    raise TypeError(f"no shift controller takes {type(params).__name__}; known: "
+                    f"{[kernel.params.__name__ for kernel in SHIFT_CONTROLLERS.values()]}")
+
+
+def shift_name_of(params: object) -> str:
+    """The registry name of the shift controller whose parameters ``params`` are."""
+    kernel = shift_kernel_of(params)
+    return next(name for name, item in SHIFT_CONTROLLERS.items() if item is kernel)
 
 
 class ShiftController:
