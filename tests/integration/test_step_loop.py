@@ -16,12 +16,14 @@ from hitchtrack.controllers.kernel import STEERING
 from hitchtrack.controllers.registry import make_controller, paper_params
 from hitchtrack.experiments.analyses.effort import effort_statistics
 from hitchtrack.experiments.running.runs import EFFORT_FIELDS, RunSpec, simulate_many
-from hitchtrack.models.plants import PLANTS, plant_kernel
+from hitchtrack.models.plants import FRAMED_SUFFIX, PLANTS, plant_kernel
+from hitchtrack.models.side_shift import SIDE_SHIFTS
 from hitchtrack.observers import make_sideslip
 from hitchtrack.params import ImplementPoint, SteeringActuatorParams
 from hitchtrack.paths import Arc, Path, Straight
 from hitchtrack.simulation import PlantRun, PoseSensor, Scenario, simulate
 from hitchtrack.simulation.batch import simulate_batch
+from hitchtrack.simulation.step import prepare_run
 
 pytestmark = pytest.mark.slow
 
@@ -64,12 +66,15 @@ def test_kinematic_plant_runs_on_both_engines_identically():
 
 def test_every_plant_kernel_has_a_row_starting_with_speed():
     for name, entry in PLANTS.items():
-        scenario = _scenario(plant=name)
+        frame = SIDE_SHIFTS["default"] if entry.framed else None
+        scenario = _scenario(plant=name.removesuffix(FRAMED_SUFFIX), side_shift=frame)
         plant = scenario.build_plant()
-        assert plant_kernel(plant) is entry
-        row, _ = entry.row(plant)
-        assert row.shape == (len(entry.row_fields),)
-        assert row[0] == scenario.speed
+        assert plant_kernel(plant, entry.framed) is entry
+        assert PLANTS[scenario.plant_kernel_name] is entry
+        _, arrays = prepare_run(scenario, preview=0.0)
+        assert arrays.plant.shape == (len(entry.row_fields),)
+        assert arrays.x.shape == (entry.state_size,)
+        assert arrays.plant[0] == scenario.speed
 
 
 def test_steering_sensor_noise_is_its_own_stream():

@@ -38,6 +38,7 @@ from hitchtrack.controllers.side_shift.kernel import ShiftControllerKernel
 from hitchtrack.controllers.side_shift.registry import shift_kernel_of
 from hitchtrack.models.plants import PLANTS
 from hitchtrack.observers import SIDESLIP_SOURCES
+from hitchtrack.params import ImplementPoint
 from hitchtrack.simulation.scenario import Scenario
 from hitchtrack.simulation.step import (
     CLOCK_FIELDS,
@@ -243,6 +244,7 @@ def simulate_batch(
     trace_every: int = 0,
     threads: int | None = None,
     shift: Sequence[object | None] | None = None,
+    controlled: Sequence[ImplementPoint] | None = None,
 ) -> list[BatchRun]:
     """Run many closed loops at once; each exactly as :func:`hitchtrack.simulation.simulate`.
 
@@ -267,6 +269,9 @@ def simulate_batch(
         their type), packed with the run's centred implement, model and frame; ``None`` (and
         by default): none, a frame, if any, is held centred. A run with a shift controller
         needs a scenario with a ``side_shift``.
+    controlled : sequence of ImplementPoint, optional
+        The point each run's controller is built for; the scenario's implement by default
+        (the coordinated shift controller's robot steers a nominal implement).
 
     Returns
     -------
@@ -281,8 +286,10 @@ def simulate_batch(
     if not (len(scenarios) == len(params) == len(sideslip)):
         raise ValueError("scenarios, params and sideslip must have the same length")
     shifts = list(shift) if shift is not None else [None] * len(scenarios)
-    if len(shifts) != len(scenarios):
-        raise ValueError("shift must have the length of scenarios")
+    points = (list(controlled) if controlled is not None
+              else [scenario.implement for scenario in scenarios])
+    if not (len(shifts) == len(points) == len(scenarios)):
+        raise ValueError("shift and controlled must have the length of scenarios")
     for index, (scenario, chosen_shift) in enumerate(zip(scenarios, shifts)):
         if chosen_shift is not None and scenario.side_shift is None:
             raise ValueError(f"run {index}: a shift controller needs a scenario with a "
@@ -318,10 +325,9 @@ def simulate_batch(
         packed = []
         for i in members:
             # The controller is built with the model, what it believes the robot is.
-            key = (id(path), params[i], scenarios[i].implement, scenarios[i].model_vehicle)
+            key = (id(path), params[i], points[i], scenarios[i].model_vehicle)
             if key not in packs:  # a pack is a pure function of these and the path
-                packs[key] = kernel.pack(params[i], scenarios[i].implement,
-                                         scenarios[i].model_vehicle, path)
+                packs[key] = kernel.pack(params[i], points[i], scenarios[i].model_vehicle, path)
             packed.append(packs[key])
         capacity = max(_capacity(scenarios[i]) for i in members)
         prepared: list[RunArrays] = [
@@ -345,7 +351,8 @@ def simulate_batch(
         for j, i in enumerate(members):
             status = int(clocks[j, _STATUS])
             if status == OVERFLOW:
-                results[i] = _scalar_fallback(scenarios[i], params[i], sideslip[i], shifts[i])
+                results[i] = _scalar_fallback(scenarios[i], params[i], sideslip[i], shifts[i],
+                                              points[i])
                 continue
             trace = None
             if trace_every:
@@ -384,7 +391,7 @@ def _shift_arrays(kernel: ShiftControllerKernel | None, scenarios: Sequence[Scen
 
 
 def _scalar_fallback(scenario: Scenario, params: object, sideslip: str,
-                     shift: object | None = None) -> BatchRun:
+                     shift: object | None, controlled: ImplementPoint) -> BatchRun:
     """A run whose samples outgrew the batch buffer, redone on the scalar engine."""
     from hitchtrack.controllers.registry import make_controller
     from hitchtrack.controllers.side_shift.registry import ShiftController, shift_name_of
@@ -393,7 +400,7 @@ def _scalar_fallback(scenario: Scenario, params: object, sideslip: str,
 
     name = next(name for name, spec in CONTROLLERS.items()
                 if spec.controller_kernel() is kernel_of(params))
-    controller = make_controller(name, scenario.implement, vehicle=scenario.model_vehicle,
+    controller = make_controller(name, controlled, vehicle=scenario.model_vehicle,
                                  params=params, path=scenario.path)
     shifter = None
     if shift is not None and scenario.side_shift is not None:

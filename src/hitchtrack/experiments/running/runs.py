@@ -29,9 +29,15 @@ import numpy as np
 
 from hitchtrack.controllers.parameter_sets import with_model_lag
 from hitchtrack.controllers.registry import CONTROLLERS, batch_controllers, make_controller
+from hitchtrack.controllers.side_shift import (
+    SHIFT_CONTROLLERS,
+    ShiftController,
+    nominal_implement,
+)
 from hitchtrack.experiments.analyses.effort import effort_statistics
 from hitchtrack.experiments.analyses.metrics import error_statistics, transition_maxima
 from hitchtrack.laws import H5Error
+from hitchtrack.models.side_shift import SideShiftParams
 from hitchtrack.observers import SIDESLIP_SOURCES, make_sideslip
 from hitchtrack.params import ImplementPoint, terrain, tool
 from hitchtrack.paths import Path
@@ -43,6 +49,7 @@ __all__ = [
     "BATCH_SIZE",
     "EFFORT_FIELDS",
     "ENGINES",
+    "SHIFT_EFFORT_FIELDS",
     "STATUSES",
     "RunOutcome",
     "RunSpec",
@@ -100,6 +107,16 @@ class RunSpec:
     model : Robot
         What the controller and the observer are built with (its vehicle; its lag through
         ``params``).
+    side_shift : SideShiftParams or None
+        A side-shift frame carrying the implement (``implement`` is then its centred point);
+        ``None``: a fixed implement.
+    shift_controller : str or None
+        The frame's controller (:data:`~hitchtrack.controllers.side_shift.SHIFT_CONTROLLERS`);
+        ``None``: the frame, if any, held centred. Needs ``side_shift``.
+    shift_params : dataclass or None
+        Its parameters (its defaults when ``None``). With ``"coordinated"`` the robot's
+        controller is built for the nominal implement
+        (:func:`~hitchtrack.controllers.side_shift.nominal_implement`).
     """
 
     path: Path
@@ -115,9 +132,13 @@ class RunSpec:
     seed: int = 0
     robot: Robot = NOMINAL_ROBOT
     model: Robot = NOMINAL_ROBOT
+    side_shift: SideShiftParams | None = None
+    shift_controller: str | None = None
+    shift_params: Any = None
 
     def __post_init__(self) -> None:
         require_robots(self, "robot", "model")
+        self._check_shift()
         if self.controller not in CONTROLLERS:
             raise ValueError(f"unknown controller {self.controller!r}; choose one of "
                              f"{sorted(CONTROLLERS)}")
@@ -138,6 +159,45 @@ class RunSpec:
             object.__setattr__(self, "gnss_noise",
                                (float(self.gnss_noise[0]), float(self.gnss_noise[1])))
 
+    def _check_shift(self) -> None:
+        if self.side_shift is not None and not isinstance(self.side_shift, SideShiftParams):
+            raise TypeError(f"side_shift must be a SideShiftParams or None, got "
+                            f"{self.side_shift!r}")
+        if self.shift_controller is None:
+            if self.shift_params is not None:
+                raise ValueError("shift_params without a shift_controller")
+            return
+        if self.shift_controller not in SHIFT_CONTROLLERS:
+            raise ValueError(f"unknown shift controller {self.shift_controller!r}; choose one "
+                             f"of {sorted(SHIFT_CONTROLLERS)}")
+        if self.side_shift is None:
+            raise ValueError("a shift_controller needs a side_shift")
+        kind = SHIFT_CONTROLLERS[self.shift_controller].params
+        if self.shift_params is None:
+            object.__setattr__(self, "shift_params", kind())
+        elif type(self.shift_params) is not kind:
+            raise TypeError(f"shift_params of {self.shift_controller!r} must be a "
+                            f"{kind.__name__}, got {self.shift_params!r}")
+
+    @property
+    def controlled_implement(self) -> ImplementPoint:
+        """The point the robot's controller is built for.
+
+        The implement, or with the coordinated shift controller its nominal point
+        (I_s, I_y0 + q0).
+        """
+        if self.shift_controller == "coordinated":
+            return nominal_implement(self.implement, self.shift_params)
+        return self.implement
+
+    def shift(self, scenario: Scenario) -> ShiftController | None:
+        """The frame's controller for a run of ``scenario`` (``None`` without one)."""
+        if self.shift_controller is None or scenario.side_shift is None:
+            return None
+        return ShiftController(self.shift_controller, implement=self.implement,
+                               shift=scenario.side_shift, path=self.path,
+                               params=self.shift_params, vehicle=scenario.model_vehicle)
+
     @property
     def horizon_length(self) -> float | None:
         """s_h [m] of a predictive law's parameters, else ``None``."""
@@ -151,6 +211,8 @@ class RunSpec:
                 f"{self.terrain}|{self.tool}|{self.gnss_noise!r}|{self.seed}")
         if self.robot != NOMINAL_ROBOT or self.model != NOMINAL_ROBOT:
             text += f"|{self.robot!r}|{self.model!r}"
+        if self.side_shift is not None:
+            text += f"|{self.side_shift!r}|{self.shift_controller}|{self.shift_params!r}"
         return hashlib.sha1(text.encode("utf-8")).hexdigest()
 
     def scenario_options(self) -> dict[str, Any]:
@@ -159,7 +221,7 @@ class RunSpec:
         options: dict[str, Any] = {"terrain": robot.terrain(terrain(self.terrain)),
                                    "vehicle": robot.vehicle, "actuator": robot.actuator,
                                    "model": self.model, "tool": tool(self.tool),
-                                   "seed": int(self.seed)}
+                                   "seed": int(self.seed), "side_shift": self.side_shift}
         if self.gnss_noise is not None:
             options["sensor"] = PoseSensor(*self.gnss_noise)
         return options
@@ -185,6 +247,12 @@ class RunSpec:
 #: three ticks, or a row written before they were kept.
 EFFORT_FIELDS = ("steering_rate_rms", "steering_rate_max", "steering_jerk_rms",
                  "centre_error_rms", "centre_error_max")
+#: The side-shift's effort statistics an outcome keeps, from the frame's true position at
+#: the ticks: stroke used (p95 and max of |q|) and travel ∫|dq/dt| dt [m]; ``None`` without
+#: a frame.
+SHIFT_EFFORT_FIELDS = ("shift_stroke_p95", "shift_stroke_max", "shift_travel")
+#: Every optional field of an outcome.
+_OPTIONAL_FIELDS = EFFORT_FIELDS + SHIFT_EFFORT_FIELDS
 
 
 @dataclass(frozen=True)
@@ -215,6 +283,8 @@ class RunOutcome:
         RMS of d²δ/dt² [rad/s²].
     centre_error_rms, centre_error_max : float or None
         RMS and max of |y| of the true rear-axle centre at the ticks [m].
+    shift_stroke_p95, shift_stroke_max, shift_travel : float or None
+        With a side-shift frame: p95 and max of |q| and ∫|dq/dt| dt at the ticks [m].
     """
 
     status: str
@@ -232,6 +302,9 @@ class RunOutcome:
     steering_jerk_rms: float | None = None
     centre_error_rms: float | None = None
     centre_error_max: float | None = None
+    shift_stroke_p95: float | None = None
+    shift_stroke_max: float | None = None
+    shift_travel: float | None = None
 
     @property
     def completed(self) -> bool:
@@ -265,7 +338,7 @@ class RunOutcome:
         if not isinstance(row, dict):
             raise ValueError(f"a run's outcome must be a JSON object, got {type(row).__name__}")
         fields = [item.name for item in dataclasses.fields(cls)]
-        missing = [name for name in fields if name not in row and name not in EFFORT_FIELDS]
+        missing = [name for name in fields if name not in row and name not in _OPTIONAL_FIELDS]
         unknown = [name for name in row if name not in fields]
         if missing or unknown:
             raise ValueError("the outcome " + "; ".join(
@@ -285,7 +358,7 @@ class RunOutcome:
         statistics += [(f"transition_max[{index}]", value)
                        for index, value in enumerate(row["transition_max"])]
         statistics.append(("sum_squares", row["sum_squares"]))
-        statistics += [(name, row[name]) for name in EFFORT_FIELDS
+        statistics += [(name, row[name]) for name in _OPTIONAL_FIELDS
                        if row.get(name) is not None]
         for name, value in statistics:
             if isinstance(value, bool) or not isinstance(value, (int, float)):
@@ -307,7 +380,7 @@ class RunOutcome:
         """Inverse of :meth:`to_dict`."""
         values = dict(row)
         values["transition_max"] = tuple(float(v) for v in values["transition_max"])
-        for name in EFFORT_FIELDS:
+        for name in _OPTIONAL_FIELDS:
             values.setdefault(name, None)
         return cls(**values)
 
@@ -337,7 +410,8 @@ def outcome_of(status: str, abscissa: np.ndarray, errors: np.ndarray, path: Path
         Which engine produced the samples.
     ticks : dict of str to ndarray, optional
         ``time`` [s], ``wheel_angle`` [rad] and ``centre_error`` [m] at the controller ticks
-        (:data:`hitchtrack.simulation.step.TICK_CHANNELS`), for the effort statistics.
+        (:data:`hitchtrack.simulation.step.TICK_CHANNELS`), for the effort statistics; and,
+        for a run with a frame, its true ``shift`` [m].
 
     Returns
     -------
@@ -352,9 +426,11 @@ def outcome_of(status: str, abscissa: np.ndarray, errors: np.ndarray, path: Path
     median, iqr, rmse, peak = error_statistics(e)
     effort: dict[str, float | None] = {}
     if ticks is not None and ticks["time"].size >= 3:
+        shift = ticks.get("shift")
         summary = effort_statistics(ticks["time"], ticks["wheel_angle"],
-                                    centre_error=ticks["centre_error"])
-        effort = {name: getattr(summary, name) for name in EFFORT_FIELDS}
+                                    centre_error=ticks["centre_error"], shift=shift)
+        names = EFFORT_FIELDS + (SHIFT_EFFORT_FIELDS if shift is not None else ())
+        effort = {name: getattr(summary, name) for name in names}
     return RunOutcome(status=status, median=median, iqr=iqr, rmse=rmse, max=peak,
                       transition_max=transition_maxima(s, e, path.transitions),
                       samples=int(e.size), sum_squares=float(np.sum(e * e)),
@@ -367,19 +443,29 @@ def simulate_spec(spec: RunSpec) -> RunOutcome:
     if reason is not None:
         return RunOutcome.unsimulated(reason, len(spec.path.transitions), "scalar")
     scenario = spec.scenario()
-    controller = make_controller(spec.controller, spec.implement,
+    controller = make_controller(spec.controller, spec.controlled_implement,
                                  vehicle=scenario.model_vehicle, params=spec.params,
                                  path=spec.path)
     try:
         result = simulate(scenario, controller,
-                          sideslip=make_sideslip(spec.sideslip, vehicle=scenario.model_vehicle))
+                          sideslip=make_sideslip(spec.sideslip, vehicle=scenario.model_vehicle),
+                          shift=spec.shift(scenario))
     except H5Error:  # pragma: no cover - the feasibility check above catches H5 first
         return RunOutcome.unsimulated("h5", len(spec.path.transitions), "scalar")
     control = result.control
     return outcome_of(result.status, result.trace.implement_s, result.trace.implement_error,
                       spec.path, float(result.trace.time[-1]), "scalar",
-                      {"time": control.time, "wheel_angle": control.wheel_angle,
-                       "centre_error": control.centre_error})
+                      _tick_truth(control.time, control.wheel_angle, control.centre_error,
+                                  control.shift))
+
+
+def _tick_truth(time: np.ndarray, wheel_angle: np.ndarray, centre_error: np.ndarray,
+                shift: np.ndarray | None) -> dict[str, np.ndarray]:
+    """The ticks' truth :func:`outcome_of` reads (``shift`` only for a run with a frame)."""
+    truth = {"time": time, "wheel_angle": wheel_angle, "centre_error": centre_error}
+    if shift is not None:
+        truth["shift"] = shift
+    return truth
 
 
 def _check_engine(engine: str) -> None:
@@ -405,10 +491,16 @@ def _simulate_batch(specs: Sequence[RunSpec], threads: int | None) -> list[RunOu
     for begin in range(0, len(specs), BATCH_SIZE):
         part = specs[begin:begin + BATCH_SIZE]
         runs = simulate_batch([spec.scenario() for spec in part], [spec.params for spec in part],
-                              [spec.sideslip for spec in part], threads=threads)
-        outcomes.extend(outcome_of(run.status, run.implement_s, run.implement_error, spec.path,
-                                   run.end_time, "batch", run.ticks)
-                        for spec, run in zip(part, runs))
+                              [spec.sideslip for spec in part], threads=threads,
+                              shift=[spec.shift_params for spec in part],
+                              controlled=[spec.controlled_implement for spec in part])
+        for spec, run in zip(part, runs):
+            ticks = run.ticks
+            if ticks is not None:
+                ticks = _tick_truth(ticks["time"], ticks["wheel_angle"], ticks["centre_error"],
+                                    ticks["shift"] if spec.side_shift is not None else None)
+            outcomes.append(outcome_of(run.status, run.implement_s, run.implement_error,
+                                       spec.path, run.end_time, "batch", ticks))
     return outcomes
 
 
