@@ -293,6 +293,13 @@ def _simulate(options: argparse.Namespace) -> int:
     if options.gnss_noise:
         scenario_options["sensor"] = PoseSensor(*options.gnss_noise)
     scenario_options.update(_robot_options(options, scenario_options["terrain"]))
+    if options.side_shift is not None:
+        from hitchtrack.models.side_shift import side_shift_from_values
+
+        scenario_options["side_shift"] = side_shift_from_values(options.side_shift)
+    if options.shift_controller is not None and options.fault:
+        raise ValueError("--shift-controller runs on the simulator, not behind the tracker "
+                         "with --fault")
     params = simulate_params(options.controller, implement, options.speed,
                              parameter_set=options.params, horizon=options.horizon,
                              model=scenario_options.get("model"))
@@ -316,8 +323,10 @@ def _simulate(options: argparse.Namespace) -> int:
         record, result = run_case(path, options.controller, implement, speed=options.speed,
                                   params=params, sideslip=options.observer,
                                   scenario_options=scenario_options,
-                                  progress=_progress(options))
-        print(where.format(""))
+                                  progress=_progress(options),
+                                  shift_controller=options.shift_controller)
+        print(where.format("" if options.shift_controller is None
+                           else f" and the {options.shift_controller} side-shift"))
     print(f"  {format_run_summary(record, result)}")
     if options.fault:
         print(f"  {format_tracker_summary(run)}")

@@ -130,6 +130,7 @@ def build_parser() -> argparse.ArgumentParser:
     from hitchtrack import __version__
     from hitchtrack.controllers.parameter_sets import PARAMETER_SETS
     from hitchtrack.controllers.registry import CONTROLLERS
+    from hitchtrack.controllers.side_shift import SHIFT_CONTROLLERS
     from hitchtrack.experiments.studies.compare import MOUNT_NAMES
     from hitchtrack.experiments.studies.experiment_studies import STUDIES
     from hitchtrack.experiments.studies.simulation_studies import SIMULATION_STUDIES
@@ -230,6 +231,11 @@ def build_parser() -> argparse.ArgumentParser:
     simulate.add_argument("--log", metavar="FILE.csv",
                           help="write the run as a drive log: one row per control tick, the "
                           "measured pose, speed, command, steering angle and yaw rate")
+    add_side_shift_option(simulate, "carry the implement on a side-shift frame "
+                          "(docs/side_shift.md)")
+    simulate.add_argument("--shift-controller", choices=sorted(SHIFT_CONTROLLERS),
+                          help="the frame's controller, beside the robot's (needs "
+                          "--side-shift; without it the frame is held centred)")
     simulate.add_argument("--fault", action="append", metavar="NAME[:KEY=VALUE,...]",
                           help="run the controller behind the pose-in tracker and its "
                           "supervisor, with this sensor fault (repeatable): dropout, outliers, "
@@ -245,6 +251,18 @@ def build_parser() -> argparse.ArgumentParser:
     _add_identify_parser(command)
     _add_robot_parsers(commands)
     return parser
+
+
+def add_side_shift_option(parser: argparse.ArgumentParser, what: str) -> None:
+    """Add ``--side-shift [STROKE RATE LAG]`` (a frame; no values: the default one)."""
+    from hitchtrack.models.side_shift import SIDE_SHIFTS
+
+    default = SIDE_SHIFTS["default"]
+    parser.add_argument("--side-shift", nargs="*", type=float, default=None,
+                        metavar="STROKE RATE LAG",
+                        help=f"{what}: its stroke [m], rate limit [m/s] and lag [s]; without "
+                        f"values ±{default.stroke:g} m, {default.max_rate:g} m/s, "
+                        f"{default.time_constant:g} s")
 
 
 def add_time_source_option(parser: argparse.ArgumentParser | argparse._ArgumentGroup) -> None:
@@ -521,7 +539,6 @@ def _add_reproduce_parser(command: Callable[..., argparse.ArgumentParser]) -> No
 
 def _add_bound_parser(command: Callable[..., argparse.ArgumentParser]) -> None:
     from hitchtrack.experiments.analyses.bound import OBJECTIVES
-    from hitchtrack.models.side_shift import SIDE_SHIFTS
     from hitchtrack.params import ALPO_ACTUATOR
 
     bound = command(
@@ -542,13 +559,8 @@ def _add_bound_parser(command: Callable[..., argparse.ArgumentParser]) -> None:
     bound.add_argument("--free-rate", action="store_true",
                        help="no steering rate limit (the paper's simulated actuator); "
                        f"default: the Alpo robot's {ALPO_ACTUATOR.max_rate:g} rad/s")
-    bound.add_argument("--side-shift", nargs="*", type=float, default=None,
-                       metavar="STROKE RATE LAG",
-                       help="add a side-shift frame as a second input (docs/side_shift.md): "
-                       "its stroke [m], rate limit [m/s] and lag [s]; without values "
-                       f"±{SIDE_SHIFTS['default'].stroke:g} m, "
-                       f"{SIDE_SHIFTS['default'].max_rate:g} m/s, "
-                       f"{SIDE_SHIFTS['default'].time_constant:g} s")
+    add_side_shift_option(bound, "add a side-shift frame as a second input "
+                          "(docs/side_shift.md)")
     bound.add_argument("--node-spacing", type=float, default=0.1, metavar="DT",
                        help="time between nodes, over which each command is held [s] "
                        "(default: 0.1, the controller period)")

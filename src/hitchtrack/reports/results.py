@@ -286,6 +286,13 @@ def format_run_summary(record: Any, result: Any) -> str:
             f"{summary.iqr:.3f} m, RMSE {summary.rmse:.3f} m, max {summary.max:.3f} m")
     if summary.transition_max:
         line += "\n  t.p. max: " + ", ".join(f"{v:.3f}" for v in summary.transition_max) + " m"
+    shift = result.control.shift
+    if shift is not None and shift.size >= 3:
+        from hitchtrack.experiments.analyses.effort import effort_statistics
+
+        effort = effort_statistics(result.control.time, result.control.wheel_angle, shift=shift)
+        line += (f"\n  side shift: stroke p95 {effort.shift_stroke_p95:.3f} m, max "
+                 f"{effort.shift_stroke_max:.3f} m, travel {effort.shift_travel:.2f} m")
     return line
 
 

@@ -22,6 +22,7 @@ from hitchtrack.controllers.side_shift.registry import (
     SHIFT_CONTROLLERS,
     ShiftController,
     shift_kernel,
+    steered_implement,
 )
 from hitchtrack.controllers.side_shift.tool_steer import TOOL_STEER_KERNEL, ToolSteerParams
 
@@ -37,4 +38,5 @@ __all__ = [
     "ToolSteerParams",
     "nominal_implement",
     "shift_kernel",
+    "steered_implement",
 ]

@@ -11,7 +11,11 @@ from typing import Any
 import numpy as np
 
 from hitchtrack.controllers.base import checked_params
-from hitchtrack.controllers.side_shift.coordinated import COORDINATED_KERNEL
+from hitchtrack.controllers.side_shift.coordinated import (
+    COORDINATED_KERNEL,
+    CoordinatedShiftParams,
+    nominal_implement,
+)
 from hitchtrack.controllers.side_shift.kernel import (
     SHIFT_OBSERVATION_FIELDS,
     ShiftControllerKernel,
@@ -23,7 +27,7 @@ from hitchtrack.paths import Path
 from hitchtrack.types import COMMAND_STATUSES
 
 __all__ = ["SHIFT_CONTROLLERS", "SHIFT_CONTROLLER_LABELS", "ShiftController", "shift_kernel",
-           "shift_kernel_of", "shift_name_of"]
+           "shift_kernel_of", "shift_name_of", "steered_implement"]
 
 #: name → kernel.
 SHIFT_CONTROLLERS: dict[str, ShiftControllerKernel] = {
@@ -54,6 +58,18 @@ def shift_name_of(params: object) -> str:
     """The registry name of the shift controller whose parameters ``params`` are."""
     kernel = shift_kernel_of(params)
     return next(name for name, item in SHIFT_CONTROLLERS.items() if item is kernel)
+
+
+def steered_implement(name: str | None, implement: ImplementPoint, params: Any = None
+                      ) -> ImplementPoint:
+    """The point the robot's controller is built for beside the shift controller ``name``.
+
+    The implement's centred point, or for ``"coordinated"`` its nominal point
+    (:func:`~hitchtrack.controllers.side_shift.coordinated.nominal_implement`).
+    """
+    if name == "coordinated":
+        return nominal_implement(implement, checked_params(params, CoordinatedShiftParams))
+    return implement
 
 
 class ShiftController:

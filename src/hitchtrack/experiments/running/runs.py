@@ -32,7 +32,7 @@ from hitchtrack.controllers.registry import CONTROLLERS, batch_controllers, make
 from hitchtrack.controllers.side_shift import (
     SHIFT_CONTROLLERS,
     ShiftController,
-    nominal_implement,
+    steered_implement,
 )
 from hitchtrack.experiments.analyses.effort import effort_statistics
 from hitchtrack.experiments.analyses.metrics import error_statistics, transition_maxima
@@ -186,9 +186,7 @@ class RunSpec:
         The implement, or with the coordinated shift controller its nominal point
         (I_s, I_y0 + q0).
         """
-        if self.shift_controller == "coordinated":
-            return nominal_implement(self.implement, self.shift_params)
-        return self.implement
+        return steered_implement(self.shift_controller, self.implement, self.shift_params)
 
     def shift(self, scenario: Scenario) -> ShiftController | None:
         """The frame's controller for a run of ``scenario`` (``None`` without one)."""

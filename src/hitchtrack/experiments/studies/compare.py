@@ -18,6 +18,7 @@ from tqdm.auto import tqdm
 
 from hitchtrack.controllers.parameter_sets import PARAMETER_SETS, parameter_set_params
 from hitchtrack.controllers.registry import make_controller
+from hitchtrack.controllers.side_shift import ShiftController, steered_implement
 from hitchtrack.experiments.analyses.metrics import RunRecord, summarize
 from hitchtrack.observers import NoSideslip, SideslipEstimator, make_sideslip
 from hitchtrack.params import ImplementPoint, mount
@@ -75,6 +76,7 @@ def run_case(
     sideslip: SideslipEstimator | str | None = None,
     scenario_options: dict[str, Any] | None = None,
     progress: bool = False,
+    shift_controller: str | None = None,
 ) -> tuple[RunRecord, SimResult]:
     """Simulate one controller with one implement on ``path`` and summarise the run.
 
@@ -99,6 +101,10 @@ def run_case(
         Extra :class:`~hitchtrack.simulation.Scenario` fields (``terrain``, ``dt``, …).
     progress : bool
         Show the run's progress bar (:func:`~hitchtrack.simulation.simulate`).
+    shift_controller : str, optional
+        The side-shift frame's controller (its defaults;
+        :data:`~hitchtrack.controllers.side_shift.SHIFT_CONTROLLERS`); the frame is
+        ``scenario_options["side_shift"]``.
 
     Returns
     -------
@@ -111,7 +117,7 @@ def run_case(
         params = simulate_params(controller, implement, speed)
     record, result, _ = simulate_case(path, controller, implement, speed=speed, params=params,
                                       sideslip=sideslip, scenario_options=scenario_options,
-                                      progress=progress)
+                                      progress=progress, shift_controller=shift_controller)
     return record, result
 
 
@@ -125,6 +131,7 @@ def simulate_case(
     sideslip: SideslipEstimator | str | None = None,
     scenario_options: dict[str, Any] | None = None,
     progress: bool = False,
+    shift_controller: str | None = None,
 ) -> tuple[RunRecord, SimResult, Any]:
     """:func:`run_case`, also returning the controller after the run (for its diagnostics).
 
@@ -137,12 +144,21 @@ def simulate_case(
         The summary row, the traces and the controller that drove the run.
     """
     scenario = Scenario(path=path, implement=implement, speed=speed, **(scenario_options or {}))
-    built = make_controller(controller, implement, vehicle=scenario.model_vehicle, params=params,
-                            path=path)
+    shift = None
+    if shift_controller is not None:
+        if scenario.side_shift is None:
+            raise ValueError("a shift controller needs a side-shift frame (side_shift)")
+        shift = ShiftController(shift_controller, implement=implement,
+                                shift=scenario.side_shift, path=path,
+                                vehicle=scenario.model_vehicle)
+    built = make_controller(controller,
+                            steered_implement(shift_controller, implement,
+                                              shift.params if shift is not None else None),
+                            vehicle=scenario.model_vehicle, params=params, path=path)
     if isinstance(sideslip, str):
         sideslip = make_sideslip(sideslip, vehicle=scenario.model_vehicle)
     result = simulate(scenario, built, sideslip=sideslip if sideslip is not None else NoSideslip(),
-                      progress=progress)
+                      progress=progress, shift=shift)
     chosen = getattr(built, "params", None)
     record = RunRecord(
         controller=controller,
