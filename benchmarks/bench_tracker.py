@@ -5,7 +5,7 @@ printed OK / SLOW (FAIL for the fuzz counts), never asserted in the unit tests:
 
 * ``Tracker.step`` (projection, observer, law, supervisor) on a recorded closed-loop run of the
   predictive law (RR mount, validation path, 10 Hz): median ≤ 30 µs, 99.9th percentile ≤ 3 ×
-  the median;
+  the median; with the coordinated side-shift controller beside the law: median ≤ 50 µs;
 * no growth of memory over 10⁶ steps: resident memory after the first 10⁵ steps and at the
   end differ by less than 1 MiB;
 * the first ``Tracker.step`` in a fresh process (numba's cache already written), measured in
@@ -32,11 +32,15 @@ import recording
 from recording import Tick
 
 from hitchtrack.controllers import PREDICTIVE_PRESETS, Backstepping, Predictive
+from hitchtrack.controllers.side_shift import ShiftController
+from hitchtrack.models.side_shift import SIDE_SHIFTS
 from hitchtrack.params import ALPO, mount
 from hitchtrack.paths import Arc, Path, Straight, validation_path
 from hitchtrack.runtime import FIX_QUALITIES, GnssFix, Tracker
 
 MEDIAN_TARGET_US = 30.0
+#: The tracker step with a side-shift controller: median [µs].
+SHIFT_MEDIAN_TARGET_US = 50.0
 TAIL_FACTOR = 3.0
 MEMORY_TARGET = 1024 * 1024
 #: FL's lever arm is 2.06 m: the first arc sits just inside H5, the second just outside.
@@ -65,11 +69,22 @@ def _resident_bytes() -> int:
         return int(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss) * 1024
 
 
-def bench_step(steps: int) -> dict[str, float]:
-    """Per-step cost and memory of ``Tracker.step`` over ``steps`` steps of a recorded run."""
+def bench_step(steps: int, shift: str | None = None) -> dict[str, float]:
+    """Per-step cost and memory of ``Tracker.step`` over ``steps`` steps of a recorded run.
+
+    ``shift``: with that side-shift controller on the default frame (the frame sensor reads
+    0, the recorded run's frame being centred); its target is SHIFT_MEDIAN_TARGET_US.
+    """
     run = recorded_run()
     path = validation_path()
-    tracker = Tracker(path, Predictive(PREDICTIVE_PRESETS["simulation"], implement=mount("RR")))
+    shifter = None
+    if shift is not None:
+        shifter = ShiftController(shift, implement=mount("RR"), shift=SIDE_SHIFTS["default"],
+                                  path=path)
+    tracker = Tracker(path, Predictive(PREDICTIVE_PRESETS["simulation"], implement=mount("RR")),
+                      shift=shifter)
+    target = MEDIAN_TARGET_US if shift is None else SHIFT_MEDIAN_TARGET_US
+    label = "tracker step" if shift is None else f"+ {shift}"
     # Written now, so that their pages do not count as growth.
     seconds = np.ones(steps)
     cpu_seconds = np.ones(steps)
@@ -89,7 +104,8 @@ def bench_step(steps: int) -> dict[str, float]:
                 break
             cpu_start = cpu_clock()
             start = clock()
-            command = tracker.step(x, y, heading, speed, steering, t + offset, yaw)
+            command = tracker.step(x, y, heading, speed, steering, t + offset, yaw,
+                                   shift=0.0 if shifter is not None else None)
             end = clock()
             cpu_seconds[k] = cpu_clock() - cpu_start
             seconds[k] = end - start
@@ -106,12 +122,12 @@ def bench_step(steps: int) -> dict[str, float]:
     cpu_median = float(np.median(cpu_micro))
     cpu_tail = float(np.percentile(cpu_micro, 99.9))
     growth = memory_end - memory_early
-    print(f"tracker step     wall clock: median {median:6.1f} µs, p99 "
+    print(f"{label:16s} wall clock: median {median:6.1f} µs, p99 "
           f"{np.percentile(micro, 99):6.1f} µs, p99.9 {tail:6.1f} µs over {steps} steps "
           f"({laps} laps of a {len(run)}-tick run; statuses {dict(statuses)})   "
-          f"[{_verdict(median <= MEDIAN_TARGET_US)}: median <= {MEDIAN_TARGET_US:g} µs; "
+          f"[{_verdict(median <= target)}: median <= {target:g} µs; "
           f"{_verdict(tail <= TAIL_FACTOR * median)}: p99.9 <= {TAIL_FACTOR:g} x median]")
-    print(f"tracker step     CPU time of the thread (the OS's preemptions left out): median "
+    print(f"{label:16s} CPU time of the thread (the OS's preemptions left out): median "
           f"{cpu_median:6.1f} µs, p99.9 {cpu_tail:6.1f} µs   "
           f"[{_verdict(cpu_tail <= TAIL_FACTOR * cpu_median)}: p99.9 <= {TAIL_FACTOR:g} x "
           "median]")
@@ -249,6 +265,7 @@ def main(argv: list[str] | None = None) -> None:
     print(f"tracker benchmarks on {os.cpu_count()} CPU(s), Python {sys.version.split()[0]}")
     first_step()
     bench_step(options.steps)
+    bench_step(options.steps, shift="coordinated")
     fuzz(options.fuzz)
 
 

@@ -22,6 +22,7 @@ import numpy as np
 from hitchtrack._angles import wrap_angle
 from hitchtrack.controllers import Controller
 from hitchtrack.controllers.kernel import KernelController
+from hitchtrack.controllers.side_shift import ShiftController
 from hitchtrack.geodesy import LocalFrame
 from hitchtrack.laws import H5Error, h5_holds
 from hitchtrack.laws.offset import h5_ratio, heading_rate_ratio_kernel
@@ -93,6 +94,10 @@ class TrackerCommand(NamedTuple):
         start and its end, and the errors the true distances from them.
     sideslip_rear, sideslip_front : float
         The sideslip estimates given to the law [rad].
+    shift_command : float
+        With a shift controller: the side-shift frame's command q_c [m], within ±stroke,
+        never NaN (held while the tracker is not localised, stops or the controller fails);
+        0 without one.
     """
 
     steering: float
@@ -109,6 +114,7 @@ class TrackerCommand(NamedTuple):
     implement_error: float
     sideslip_rear: float
     sideslip_front: float
+    shift_command: float = 0.0
 
 
 def _number(value: object) -> float:
@@ -156,6 +162,11 @@ class Tracker:
         Geodetic frame of the path for :meth:`from_geo`; by default ``path.frame``.
     match_window : float
         Half-width of the warm-started projection window [m], > 0.
+    shift : ShiftController, optional
+        A side-shift frame's controller
+        (:class:`~hitchtrack.controllers.side_shift.ShiftController`), ticked after the
+        robot's law with the pose the tracker holds and the frame sensor's reading (``step``'s
+        ``shift``); its command is :attr:`TrackerCommand.shift_command`.
 
     Examples
     --------
@@ -181,6 +192,7 @@ class Tracker:
         antenna: tuple[float, float] = (0.0, 0.0),
         frame: LocalFrame | None = None,
         match_window: float = MATCH_WINDOW,
+        shift: ShiftController | None = None,
     ) -> None:
         if not isinstance(path, Path):
             raise TypeError(f"path must be a hitchtrack.paths.Path, got {path!r}")
@@ -221,6 +233,9 @@ class Tracker:
         self.antenna = (float(antenna[0]), float(antenna[1]))
         self.frame = frame if frame is not None else path.frame
         self.match_window = float(match_window)
+        if shift is not None and not isinstance(shift, ShiftController):
+            raise TypeError(f"shift must be a ShiftController, got {shift!r}")
+        self.shift = shift
         self._preview = float(controller.preview_distance)
         # The observer's unchecked update (every value given to it here is finite).
         self._fast_observer = (sideslip.update_measured if type(sideslip) is SideslipObserver
@@ -311,6 +326,9 @@ class Tracker:
         self._jump_x = self._jump_y = 0.0
         self._beta = _ZERO_SLIP
         self._report = (0.0, 0.0, 0.0, 0.0, 0.0)
+        self._shift_command = 0.0
+        if self.shift is not None:
+            self.shift.reset()
 
     # -- the loop --------------------------------------------------------------------------
 
@@ -324,6 +342,7 @@ class Tracker:
         t: float,
         yaw_rate: float | None = None,
         fix: object = None,
+        shift: float | None = None,
     ) -> TrackerCommand:
         """One tick: the measured pose in, the supervised command out. Never raises.
 
@@ -346,6 +365,8 @@ class Tracker:
         fix : GnssFix, optional
             Age and quality of the position (:class:`~hitchtrack.runtime.GnssFix`); without
             it, every finite pose is taken as a fresh, good fix.
+        shift : float, optional
+            The side-shift frame sensor's reading q_m [m], for the shift controller.
 
         Returns
         -------
@@ -365,7 +386,12 @@ class Tracker:
                 steering = _number(steering)
             if type(t) is not float:
                 t = _number(t)
-            return self._step(x, y, heading, speed, steering, t, yaw_rate, fix)
+            command = self._step(x, y, heading, speed, steering, t, yaw_rate, fix)
+            if self.shift is not None:
+                command = command._replace(shift_command=self._shift_tick(command, speed,
+                                                                          steering, yaw_rate,
+                                                                          shift))
+            return command
         except Exception:  # the loop must go on; the status says it
             return self._fallback()
 
@@ -430,7 +456,7 @@ class Tracker:
         s_rear, lateral, heading_error, s_implement, error = self._report
         return TrackerCommand(steering, "stop", "internal-error", ("internal-error",), True,
                               "not-run", False, s_rear, lateral, heading_error, s_implement,
-                              error, self._beta[0], self._beta[1])
+                              error, self._beta[0], self._beta[1], self._shift_command)
 
     def _step(self, x: float, y: float, heading: float, speed: float, steering: float,
               t: float, yaw_rate: object, fix: object) -> TrackerCommand:
@@ -554,6 +580,30 @@ class Tracker:
         return TrackerCommand(output, status, reason, ordered, status == "stop", law_status,
                               localised, s_rear, lateral, heading_error, s_implement, error,
                               self._beta[0], self._beta[1])
+
+    def _shift_tick(self, command: TrackerCommand, speed: float, steering: float,
+                    yaw_rate: object, reading: object) -> float:
+        """The frame's command this tick: the shift controller's, or the last one held.
+
+        Held while the tracker is not localised or stops, and when the controller fails or
+        returns a non-finite value (the last command is always finite).
+        """
+        assert self.shift is not None
+        if command.localised and command.status != "stop":
+            gyro = _number(yaw_rate) if yaw_rate is not None else math.nan
+            measured = math.isfinite(gyro)
+            observation = (self._x, self._y, self._heading, _number(speed), _number(steering),
+                           gyro if measured else 0.0, 1.0 if measured else 0.0,
+                           command.sideslip_rear, command.sideslip_front,
+                           _number(reading) if reading is not None else 0.0, math.nan,
+                           math.nan, command.rear_abscissa)
+            try:
+                value = self.shift.step(observation)[0]
+            except Exception:  # hold the last command
+                value = math.nan
+            if math.isfinite(value):
+                self._shift_command = value
+        return self._shift_command
 
     def _control(self, observation: Observation) -> Command:
         """The controller's command for ``observation`` (made at the pose of O held now).
