@@ -181,7 +181,8 @@ def _study(options: argparse.Namespace) -> int:
         return _simulation_study(options)
     started = time.perf_counter()
     title: str | None = None
-    fixed = {"faults": "docs/runtime.md", "paper-robot": "docs/studies.md"}
+    fixed = {"faults": "docs/runtime.md", "paper-robot": "docs/studies.md",
+             "side-shift": "docs/side_shift.md"}
     for flag in ("observer", "terrain", "params", "gnss_noise"):
         if options.study in fixed and getattr(options, flag, None):
             raise ValueError(f"--{flag.replace('_', '-')} does not apply to --study "
@@ -205,6 +206,15 @@ def _study(options: argparse.Namespace) -> int:
         table, figure, rows = (format_paper_robot_table(study),
                                "paper_robot.plot_paper_robot_study", study.rows)
         title = "paper-robot search: FL, validation path, damp grass, observer, field gains"
+    elif options.study == "side-shift":
+        from hitchtrack.experiments.studies.side_shift_study import (
+            format_side_shift_table,
+            run_side_shift_study,
+        )
+
+        study = run_side_shift_study(quick=options.quick)
+        table, figure, rows = format_side_shift_table(study), "", study.rows
+        options = argparse.Namespace(**{**vars(options), "no_figure": True})  # no figure yet
     elif options.study == "limit":
         from hitchtrack.experiments.studies.limit_study import format_limit_table, run_limit_study
 
@@ -233,7 +243,7 @@ def _study(options: argparse.Namespace) -> int:
     written = _write_results(
         options, table, f"study_{options.study}",
         lambda: _plot(figure)(study, title=title or table.splitlines()[0]), study.to_json,
-        always_json=options.study in ("faults", "paper-robot"))
+        always_json=options.study in ("faults", "paper-robot", "side-shift"))
     _done(len(rows), {"limit": "rows", "paper-robot": "variants"}.get(options.study, "runs"),
           started, written)
     return 0

@@ -167,7 +167,7 @@ def build_parser() -> argparse.ArgumentParser:
     compare.add_argument("--quiet", action="store_true", help="no progress bar")
     compare.add_argument(
         "--study", choices=sorted({*STUDIES, *SIMULATION_STUDIES, "limit", "faults",
-                                   "paper-robot"}),
+                                   "paper-robot", "side-shift"}),
         help="run one of the paper's studies instead: " + "; ".join(
             f"{name}: {spec.description}" for name, spec in STUDIES.items()) + "; " + "; ".join(
             f"{name}: {text}" for name, text in SIMULATION_STUDIES.items())
@@ -177,7 +177,9 @@ def build_parser() -> argparse.ArgumentParser:
         "through GNSS and steering-sensor faults on the validation and field paths; "
         "paper-robot: which plant (steering lag, dead time, dead zone, offset, wheelbase, "
         "tyres, speed, readings of the law) gives the paper's experimental predictive / "
-        "backstepping ratios (--quick: 20 robots per population)")
+        "backstepping ratios (--quick: 20 robots per population); side-shift: the preview "
+        "controller alone and with a side-shift frame under tool-steer or coordinated, field "
+        "and validation conditions, four mounts (--quick: one seed)")
     compare.add_argument("--observer", choices=SIDESLIP_SOURCES,
                          help="with --study: sideslip source of the cases that use one "
                          "(default: the study's)")

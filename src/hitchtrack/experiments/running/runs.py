@@ -54,6 +54,8 @@ __all__ = [
     "RunOutcome",
     "RunSpec",
     "batch_capable",
+    "batch_outcome",
+    "batch_runs",
     "outcome_of",
     "simulate_many",
     "simulate_spec",
@@ -482,24 +484,39 @@ def batch_capable(spec: RunSpec) -> bool:
     return kernel is not None and type(spec.params) is kernel.params
 
 
-def _simulate_batch(specs: Sequence[RunSpec], threads: int | None) -> list[RunOutcome]:
+def batch_runs(specs: Sequence[RunSpec], threads: int | None = None) -> list[Any]:
+    """The batch engine's runs (:class:`~hitchtrack.simulation.batch.BatchRun`) of ``specs``.
+
+    Every spec must be :func:`batch_capable` and feasible; :data:`BATCH_SIZE` runs a call.
+    """
     from hitchtrack.simulation.batch import simulate_batch
 
-    outcomes: list[RunOutcome] = []
+    runs: list[Any] = []
     for begin in range(0, len(specs), BATCH_SIZE):
         part = specs[begin:begin + BATCH_SIZE]
-        runs = simulate_batch([spec.scenario() for spec in part], [spec.params for spec in part],
-                              [spec.sideslip for spec in part], threads=threads,
-                              shift=[spec.shift_params for spec in part],
-                              controlled=[spec.controlled_implement for spec in part])
-        for spec, run in zip(part, runs):
-            ticks = run.ticks
-            if ticks is not None:
-                ticks = _tick_truth(ticks["time"], ticks["wheel_angle"], ticks["centre_error"],
-                                    ticks["shift"] if spec.side_shift is not None else None)
-            outcomes.append(outcome_of(run.status, run.implement_s, run.implement_error,
-                                       spec.path, run.end_time, "batch", ticks))
+        runs.extend(simulate_batch([spec.scenario() for spec in part],
+                                   [spec.params for spec in part],
+                                   [spec.sideslip for spec in part], threads=threads,
+                                   shift=[spec.shift_params for spec in part],
+                                   controlled=[spec.controlled_implement for spec in part]))
+    return runs
+
+
+def _simulate_batch(specs: Sequence[RunSpec], threads: int | None) -> list[RunOutcome]:
+    outcomes: list[RunOutcome] = []
+    for spec, run in zip(specs, batch_runs(specs, threads)):
+        outcomes.append(batch_outcome(spec, run))
     return outcomes
+
+
+def batch_outcome(spec: RunSpec, run: Any) -> RunOutcome:
+    """The :class:`RunOutcome` of a batch run of ``spec`` (:func:`batch_runs`)."""
+    ticks = run.ticks
+    if ticks is not None:
+        ticks = _tick_truth(ticks["time"], ticks["wheel_angle"], ticks["centre_error"],
+                            ticks["shift"] if spec.side_shift is not None else None)
+    return outcome_of(run.status, run.implement_s, run.implement_error, spec.path,
+                      run.end_time, "batch", ticks)
 
 
 def simulate_many(specs: Sequence[RunSpec], *, engine: str = "auto",

@@ -44,6 +44,7 @@ __all__ = [
     "StudyResult",
     "StudySpec",
     "run_study",
+    "sample_section_maxima",
     "section_maxima",
 ]
 
@@ -119,9 +120,15 @@ def section_maxima(result: SimResult, path: Path, sections: dict[str, tuple[str,
     A section spans from the start of its first segment to the end of its last one; NaN when
     the run never got there.
     """
+    return sample_section_maxima(result.trace.implement_s, result.trace.implement_error, path,
+                                 sections)
+
+
+def sample_section_maxima(s: np.ndarray, errors: np.ndarray, path: Path,
+                          sections: dict[str, tuple[str, ...]]) -> dict[str, float]:
+    """:func:`section_maxima` of samples: abscissae ``s`` [m] and signed errors [m]."""
     spans = {span.name: span for span in path.segments}
-    s = result.trace.implement_s
-    magnitude = np.abs(result.trace.implement_error)
+    magnitude = np.abs(errors)
     maxima = {}
     for name, members in sections.items():
         start = min(spans[member].start for member in members)
