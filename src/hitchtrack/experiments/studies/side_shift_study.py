@@ -200,9 +200,9 @@ def side_shift_targets(study: SideShiftStudy) -> list[Target]:
                               f"robot only: {_worst(robot, 'row_sd'):.4f} m"))
     ratios = []
     for row in study.select(condition="validation", arm="+ coordinated"):
-        alone = study.select(condition="validation", arm="robot only", mount=row.mount)
-        if alone and alone[0].worst_transition > 0.0:
-            ratios.append((row.worst_transition / alone[0].worst_transition, row.mount,
+        reference = study.select(condition="validation", arm="robot only", mount=row.mount)
+        if reference and reference[0].worst_transition > 0.0:
+            ratios.append((row.worst_transition / reference[0].worst_transition, row.mount,
                            row.stroke_p95))
     if ratios:
         ratio = max(ratios)
