@@ -68,4 +68,4 @@ def test_the_targets_compare_the_arms_run_by_run():
     stroke = targets["validation: coordinated stroke p95 ≤ 0.10 m"]
     assert stroke.measured == pytest.approx(0.12) and not stroke.met
     beats = targets["coordinated beats tool-steer on worst transition and travel, every run"]
-    assert beats.measured == 1.0 and not beats.met and "1 of 2" in beats.detail
+    assert beats.measured == 1.0 and not beats.met and "1 of 2 runs" in beats.detail

@@ -212,18 +212,20 @@ def side_shift_targets(study: SideShiftStudy) -> list[Target]:
                               ", ".join(f"{mount} {value:.2f}" for value, mount, _ in ratios)))
         targets.append(Target("validation: coordinated stroke p95 ≤ 0.10 m", stroke, 0.10,
                               stroke <= 0.10, ""))
-    beaten = []
+    pairs = []
     for row in study.select(arm="+ coordinated"):
         other = study.select(condition=row.condition, tool=row.tool, mount=row.mount,
                              seed=row.seed, arm="+ tool-steer")
         if other:
-            beaten.append(row.worst_transition < other[0].worst_transition
-                          and row.travel < other[0].travel)
-    if beaten:
-        missed = len(beaten) - sum(beaten)
+            pairs.append((row.worst_transition < other[0].worst_transition,
+                          row.travel < other[0].travel))
+    if pairs:
+        missed = sum(not (closer and shorter) for closer, shorter in pairs)
         targets.append(Target("coordinated beats tool-steer on worst transition and travel, "
                               "every run", float(missed), 0.0, missed == 0,
-                              f"{sum(beaten)} of {len(beaten)} runs"))
+                              f"{len(pairs) - missed} of {len(pairs)} runs; worst transition "
+                              f"lower in {sum(closer for closer, _ in pairs)}, travel shorter "
+                              f"in {sum(shorter for _, shorter in pairs)}"))
     return targets
 
 
