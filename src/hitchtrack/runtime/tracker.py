@@ -456,7 +456,8 @@ class Tracker:
         s_rear, lateral, heading_error, s_implement, error = self._report
         return TrackerCommand(steering, "stop", "internal-error", ("internal-error",), True,
                               "not-run", False, s_rear, lateral, heading_error, s_implement,
-                              error, self._beta[0], self._beta[1], self._shift_command)
+                              error, self._beta[0], self._beta[1],
+                              shift_command=self._shift_command)
 
     def _step(self, x: float, y: float, heading: float, speed: float, steering: float,
               t: float, yaw_rate: object, fix: object) -> TrackerCommand:
