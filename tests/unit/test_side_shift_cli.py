@@ -8,8 +8,10 @@ import pytest
 
 from hitchtrack.cli import main
 from hitchtrack.experiments.studies.side_shift_study import (
+    GNSS_NOISE,
     SideShiftRow,
     SideShiftStudy,
+    side_shift_specs,
     side_shift_targets,
 )
 
@@ -69,3 +71,14 @@ def test_the_targets_compare_the_arms_run_by_run():
     assert stroke.measured == pytest.approx(0.12) and not stroke.met
     beats = targets["coordinated beats tool-steer on worst transition and travel, every run"]
     assert beats.measured == 1.0 and not beats.met and "1 of 2 runs" in beats.detail
+
+
+def test_the_study_runs_three_arms_on_every_mount_and_condition():
+    quick = side_shift_specs(quick=True)
+    full = side_shift_specs(quick=False)
+    # field: 2 tools × 4 mounts × seeds × 3 arms; validation: 4 mounts × 3 arms.
+    assert len(quick) == 2 * 4 * 1 * 3 + 12 and len(full) == 2 * 4 * 3 * 3 + 12
+    assert len({spec.key() for _, spec in full}) == len(full)
+    arms = {(spec.shift_controller, spec.side_shift is None) for _, spec in full}
+    assert arms == {(None, True), ("tool-steer", False), ("coordinated", False)}
+    assert {spec.gnss_noise for _, spec in full} == {GNSS_NOISE}

@@ -42,7 +42,8 @@ from hitchtrack.paths import Path, field_path, validation_path
 from hitchtrack.paths.library import FIELD_SECTIONS
 
 __all__ = ["ARMS", "GNSS_NOISE", "ROW_SETTLE", "SideShiftRow", "SideShiftStudy",
-           "format_side_shift_table", "run_side_shift_study", "side_shift_targets"]
+           "format_side_shift_table", "run_side_shift_study", "side_shift_specs",
+           "side_shift_targets"]
 
 #: The arms: label → shift controller (``None``: the robot alone, no frame).
 ARMS: dict[str, str | None] = {"robot only": None, "+ tool-steer": "tool-steer",
@@ -127,7 +128,8 @@ def _row_sd(s: np.ndarray, errors: np.ndarray, path: Path) -> float:
     return float(np.std(errors[inside])) if np.any(inside) else math.nan
 
 
-def _specs(quick: bool) -> list[tuple[str, RunSpec]]:
+def side_shift_specs(quick: bool) -> list[tuple[str, RunSpec]]:
+    """The study's runs, each with its condition name (module docstring)."""
     paths = {"field": field_path(), "validation": validation_path()}
     frame = SIDE_SHIFTS["default"]
     seeds = (0,) if quick else (0, 1, 2)
@@ -158,7 +160,7 @@ def run_side_shift_study(*, quick: bool = False, threads: int | None = None
     threads : int, optional
         Threads of the batch kernel.
     """
-    labelled = _specs(quick)
+    labelled = side_shift_specs(quick)
     specs = [spec for _, spec in labelled]
     runs = batch_runs(specs, threads)
     arms = {value: key for key, value in ARMS.items()}
