@@ -25,7 +25,7 @@ def test_the_shift_command_answers_the_implement_error_within_the_stroke():
     tracker = _tracker()
     commands = [tracker.step(x=5.0 + 0.1 * k, y=0.8, heading=0.0, speed=1.0, steering=0.0,
                              t=0.1 * k, shift=0.0).shift_command for k in range(60)]
-    # The implement (I_y = −0.5 m) is 0.3 m left of the path: the frame moves right, up to its stroke.
+    # The implement (I_y = −0.5 m) is 0.3 m left of the path: the frame moves right.
     assert all(math.isfinite(value) and abs(value) <= FRAME.stroke for value in commands)
     assert commands[-1] < -0.05
     assert min(commands) >= -FRAME.stroke
