@@ -411,19 +411,21 @@ def test_tune_controllers_widens_closed_form_grids_until_no_winner_is_on_an_edge
 
     monkeypatch.setattr(equal_tuning, "grid_search", _synthetic_search(optimum=0.7))
     grids = {"backstepping": {"heading_gain": (0.05, 0.1)},
-             "stanley": {"gain": (0.05, 0.1)}}
-    run = equal_tuning.tune_controllers(mounts=("FL",), controllers=("backstepping", "stanley"),
+             "pure-pursuit": {"lookahead_distance": (0.05, 0.1)}}
+    run = equal_tuning.tune_controllers(mounts=("FL",),
+                                        controllers=("backstepping", "pure-pursuit"),
                                         grids=grids, paths=SHORT)
-    backstepping, stanley = run.searches
+    backstepping, pursuit = run.searches
     # Ratio 2 beyond the edge: 0.2, 0.4, 0.8 (wins, on the edge), 1.6 (0.8 now inside): stop.
     assert backstepping.grid()["heading_gain"] == (0.05, 0.1, 0.2, 0.4, 0.8, 1.6)
     assert backstepping.best.heading_gain == 0.8 and backstepping.at_edge() == ()
     assert run.extensions["FL/backstepping"] == 4
     assert "FL/backstepping" not in run.edge_notes
-    # Stanley is not a closed-form law: it keeps the cap of MAX_EXTENSIONS widenings.
-    assert run.extensions["FL/stanley"] == equal_tuning.MAX_EXTENSIONS == 2
-    assert stanley.grid()["gain"] == (0.05, 0.1, 0.2, 0.4)
-    assert run.edge_notes["FL/stanley"]["gain"].startswith("cap: high edge 0.4")
+    # Pure pursuit has no batch kernel: it keeps the cap of MAX_EXTENSIONS widenings.
+    assert run.extensions["FL/pure-pursuit"] == equal_tuning.MAX_EXTENSIONS == 2
+    assert pursuit.grid()["lookahead_distance"] == (0.05, 0.1, 0.2, 0.4)
+    assert run.edge_notes["FL/pure-pursuit"]["lookahead_distance"].startswith(
+        "cap: high edge 0.4")
     document = run.to_json()
     assert document["closed_form_extensions"] == equal_tuning.CLOSED_FORM_EXTENSIONS
     assert document["presets"]["FL"]["backstepping"]["edge_reasons"] == {}
