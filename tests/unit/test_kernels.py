@@ -91,3 +91,51 @@ def test_the_tag_covers_the_modules_a_kernel_reads_constants_from():
     from hitchtrack.controllers.offset_point import predictive_tick
 
     assert protocol.__file__ in _compiled.reachable_sources(predictive_tick)
+
+
+#: Largest difference allowed between the polynomial forms and libm, in units in the last
+#: place of libm's result (each is within about one unit of the true value).
+POLY_ULPS = 2.0
+
+
+def _ulps(value, reference):
+    return abs(value - reference) / math.ulp(max(abs(reference), 1e-300))
+
+
+def test_polynomial_trigonometry_is_within_two_ulps_of_libm(rng):
+    from hitchtrack._angles import poly_atan2, poly_cos, poly_sin, poly_sincos
+
+    angles = np.concatenate([rng.uniform(-7.0, 7.0, 4000), rng.uniform(-1e5, 1e5, 1000),
+                             rng.uniform(-1e-6, 1e-6, 500), [0.0, -0.0, math.pi, -math.pi,
+                                                             0.5 * math.pi, 1e-300]])
+    for angle in angles.tolist():
+        sine, cosine = poly_sincos(angle)
+        assert _ulps(sine, math.sin(angle)) <= POLY_ULPS, angle
+        assert _ulps(cosine, math.cos(angle)) <= POLY_ULPS, angle
+        assert (poly_sin(angle), poly_cos(angle)) == (sine, cosine)
+    scales = rng.choice([1e-6, 1.0, 1e6], size=(2, 3000))
+    pairs = rng.standard_normal((2, 3000)) * scales
+    for y, x in pairs.T.tolist():
+        assert _ulps(poly_atan2(y, x), math.atan2(y, x)) <= POLY_ULPS, (y, x)
+    for y, x in ((0.0, 1.0), (1.0, 0.0), (-1.0, 0.0), (0.0, 0.0), (1.0, -1.0), (-1.0, -1.0),
+                 (math.inf, 1.0), (1.0, math.inf)):
+        assert poly_atan2(y, x) == pytest.approx(math.atan2(y, x), rel=1e-15, abs=0.0), (y, x)
+    assert math.isnan(poly_atan2(math.nan, 1.0)) and math.isnan(poly_sincos(math.nan)[0])
+
+
+def test_polynomial_trigonometry_compiled_equals_python(rng):
+    import numba
+
+    from hitchtrack._angles import poly_atan2, poly_sincos
+
+    @numba.njit
+    def evaluate(values):
+        out = np.empty((values.shape[0], 3))
+        for k in range(values.shape[0]):
+            out[k, 0], out[k, 1] = poly_sincos(values[k])
+            out[k, 2] = poly_atan2(values[k], 0.7)
+        return out
+
+    values = rng.uniform(-50.0, 50.0, 2000)
+    expected = [(*poly_sincos(v), poly_atan2(v, 0.7)) for v in values.tolist()]
+    np.testing.assert_array_equal(evaluate(values), np.array(expected))

@@ -22,6 +22,7 @@ from typing import Any, TypeVar
 
 import numpy as np
 
+from hitchtrack._angles import poly_atan, poly_atan2, poly_cos, poly_sin, poly_sincos
 from hitchtrack._compiled import jitable
 
 __all__ = [
@@ -84,12 +85,17 @@ _NUMPY_MATH = types.SimpleNamespace(
     hypot=np.hypot, exp=np.exp, fabs=np.abs, pi=math.pi, isfinite=np.isfinite,
 )
 
+#: The polynomial forms of :mod:`hitchtrack._angles` as the vectorised kernels see them.
+_NUMPY_TWINS = {poly_atan: np.arctan, poly_atan2: np.arctan2, poly_sin: np.sin,
+                poly_cos: np.cos, poly_sincos: lambda angle: (np.sin(angle), np.cos(angle))}
+
 
 def vectorised(function: Callable[..., Any]) -> Callable[..., Any]:
     """The numpy twin of a scalar kernel: the same code, with numpy in place of ``math``.
 
-    Kernels it calls are replaced by their own twins, :func:`where` by ``numpy.where`` and
-    :func:`guard` by its elementwise version. The twin broadcasts its arguments together.
+    Kernels it calls are replaced by their own twins, :func:`where` by ``numpy.where``,
+    :func:`guard` by its elementwise version and the polynomial forms of
+    :mod:`hitchtrack._angles` by numpy's functions. The twin broadcasts its arguments together.
     """
     if function not in _KERNELS:
         raise ValueError(f"{function.__qualname__} is not a registered law kernel")
@@ -102,7 +108,9 @@ def vectorised(function: Callable[..., Any]) -> Callable[..., Any]:
     namespace["guard"] = _array_guard
     for name in function.__code__.co_names:
         called = namespace.get(name)
-        if callable(called) and called in _KERNELS and called not in (where, guard):
+        if callable(called) and called in _NUMPY_TWINS:
+            namespace[name] = _NUMPY_TWINS[called]
+        elif callable(called) and called in _KERNELS and called not in (where, guard):
             namespace[name] = vectorised(called)
     twin = types.FunctionType(function.__code__, namespace, function.__name__,
                               function.__defaults__, function.__closure__)

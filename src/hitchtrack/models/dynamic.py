@@ -29,6 +29,7 @@ from typing import Any
 
 import numpy as np
 
+from hitchtrack._angles import poly_atan2, poly_cos, poly_sin, poly_sincos
 from hitchtrack._compiled import jitable
 from hitchtrack._validation import require_range
 from hitchtrack.laws._numeric import kernel
@@ -345,11 +346,11 @@ def external_forces_kernel(time: float, heading: float, lateral_speed: float,
     lateral = 0.0
     moment = 0.0
     if slope_force != 0.0:
-        lateral += slope_force * math.sin(downhill_direction - heading)
+        lateral += slope_force * poly_sin(downhill_direction - heading)
     if draft_force != 0.0 or lateral_stiffness != 0.0:
         scale = tool_multiplier_kernel(time, speed, profile, spacing)
         tool_lateral_speed = lateral_speed + yaw_rate * arm_x
-        side = -lateral_stiffness * scale * math.atan2(tool_lateral_speed, speed)
+        side = -lateral_stiffness * scale * poly_atan2(tool_lateral_speed, speed)
         draft = draft_force * scale
         lateral += side
         # Moment of (−draft, side) applied at (arm_x, arm_y): arm_x·side + arm_y·draft.
@@ -377,13 +378,12 @@ def dynamic_bicycle_derivative(heading: float, lateral_speed: float, yaw_rate: f
     (:func:`~hitchtrack.models.actuator.actuator_rate_kernel`; ``command`` is the one reaching
     the actuator, after its dead time).
     """
-    slip_front = steering - math.atan2(lateral_speed + cog_to_front * yaw_rate, speed)
-    slip_rear = -math.atan2(lateral_speed - cog_to_rear * yaw_rate, speed)
+    slip_front = steering - poly_atan2(lateral_speed + cog_to_front * yaw_rate, speed)
+    slip_rear = -poly_atan2(lateral_speed - cog_to_rear * yaw_rate, speed)
     force_front = stiffness_front * slip_front
     force_rear = stiffness_rear * slip_rear
-    cos_delta = math.cos(steering)
-    cos_h = math.cos(heading)
-    sin_h = math.sin(heading)
+    cos_delta = poly_cos(steering)
+    sin_h, cos_h = poly_sincos(heading)
     return (
         speed * cos_h - lateral_speed * sin_h,
         speed * sin_h + lateral_speed * cos_h,
@@ -443,19 +443,21 @@ def plant_row(plant: DynamicBicycle) -> tuple[np.ndarray, np.ndarray]:
 def _centre_of_gravity(rear_x: float, rear_y: float, heading: float, cog_to_rear: float
                        ) -> tuple[float, float]:
     """World position of the centre of gravity [m] from that of O [m] and the heading [rad]."""
-    return rear_x + cog_to_rear * math.cos(heading), rear_y + cog_to_rear * math.sin(heading)
+    sin_h, cos_h = poly_sincos(heading)
+    return rear_x + cog_to_rear * cos_h, rear_y + cog_to_rear * sin_h
 
 
 def _rear_axle(x: float, y: float, heading: float, cog_to_rear: float) -> tuple[float, float]:
     """World position of O [m] from that of the centre of gravity [m] and the heading [rad]."""
-    return x - cog_to_rear * math.cos(heading), y - cog_to_rear * math.sin(heading)
+    sin_h, cos_h = poly_sincos(heading)
+    return x - cog_to_rear * cos_h, y - cog_to_rear * sin_h
 
 
 def _true_sideslip(lateral_speed: float, yaw_rate: float, steering: float, speed: float,
                    cog_to_front: float, cog_to_rear: float) -> tuple[float, float]:
     """β_R, β_F [rad] of the state (v_y [m/s], r [rad/s], δ [rad]) at forward speed [m/s]."""
-    return (math.atan2(lateral_speed - cog_to_rear * yaw_rate, speed),
-            math.atan2(lateral_speed + cog_to_front * yaw_rate, speed) - steering)
+    return (poly_atan2(lateral_speed - cog_to_rear * yaw_rate, speed),
+            poly_atan2(lateral_speed + cog_to_front * yaw_rate, speed) - steering)
 
 
 def plant_initial(rear_x: float, rear_y: float, heading: float, steering: float,

@@ -20,14 +20,14 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from hitchtrack._angles import wrap_angle
+from hitchtrack._angles import poly_sincos, wrap_angle
 from hitchtrack._compiled import compiled
 from hitchtrack.laws._numeric import kernel
 from hitchtrack.paths.segments import advance_kernel
 
 __all__ = [
     "MATCH_WINDOW", "PathGeometry", "evaluate_path", "frenet_observation", "frenet_pose",
-    "observe_pose", "pose_of", "project_point", "project_points", "scan_point"]
+    "observe_pose", "pose_of", "project_point", "project_points", "scan_point", "track_point"]
 
 #: Half-width of the arc-length window searched around the previous match [m], the default of
 #: the simulator and of :class:`hitchtrack.runtime.Tracker`. Wide enough for anything the robot
@@ -145,25 +145,23 @@ def _piece_frame(pieces: Any, nodes: Any, weights: Any, index: int,
     u = s - pieces[_START, index]
     c0 = pieces[_C0, index]
     if c0 == 0.0 and pieces[_A, index] == 0.0:  # a straight: the general formula, 2 trig
-        cos_th = math.cos(pieces[_TH0, index])
-        sin_th = math.sin(pieces[_TH0, index])
+        sin_th, cos_th = poly_sincos(pieces[_TH0, index])
         return pieces[_X0, index] + u * cos_th, pieces[_Y0, index] + u * sin_th, cos_th, sin_th, c0
     if pieces[_A, index] != 0.0:
         order = int(pieces[_ORDER, index])
         px, py, th, c = advance_kernel(pieces[_X0, index], pieces[_Y0, index],
                                        pieces[_TH0, index], c0, pieces[_A, index], u,
                                        nodes[order], weights[order], order)
-        return px, py, math.cos(th), math.sin(th), c
+        sin_th, cos_th = poly_sincos(th)
+        return px, py, cos_th, sin_th, c
     half = 0.5 * c0 * u
-    sin_half = math.sin(half)
+    sin_half, cos_half = poly_sincos(half)  # an arc is one piece: |half| may exceed π/2
     if -1e-4 < half < 1e-4:
         chord = u * (1.0 - half * half / 6.0)
     else:
         chord = u * sin_half / half
     mid = pieces[_TH0, index] + half
-    cos_mid = math.cos(mid)
-    sin_mid = math.sin(mid)
-    cos_half = math.cos(half)  # an arc is one piece: |half| may exceed π/2
+    sin_mid, cos_mid = poly_sincos(mid)
     return (pieces[_X0, index] + chord * cos_mid, pieces[_Y0, index] + chord * sin_mid,
             cos_mid * cos_half - sin_mid * sin_half, sin_mid * cos_half + cos_mid * sin_half,
             c0)
@@ -325,13 +323,32 @@ def project_point(pieces: Any, poses: Any, table: Any, length: float, table_step
     paths) are always scanned: bounding their curvature over the window costs as much as the
     scan.
     """
-    if has_hint and pieces.shape[1] <= HINT_PIECES_PER_ENTRY * table.shape[1]:
-        certified, s, d = _hint_newton(pieces, poses, length, nodes, weights, x, y, hint,
+    if has_hint:
+        return track_point(pieces, poses, table, length, table_step, nodes, weights, x, y,
+                           hint, hint, window)
+    return scan_point(pieces, poses, table, length, table_step, nodes, weights, x, y, hint,
+                      False, window)
+
+
+@kernel
+def track_point(pieces: Any, poses: Any, table: Any, length: float, table_step: float,
+                nodes: Any, weights: Any, x: float, y: float, hint: float, start: float,
+                window: float) -> tuple[float, float]:
+    """:func:`project_point` with a hint, its Newton iterations started at ``start`` [m].
+
+    The window is [hint − window, hint + window] [m] as in :func:`project_point`, and so is
+    the result (the certified closest point, else the scan's); only the iterations start
+    elsewhere. A point that moves smoothly along the path (the simulated implement) starts
+    from its match extrapolated from the last two, ``2 s − s_prev``: one evaluation then
+    meets the tolerance where two or three are needed from ``s`` on a curve.
+    """
+    if pieces.shape[1] <= HINT_PIECES_PER_ENTRY * table.shape[1]:
+        certified, s, d = _hint_newton(pieces, poses, length, nodes, weights, x, y, start,
                                        hint - window, hint + window)
         if certified:
             return s, d
     return scan_point(pieces, poses, table, length, table_step, nodes, weights, x, y, hint,
-                      has_hint, window)
+                      True, window)
 
 
 @kernel

@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 
+from hitchtrack._angles import poly_sin, poly_sincos
 from hitchtrack.laws._numeric import kernel
 
 __all__ = ["Arc", "Clothoid", "PathError", "Segment", "Straight"]
@@ -312,17 +313,18 @@ def advance_kernel(x0: float, y0: float, th0: float, c0: float, a: float, u: flo
         if -1e-4 < half < 1e-4:
             chord = u * (1.0 - half * half / 6.0)
         else:
-            chord = u * math.sin(half) / half
-        mid = th0 + half
-        return x0 + chord * math.cos(mid), y0 + chord * math.sin(mid), th0 + 2.0 * half, c0
+            chord = u * poly_sin(half) / half
+        sin_mid, cos_mid = poly_sincos(th0 + half)
+        return x0 + chord * cos_mid, y0 + chord * sin_mid, th0 + 2.0 * half, c0
     sx = 0.0
     sy = 0.0
     half_a = 0.5 * a
     for index in range(count):
         v = u * nodes[index]
         phase = th0 + v * (c0 + half_a * v)
-        sx += weights[index] * math.cos(phase)
-        sy += weights[index] * math.sin(phase)
+        sin_phase, cos_phase = poly_sincos(phase)
+        sx += weights[index] * cos_phase
+        sy += weights[index] * sin_phase
     return x0 + u * sx, y0 + u * sy, th0 + u * (c0 + half_a * u), c0 + a * u
 
 

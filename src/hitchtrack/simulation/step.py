@@ -44,7 +44,7 @@ from typing import Any
 
 import numpy as np
 
-from hitchtrack._angles import wrap_angle
+from hitchtrack._angles import poly_sincos, wrap_angle
 from hitchtrack._compiled import compiled, specialised
 from hitchtrack.models.dynamic import (  # the default binding; plant_loop rebinds them
     plant_actuator,
@@ -60,7 +60,7 @@ from hitchtrack.observers.linear_tangent import (
     observer_update,
 )
 from hitchtrack.observers.linear_tangent import STATE_SIZE as OBSERVER_STATE_SIZE
-from hitchtrack.paths.projection import MATCH_WINDOW, observe_pose, project_point
+from hitchtrack.paths.projection import MATCH_WINDOW, observe_pose, track_point
 from hitchtrack.simulation.scenario import Scenario
 
 __all__ = [
@@ -102,9 +102,10 @@ LOOP_FIELDS = ("implement_forward", "implement_left", "dt", "substeps", "ratio",
 #: Entries of a run's clock (its mutable scalars).
 CLOCK_FIELDS = ("time", "step", "tick", "status", "rear_hint", "implement_hint", "acting",
                 "first", "waiting", "samples", "traced", "last_time", "true_rear",
-                "true_front")
+                "true_front", "implement_previous")
 (_TIME, _STEP, _TICK, _STATUS, _REAR_HINT, _IMPLEMENT_HINT, _ACTING, _FIRST, _WAITING,
- _SAMPLES, _TRACED, _LAST_TIME, _TRUE_REAR, _TRUE_FRONT) = range(len(CLOCK_FIELDS))
+ _SAMPLES, _TRACED, _LAST_TIME, _TRUE_REAR, _TRUE_FRONT,
+ _IMPLEMENT_PREVIOUS) = range(len(CLOCK_FIELDS))
 
 #: Channels of the trace, in order (those of :class:`hitchtrack.simulation.result.PlantTrace`).
 TRACE_CHANNELS = ("time", "rear_x", "rear_y", "heading", "implement_x", "implement_y",
@@ -275,11 +276,15 @@ def _truth(loop: Any, plant: Any, x: Any, clock: Any, geometry: Any, samples: An
     rear_x, rear_y, heading, steering, _, true_rear, true_front = plant_outputs(x, plant)
     clock[_TRUE_REAR] = true_rear
     clock[_TRUE_FRONT] = true_front
-    implement_x, implement_y = body_point(rear_x, rear_y, math.cos(heading), math.sin(heading),
-                                          loop[_I_S], loop[_I_Y])
-    matched_s, matched_d = project_point(pieces, poses, table, length, table_step, nodes,
-                                         weights, implement_x, implement_y,
-                                         clock[_IMPLEMENT_HINT], True, MATCH_WINDOW)
+    sin_h, cos_h = poly_sincos(heading)
+    implement_x, implement_y = body_point(rear_x, rear_y, cos_h, sin_h, loop[_I_S], loop[_I_Y])
+    # Matched within the window around the last match, Newton started from the match
+    # extrapolated from the last two (the implement moves smoothly along the path).
+    hint = clock[_IMPLEMENT_HINT]
+    matched_s, matched_d = track_point(pieces, poses, table, length, table_step, nodes,
+                                       weights, implement_x, implement_y, hint,
+                                       2.0 * hint - clock[_IMPLEMENT_PREVIOUS], MATCH_WINDOW)
+    clock[_IMPLEMENT_PREVIOUS] = hint
     clock[_IMPLEMENT_HINT] = matched_s
     if 0.0 <= matched_s <= length:
         count = int(clock[_SAMPLES])
@@ -424,6 +429,7 @@ def env_reset(loop: Any, plant: Any, profile: Any, observer: Any, noise: Any,
     clock[_STATUS] = RUNNING
     clock[_REAR_HINT] = loop[_REAR_HINT0]
     clock[_IMPLEMENT_HINT] = loop[_IMPLEMENT_HINT0]
+    clock[_IMPLEMENT_PREVIOUS] = loop[_IMPLEMENT_HINT0]
     plant_initial(loop[_REAR_X0], loop[_REAR_Y0], loop[_HEADING0], loop[_STEERING0], plant, x)
     _, sensor_offset = plant_actuator(plant)
     clock[_ACTING] = loop[_STEERING0] + sensor_offset
