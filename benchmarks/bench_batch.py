@@ -64,6 +64,7 @@ def _steps(outcomes) -> int:
 def bench_engines() -> None:
     """Runs per second of both engines on the same kind of runs, and the batch's scaling."""
     simulate_many(offsets_specs(4), engine="batch")  # compile (or load the cache)
+    simulate_many(offsets_specs(1), engine="scalar")  # the scalar engine's compiled step too
     scalar_specs = offsets_specs(8)
     start = time.perf_counter()
     scalar = simulate_many(scalar_specs, engine="scalar")
