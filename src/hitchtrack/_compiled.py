@@ -24,7 +24,14 @@ from typing import Any
 import numba
 from numba.extending import register_jitable
 
-__all__ = ["compiled", "jitable", "reachable_sources", "rebound", "source_tag", "specialised"]
+__all__ = ["FASTMATH", "compiled", "jitable", "reachable_sources", "rebound", "source_tag",
+           "specialised"]
+
+#: LLVM fast-math flags every compiled kernel gets: contraction to fused multiply–adds and no
+#: signed zeros. No reassociation (a sum keeps its order, so a run's result does not depend on
+#: how a kernel was inlined or vectorised), no ``nnan``/``ninf`` (the kernels test for NaN and
+#: infinity), no approximate functions or reciprocals.
+FASTMATH = frozenset({"contract", "nsz"})
 
 
 def jitable(function: Callable[..., Any]) -> Callable[..., Any]:
@@ -196,7 +203,9 @@ def compiled(function: Callable[..., Any], *, parallel: bool = False,
     Returns
     -------
     numba dispatcher
-        Compiled on first call, or loaded from the cache when no reachable source changed.
+        Compiled on first call, or loaded from the cache when no reachable source changed;
+        with the :data:`FASTMATH` flags and numpy's error model (a division by zero gives
+        ±inf or NaN, as in numpy, instead of raising).
     """
     scope = dict(namespace) if namespace is not None else function.__globals__
     tag = source_tag(function, scope)
@@ -206,4 +215,5 @@ def compiled(function: Callable[..., Any], *, parallel: bool = False,
     copy.__qualname__ = f"{function.__qualname__}{suffix}_{tag}"
     copy.__doc__ = function.__doc__
     copy.__module__ = function.__module__
-    return numba.njit(cache=True, parallel=parallel)(copy)
+    return numba.njit(cache=True, parallel=parallel, fastmath=set(FASTMATH),
+                      error_model="numpy")(copy)
