@@ -52,7 +52,7 @@ from typing import Any
 
 import numpy as np
 
-from hitchtrack._angles import wrap_angle
+from hitchtrack._angles import poly_sincos, wrap_angle
 from hitchtrack._compiled import compiled, jitable, specialised
 from hitchtrack.controllers.kernel import (
     ARC_LENGTH,
@@ -84,7 +84,7 @@ from hitchtrack.observers.linear_tangent import (
     observer_update,
 )
 from hitchtrack.observers.linear_tangent import STATE_SIZE as OBSERVER_STATE_SIZE
-from hitchtrack.paths.projection import MATCH_WINDOW, observe_pose, project_point
+from hitchtrack.paths.projection import MATCH_WINDOW, observe_pose, project_point, track_point
 from hitchtrack.simulation.scenario import Scenario
 
 __all__ = [
@@ -128,10 +128,11 @@ LOOP_FIELDS = ("implement_forward", "implement_left", "dt", "substeps", "ratio",
 #: Entries of a run's clock (its mutable scalars).
 CLOCK_FIELDS = ("time", "step", "tick", "status", "rear_hint", "implement_hint", "acting",
                 "first", "waiting", "samples", "traced", "last_time", "true_rear",
-                "true_front", "centre_hint", "shift_reading", "antenna_x", "antenna_y")
+                "true_front", "centre_hint", "shift_reading", "antenna_x", "antenna_y",
+                "implement_previous")
 (_TIME, _STEP, _TICK, _STATUS, _REAR_HINT, _IMPLEMENT_HINT, _ACTING, _FIRST, _WAITING,
  _SAMPLES, _TRACED, _LAST_TIME, _TRUE_REAR, _TRUE_FRONT, _CENTRE_HINT, _SHIFT_READING,
- _ANTENNA_X, _ANTENNA_Y) = range(len(CLOCK_FIELDS))
+ _ANTENNA_X, _ANTENNA_Y, _IMPLEMENT_PREVIOUS) = range(len(CLOCK_FIELDS))
 
 #: Channels recorded at every controller tick, in order: time [s], the true wheel angle δ
 #: [rad], the true signed lateral error of O [m] and the true frame position q [m] (0 without
@@ -323,11 +324,16 @@ def _truth(loop: Any, plant: Any, x: Any, clock: Any, geometry: Any, samples: An
     clock[_TRUE_REAR] = true_rear
     clock[_TRUE_FRONT] = true_front
     shift = plant_frame(x, plant)[0]
+    sin_h, cos_h = poly_sincos(heading)
     implement_x, implement_y = shifted_implement_point(
-        rear_x, rear_y, math.cos(heading), math.sin(heading), loop[_I_S], loop[_I_Y], shift)
-    matched_s, matched_d = project_point(pieces, poses, table, length, table_step, nodes,
-                                         weights, implement_x, implement_y,
-                                         clock[_IMPLEMENT_HINT], True, MATCH_WINDOW)
+        rear_x, rear_y, cos_h, sin_h, loop[_I_S], loop[_I_Y], shift)
+    # Matched within the window around the last match, Newton started from the match
+    # extrapolated from the last two (the implement moves smoothly along the path).
+    hint = clock[_IMPLEMENT_HINT]
+    matched_s, matched_d = track_point(pieces, poses, table, length, table_step, nodes,
+                                       weights, implement_x, implement_y, hint,
+                                       2.0 * hint - clock[_IMPLEMENT_PREVIOUS], MATCH_WINDOW)
+    clock[_IMPLEMENT_PREVIOUS] = hint
     clock[_IMPLEMENT_HINT] = matched_s
     if 0.0 <= matched_s <= length:
         count = int(clock[_SAMPLES])
@@ -503,6 +509,7 @@ def env_reset(loop: Any, plant: Any, profile: Any, observer: Any, noise: Any,
     clock[_REAR_HINT] = loop[_REAR_HINT0]
     clock[_CENTRE_HINT] = loop[_REAR_HINT0]
     clock[_IMPLEMENT_HINT] = loop[_IMPLEMENT_HINT0]
+    clock[_IMPLEMENT_PREVIOUS] = loop[_IMPLEMENT_HINT0]
     plant_initial(loop[_REAR_X0], loop[_REAR_Y0], loop[_HEADING0], loop[_STEERING0], plant, x)
     _, sensor_offset = plant_actuator(plant)
     clock[_ACTING] = loop[_STEERING0] + sensor_offset
