@@ -334,10 +334,16 @@ def simulate_batch(
             prepare_run(scenarios[i], preview=item.preview_distance, sideslip=sideslip[i],
                         trace_every=trace_every, capacity=capacity)[1]
             for i, item in zip(members, packed)]
+        # Inputs and state stacked; the output buffers (samples, trace, ticks) only
+        # allocated: the kernel writes them before any read, so their pages are touched only
+        # as far as a run gets (memory grows with the samples taken, not the capacity).
         arrays = [_stacked([getattr(item, name) for item in prepared])
                   for name in ("loop", "plant", "profile", "observer", "noise",
                                "steering_noise", "frame_noise", "x", "clock", "pending",
-                               "observer_state", "work", "samples", "trace", "ticks")]
+                               "observer_state", "work")]
+        arrays += [np.empty((len(prepared), *(max(getattr(item, name).shape[k]
+                                                   for item in prepared) for k in range(2))))
+                   for name in ("samples", "trace", "ticks")]
         rows = _stacked([item.row for item in packed])
         tables = _stacked([item.table for item in packed])
         states = _initial_states(kernel.init_state(), len(members))

@@ -523,9 +523,12 @@ def batch_runs(specs: Sequence[RunSpec], threads: int | None = None) -> list[Any
 
 
 def _simulate_batch(specs: Sequence[RunSpec], threads: int | None) -> list[RunOutcome]:
+    # One part at a time: a part's runs (their samples) are dropped once summarised.
     outcomes: list[RunOutcome] = []
-    for spec, run in zip(specs, batch_runs(specs, threads)):
-        outcomes.append(batch_outcome(spec, run))
+    for begin in range(0, len(specs), BATCH_SIZE):
+        part = specs[begin:begin + BATCH_SIZE]
+        outcomes.extend(batch_outcome(spec, run)
+                        for spec, run in zip(part, batch_runs(part, threads)))
     return outcomes
 
 
