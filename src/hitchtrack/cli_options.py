@@ -167,7 +167,7 @@ def build_parser() -> argparse.ArgumentParser:
     compare.add_argument("--quiet", action="store_true", help="no progress bar")
     compare.add_argument(
         "--study", choices=sorted({*STUDIES, *SIMULATION_STUDIES, "limit", "faults",
-                                   "paper-robot", "robustness", "side-shift"}),
+                                   "paper-robot", "robustness", "side-shift", "tradeoff"}),
         help="run one of the paper's studies instead: " + "; ".join(
             f"{name}: {spec.description}" for name, spec in STUDIES.items()) + "; " + "; ".join(
             f"{name}: {text}" for name, text in SIMULATION_STUDIES.items())
@@ -183,7 +183,11 @@ def build_parser() -> argparse.ArgumentParser:
         "observer, RTK noise, with one-factor sensitivity curves (docs/studies.md); "
         "side-shift: the preview controller alone and with a side-shift frame under "
         "tool-steer or coordinated, field and validation conditions, four mounts (--quick: one "
-        "seed)")
+        "seed); tradeoff: Pareto fronts of implement accuracy against steering and shift effort "
+        "over grids of the preview, predictive and backstepping parameters and of the "
+        "coordinated side-shift (work sharing, stroke, rate), validation, evaluation and field "
+        "paths, four mounts, RTK noise, with their knee points (docs/studies.md; --quick: 11 "
+        "configurations, 4 paths)")
     compare.add_argument("--observer", choices=SIDESLIP_SOURCES,
                          help="with --study: sideslip source of the cases that use one "
                          "(default: the study's)")
@@ -477,7 +481,8 @@ def _add_simulation_study_arguments(compare: argparse.ArgumentParser) -> None:
     group.add_argument("--quick", action="store_true",
                        help="coarse grids for a first look, as 'reproduce --quick': s_h every "
                        "10 cm, 3 speeds, 5x5 offsets, 3 training and 4 evaluation paths "
-                       "(limit: 3 evaluation paths; robustness: 3 robots, 3 evaluation paths)")
+                       "(limit: 3 evaluation paths; robustness: 3 robots, 3 evaluation paths; "
+                       "tradeoff: 11 configurations, 4 paths)")
     add_path_option(group, "--paths", allow_crossings=False,
                     what="evaluation paths of speed/offsets (default: evaluation)")
     add_path_option(group, "--training-paths",

@@ -39,7 +39,8 @@ def _study(options: argparse.Namespace) -> int:
     started = time.perf_counter()
     title: str | None = None
     fixed = {"faults": "docs/runtime.md", "paper-robot": "docs/studies.md",
-             "robustness": "docs/studies.md", "side-shift": "docs/side_shift.md"}
+             "robustness": "docs/studies.md", "side-shift": "docs/side_shift.md",
+             "tradeoff": "docs/studies.md"}
     for flag in ("observer", "terrain", "params", "gnss_noise"):
         if options.study in fixed and getattr(options, flag, None):
             raise ValueError(f"--{flag.replace('_', '-')} does not apply to --study "
@@ -95,6 +96,18 @@ def _study(options: argparse.Namespace) -> int:
             checkpoint=os.path.join(options.out, "study_robustness_checkpoint.jsonl"))
         table, figure, rows = format_robustness_table(study), "plot_robustness_study", study.runs
         title = table.splitlines()[0]
+    elif options.study == "tradeoff":
+        from hitchtrack.experiments.studies.tradeoff import (
+            format_tradeoff_table,
+            run_tradeoff_study,
+        )
+
+        os.makedirs(options.out, exist_ok=True)
+        study = run_tradeoff_study(
+            quick=options.quick, workers=_workers(options), progress=_progress(options),
+            checkpoint=os.path.join(options.out, "study_tradeoff_checkpoint.jsonl"))
+        table, figure, rows = format_tradeoff_table(study), "plot_tradeoff_study", study.runs
+        title = "tradeoff study: accuracy against effort, Pareto fronts and knees"
     else:
         from hitchtrack.experiments.studies.experiment_studies import run_study
         from hitchtrack.reports.results import format_study_table
@@ -113,7 +126,8 @@ def _study(options: argparse.Namespace) -> int:
     written = _write_results(
         options, table, f"study_{options.study}",
         lambda: _plot(figure)(study, title=title or table.splitlines()[0]), study.to_json,
-        always_json=options.study in ("faults", "paper-robot", "robustness", "side-shift"))
+        always_json=options.study in ("faults", "paper-robot", "robustness", "side-shift",
+                                      "tradeoff"))
     _done(len(rows), {"limit": "rows", "paper-robot": "variants"}.get(options.study, "runs"),
           started, written)
     return 0
