@@ -44,6 +44,7 @@ from hitchtrack.experiments.studies.reproduce import (
     REPRODUCED_STUDIES,
     ROBUSTNESS_STUDY,
     SIMULATION_STUDY_NAMES,
+    TRADEOFF_STUDY,
     StudyOutcome,
     excluded_controllers,
     mpc_available,
@@ -51,6 +52,7 @@ from hitchtrack.experiments.studies.reproduce import (
     run_experiment_study,
     run_robustness,
     run_simulation_study,
+    run_tradeoff,
 )
 from hitchtrack.experiments.studies.robustness import (
     RobustnessStudy,
@@ -63,6 +65,7 @@ from hitchtrack.experiments.studies.simulation_studies import (
     SpeedStudy,
     StudyGrid,
 )
+from hitchtrack.experiments.studies.tradeoff import TradeoffStudy, format_tradeoff_table
 from hitchtrack.io.outputs import write_json_atomic, write_text_atomic
 from hitchtrack.reports import sweeps as tables
 from hitchtrack.reports.results import format_study_table
@@ -203,6 +206,8 @@ def write_study_outputs(outcome: StudyOutcome, out: str, *, figures: bool = True
     result = outcome.result
     if isinstance(result, RobustnessStudy):
         table = format_robustness_table(result)
+    elif isinstance(result, TradeoffStudy):
+        table = format_tradeoff_table(result)
     elif isinstance(result, StudyResult):
         table = format_study_table(result)
     elif isinstance(result, HorizonStudy):
@@ -219,6 +224,8 @@ def write_study_outputs(outcome: StudyOutcome, out: str, *, figures: bool = True
 
     if isinstance(result, RobustnessStudy):
         figure = plots.plot_robustness_study(result, title=table.splitlines()[0])
+    elif isinstance(result, TradeoffStudy):
+        figure = plots.plot_tradeoff_study(result, title=table.splitlines()[0])
     elif isinstance(result, StudyResult):
         figure = plots.plot_comparison(result, title=table.splitlines()[0])
     elif isinstance(result, HorizonStudy):
@@ -319,6 +326,9 @@ def reproduce(
         elif name == ROBUSTNESS_STUDY:
             outcome = run_robustness(chosen, checkpoint=checkpoint, workers=workers,
                                      progress=progress)
+        elif name == TRADEOFF_STUDY:
+            outcome = run_tradeoff(chosen, checkpoint=checkpoint, workers=workers,
+                                   progress=progress)
         else:
             outcome = run_simulation_study(name, chosen, checkpoint=checkpoint,
                                            horizon_study=horizon_study, engine=engine,
@@ -372,6 +382,10 @@ _DESCRIPTIONS = {
     "robustness": "hitchtrack's own study, not the paper's: the preview controller (nominal, "
                   "adapting, identified and true models) and the other laws on sampled robots "
                   "the controllers do not know; `hitchtrack compare --study robustness`",
+    "tradeoff": "hitchtrack's own study, not the paper's: Pareto fronts of implement accuracy "
+                "against steering and shift effort over grids of the preview, predictive and "
+                "backstepping parameters and of the coordinated side-shift, with their knee "
+                "points; `hitchtrack compare --study tradeoff`",
 }
 
 _MARK = {True: "✔", False: "✘", None: "–"}
@@ -404,6 +418,15 @@ def _conditions_text(name: str, data: Mapping[str, Any]) -> str:
                 f"{len(conditions.get('mounts', []))} mounts, {conditions.get('speed')} m/s, "
                 f"terrain {conditions.get('terrain')}, sideslip {conditions.get('sideslip')}, "
                 f"GNSS noise {' m / '.join(str(value) for value in noise)} rad")
+    if name == TRADEOFF_STUDY:
+        noise = conditions.get("gnss_noise") or []
+        runs = conditions.get("runs") or []
+        return (f"{'quick form' if data.get('quick') else 'full grids'}, {len(runs)} "
+                f"conditions ({', '.join(str(row.get('name')) for row in runs)}) × "
+                f"{len(conditions.get('mounts', []))} mounts, {conditions.get('speed')} m/s, "
+                f"sideslip {conditions.get('sideslip')}, GNSS noise "
+                f"{' m / '.join(str(value) for value in noise)} rad, seed "
+                f"{conditions.get('seed')}, nominal robot known")
     if name in EXPERIMENT_STUDIES:
         join = lambda key: ", ".join(str(v) for v in conditions.get(key, []))  # noqa: E731
         return (f"parameter set `{conditions.get('parameter_set', data.get('parameter_set'))}` "
@@ -497,6 +520,22 @@ def _robustness_targets(data: Mapping[str, Any]) -> list[str]:
     return ["Targets:", ""] + [
         f"- {'OK' if target.get('met') else 'SLOW'}: {target.get('name')} — "
         f"{target.get('detail')}" for target in targets]
+
+
+def _tradeoff_knees(data: Mapping[str, Any]) -> list[str]:
+    """The tradeoff study's knee points, one per front (from its JSON)."""
+    fronts = data.get("fronts") or []
+    if not fronts:
+        return ["No front (no configuration completed every run)."]
+    lines = [f"Knee points (rule `{data.get('knee_method')}`):", ""]
+    for front in fronts:
+        accuracy, effort = front.get("objectives") or ["?", "?"]
+        values = [_num(value) for value in front.get("knee_objectives") or [None, None]]
+        lines.append(f"- {front.get('family')}, {accuracy} vs {effort}: "
+                     f"{front.get('knee_family')} {front.get('knee')} ({values[0]}, {values[1]}); "
+                     f"{len(front.get('points') or [])} of {front.get('candidates')} on the front"
+                     + (", degenerate" if front.get("degenerate") else ""))
+    return lines
 
 
 def _statuses(data: Mapping[str, Any]) -> str:
@@ -659,6 +698,8 @@ def build_report(data: Mapping[str, Mapping[str, Any]], *, grid: StudyGrid,
             lines += [*_offsets_table(study), ""]
         elif name == ROBUSTNESS_STUDY:
             lines += [*_robustness_targets(study), ""]
+        elif name == TRADEOFF_STUDY:
+            lines += [*_tradeoff_knees(study), ""]
         checks = paper.check_claims(name, study)
         if checks:
             lines += ["Claims of the paper:", ""]

@@ -9,9 +9,11 @@ The five experiment studies of ``hitchtrack compare --study`` (``methods``, ``mo
 :class:`~hitchtrack.experiments.studies.simulation_studies.StudyGrid`. Each returns a
 :class:`StudyOutcome`: the result, its JSON (with the study's conditions) and how many runs it
 took. :func:`hitchtrack.reports.reproduce.reproduce` writes their tables, figures and JSON and
-the report. The ``robustness`` study (hitchtrack's own, not the paper's: sampled robots the
-controllers do not know, :mod:`hitchtrack.experiments.studies.robustness`) runs last,
-:func:`run_robustness` (its ``--quick`` form on any grid but the full one).
+the report. hitchtrack's own studies, not the paper's, run last, each in its ``--quick`` form
+on any grid but the full one: ``robustness`` (sampled robots the controllers do not know,
+:mod:`hitchtrack.experiments.studies.robustness`, :func:`run_robustness`) and ``tradeoff``
+(Pareto fronts of accuracy against effort, :mod:`hitchtrack.experiments.studies.tradeoff`,
+:func:`run_tradeoff`).
 
 Grids
 -----
@@ -49,6 +51,12 @@ from hitchtrack.experiments.studies.simulation_studies import (
     StudyGrid,
     first_paths,
 )
+from hitchtrack.experiments.studies.tradeoff import (
+    FAMILIES,
+    TradeoffStudy,
+    run_tradeoff_study,
+    study_conditions,
+)
 from hitchtrack.paths import evaluation_paths, training_paths
 
 __all__ = [
@@ -61,6 +69,7 @@ __all__ = [
     "REPRODUCED_STUDIES",
     "ROBUSTNESS_STUDY",
     "SIMULATION_STUDY_NAMES",
+    "TRADEOFF_STUDY",
     "StudyOutcome",
     "excluded_controllers",
     "mpc_available",
@@ -68,6 +77,7 @@ __all__ = [
     "run_experiment_study",
     "run_robustness",
     "run_simulation_study",
+    "run_tradeoff",
 ]
 
 #: The studies of ``hitchtrack compare --study`` from the paper's EXPERIMENTS section.
@@ -76,10 +86,13 @@ EXPERIMENT_STUDIES = ("methods", "mounts", "rear-mpc", "ablation", "field")
 SIMULATION_STUDY_NAMES = ("horizon", "speed", "offsets")
 #: hitchtrack's study of robots the controllers do not know.
 ROBUSTNESS_STUDY = "robustness"
+#: hitchtrack's study of accuracy against effort over controller parameters.
+TRADEOFF_STUDY = "tradeoff"
 #: The studies that checkpoint their runs (and resume from them).
-CHECKPOINTED_STUDIES = (*SIMULATION_STUDY_NAMES, ROBUSTNESS_STUDY)
+CHECKPOINTED_STUDIES = (*SIMULATION_STUDY_NAMES, ROBUSTNESS_STUDY, TRADEOFF_STUDY)
 #: Every study, in the order they run and appear in the report.
-REPRODUCED_STUDIES = (*EXPERIMENT_STUDIES, *SIMULATION_STUDY_NAMES, ROBUSTNESS_STUDY)
+REPRODUCED_STUDIES = (*EXPERIMENT_STUDIES, *SIMULATION_STUDY_NAMES, ROBUSTNESS_STUDY,
+                      TRADEOFF_STUDY)
 #: Parameter set of the experiment studies: the paper's experimental Tables.
 EXPERIMENT_PARAMETER_SET = "field"
 #: The studies with MPC cases (left out without CasADi).
@@ -120,7 +133,7 @@ class StudyOutcome:
     """
 
     name: str
-    result: StudyResult | SimulationStudy | RobustnessStudy
+    result: StudyResult | SimulationStudy | RobustnessStudy | TradeoffStudy
     data: dict[str, Any]
     runs: int
     notes: tuple[str, ...] = field(default=())
@@ -238,7 +251,8 @@ class _SimulationOptions(TypedDict):
     horizons: tuple[float, ...]
 
 
-def _robustness_quick(grid: StudyGrid) -> bool:
+def _own_quick(grid: StudyGrid) -> bool:
+    """Whether hitchtrack's own studies run their ``--quick`` form: on any grid but the full."""
     return grid.name != studies.FULL_GRID.name
 
 
@@ -262,10 +276,35 @@ def run_robustness(grid: StudyGrid, *, checkpoint: str | None = None, workers: i
     -------
     StudyOutcome
     """
-    study = run_robustness_study(quick=_robustness_quick(grid), workers=workers,
+    study = run_robustness_study(quick=_own_quick(grid), workers=workers,
                                  progress=progress, checkpoint=checkpoint)
     return StudyOutcome(ROBUSTNESS_STUDY, study, study.to_json(),
                         len(study.runs) + len(study.sensitivity), study.notes)
+
+
+def run_tradeoff(grid: StudyGrid, *, checkpoint: str | None = None, workers: int = 1,
+                 progress: bool = False) -> StudyOutcome:
+    """Run the ``tradeoff`` study: in full on the full grid, its ``--quick`` form otherwise.
+
+    Parameters
+    ----------
+    grid : StudyGrid
+        Which form (:data:`~hitchtrack.experiments.studies.simulation_studies.FULL_GRID`:
+        the full parameter grids on every condition).
+    checkpoint : str, optional
+        JSON-lines checkpoint of its runs.
+    workers : int
+        Worker processes.
+    progress : bool
+        A progress bar.
+
+    Returns
+    -------
+    StudyOutcome
+    """
+    study = run_tradeoff_study(quick=_own_quick(grid), workers=workers, progress=progress,
+                               checkpoint=checkpoint)
+    return StudyOutcome(TRADEOFF_STUDY, study, study.to_json(), len(study.runs))
 
 
 def run_simulation_study(name: str, grid: StudyGrid, *, checkpoint: str | None = None,
@@ -358,12 +397,18 @@ def planned_runs(name: str, grid: StudyGrid, *, excluded: Sequence[str] = (),
         cases = [c for c in STUDIES[name].cases(None, None) if c.controller not in left_out]
         return f"{len(cases)} runs"
     if name == ROBUSTNESS_STUDY:
-        quick = _robustness_quick(grid)
+        quick = _own_quick(grid)
         paths = 1 + (QUICK_EVALUATION_PATHS if quick else len(evaluation_paths()))
         robots = QUICK_ROBOTS if quick else ROBOTS
         return (f"{robots * len(study_variants()) * paths * len(MOUNT_NAMES)} runs ({robots} "
                 f"robots × {len(study_variants())} controllers × {paths} paths × "
                 f"{len(MOUNT_NAMES)} mounts) + the sensitivity curves")
+    if name == TRADEOFF_STUDY:
+        quick = _own_quick(grid)
+        configurations = sum(len(family.configurations(quick)) for family in FAMILIES)
+        conditions = len(study_conditions(quick))
+        return (f"{configurations * conditions * len(MOUNT_NAMES)} runs ({configurations} "
+                f"configurations × {conditions} conditions × {len(MOUNT_NAMES)} mounts)")
     training = len(_training(grid))
     evaluation = grid.evaluation_paths or 17
     search = len(MOUNT_NAMES) * len(grid.speeds) * len(grid.horizons) * training

@@ -11,7 +11,7 @@ runs grids of controller parameters (:data:`FAMILIES`):
   to the steering, 0 gives it to the frame), the frame's stroke and its largest shift rate
   (:data:`SIDE_SHIFT_GRID`, strokes 0.05–0.3 m, rates 0.05–0.3 m/s, time constant 0.2 s).
 
-Every configuration runs on the conditions of :data:`CONDITIONS` (the validation path and the
+Every configuration runs on the conditions of :func:`study_conditions` (the validation path and the
 17 evaluation paths on wet soil, no tool; the ``field`` study's path on tilled soil with the
 weeder and with the spring-tine cultivator) with the four mounts, at 1 m/s, with the sideslip
 observer and RTK-like GNSS noise (:data:`~hitchtrack.experiments.studies.limit_study.RTK_NOISE`),
@@ -56,7 +56,6 @@ from hitchtrack.paths import Path, evaluation_paths, field_path, validation_path
 
 __all__ = [
     "BACKSTEPPING_GRID",
-    "CONDITIONS",
     "FAMILIES",
     "FLAT_EFFORT",
     "FRONTS",
@@ -77,6 +76,7 @@ __all__ = [
     "knee_point",
     "pareto_front",
     "run_tradeoff_study",
+    "study_conditions",
     "tradeoff_specs",
 ]
 
@@ -187,7 +187,14 @@ class Condition:
     parameter_set: str
 
 
-def _conditions(quick: bool) -> tuple[Condition, ...]:
+def study_conditions(quick: bool) -> tuple[Condition, ...]:
+    """The conditions of the full study, or of ``--quick``.
+
+    Full: the validation path and the 17 evaluation paths (wet soil, no tool, parameter set
+    ``simulation``), the field path on tilled soil with the weeder and with the cultivator
+    (parameter set ``field``). ``--quick``: the validation path, :data:`QUICK_EVALUATION_PATHS`
+    and the field path with the weeder.
+    """
     names = list(evaluation_paths())
     chosen = [name for name in names if name in QUICK_EVALUATION_PATHS] if quick else names
     rows = [Condition("validation", "validation", "wet-soil", "none", "simulation")]
@@ -195,11 +202,6 @@ def _conditions(quick: bool) -> tuple[Condition, ...]:
     tools = ("weeder",) if quick else ("weeder", "cultivator")
     rows += [Condition(f"field-{tool}", "field", "tilled-soil", tool, "field") for tool in tools]
     return tuple(rows)
-
-
-#: The conditions of the full study (``--quick``: the validation path,
-#: :data:`QUICK_EVALUATION_PATHS` and the field path with the weeder).
-CONDITIONS = _conditions(False)
 
 
 @dataclass(frozen=True)
@@ -659,7 +661,7 @@ def tradeoff_specs(quick: bool, families: Sequence[str] | None = None
             continue
         for parameters in family.configurations(quick):
             label = label_of(parameters)
-            for condition in _conditions(quick):
+            for condition in study_conditions(quick):
                 for mount_name in MOUNTS:
                     specs.append((family.name, label, condition.name, mount_name,
                                   _spec(family, parameters, condition, paths[condition.path],
@@ -723,7 +725,7 @@ def run_tradeoff_study(*, quick: bool = False, families: Sequence[str] | None = 
             points.append(_summarise(family.name, label, parameters,
                                      [run for run in runs
                                       if run.family == family.name and run.label == label]))
-    return TradeoffStudy(quick, _conditions(quick), tuple(points), tuple(runs), knee_method)
+    return TradeoffStudy(quick, study_conditions(quick), tuple(points), tuple(runs), knee_method)
 
 
 #: Column headings and widths of the table: attribute → (heading, format).
