@@ -318,6 +318,8 @@ class TradeoffPoint:
         Mean shift travel per run [m] (0 without a frame).
     shift_stroke_p95 : float
         Largest stroke p95 [m] (0 without a frame).
+    worst_case : str
+        Condition and mount of the run with the largest transition peak.
     """
 
     family: str
@@ -331,6 +333,7 @@ class TradeoffPoint:
     steering_jerk_rms: float
     shift_travel: float
     shift_stroke_p95: float
+    worst_case: str = ""
 
     @property
     def eligible(self) -> bool:
@@ -347,10 +350,11 @@ class TradeoffPoint:
     @classmethod
     def from_json(cls, row: Mapping[str, Any]) -> TradeoffPoint:
         """Inverse of :meth:`to_json`."""
-        numbers = [_number(row[item.name]) for item in dataclasses.fields(cls)[5:]]
+        numbers = [_number(row[item.name]) for item in dataclasses.fields(cls)[5:-1]]
         return cls(str(row["family"]), str(row["label"]),
                    tuple((str(key), float(value)) for key, value in row["parameters"].items()),
-                   int(row["runs"]), int(row["completed"]), *numbers)
+                   int(row["runs"]), int(row["completed"]), *numbers,
+                   str(row.get("worst_case", "")))
 
 
 def _value(point: Any, name: str) -> float:
@@ -675,7 +679,10 @@ def _summarise(family: str, label: str, parameters: tuple[tuple[str, float], ...
     done = [run for run in simulated if run.status == "completed"]
     values = {name: _aggregate([getattr(run, name) for run in done], how)
               for name, how in AGGREGATES.items()}
-    return TradeoffPoint(family, label, parameters, len(simulated), len(done), **values)
+    peaks = [run for run in done if not math.isnan(run.worst_transition)]
+    worst = max(peaks, key=lambda run: run.worst_transition) if peaks else None
+    return TradeoffPoint(family, label, parameters, len(simulated), len(done), **values,
+                         worst_case=f"{worst.condition} {worst.mount}" if worst else "")
 
 
 def run_tradeoff_study(*, quick: bool = False, families: Sequence[str] | None = None,
@@ -791,11 +798,12 @@ def format_tradeoff_table(study: TradeoffStudy) -> str:
             low, high = front.effort_range
             note += (f" — {_NAMES[effort]} {low:.4f}–{high:.4f} over the configurations, "
                      f"within {FLAT_EFFORT:.0%}: in effect the front is the most accurate")
+        where = f" ({knee.worst_case})" if accuracy == "worst_transition" else ""
         lines.append(
             f"  {front.family} — {_NAMES[accuracy]} vs {_NAMES[effort]}: {len(front.points)} of "
             f"{front.candidates} on the front; knee {knee.family} {knee.label}: "
-            f"{getattr(knee, accuracy):.4f} {_UNITS[accuracy]}, {getattr(knee, effort):.4f} "
-            f"{_UNITS[effort]}{note}")
+            f"{getattr(knee, accuracy):.4f} {_UNITS[accuracy]}{where}, "
+            f"{getattr(knee, effort):.4f} {_UNITS[effort]}{note}")
     failed = [point for point in study.points if not point.eligible]
     if failed:
         lines.append("on no front (a run diverged or timed out): " + "; ".join(
