@@ -134,7 +134,7 @@ def test_grids_and_conditions():
                                                   * len(preview.grid["damping"]))
     assert label_of(preview.configurations(True)[0]) == "ω 0.5 ζ 0.9"
     full = study_conditions(False)
-    assert [c.name for c in full][0] == "validation"
+    assert full[0].name == "validation"
     assert len(full) == 1 + 17 + 2 and {c.tool for c in full} == {"none", "weeder", "cultivator"}
     assert len(study_conditions(True)) == 4
     with pytest.raises(ValueError, match="knee_method"):
