@@ -290,9 +290,10 @@ class TradeoffRun:
     @classmethod
     def from_json(cls, row: Mapping[str, Any]) -> TradeoffRun:
         """Inverse of :meth:`to_json`."""
-        texts = [str(row[name]) for name in ("family", "label", "condition", "mount", "status")]
-        numbers = [_number(row[item.name]) for item in dataclasses.fields(cls)[5:]]
-        return cls(*texts, *numbers)
+        values: dict[str, Any] = {item.name: _number(row[item.name])
+                                  for item in dataclasses.fields(cls)[5:]}
+        return cls(str(row["family"]), str(row["label"]), str(row["condition"]),
+                   str(row["mount"]), str(row["status"]), **values)
 
 
 @dataclass(frozen=True)
@@ -350,11 +351,12 @@ class TradeoffPoint:
     @classmethod
     def from_json(cls, row: Mapping[str, Any]) -> TradeoffPoint:
         """Inverse of :meth:`to_json`."""
-        numbers = [_number(row[item.name]) for item in dataclasses.fields(cls)[5:-1]]
+        values: dict[str, Any] = {item.name: _number(row[item.name])
+                                  for item in dataclasses.fields(cls)[5:-1]}
         return cls(str(row["family"]), str(row["label"]),
                    tuple((str(key), float(value)) for key, value in row["parameters"].items()),
-                   int(row["runs"]), int(row["completed"]), *numbers,
-                   str(row.get("worst_case", "")))
+                   int(row["runs"]), int(row["completed"]), **values,
+                   worst_case=str(row.get("worst_case", "")))
 
 
 def _value(point: Any, name: str) -> float:
@@ -532,7 +534,11 @@ def _aggregate(values: Sequence[float], how: str) -> float:
         return math.nan
     if how == "rms":
         return float(np.sqrt(np.mean(finite * finite)))
-    return float({"median": np.median, "mean": np.mean, "max": np.max}[how](finite))
+    if how == "median":
+        return float(np.median(finite))
+    if how == "mean":
+        return float(np.mean(finite))
+    return float(np.max(finite))
 
 
 @dataclass(frozen=True)
@@ -628,18 +634,20 @@ def _spec(family: Family, parameters: tuple[tuple[str, float], ...], condition: 
           path: Path, mount_name: str) -> RunSpec:
     implement = MOUNTS[mount_name]
     values = dict(parameters)
-    common = {"speed": SPEED, "sideslip": SIDESLIP, "terrain": condition.terrain,
-              "tool": condition.tool, "gnss_noise": RTK_NOISE, "seed": SEED}
-    base = parameter_set_params(family.controller, implement, condition.parameter_set)
-    if not family.side_shift:
-        return RunSpec(path, condition.path, family.controller, implement,
-                       params=dataclasses.replace(base, **values), **common)
-    frame = SideShiftParams(stroke=values["stroke"], max_rate=values["max_rate"],
-                            time_constant=SHIFT_TIME_CONSTANT)
-    return RunSpec(path, condition.path, family.controller, implement, params=base,
-                   side_shift=frame, shift_controller="coordinated",
-                   shift_params=CoordinatedShiftParams(steering_share=values["steering_share"]),
-                   **common)
+    params = parameter_set_params(family.controller, implement, condition.parameter_set)
+    frame: SideShiftParams | None = None
+    shift: CoordinatedShiftParams | None = None
+    if family.side_shift:
+        frame = SideShiftParams(stroke=values["stroke"], max_rate=values["max_rate"],
+                                time_constant=SHIFT_TIME_CONSTANT)
+        shift = CoordinatedShiftParams(steering_share=values["steering_share"])
+    else:
+        params = dataclasses.replace(params, **values)
+    return RunSpec(path, condition.path, family.controller, implement, speed=SPEED,
+                   params=params, sideslip=SIDESLIP, terrain=condition.terrain,
+                   tool=condition.tool, gnss_noise=RTK_NOISE, seed=SEED, side_shift=frame,
+                   shift_controller=None if shift is None else "coordinated",
+                   shift_params=shift)
 
 
 def tradeoff_specs(quick: bool, families: Sequence[str] | None = None
@@ -715,11 +723,11 @@ def run_tradeoff_study(*, quick: bool = False, families: Sequence[str] | None = 
                                   progress=progress, checkpoint=checkpoint,
                                   desc="study tradeoff")
     runs = []
-    for (family, label, condition, mount_name, _), outcome in zip(labelled, outcomes):
+    for (family_name, label, condition, mount_name, _), outcome in zip(labelled, outcomes):
         efforts = [getattr(outcome, name) for name in ("steering_rate_rms", "steering_jerk_rms",
                                                        "shift_travel", "shift_stroke_p95")]
         runs.append(TradeoffRun(
-            family, label, condition, mount_name, outcome.status, outcome.worst_transition,
+            family_name, label, condition, mount_name, outcome.status, outcome.worst_transition,
             outcome.median, *(math.nan if value is None else float(value)
                               for value in efforts[:2]),
             *(0.0 if value is None else float(value) for value in efforts[2:])))
