@@ -22,8 +22,8 @@ from typing import Any
 from hitchtrack.io._files import atomic_path, atomic_text_file, write_text
 
 __all__ = ["DEFAULT_OUT", "FIGURE_FORMATS", "atomic_path", "check_output_file",
-           "check_output_folder", "figure_file", "write_json_atomic",
-           "write_text_atomic"]
+           "check_output_folder", "figure_file", "json_number", "number_or_nan",
+           "write_json_atomic", "write_text_atomic"]
 
 #: The output folder of the commands that write a table and a figure, unless told otherwise.
 DEFAULT_OUT = "hitchtrack-out"
@@ -133,6 +133,16 @@ def write_json_atomic(data: Any, file: str | os.PathLike[str]) -> None:
     with atomic_text_file(file, suffix=".json") as stream:
         json.dump(_null_nan(data), stream, indent=2)
         stream.write("\n")
+
+
+def json_number(value: float) -> float | None:
+    """A float for a JSON row: NaN as ``None`` (``null``)."""
+    return None if math.isnan(value) else float(value)
+
+
+def number_or_nan(value: float | None) -> float:
+    """Inverse of :func:`json_number`: ``None`` as NaN."""
+    return math.nan if value is None else float(value)
 
 
 def _null_nan(value: Any) -> Any:

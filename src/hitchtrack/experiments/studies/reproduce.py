@@ -52,10 +52,10 @@ from hitchtrack.experiments.studies.simulation_studies import (
     first_paths,
 )
 from hitchtrack.experiments.studies.tradeoff import (
-    FAMILIES,
     TradeoffStudy,
     run_tradeoff_study,
     study_conditions,
+    study_configurations,
 )
 from hitchtrack.paths import evaluation_paths, training_paths
 
@@ -405,7 +405,7 @@ def planned_runs(name: str, grid: StudyGrid, *, excluded: Sequence[str] = (),
                 f"{len(MOUNT_NAMES)} mounts) + the sensitivity curves")
     if name == TRADEOFF_STUDY:
         quick = _own_quick(grid)
-        configurations = sum(len(family.configurations(quick)) for family in FAMILIES)
+        configurations = len(study_configurations(quick))
         conditions = len(study_conditions(quick))
         return (f"{configurations * conditions * len(MOUNT_NAMES)} runs ({configurations} "
                 f"configurations × {conditions} conditions × {len(MOUNT_NAMES)} mounts)")

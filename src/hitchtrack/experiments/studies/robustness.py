@@ -44,6 +44,7 @@ from hitchtrack.experiments.running.runs import RunSpec, simulate_spec_result
 from hitchtrack.experiments.running.sweep import run_distinct_specs
 from hitchtrack.experiments.studies.limit_study import RTK_NOISE, Target
 from hitchtrack.io.drive_log import DriveLog
+from hitchtrack.io.outputs import json_number, number_or_nan
 from hitchtrack.params import MOUNTS, terrain
 from hitchtrack.paths import Path, evaluation_paths, validation_path
 from hitchtrack.robots import (
@@ -144,20 +145,12 @@ def study_variants(labels: Sequence[str] | None = None) -> tuple[Variant, ...]:
                  and (labels is None or variant.label in labels))
 
 
-def _plain(value: float) -> float | None:
-    return None if math.isnan(value) else float(value)
-
-
-def _number(value: float | None) -> float:
-    return math.nan if value is None else float(value)
-
-
 class _JsonRow:
     """``to_json`` of a dataclass of plain fields."""
 
     def to_json(self) -> dict[str, Any]:
         """The row as JSON (its float NaNs as null)."""
-        return {item.name: _plain(value) if isinstance(value, float) else value
+        return {item.name: json_number(value) if isinstance(value, float) else value
                 for item in dataclasses.fields(self)  # type: ignore[arg-type]
                 for value in (getattr(self, item.name),)}
 
@@ -192,7 +185,8 @@ class RobustnessRun(_JsonRow):
     def from_json(cls, row: dict[str, Any]) -> RobustnessRun:
         """Inverse of :meth:`to_json`."""
         return cls(int(row["robot"]), str(row["variant"]), str(row["path"]), str(row["mount"]),
-                   str(row["status"]), _number(row["worst_transition"]), _number(row["median"]))
+                   str(row["status"]), number_or_nan(row["worst_transition"]),
+                   number_or_nan(row["median"]))
 
 
 @dataclass(frozen=True)
@@ -247,9 +241,9 @@ class SummaryRow:
         """The row as JSON (NaN as null)."""
         return {"variant": self.variant, "mount": self.mount, "runs": self.runs,
                 "completed": self.completed,
-                **{f"worst_transition_{name}": _plain(value)
+                **{f"worst_transition_{name}": json_number(value)
                    for name, value in zip(("p50", "p95", "max"), self.worst)},
-                **{f"median_{name}": _plain(value)
+                **{f"median_{name}": json_number(value)
                    for name, value in zip(("p50", "p95", "max"), self.median)}}
 
 

@@ -50,6 +50,7 @@ from hitchtrack.controllers.side_shift.coordinated import CoordinatedShiftParams
 from hitchtrack.experiments.running.runs import RunSpec
 from hitchtrack.experiments.running.sweep import run_distinct_specs
 from hitchtrack.experiments.studies.limit_study import RTK_NOISE
+from hitchtrack.io.outputs import json_number, number_or_nan
 from hitchtrack.models.side_shift import SideShiftParams
 from hitchtrack.params import MOUNTS
 from hitchtrack.paths import Path, evaluation_paths, field_path, validation_path
@@ -77,6 +78,7 @@ __all__ = [
     "pareto_front",
     "run_tradeoff_study",
     "study_conditions",
+    "study_configurations",
     "tradeoff_specs",
 ]
 
@@ -239,14 +241,6 @@ FRONTS = (
 )
 
 
-def _plain(value: float) -> float | None:
-    return None if math.isnan(value) else float(value)
-
-
-def _number(value: float | None) -> float:
-    return math.nan if value is None else float(value)
-
-
 def label_of(parameters: Sequence[tuple[str, float]]) -> str:
     """A configuration's label, e.g. ``"ω 1 ζ 0.9"``."""
     return " ".join(f"{SYMBOLS.get(name, name)} {value:g}" for name, value in parameters)
@@ -284,13 +278,13 @@ class TradeoffRun:
 
     def to_json(self) -> dict[str, Any]:
         """The run as JSON (NaN as null)."""
-        return {name: _plain(value) if isinstance(value, float) else value
+        return {name: json_number(value) if isinstance(value, float) else value
                 for name, value in vars(self).items()}
 
     @classmethod
     def from_json(cls, row: Mapping[str, Any]) -> TradeoffRun:
         """Inverse of :meth:`to_json`."""
-        values: dict[str, Any] = {item.name: _number(row[item.name])
+        values: dict[str, Any] = {item.name: number_or_nan(row[item.name])
                                   for item in dataclasses.fields(cls)[5:]}
         return cls(str(row["family"]), str(row["label"]), str(row["condition"]),
                    str(row["mount"]), str(row["status"]), **values)
@@ -343,7 +337,7 @@ class TradeoffPoint:
 
     def to_json(self) -> dict[str, Any]:
         """The configuration as JSON (NaN as null)."""
-        row = {name: _plain(value) if isinstance(value, float) else value
+        row = {name: json_number(value) if isinstance(value, float) else value
                for name, value in vars(self).items()}
         row["parameters"] = dict(self.parameters)
         return row
@@ -351,7 +345,7 @@ class TradeoffPoint:
     @classmethod
     def from_json(cls, row: Mapping[str, Any]) -> TradeoffPoint:
         """Inverse of :meth:`to_json`."""
-        values: dict[str, Any] = {item.name: _number(row[item.name])
+        values: dict[str, Any] = {item.name: number_or_nan(row[item.name])
                                   for item in dataclasses.fields(cls)[5:-1]}
         return cls(str(row["family"]), str(row["label"]),
                    tuple((str(key), float(value)) for key, value in row["parameters"].items()),
@@ -522,10 +516,10 @@ class ParetoFront:
         return {"family": self.family, "objectives": list(self.objectives),
                 "points": [point.label for point in self.points], "knee": self.knee.label,
                 "knee_family": self.knee.family,
-                "knee_objectives": [_plain(getattr(self.knee, name))
+                "knee_objectives": [json_number(getattr(self.knee, name))
                                     for name in self.objectives],
                 "candidates": self.candidates, "degenerate": self.degenerate,
-                "effort_range": [_plain(value) for value in self.effort_range]}
+                "effort_range": [json_number(value) for value in self.effort_range]}
 
 
 def _aggregate(values: Sequence[float], how: str) -> float:
@@ -650,6 +644,26 @@ def _spec(family: Family, parameters: tuple[tuple[str, float], ...], condition: 
                    shift_params=shift)
 
 
+def study_configurations(quick: bool, families: Sequence[str] | None = None
+                         ) -> list[tuple[Family, tuple[tuple[str, float], ...]]]:
+    """Every (family, parameters) the study runs, in table order.
+
+    Parameters
+    ----------
+    quick : bool
+        The ``--quick`` grids.
+    families : sequence of str, optional
+        Names of :data:`FAMILIES` to run (all by default; ``ValueError`` for another name).
+    """
+    known = [family.name for family in FAMILIES]
+    unknown = sorted(set(families or ()) - set(known))
+    if unknown:
+        raise ValueError(f"unknown families {unknown}; choose from {known}")
+    return [(family, parameters) for family in FAMILIES
+            if families is None or family.name in families
+            for parameters in family.configurations(quick)]
+
+
 def tradeoff_specs(quick: bool, families: Sequence[str] | None = None
                    ) -> list[tuple[str, str, str, str, RunSpec]]:
     """The study's runs, each with (family, label, condition, mount) (module docstring).
@@ -661,23 +675,16 @@ def tradeoff_specs(quick: bool, families: Sequence[str] | None = None
     families : sequence of str, optional
         Names of :data:`FAMILIES` to run (all by default).
     """
-    known = [family.name for family in FAMILIES]
-    unknown = sorted(set(families or ()) - set(known))
-    if unknown:
-        raise ValueError(f"unknown families {unknown}; choose from {known}")
     paths: dict[str, Path] = {"validation": validation_path(), "field": field_path(),
                               **evaluation_paths()}
     specs = []
-    for family in FAMILIES:
-        if families is not None and family.name not in families:
-            continue
-        for parameters in family.configurations(quick):
-            label = label_of(parameters)
-            for condition in study_conditions(quick):
-                for mount_name in MOUNTS:
-                    specs.append((family.name, label, condition.name, mount_name,
-                                  _spec(family, parameters, condition, paths[condition.path],
-                                        mount_name)))
+    for family, parameters in study_configurations(quick, families):
+        label = label_of(parameters)
+        for condition in study_conditions(quick):
+            for mount_name in MOUNTS:
+                specs.append((family.name, label, condition.name, mount_name,
+                              _spec(family, parameters, condition, paths[condition.path],
+                                    mount_name)))
     return specs
 
 
@@ -731,15 +738,12 @@ def run_tradeoff_study(*, quick: bool = False, families: Sequence[str] | None = 
             outcome.median, *(math.nan if value is None else float(value)
                               for value in efforts[:2]),
             *(0.0 if value is None else float(value) for value in efforts[2:])))
-    points = []
-    for family in FAMILIES:
-        if families is not None and family.name not in families:
-            continue
-        for parameters in family.configurations(quick):
-            label = label_of(parameters)
-            points.append(_summarise(family.name, label, parameters,
-                                     [run for run in runs
-                                      if run.family == family.name and run.label == label]))
+    grouped: dict[tuple[str, str], list[TradeoffRun]] = {}
+    for run in runs:
+        grouped.setdefault((run.family, run.label), []).append(run)
+    points = [_summarise(family.name, label_of(parameters), parameters,
+                         grouped[(family.name, label_of(parameters))])
+              for family, parameters in study_configurations(quick, families)]
     return TradeoffStudy(quick, study_conditions(quick), tuple(points), tuple(runs), knee_method)
 
 
