@@ -11,6 +11,7 @@ from hypothesis import strategies as st
 from hitchtrack.experiments.studies.tradeoff import (
     FAMILIES,
     SIDE_SHIFT_GRID,
+    Family,
     TradeoffPoint,
     TradeoffStudy,
     knee_point,
@@ -137,5 +138,9 @@ def test_grids_and_conditions():
     assert full[0].name == "validation"
     assert len(full) == 1 + 17 + 2 and {c.tool for c in full} == {"none", "weeder", "cultivator"}
     assert len(study_conditions(True)) == 4
+    with pytest.raises(ValueError, match="the same parameters"):
+        Family("x", "preview", {"bandwidth": (1.0,)}, {"damping": (0.9,)})
+    with pytest.raises(ValueError, match="at least one value"):
+        Family("x", "preview", {"bandwidth": ()}, {"bandwidth": (1.0,)})
     with pytest.raises(ValueError, match="knee_method"):
         TradeoffStudy(True, (), (), (), knee_method="elbow")

@@ -151,6 +151,15 @@ class Family:
     quick_grid: dict[str, tuple[float, ...]]
     side_shift: bool = False
 
+    def __post_init__(self) -> None:
+        for name, grid in (("grid", self.grid), ("quick_grid", self.quick_grid)):
+            if not grid or any(not values for values in grid.values()):
+                raise ValueError(f"Family {self.name!r}: {name} needs at least one value per "
+                                 f"parameter, got {grid!r}")
+        if set(self.grid) != set(self.quick_grid):
+            raise ValueError(f"Family {self.name!r}: grid and quick_grid must set the same "
+                             f"parameters, got {sorted(self.grid)} and {sorted(self.quick_grid)}")
+
     def configurations(self, quick: bool) -> list[tuple[tuple[str, float], ...]]:
         """Every combination of the grid, the first parameter slowest."""
         grid = self.quick_grid if quick else self.grid
