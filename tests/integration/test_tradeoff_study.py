@@ -22,7 +22,7 @@ from hitchtrack.params import MOUNTS
 pytestmark = pytest.mark.slow
 
 #: Measured 2026-12-21 on the validation path (ζ = 0.9, RTK noise, seed 0): from ω = 0.5 to
-#: 2 the steering rate RMS grows 5.1–5.6× per mount and the worst transition 1.8–2.8× (the
+#: 2 the steering rate RMS grows 5.0–5.6× per mount and the worst transition 1.8–2.8× (the
 #: stiffer feedback follows the GNSS noise). The bounds leave a margin below both.
 RATE_GROWTH = 3.0
 WORST_GROWTH = 1.3
