@@ -37,12 +37,13 @@ def _wrap_angle_compiled(angle):  # type: ignore[no-untyped-def]
 
 # -- Polynomial forms of atan2, sin and cos ------------------------------------------------
 #
-# The compiled loops spend most of their time in atan2, sin and cos (the tyre model's slip
-# angles, the heading's rotation, the path's arcs). libm's versions are opaque calls to LLVM:
-# they cost 15–40 ns each and stop the loop vectoriser (current llvmlite wheels ship no vector
-# math library). These forms are arithmetic, comparisons and selects only, within about one
-# unit in the last place of libm's (tests/unit/test_kernels.py), and every engine calls the
-# same ones, so the scalar and batch engines keep agreeing to the bit. Plain Python floats
+# The path kernels (arcs and clothoids of the projection) use these. libm's versions are
+# opaque calls to LLVM that stop the loop vectoriser (current llvmlite wheels ship no vector
+# math library); in scalar compiled code they are about as fast (the plant keeps libm's,
+# measured faster there, hitchtrack.models.dynamic). These forms are arithmetic, comparisons
+# and selects only, within about one unit in the last place of libm's
+# (tests/unit/test_kernels.py), and every engine calls the same ones, so the scalar and batch
+# engines keep agreeing to the bit. Plain Python floats
 # give the same values (the functions are ordinary Python too).
 
 _PI = math.pi

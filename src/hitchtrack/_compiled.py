@@ -34,9 +34,14 @@ __all__ = ["FASTMATH", "compiled", "jitable", "reachable_sources", "rebound", "s
 FASTMATH = frozenset({"contract", "nsz"})
 
 
-def jitable(function: Callable[..., Any]) -> Callable[..., Any]:
-    """Make ``function`` callable from compiled code; return it unchanged (a Python function)."""
-    register_jitable(function)
+def jitable(function: Callable[..., Any], *, inline: bool = False) -> Callable[..., Any]:
+    """Make ``function`` callable from compiled code; return it unchanged (a Python function).
+
+    With ``inline``, numba inlines its body into every compiled caller (numba's
+    ``inline="always"``) instead of calling it: for the small kernels of a plant step, where
+    a call (its arguments passed through memory) costs as much as the body.
+    """
+    register_jitable(inline="always" if inline else "never")(function)
     return function
 
 
@@ -149,7 +154,8 @@ def rebound(function: Callable[..., Any], **names: Any) -> Callable[..., Any]:
     return jitable(copy)
 
 
-def specialised(functions: Mapping[str, Callable[..., Any]], **names: Any
+def specialised(functions: Mapping[str, Callable[..., Any]], *,
+                inline: frozenset[str] = frozenset(), **names: Any
                 ) -> dict[str, Callable[..., Any]]:
     """Jitable copies of a set of kernels that call each other, seeing ``names`` instead.
 
@@ -161,6 +167,9 @@ def specialised(functions: Mapping[str, Callable[..., Any]], **names: Any
     ----------
     functions : mapping of str to function
         The kernels, under the names they call each other by (all from one module).
+    inline : frozenset of str
+        Names of the kernels whose copies are inlined into their compiled callers
+        (:func:`jitable` with ``inline``).
     **names
         Globals to replace (e.g. ``plant_derivative=...``).
 
@@ -179,7 +188,7 @@ def specialised(functions: Mapping[str, Callable[..., Any]], **names: Any
         copy.__qualname__ = function.__qualname__
         copy.__doc__ = function.__doc__
         copy.__module__ = function.__module__
-        copies[name] = jitable(copy)
+        copies[name] = jitable(copy, inline=name in inline)
     scope.update(copies)
     return copies
 

@@ -29,7 +29,6 @@ from typing import Any
 
 import numpy as np
 
-from hitchtrack._angles import poly_atan2, poly_cos, poly_sin, poly_sincos
 from hitchtrack._compiled import jitable
 from hitchtrack._validation import require_range
 from hitchtrack.laws._numeric import kernel
@@ -347,11 +346,11 @@ def external_forces_kernel(time: float, heading: float, lateral_speed: float,
     lateral = 0.0
     moment = 0.0
     if slope_force != 0.0:
-        lateral += slope_force * poly_sin(downhill_direction - heading)
+        lateral += slope_force * math.sin(downhill_direction - heading)
     if draft_force != 0.0 or lateral_stiffness != 0.0:
         scale = tool_multiplier_kernel(time, speed, profile, spacing)
         tool_lateral_speed = lateral_speed + yaw_rate * arm_x
-        side = -lateral_stiffness * scale * poly_atan2(tool_lateral_speed, speed)
+        side = -lateral_stiffness * scale * math.atan2(tool_lateral_speed, speed)
         draft = draft_force * scale
         lateral += side
         # Moment of (−draft, side) applied at (arm_x, arm_y): arm_x·side + arm_y·draft.
@@ -379,12 +378,13 @@ def dynamic_bicycle_derivative(heading: float, lateral_speed: float, yaw_rate: f
     (:func:`~hitchtrack.models.actuator.actuator_rate_kernel`; ``command`` is the one reaching
     the actuator, after its dead time).
     """
-    slip_front = steering - poly_atan2(lateral_speed + cog_to_front * yaw_rate, speed)
-    slip_rear = -poly_atan2(lateral_speed - cog_to_rear * yaw_rate, speed)
+    slip_front = steering - math.atan2(lateral_speed + cog_to_front * yaw_rate, speed)
+    slip_rear = -math.atan2(lateral_speed - cog_to_rear * yaw_rate, speed)
     force_front = stiffness_front * slip_front
     force_rear = stiffness_rear * slip_rear
-    cos_delta = poly_cos(steering)
-    sin_h, cos_h = poly_sincos(heading)
+    cos_delta = math.cos(steering)
+    cos_h = math.cos(heading)
+    sin_h = math.sin(heading)
     return (
         speed * cos_h - lateral_speed * sin_h,
         speed * sin_h + lateral_speed * cos_h,
@@ -444,21 +444,19 @@ def plant_row(plant: DynamicBicycle) -> tuple[np.ndarray, np.ndarray]:
 def _centre_of_gravity(rear_x: float, rear_y: float, heading: float, cog_to_rear: float
                        ) -> tuple[float, float]:
     """World position of the centre of gravity [m] from that of O [m] and the heading [rad]."""
-    sin_h, cos_h = poly_sincos(heading)
-    return rear_x + cog_to_rear * cos_h, rear_y + cog_to_rear * sin_h
+    return rear_x + cog_to_rear * math.cos(heading), rear_y + cog_to_rear * math.sin(heading)
 
 
 def _rear_axle(x: float, y: float, heading: float, cog_to_rear: float) -> tuple[float, float]:
     """World position of O [m] from that of the centre of gravity [m] and the heading [rad]."""
-    sin_h, cos_h = poly_sincos(heading)
-    return x - cog_to_rear * cos_h, y - cog_to_rear * sin_h
+    return x - cog_to_rear * math.cos(heading), y - cog_to_rear * math.sin(heading)
 
 
 def _true_sideslip(lateral_speed: float, yaw_rate: float, steering: float, speed: float,
                    cog_to_front: float, cog_to_rear: float) -> tuple[float, float]:
     """β_R, β_F [rad] of the state (v_y [m/s], r [rad/s], δ [rad]) at forward speed [m/s]."""
-    return (poly_atan2(lateral_speed - cog_to_rear * yaw_rate, speed),
-            poly_atan2(lateral_speed + cog_to_front * yaw_rate, speed) - steering)
+    return (math.atan2(lateral_speed - cog_to_rear * yaw_rate, speed),
+            math.atan2(lateral_speed + cog_to_front * yaw_rate, speed) - steering)
 
 
 def plant_initial(rear_x: float, rear_y: float, heading: float, steering: float,
@@ -518,7 +516,11 @@ def plant_actuator(row: np.ndarray) -> tuple[float, float]:
     return row[_DEAD_TIME], row[_SENSOR_OFFSET]
 
 
-for _kernel_function in (_centre_of_gravity, _rear_axle, _true_sideslip, plant_initial,
-                         plant_outputs, plant_derivative_shifted, plant_derivative,
-                         plant_actuator):
+# libm's atan2, sin and cos here, not the polynomial forms of hitchtrack._angles: in the
+# compiled step they cost 22 ns more per derivative (numba calls them instead of inlining).
+# The small kernels of every plant step are inlined into their callers (a call of a compiled
+# kernel with array arguments costs atomic reference counts on each array).
+for _kernel_function in (_centre_of_gravity, plant_initial, plant_derivative, plant_actuator):
     jitable(_kernel_function)
+for _kernel_function in (_rear_axle, _true_sideslip, plant_outputs, plant_derivative_shifted):
+    jitable(_kernel_function, inline=True)

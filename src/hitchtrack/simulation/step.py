@@ -52,7 +52,7 @@ from typing import Any
 
 import numpy as np
 
-from hitchtrack._angles import poly_sincos, wrap_angle
+from hitchtrack._angles import wrap_angle
 from hitchtrack._compiled import compiled, jitable, specialised
 from hitchtrack.controllers.kernel import (
     ARC_LENGTH,
@@ -324,7 +324,8 @@ def _truth(loop: Any, plant: Any, x: Any, clock: Any, geometry: Any, samples: An
     clock[_TRUE_REAR] = true_rear
     clock[_TRUE_FRONT] = true_front
     shift = plant_frame(x, plant)[0]
-    sin_h, cos_h = poly_sincos(heading)
+    sin_h = math.sin(heading)
+    cos_h = math.cos(heading)
     implement_x, implement_y = shifted_implement_point(
         rear_x, rear_y, cos_h, sin_h, loop[_I_S], loop[_I_Y], shift)
     # Matched within the window around the last match, Newton started from the match
@@ -457,15 +458,12 @@ def _advance(loop: Any, plant: Any, profile: Any, x: Any, clock: Any, pending: A
     substeps = int(loop[_SUBSTEPS])
     sub_dt = loop[_DT] / substeps
     dead_time, _ = plant_actuator(plant)
-    if dead_time == 0.0:
-        for _ in range(substeps):
-            _rk4(t, x, command, plant, profile, sub_dt, work)
-        return
+    delayed = dead_time != 0.0
     slots = pending.shape[1]
     first = int(clock[_FIRST])
     waiting = int(clock[_WAITING])
-    acting = clock[_ACTING]
-    if sent:
+    acting = clock[_ACTING] if delayed else command
+    if sent and delayed:
         slot = (first + waiting) % slots
         pending[0, slot] = t + dead_time
         pending[1, slot] = command
@@ -478,16 +476,23 @@ def _advance(loop: Any, plant: Any, profile: Any, x: Any, clock: Any, pending: A
             first = (first + 1) % slots
             waiting -= 1
         here = begin
-        while waiting > 0 and pending[0, first] < end:
-            _rk4(t, x, acting, plant, profile, pending[0, first] - here, work)
-            here = pending[0, first]
+        # One RK4 step per piece of the sub-step between commands' arrivals (one call site,
+        # so that the step is inlined once).
+        while True:
+            split = waiting > 0 and pending[0, first] < end
+            stop = pending[0, first] if split else end
+            _rk4(t, x, acting, plant, profile,
+                 sub_dt if here == begin and not split else stop - here, work)
+            if not split:
+                break
+            here = stop
             acting = pending[1, first]
             first = (first + 1) % slots
             waiting -= 1
-        _rk4(t, x, acting, plant, profile, sub_dt if here == begin else end - here, work)
-    clock[_FIRST] = first
-    clock[_WAITING] = waiting
-    clock[_ACTING] = acting
+    if delayed:
+        clock[_FIRST] = first
+        clock[_WAITING] = waiting
+        clock[_ACTING] = acting
 
 
 def env_reset(loop: Any, plant: Any, profile: Any, observer: Any, noise: Any,
@@ -577,6 +582,11 @@ jitable(shift_observation)
 _LOOP_KERNELS = {function.__name__: function for function in (
     _rk4, _truth, _sense, _no_observation, _advance, env_reset, env_step)}
 _LOOPS: dict[str, dict[str, Any]] = {}
+#: The kernels of every plant step, inlined into their compiled callers: numba counts the
+#: references of every array passed to a kernel it calls (two atomic operations per array and
+#: call), which cost the step about 15 % before (``benchmarks/profile_step.py``). Inlined
+#: once each (``_advance`` has one ``_rk4`` call site), so that compiling stays quick.
+_INLINED = frozenset({"_truth", "env_step", "_advance", "_rk4"})
 
 
 def plant_loop(name: str) -> dict[str, Any]:
@@ -587,7 +597,7 @@ def plant_loop(name: str) -> dict[str, Any]:
     """
     found = _LOOPS.get(name)
     if found is None:
-        found = specialised(_LOOP_KERNELS, **PLANTS[name].bindings)
+        found = specialised(_LOOP_KERNELS, inline=_INLINED, **PLANTS[name].bindings)
         _LOOPS[name] = found
     return found
 
