@@ -133,6 +133,23 @@ def source_tag(function: Callable[..., Any],
     return digest.hexdigest()[:12]
 
 
+def _binding_suffix(names: Mapping[str, Any]) -> str:
+    """A short hash naming what ``names`` binds, the same in every process.
+
+    numba names a compiled function's symbol after its ``__qualname__`` and a counter of the
+    compiling process. Two copies of one kernel bound differently, compiled by two processes,
+    can get the same symbol; loaded from the cache into one process, the one loaded second then
+    calls the first one's code. A copy's qualified name carries this suffix so that it cannot.
+    """
+    digest = hashlib.sha1()
+    for key in sorted(names):
+        value = _python_function(names[key]) or names[key]
+        label = (f"{getattr(value, '__module__', '')}.{getattr(value, '__qualname__', '')}"
+                 if isinstance(value, types.FunctionType) else type(value).__name__)
+        digest.update(f"{key}={label};".encode())
+    return digest.hexdigest()[:8]
+
+
 def rebound(function: Callable[..., Any], **names: Any) -> Callable[..., Any]:
     """A jitable copy of ``function`` that sees ``names`` in place of its globals of that name.
 
@@ -143,7 +160,7 @@ def rebound(function: Callable[..., Any], **names: Any) -> Callable[..., Any]:
     scope.update(names)
     copy = types.FunctionType(function.__code__, scope, function.__name__,
                               function.__defaults__, function.__closure__)
-    copy.__qualname__ = function.__qualname__
+    copy.__qualname__ = f"{function.__qualname__}__{_binding_suffix(names)}"
     copy.__doc__ = function.__doc__
     copy.__module__ = function.__module__
     return jitable(copy)
@@ -173,10 +190,11 @@ def specialised(functions: Mapping[str, Callable[..., Any]], **names: Any
     scope = dict(first.__globals__)
     scope.update(names)
     copies: dict[str, Callable[..., Any]] = {}
+    suffix = _binding_suffix(names)
     for name, function in functions.items():
         copy = types.FunctionType(function.__code__, scope, function.__name__,
                                   function.__defaults__, function.__closure__)
-        copy.__qualname__ = function.__qualname__
+        copy.__qualname__ = f"{function.__qualname__}__{suffix}"
         copy.__doc__ = function.__doc__
         copy.__module__ = function.__module__
         copies[name] = jitable(copy)
