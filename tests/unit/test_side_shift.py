@@ -19,6 +19,12 @@ from hitchtrack.controllers.side_shift import (
     nominal_implement,
     shift_kernel,
 )
+from hitchtrack.controllers.side_shift.coordinated import (
+    FILTER_RESET,
+    coordinated_init_state,
+    coordinated_pack,
+    filtered_pose,
+)
 from hitchtrack.models.dynamic import STATE_SIZE, DynamicBicycle, plant_derivative, plant_row
 from hitchtrack.models.frames import body_point
 from hitchtrack.models.side_shift import (
@@ -56,6 +62,9 @@ STEADY_ARC_TOLERANCE = 1e-7
 #: The coordinated controller's prediction along its robot reference: five midpoint arcs
 #: over the 0.25 s look-ahead against the reference's own integration [m].
 PREDICTION_TOLERANCE = 2e-5
+#: The filtered fix noise's SD against its closed form σ·sqrt(k / (2 − k)): 20 000 ticks whose
+#: errors stay correlated over about 1/k ticks sample it within about 1.5 % (k ≥ 0.09) [-].
+NOISE_SHARE_TOLERANCE = 0.06
 #: Plant step of the integrations [s].
 STEP = 0.01
 
@@ -396,11 +405,126 @@ def test_coordinated_without_gyro_uses_the_kinematic_yaw_rate():
     assert model[0] == pytest.approx(gyro[0], abs=EXACT)  # v tan δ / L = 0.1 rad/s
 
 
+# ---- the coordinated controller's filter and deadband ------------------------------------
+
+UNFILTERED = {"position_filter": 0.0, "heading_filter": 0.0, "sideslip_filter": 0.0}
+
+
+def _filter(**changes) -> tuple[np.ndarray, np.ndarray]:
+    packed = coordinated_pack(CoordinatedShiftParams(**changes), REAR_RIGHT, ALPO, FRAME,
+                              STRAIGHT)
+    return packed.row, coordinated_init_state()
+
+
+def test_the_filter_predicts_the_robots_motion_exactly():
+    # Speed, yaw rate and course offset β_R held, noise-free fixes: O runs on a circle and the
+    # prediction (an exact arc) is that motion, so the heavily filtered pose is the fix.
+    row, state = _filter(position_filter=5.0, heading_filter=5.0, sideslip_filter=0.0)
+    speed, rate, slip, start = 1.3, 0.2, 0.04, 0.3
+    for k in range(60):
+        turned = rate * 0.1 * k
+        x = 2.0 + speed / rate * (math.sin(start + slip + turned) - math.sin(start + slip))
+        y = 1.0 - speed / rate * (math.cos(start + slip + turned) - math.cos(start + slip))
+        pose = filtered_pose(row, state, _observation(x, y, start + turned, speed=speed,
+                                                      yaw_rate=rate, sideslip_rear=slip),
+                             speed, rate, slip)
+        assert pose[:3] == pytest.approx((x, y, start + turned), abs=EXACT)
+
+
+@pytest.mark.parametrize("position, heading", [(0.3, 1.0), (1.0, 0.3)])
+def test_the_filter_keeps_its_share_of_white_fix_noise(position, heading):
+    # A parked robot (the prediction holds the pose) with white fix noise: each tick keeps
+    # 1 − k of the last error and adds k of the new noise, so its SD is σ·sqrt(k / (2 − k)),
+    # k = T / (τ + T).
+    row, state = _filter(position_filter=position, heading_filter=heading)
+    sigma, sigma_heading, ticks = 0.02, 0.0035, 20_000
+    draws = np.random.default_rng(7).standard_normal((ticks, 3))
+    errors = np.array([filtered_pose(row, state, _observation(
+        sigma * a, sigma * b, sigma_heading * c, speed=0.0), 0.0, 0.0, 0.0)[:3]
+        for a, b, c in draws])[100:]
+    for column, noise, constant in ((0, sigma, position), (1, sigma, position),
+                                    (2, sigma_heading, heading)):
+        gain = 0.1 / (constant + 0.1)
+        expected = noise * math.sqrt(gain / (2.0 - gain))
+        assert np.std(errors[:, column]) == pytest.approx(expected,
+                                                          rel=NOISE_SHARE_TOLERANCE)
+
+
+def test_the_filter_restarts_on_a_jump_and_after_a_lost_tick():
+    row, state = _filter(position_filter=1.9, heading_filter=1.9)
+    filtered_pose(row, state, _observation(0.0, 0.0, 0.0, speed=0.0), 0.0, 0.0, 0.0)
+    # A fix 0.1 m off the prediction moves the estimate by k = T / (τ + T) of it ...
+    assert filtered_pose(row, state, _observation(0.0, 0.1, 0.0, speed=0.0), 0.0, 0.0,
+                         0.0)[1] == pytest.approx(0.005, abs=EXACT)
+    # ... one beyond FILTER_RESET is taken as it is.
+    jump = FILTER_RESET + 0.1
+    assert filtered_pose(row, state, _observation(0.0, jump, 0.0, speed=0.0), 0.0, 0.0,
+                         0.0)[1] == jump
+    # The tick forgets the filter on a non-finite observation: the next fix counts whole.
+    controller = _coordinated(position_filter=5.0, heading_filter=5.0)
+    controller.step(_observation(*_offset_pose(0.0)))
+    controller.step(_observation(math.nan, 0.5, 0.0))
+    fresh = _coordinated(position_filter=5.0, heading_filter=5.0)
+    after = _observation(*_offset_pose(0.04))
+    assert controller.step(after)[0] == fresh.step(after)[0] == pytest.approx(-0.04,
+                                                                              abs=EXACT)
+
+
+def test_the_filter_smooths_the_command_against_fix_noise():
+    # The same noisy fixes of a robot on the path, with and without the filter.
+    draws = np.random.default_rng(3).standard_normal((400, 2))
+    spreads = []
+    for changes in (UNFILTERED, {}):
+        controller = _coordinated(**changes)
+        commands = [controller.step(_observation(10.0 + 0.1 * k + 0.02 * a, 0.5 + 0.02 * b,
+                                                 0.0))[0]
+                    for k, (a, b) in enumerate(draws)]
+        spreads.append(np.std(commands[50:]))
+    assert spreads[0] == pytest.approx(0.02, rel=0.15)  # the fix's noise, unfiltered
+    gain = 0.1 / (CoordinatedShiftParams().position_filter + 0.1)
+    assert spreads[1] == pytest.approx(0.02 * math.sqrt(gain / (2.0 - gain)), rel=0.15)
+
+
+def test_the_deadband_moves_the_command_only_past_the_band():
+    controller = _coordinated(deadband=0.01, **UNFILTERED)
+    commands = [controller.step(_observation(*_offset_pose(error)))[0]
+                for error in (0.04, 0.045, 0.06, 0.055, 0.03)]
+    # −0.04, held within ±b, then to within b of −0.06, held, then to within b of −0.03.
+    np.testing.assert_allclose(commands, [-0.04, -0.04, -0.05, -0.05, -0.04], atol=EXACT)
+
+
+def test_the_observed_sideslip_is_low_passed():
+    controller = _coordinated(sideslip_filter=1.0, position_filter=0.0, heading_filter=0.0)
+    speed = 1.5
+    controller.step(_observation(10.0, 0.5, 0.0, speed=speed, sideslip_rear=0.0))
+    command = controller.step(_observation(10.0, 0.5, 0.0, speed=speed,
+                                           sideslip_rear=0.03))[0]
+    smoothed = 0.03 * 0.1 / 1.1
+    lookahead = FRAME.time_constant + 0.05
+    assert command == pytest.approx(-speed * lookahead * math.sin(smoothed), abs=EXACT)
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.lists(st.tuples(st.floats(-1.0, 1.0), st.floats(-0.5, 0.5), st.floats(-0.3, 0.3),
+                          st.booleans()), min_size=1, max_size=30))
+def test_the_coordinated_command_is_finite_and_within_the_stroke(steps):
+    controller = _coordinated(deadband=0.003)
+    for k, (offset, heading, slip, lost) in enumerate(steps):
+        x = math.nan if lost else 5.0 + 0.1 * k
+        command, _, status, _ = controller.step(_observation(x, 0.5 + offset, heading,
+                                                             sideslip_rear=slip))
+        assert math.isfinite(command) and abs(command) <= FRAME.stroke
+        assert (status == "non-finite") == lost
+
+
 def test_the_nominal_shift_must_fit_the_stroke_and_sets_the_robots_implement():
     with pytest.raises(ValueError, match="stroke"):
         _coordinated(nominal_shift=0.2)
     with pytest.raises(ValueError, match="steering_share"):
         CoordinatedShiftParams(steering_share=1.5)
+    for name in ("position_filter", "heading_filter", "sideslip_filter", "deadband"):
+        with pytest.raises(ValueError, match=name):
+            CoordinatedShiftParams(**{name: -0.1})
     nominal = nominal_implement(mount("RR"), CoordinatedShiftParams(nominal_shift=0.1))
     assert (nominal.forward, nominal.left) == (-2.0, pytest.approx(-0.4, abs=EXACT))
 

@@ -45,6 +45,7 @@ __all__ = [
     "clipped_command",
     "held_command",
     "implement_match",
+    "implement_match_at",
     "pack_row",
     "status_of",
 ]
@@ -132,22 +133,32 @@ def implement_match(geometry: Any, row: np.ndarray, state: np.ndarray, observati
     s_R + I_s), e its signed distance (+ left) and ε = ψ − φ(σ_I) the robot's heading against
     the path tangent there. NaN everywhere when the observation is not finite.
     """
-    pose_x = observation[POSE_X]
-    pose_y = observation[POSE_Y]
-    heading = observation[POSE_HEADING]
-    point_x = observation[IMPLEMENT_X]
-    point_y = observation[IMPLEMENT_Y]
+    return implement_match_at(geometry, row, state, observation[POSE_X],
+                              observation[POSE_Y], observation[POSE_HEADING],
+                              observation[SHIFT], observation[IMPLEMENT_X],
+                              observation[IMPLEMENT_Y], observation[ARC_LENGTH])
+
+
+def implement_match_at(geometry: Any, row: np.ndarray, state: np.ndarray, pose_x: float,
+                       pose_y: float, heading: float, shift: float, point_x: float,
+                       point_y: float, arc_length: float
+                       ) -> tuple[float, float, float, float, float]:
+    """:func:`implement_match` with its inputs given one by one (a filtered pose, say).
+
+    The pose of O (x, y [m], ψ [rad]), q_m [m], the antenna's point (x, y [m], NaN without)
+    and s_R [m].
+    """
     if not (math.isfinite(point_x) and math.isfinite(point_y)):
         point_x, point_y = shifted_implement_point(
             pose_x, pose_y, math.cos(heading), math.sin(heading), row[IMPLEMENT_FORWARD],
-            row[IMPLEMENT_LEFT], observation[SHIFT])
+            row[IMPLEMENT_LEFT], shift)
     if not (math.isfinite(point_x) and math.isfinite(point_y) and math.isfinite(heading)):
         return math.nan, math.nan, math.nan, math.nan, math.nan
     pieces, poses, path_table, length, table_step, nodes, weights = geometry
     hint = state[HINT]
     has_hint = True
     if math.isnan(hint):
-        hint = observation[ARC_LENGTH] + row[IMPLEMENT_FORWARD]
+        hint = arc_length + row[IMPLEMENT_FORWARD]
         has_hint = math.isfinite(hint)
     sigma, error = project_point(pieces, poses, path_table, length, table_step, nodes,
                                  weights, point_x, point_y, hint, has_hint, MATCH_WINDOW)
@@ -177,5 +188,6 @@ def status_of(saturated: bool) -> int:
     return STATUS_SATURATED if saturated else STATUS_OK
 
 
-for _kernel_function in (implement_match, clipped_command, held_command, status_of):
+for _kernel_function in (implement_match_at, implement_match, clipped_command, held_command,
+                         status_of):
     jitable(_kernel_function)
