@@ -5,6 +5,9 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+import pytest
+
 from hitchtrack.controllers import Predictive
 from hitchtrack.controllers.side_shift import ShiftController
 from hitchtrack.models.side_shift import SIDE_SHIFTS
@@ -14,6 +17,9 @@ from hitchtrack.runtime import Tracker
 
 PATH = Path.from_segments([Straight(60.0)])
 FRAME = SIDE_SHIFTS["default"]
+#: The coordinated controller's command against the antenna's 3 cm: the path is straight, the
+#: robot parallel to it and the fixes exact, so only round-off separates them [m].
+ANTENNA_TOLERANCE = 1e-9
 
 
 def _tracker(name: str = "tool-steer") -> Tracker:
@@ -57,3 +63,53 @@ def test_without_a_shift_controller_the_command_is_zero():
     tracker = Tracker(PATH, Predictive(implement=mount("RR")))
     assert tracker.step(x=5.0, y=0.3, heading=0.0, speed=1.0, steering=0.0,
                         t=0.0).shift_command == 0.0
+
+
+def _antenna_run(tracker: Tracker, antenna: list[object], offset: tuple[float, float] = (0, 0)
+                 ) -> list[float]:
+    """Shift commands of a robot driving the path with its RR implement on it (O at y = 0.5,
+    I at y = 0) while the implement antenna reads 3 cm left of that, or ``antenna[k]`` says
+    otherwise: ``"fix"`` (fresh), ``None`` (quiet), ``"stale"`` (a fix 1 s old), ``"nan"``."""
+    commands = []
+    for k, kind in enumerate(antenna):
+        x, t = 5.0 + 0.1 * k, 0.1 * k
+        position = (x - 2.0 + offset[0], 0.03 + offset[1])
+        extra: dict[str, object] = {}
+        if kind == "fix":
+            extra = {"implement_position": position, "implement_time": t}
+        elif kind == "stale":
+            extra = {"implement_position": position, "implement_time": t - 1.0}
+        elif kind == "nan":
+            extra = {"implement_position": (math.nan, position[1])}
+        command = tracker.step(x=x, y=0.5, heading=0.0, speed=1.0, steering=0.0, t=t,
+                               yaw_rate=0.0, shift=0.0, **extra)
+        assert command.status == "ok"
+        commands.append(command.shift_command)
+    return commands
+
+
+def test_the_implement_antenna_steers_the_frame_and_falls_back_when_it_goes_quiet():
+    # The antenna says the implement is 3 cm left: the frame moves 3 cm right. Quiet, stale
+    # or not finite, the implement is where the pose and the frame sensor put it (on the
+    # path): the frame goes back to the centre. Back, the antenna counts again at once.
+    plan = ["fix"] * 10 + [None] * 5 + ["fix"] * 5 + ["stale"] * 5 + ["fix"] * 5 + ["nan"] * 5
+    for offset in ((0.0, 0.0), (0.4, -0.2)):
+        shift = ShiftController("coordinated", implement=mount("RR"), shift=FRAME, path=PATH)
+        tracker = Tracker(PATH, Predictive(implement=mount("RR")), shift=shift,
+                          implement_antenna=offset)
+        commands = _antenna_run(tracker, plan, offset)
+        expected = [0.0 if kind in (None, "stale", "nan") else -0.03 for kind in plan]
+        np.testing.assert_allclose(commands, expected, atol=ANTENNA_TOLERANCE)
+
+
+def test_the_implement_antenna_input_is_checked():
+    shift = ShiftController("coordinated", implement=mount("RR"), shift=FRAME, path=PATH)
+    for bad in ({"implement_antenna": (0.1,)}, {"implement_antenna": (math.nan, 0.0)},
+                {"implement_timeout": 0.0}):
+        with pytest.raises(ValueError, match=next(iter(bad))):
+            Tracker(PATH, Predictive(implement=mount("RR")), shift=shift, **bad)
+    tracker = _tracker("coordinated")
+    for position in ("fix", (1.0,), (1.0, 2.0, 3.0), (1e12, 0.0), object()):
+        command = tracker.step(x=5.0, y=0.5, heading=0.0, speed=1.0, steering=0.0, t=0.0,
+                               shift=0.0, implement_position=position)
+        assert math.isfinite(command.shift_command) and command.status != "stop"

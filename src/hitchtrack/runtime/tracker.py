@@ -44,8 +44,8 @@ from hitchtrack.runtime.supervisor import (
 )
 from hitchtrack.types import Command, Observation
 
-__all__ = ["H5_SAMPLE_SPACING", "MATCH_WINDOW", "MAX_HEADING", "MAX_LATITUDE", "MAX_LONGITUDE",
-           "Tracker", "TrackerCommand"]
+__all__ = ["H5_SAMPLE_SPACING", "IMPLEMENT_FIX_TIMEOUT", "MATCH_WINDOW", "MAX_HEADING",
+           "MAX_LATITUDE", "MAX_LONGITUDE", "Tracker", "TrackerCommand"]
 
 #: Largest |heading| accepted as a measurement [rad] (headings may come unwrapped).
 MAX_HEADING = 1e4
@@ -53,6 +53,9 @@ MAX_HEADING = 1e4
 #: fix is an invalid measurement (``"pose-invalid"``).
 MAX_LATITUDE = 90.0
 MAX_LONGITUDE = 180.0
+#: Default age [s] beyond which the implement antenna's fix is stale: the shift controller then
+#: places the implement from the robot's pose and the frame sensor instead.
+IMPLEMENT_FIX_TIMEOUT = 0.3
 #: Spacing of the samples where H5 is checked along the path at construction [m].
 H5_SAMPLE_SPACING = 0.05
 _ZERO_SLIP = (0.0, 0.0)
@@ -175,6 +178,12 @@ class Tracker:
         (:class:`~hitchtrack.controllers.side_shift.ShiftController`), ticked after the
         robot's law with the pose the tracker holds and the frame sensor's reading (``step``'s
         ``shift``); its command is :attr:`TrackerCommand.shift_command`.
+    implement_antenna : tuple of float
+        Where a second GNSS antenna on the implement sits relative to the implement point
+        (I_s, I_y0 + q), in the robot frame (forward, left) [m]: it rides the frame. (0, 0)
+        when it is on the implement point. Its fixes are ``step``'s ``implement_position``.
+    implement_timeout : float
+        Age beyond which an implement antenna fix is stale [s], > 0 (``implement_time``).
 
     Examples
     --------
@@ -201,6 +210,8 @@ class Tracker:
         frame: LocalFrame | None = None,
         match_window: float = MATCH_WINDOW,
         shift: ShiftController | None = None,
+        implement_antenna: tuple[float, float] = (0.0, 0.0),
+        implement_timeout: float = IMPLEMENT_FIX_TIMEOUT,
     ) -> None:
         if not isinstance(path, Path):
             raise TypeError(f"path must be a hitchtrack.paths.Path, got {path!r}")
@@ -228,6 +239,12 @@ class Tracker:
                                         for v in antenna):
             raise ValueError(f"antenna must be (forward, left) finite numbers [m], "
                              f"got {antenna!r}")
+        if len(implement_antenna) != 2 or not all(
+                isinstance(v, (int, float)) and math.isfinite(v) for v in implement_antenna):
+            raise ValueError(f"implement_antenna must be (forward, left) finite numbers [m], "
+                             f"got {implement_antenna!r}")
+        if not (isinstance(implement_timeout, (int, float)) and 0.0 < implement_timeout < 1e6):
+            raise ValueError(f"implement_timeout must be > 0 [s], got {implement_timeout!r}")
         if frame is not None and not isinstance(frame, LocalFrame):
             raise TypeError(f"frame must be a LocalFrame, got {frame!r}")
         if not (isinstance(match_window, (int, float)) and 0.0 < match_window < 1e6):
@@ -239,6 +256,8 @@ class Tracker:
         self.sideslip = sideslip
         self.supervisor = Supervisor(params, vehicle.max_steering)
         self.antenna = (float(antenna[0]), float(antenna[1]))
+        self.implement_antenna = (float(implement_antenna[0]), float(implement_antenna[1]))
+        self.implement_timeout = float(implement_timeout)
         self.frame = frame if frame is not None else path.frame
         self.match_window = float(match_window)
         if shift is not None and not isinstance(shift, ShiftController):
@@ -351,6 +370,8 @@ class Tracker:
         yaw_rate: float | None = None,
         fix: object = None,
         shift: float | None = None,
+        implement_position: tuple[float, float] | None = None,
+        implement_time: float | None = None,
     ) -> TrackerCommand:
         """One tick: the measured pose in, the supervised command out. Never raises.
 
@@ -375,6 +396,14 @@ class Tracker:
             it, every finite pose is taken as a fresh, good fix.
         shift : float, optional
             The side-shift frame sensor's reading q_m [m], for the shift controller.
+        implement_position : tuple of float, optional
+            The implement antenna's fix (x, y) in the path's frame [m] (``implement_antenna``
+            says where it sits), for the shift controller: with it, the controller steers the
+            frame on where the implement is measured to be. Without it, or when it is not
+            finite, or older than ``implement_timeout``, the controller places the implement
+            from the robot's pose and ``shift`` (the antenna has gone quiet: no error).
+        implement_time : float, optional
+            Time of that fix on the clock of ``t`` [s]; without it the fix is this tick's.
 
         Returns
         -------
@@ -396,9 +425,9 @@ class Tracker:
                 t = _number(t)
             command = self._step(x, y, heading, speed, steering, t, yaw_rate, fix)
             if self.shift is not None:
-                command = command._replace(shift_command=self._shift_tick(command, speed,
-                                                                          steering, yaw_rate,
-                                                                          shift))
+                command = command._replace(shift_command=self._shift_tick(
+                    command, speed, steering, yaw_rate, shift,
+                    self._implement_point(implement_position, implement_time, t)))
             return command
         except Exception:  # the loop must go on; the status says it
             return self._fallback()
@@ -592,28 +621,56 @@ class Tracker:
                               localised, s_rear, lateral, heading_error, s_implement, error,
                               self._beta[0], self._beta[1], law_info)
 
+    def _implement_point(self, position: object, fix_time: object, t: float
+                         ) -> tuple[float, float]:
+        """The implement point from the implement antenna's fix; (NaN, NaN) when unusable.
+
+        Unusable: none given, not two finite coordinates within the path's range, or a fix
+        time that is not finite, in the future or older than ``implement_timeout``.
+        """
+        if position is None:
+            return math.nan, math.nan
+        try:
+            x, y = (_number(value) for value in position)  # type: ignore[attr-defined]
+        except (TypeError, ValueError):
+            return math.nan, math.nan
+        if not (abs(x) <= MAX_COORDINATE and abs(y) <= MAX_COORDINATE):  # NaN fails too
+            return math.nan, math.nan
+        if fix_time is not None:
+            age = t - _number(fix_time)
+            if not -TIME_SLACK <= age <= self.implement_timeout + TIME_SLACK:
+                return math.nan, math.nan
+        forward, left = self.implement_antenna
+        if forward != 0.0 or left != 0.0:
+            x, y = body_point(x, y, math.cos(self._heading), math.sin(self._heading),
+                              -forward, -left)
+        return x, y
+
     def _shift_tick(self, command: TrackerCommand, speed: float, steering: float,
-                    yaw_rate: object, reading: object) -> float:
+                    yaw_rate: object, reading: object, point: tuple[float, float]) -> float:
         """The frame's command this tick: the shift controller's, or the last one held.
 
-        Held while the tracker is not localised or stops, and when the controller fails or
-        returns a non-finite value (the last command is always finite).
+        ``point`` is the implement point from its antenna (NaN: none this tick). Held while
+        the tracker is not localised or stops (the controller then sees a non-finite tick:
+        it holds, and its filter starts afresh at the next fix), and when the controller
+        fails or returns a non-finite value (the last command is always finite).
         """
         assert self.shift is not None
-        if command.localised and command.status != "stop":
-            gyro = _number(yaw_rate) if yaw_rate is not None else math.nan
-            measured = math.isfinite(gyro)
-            observation = (self._x, self._y, self._heading, _number(speed), _number(steering),
-                           gyro if measured else 0.0, 1.0 if measured else 0.0,
-                           command.sideslip_rear, command.sideslip_front,
-                           _number(reading) if reading is not None else 0.0, math.nan,
-                           math.nan, command.rear_abscissa)
-            try:
-                value = self.shift.step(observation)[0]
-            except Exception:  # hold the last command
-                value = math.nan
-            if math.isfinite(value):
-                self._shift_command = value
+        running = command.localised and command.status != "stop"
+        gyro = _number(yaw_rate) if yaw_rate is not None else math.nan
+        measured = math.isfinite(gyro)
+        nan = math.nan
+        observation = ((self._x, self._y, self._heading) if running else (nan, nan, nan)) + (
+            _number(speed), _number(steering), gyro if measured else 0.0,
+            1.0 if measured else 0.0, command.sideslip_rear, command.sideslip_front,
+            _number(reading) if reading is not None else 0.0, point[0], point[1],
+            command.rear_abscissa)
+        try:
+            value = self.shift.step(observation)[0]
+        except Exception:  # hold the last command
+            value = math.nan
+        if running and math.isfinite(value):
+            self._shift_command = value
         return self._shift_command
 
     def _control(self, observation: Observation) -> Command:
