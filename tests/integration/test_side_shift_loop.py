@@ -190,3 +190,46 @@ def test_run_specs_carry_the_frame_and_the_shift_effort_on_both_engines():
     assert 0.0 < scalar[2].shift_stroke_p95 <= scalar[2].shift_stroke_max <= 0.15
     assert scalar[2].shift_travel > 0.0
     assert RunOutcome.from_dict(scalar[2].to_dict()) == scalar[2]
+
+
+#: The tracker's run against the scalar engine's: the same plant, sensors and controllers
+#: (NoSideslip on both sides); the tracker finds the pose on the path by its own warm-started
+#: projection, which agrees with the step's to round-off [m].
+TRACKED_TOLERANCE = 1e-9
+
+
+@pytest.mark.parametrize("plant, name, frame", [("kinematic", "tool-steer", "default"),
+                                                ("kinematic", "coordinated", "default"),
+                                                ("dynamic", "coordinated", "hoe")])
+def test_the_tracker_drives_the_frame_as_the_scalar_engine_does(plant, name, frame):
+    from hitchtrack.observers import NoSideslip
+    from hitchtrack.runtime import Tracker
+    from hitchtrack.simulation import simulate_tracked
+
+    extra = {"tool": TOOLS["weeder"]} if plant == "dynamic" else {}
+    scenario = _scenario(plant=plant, side_shift=SIDE_SHIFTS[frame], seed=3, **extra)
+    _, direct = _run(scenario, name, sideslip="none")
+
+    def shift() -> ShiftController:
+        return ShiftController(name, implement=scenario.implement, shift=scenario.side_shift,
+                               path=PATH, vehicle=scenario.model_vehicle)
+
+    controller = make_controller("preview", scenario.implement,
+                                 vehicle=scenario.model_vehicle, path=PATH)
+    tracked = simulate_tracked(scenario, Tracker(PATH, controller, sideslip=NoSideslip(),
+                                                 shift=shift()))
+    assert tracked.result.status == direct.status == "completed"
+    assert set(tracked.tracker.status.tolist()) == {"ok"}
+    control = tracked.result.control
+    assert control.shift_command is not None and direct.control.shift_command is not None
+    np.testing.assert_allclose(control.shift_command, direct.control.shift_command, rtol=0,
+                               atol=TRACKED_TOLERANCE)
+    np.testing.assert_allclose(control.shift, direct.control.shift, rtol=0,
+                               atol=TRACKED_TOLERANCE)
+    np.testing.assert_allclose(tracked.result.trace.implement_error,
+                               direct.trace.implement_error, rtol=0, atol=TRACKED_TOLERANCE)
+    assert np.abs(control.shift).max() > 1e-3  # the frame moved
+    # A tracker with a shift controller needs a frame to drive.
+    with pytest.raises(ValueError, match="side_shift"):
+        simulate_tracked(_scenario(plant=plant, **extra),
+                         Tracker(PATH, controller, sideslip=NoSideslip(), shift=shift()))

@@ -5,6 +5,11 @@ centre with its fix time and quality, speed, measured steering angle, gyro yaw r
 sensor noise of the scenario and the :mod:`~hitchtrack.simulation.faults`. The plant side (state,
 integration, ground truth, end checks) is the same :class:`~hitchtrack.simulation.simulator.
 PlantRun` as :func:`~hitchtrack.simulation.simulate`'s.
+
+With a side-shift frame (``Scenario(side_shift=...)``) the tracker also gets the frame sensor's
+reading q_m and, with a second antenna on the implement, its fix (``Tracker.step``'s ``shift``,
+``implement_position``); its :attr:`~hitchtrack.runtime.TrackerCommand.shift_command` drives the
+frame over the next tick. The faults act on the robot's GNSS, steering and yaw rate only.
 """
 
 from __future__ import annotations
@@ -17,6 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from hitchtrack.controllers.kernel import POSE_HEADING, POSE_X, POSE_Y, SPEED, STEERING, YAW_RATE
+from hitchtrack.controllers.side_shift.kernel import IMPLEMENT_X, IMPLEMENT_Y, SHIFT
 from hitchtrack.runtime import GnssFix, Tracker
 from hitchtrack.simulation.faults import Fault, FaultInjector, Reading
 from hitchtrack.simulation.result import ControlTrace, SimResult
@@ -88,7 +94,8 @@ def simulate_tracked(
     ----------
     scenario : Scenario
         Path, implement, robot, ground, rates and GNSS noise (``sensor``). Its path and
-        implement must be the tracker's.
+        implement must be the tracker's. With a ``side_shift`` frame, the tracker's shift
+        controller (if any) drives it; without one the frame is held centred.
     tracker : Tracker
         The tracker; it is reset first.
     faults : sequence of Fault
@@ -103,10 +110,20 @@ def simulate_tracked(
     Returns
     -------
     TrackedRun
-        The traces, the tracker's statuses, when and why it stopped.
+        The traces, the tracker's statuses, when and why it stopped (with a frame, the
+        control trace's ``shift`` and ``shift_command``).
+
+    Raises
+    ------
+    ValueError
+        When the tracker does not steer the scenario's path and implement, or has a shift
+        controller and the scenario no frame.
     """
     if tracker.path is not scenario.path or tracker.implement != scenario.implement:
         raise ValueError("the tracker must steer the scenario's path and implement")
+    framed = scenario.side_shift is not None
+    if tracker.shift is not None and not framed:
+        raise ValueError("a tracker with a shift controller needs a scenario with a side_shift")
     run = PlantRun(scenario, progress)
     injector = FaultInjector(list(faults), seed=scenario.seed)
     tracker.reset()
@@ -122,6 +139,7 @@ def simulate_tracked(
     stop_time = math.nan
     stop_reason = ""
     non_finite = 0
+    shift_commands: list[float] = []
     command_steering = run.start.steering
     values = run.reset()  # the measured pose of O, steering angle, speed, yaw rate
     while run.running:
@@ -130,9 +148,16 @@ def simulate_tracked(
                                          values[STEERING], t, "rtk-fixed"), t)
         speed = values[SPEED]
         yaw_rate = values[YAW_RATE]
+        frame: dict[str, object] = {}
+        if framed:
+            sensed = run.shift_observation(values)
+            antenna = (sensed[IMPLEMENT_X], sensed[IMPLEMENT_Y])
+            frame = {"shift": sensed[SHIFT],
+                     "implement_position": antenna if math.isfinite(antenna[0]) else None}
         tick = wallclock.perf_counter()
         command = tracker.step(reading.x, reading.y, reading.heading, speed, reading.steering,
-                               t, yaw_rate, GnssFix(reading.fix_time, reading.quality))
+                               t, yaw_rate, GnssFix(reading.fix_time, reading.quality),
+                               **frame)
         elapsed = wallclock.perf_counter() - tick
         if not math.isfinite(command.steering):  # pragma: no cover - never, by design
             non_finite += 1
@@ -160,13 +185,17 @@ def simulate_tracked(
             if stop_on_request and command.reason != "end-of-path":
                 run.stop("stopped")
                 break
-        values = run.step(command_steering)
+        shift_commands.append(command.shift_command)
+        values = run.step(command_steering, command.shift_command)
     trace = run.finish()
+    truth = run.tick_truth(len(saturated))
     control = ControlTrace(saturated=np.asarray(saturated, dtype=bool),
                            **{name: np.asarray(values, dtype=float)
                               for name, values in log.items()},
-                           **{name: values for name, values in
-                              run.tick_truth(len(saturated)).items() if name != "time"})
+                           wheel_angle=truth["wheel_angle"], centre_error=truth["centre_error"],
+                           shift=truth["shift"] if framed else None,
+                           shift_command=(np.asarray(shift_commands, dtype=float) if framed
+                                          else None))
     result = SimResult(trace=trace, control=control, status=run.status,
                        controller=type(tracker.controller).__name__,
                        sideslip_source=getattr(tracker.sideslip, "name", "observer"),

@@ -7,6 +7,10 @@ the epoch's NMEA sentences (the scenario's noisy rear-axle pose, in WGS84 throug
 frame), waits for the steering command that answers them (bounded) and holds it over the
 tick, as the steering board would. It ends when the implement reaches the end of the path, or
 when the guidance computer commands a stop after having steered (the robot stops).
+
+A side-shift frame (``Scenario(side_shift=...)``) is held centred: the wire's steering link
+carries a steering angle each way, with no field for the frame's command or its sensor's
+reading, and each epoch's NMEA is the robot's one antenna.
 """
 
 from __future__ import annotations
