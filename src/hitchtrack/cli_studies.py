@@ -70,8 +70,8 @@ def _study(options: argparse.Namespace) -> int:
         )
 
         study = run_side_shift_study(quick=options.quick)
-        table, figure, rows = format_side_shift_table(study), "", study.rows
-        options = argparse.Namespace(**{**vars(options), "no_figure": True})  # no figure yet
+        table, figure, rows = (format_side_shift_table(study), "plot_side_shift_study",
+                               study.rows)
     elif options.study == "limit":
         from hitchtrack.experiments.studies.limit_study import format_limit_table, run_limit_study
 

@@ -82,3 +82,64 @@ def test_the_study_runs_three_arms_on_every_mount_and_condition():
     arms = {(spec.shift_controller, spec.side_shift is None) for _, spec in full}
     assert arms == {(None, True), ("tool-steer", False), ("coordinated", False)}
     assert {spec.gnss_noise for _, spec in full} == {GNSS_NOISE}
+
+
+@pytest.mark.slow
+def test_the_quick_study_writes_its_figure_and_its_close_up_is_the_studys_run(tmp_path):
+    import math
+
+    import numpy as np
+
+    from hitchtrack.experiments.studies.side_shift_study import (
+        ARMS,
+        CLOSEUP,
+        run_side_shift_study,
+    )
+    from hitchtrack.models.side_shift import SIDE_SHIFTS
+    from hitchtrack.paths import field_path
+    from hitchtrack.plots import plot_side_shift_study
+
+    out = tmp_path / "out"
+    assert main(["compare", "--study", "side-shift", "--quick", "--out", str(out)]) == 0
+    for name in ("study_side-shift.png", "study_side-shift.json",
+                 "study_side-shift_table.txt"):
+        assert (out / name).stat().st_size > 0
+    document = json.loads((out / "study_side-shift.json").read_text())
+    assert len(document["rows"]) == len(side_shift_specs(quick=True))
+    assert len(document["targets"]) == 5
+    study = run_side_shift_study(quick=True)
+    condition, tool, mount, seed, section = CLOSEUP
+    assert [trace.arm for trace in study.closeup] == list(ARMS)
+    for trace in study.closeup:
+        row = study.select(condition=condition, tool=tool, mount=mount, seed=seed,
+                           arm=trace.arm)[0]
+        # The close-up is the study's run: its largest |e| over D1 is the row's D1 max.
+        assert section == "D1" and math.isfinite(row.d1_max)
+        spans = {span.name: span for span in field_path().segments}
+        start, end = spans["D1-in"].start, spans["D1-out"].end
+        inside = (trace.implement_s >= start) & (trace.implement_s <= end)
+        assert np.max(np.abs(trace.implement_error[inside])) == row.d1_max
+        if ARMS[trace.arm] is None:
+            assert np.all(trace.shift == 0.0)
+        else:
+            assert 0.0 < np.max(np.abs(trace.shift)) <= SIDE_SHIFTS["default"].stroke
+    figure = plot_side_shift_study(study, title="t")
+    assert set(figure.axes) == {"field D1/D2", "field row SD", "validation", "close-up error",
+                                "close-up shift"}
+
+
+@pytest.mark.slow
+def test_reproduce_runs_the_side_shift_study(tmp_path):
+    from hitchtrack.reports.reproduce import reproduce
+
+    said: list[str] = []
+    done = reproduce(tmp_path, quick=True, only=["side-shift"], log=said.append)
+    runs = len(side_shift_specs(quick=True))
+    assert f"side-shift: starting, {runs} runs" in said[0]
+    assert f"side-shift: done, {runs} runs" in said[1]
+    assert [study.name for study in done.studies] == ["side-shift"]
+    for suffix in ("_table.txt", ".png", ".json"):
+        assert (tmp_path / f"side-shift{suffix}").stat().st_size > 0
+    report = (tmp_path / "report.md").read_text(encoding="utf-8")
+    section = report.split("## side-shift")[1]
+    assert "Targets:" in section and "coordinated straight-row SD" in section

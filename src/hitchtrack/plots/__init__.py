@@ -8,6 +8,7 @@ from hitchtrack.plots.identify import plot_identification
 from hitchtrack.plots.limit import plot_limit_study
 from hitchtrack.plots.paths import plot_path_set
 from hitchtrack.plots.robustness import plot_robustness_study
+from hitchtrack.plots.side_shift import plot_side_shift_study
 from hitchtrack.plots.tuning import plot_tuning
 
 __all__ = [
@@ -22,5 +23,6 @@ __all__ = [
     "plot_path_set",
     "plot_robustness_study",
     "plot_run",
+    "plot_side_shift_study",
     "plot_tuning",
 ]

@@ -43,6 +43,7 @@ from hitchtrack.experiments.studies.reproduce import (
     EXPERIMENT_STUDIES,
     REPRODUCED_STUDIES,
     ROBUSTNESS_STUDY,
+    SIDE_SHIFT_STUDY,
     SIMULATION_STUDY_NAMES,
     StudyOutcome,
     excluded_controllers,
@@ -50,11 +51,16 @@ from hitchtrack.experiments.studies.reproduce import (
     planned_runs,
     run_experiment_study,
     run_robustness,
+    run_side_shift,
     run_simulation_study,
 )
 from hitchtrack.experiments.studies.robustness import (
     RobustnessStudy,
     format_robustness_table,
+)
+from hitchtrack.experiments.studies.side_shift_study import (
+    SideShiftStudy,
+    format_side_shift_table,
 )
 from hitchtrack.experiments.studies.simulation_studies import (
     FULL_GRID,
@@ -201,7 +207,9 @@ def write_study_outputs(outcome: StudyOutcome, out: str, *, figures: bool = True
         Write the figure (needs matplotlib).
     """
     result = outcome.result
-    if isinstance(result, RobustnessStudy):
+    if isinstance(result, SideShiftStudy):
+        table = format_side_shift_table(result)
+    elif isinstance(result, RobustnessStudy):
         table = format_robustness_table(result)
     elif isinstance(result, StudyResult):
         table = format_study_table(result)
@@ -217,7 +225,9 @@ def write_study_outputs(outcome: StudyOutcome, out: str, *, figures: bool = True
     from hitchtrack import plots
     from hitchtrack.plots import sweeps as sweep_figures
 
-    if isinstance(result, RobustnessStudy):
+    if isinstance(result, SideShiftStudy):
+        figure = plots.plot_side_shift_study(result, title=table.splitlines()[0])
+    elif isinstance(result, RobustnessStudy):
         figure = plots.plot_robustness_study(result, title=table.splitlines()[0])
     elif isinstance(result, StudyResult):
         figure = plots.plot_comparison(result, title=table.splitlines()[0])
@@ -319,6 +329,8 @@ def reproduce(
         elif name == ROBUSTNESS_STUDY:
             outcome = run_robustness(chosen, checkpoint=checkpoint, workers=workers,
                                      progress=progress)
+        elif name == SIDE_SHIFT_STUDY:
+            outcome = run_side_shift(chosen)
         else:
             outcome = run_simulation_study(name, chosen, checkpoint=checkpoint,
                                            horizon_study=horizon_study, engine=engine,
@@ -372,6 +384,10 @@ _DESCRIPTIONS = {
     "robustness": "hitchtrack's own study, not the paper's: the preview controller (nominal, "
                   "adapting, identified and true models) and the other laws on sampled robots "
                   "the controllers do not know; `hitchtrack compare --study robustness`",
+    "side-shift": "hitchtrack's own study, not the paper's: the preview controller with the "
+                  "implement fixed, on a side-shift frame under tool-steer and under the "
+                  "coordinated controller, RTK-like GNSS noise; `hitchtrack compare --study "
+                  "side-shift`",
 }
 
 _MARK = {True: "✔", False: "✘", None: "–"}
@@ -397,6 +413,12 @@ def _compared(name: str, data: Mapping[str, Any]
 
 def _conditions_text(name: str, data: Mapping[str, Any]) -> str:
     conditions = data.get("conditions") or {}
+    if name == SIDE_SHIFT_STUDY:
+        return (f"the field path (tools {', '.join(conditions.get('tools', []))}) and the "
+                f"validation path, four mounts, seeds "
+                f"{', '.join(str(seed) for seed in conditions.get('seeds', []))}, 1 m/s, "
+                "dynamic plant, sideslip observer, GNSS noise 0.02 m / 0.0035 rad "
+                "(`docs/side_shift.md`)")
     if name == ROBUSTNESS_STUDY:
         noise = conditions.get("gnss_noise") or []
         return (f"{conditions.get('robots')} sampled robots (seed {conditions.get('seed')}), "
@@ -490,7 +512,7 @@ def _offsets_table(data: Mapping[str, Any]) -> list[str]:
 
 
 def _robustness_targets(data: Mapping[str, Any]) -> list[str]:
-    """The robustness study's targets as a list (from its JSON)."""
+    """The robustness (or side-shift) study's targets as a list (from its JSON)."""
     targets = data.get("targets") or []
     if not targets:
         return ["No target measured (the controllers they are about did not run)."]
@@ -657,7 +679,7 @@ def build_report(data: Mapping[str, Mapping[str, Any]], *, grid: StudyGrid,
             lines += [*_speed_table(study), ""]
         elif name == "offsets":
             lines += [*_offsets_table(study), ""]
-        elif name == ROBUSTNESS_STUDY:
+        elif name in (ROBUSTNESS_STUDY, SIDE_SHIFT_STUDY):
             lines += [*_robustness_targets(study), ""]
         checks = paper.check_claims(name, study)
         if checks:

@@ -504,10 +504,12 @@ def batch_capable(spec: RunSpec) -> bool:
     return kernel is not None and type(spec.params) is kernel.params
 
 
-def batch_runs(specs: Sequence[RunSpec], threads: int | None = None) -> list[Any]:
+def batch_runs(specs: Sequence[RunSpec], threads: int | None = None, *,
+               trace_every: int = 0) -> list[Any]:
     """The batch engine's runs (:class:`~hitchtrack.simulation.batch.BatchRun`) of ``specs``.
 
     Every spec must be :func:`batch_capable` and feasible; :data:`BATCH_SIZE` runs a call.
+    With ``trace_every`` the runs keep their trace (every that many plant steps).
     """
     from hitchtrack.simulation.batch import simulate_batch
 
@@ -518,7 +520,8 @@ def batch_runs(specs: Sequence[RunSpec], threads: int | None = None) -> list[Any
                                    [spec.params for spec in part],
                                    [spec.sideslip for spec in part], threads=threads,
                                    shift=[spec.shift_params for spec in part],
-                                   controlled=[spec.controlled_implement for spec in part]))
+                                   controlled=[spec.controlled_implement for spec in part],
+                                   trace_every=trace_every))
     return runs
 
 

@@ -10,8 +10,11 @@ The five experiment studies of ``hitchtrack compare --study`` (``methods``, ``mo
 :class:`StudyOutcome`: the result, its JSON (with the study's conditions) and how many runs it
 took. :func:`hitchtrack.reports.reproduce.reproduce` writes their tables, figures and JSON and
 the report. The ``robustness`` study (hitchtrack's own, not the paper's: sampled robots the
-controllers do not know, :mod:`hitchtrack.experiments.studies.robustness`) runs last,
-:func:`run_robustness` (its ``--quick`` form on any grid but the full one).
+controllers do not know, :mod:`hitchtrack.experiments.studies.robustness`) runs after them,
+:func:`run_robustness` (its ``--quick`` form on any grid but the full one), and the
+``side-shift`` study (hitchtrack's too: the robot alone against a side-shift frame under
+GNSS noise, :mod:`hitchtrack.experiments.studies.side_shift_study`) last,
+:func:`run_side_shift` (likewise its ``--quick`` form on any grid but the full one).
 
 Grids
 -----
@@ -38,6 +41,11 @@ from hitchtrack.experiments.studies.robustness import (
     run_robustness_study,
     study_variants,
 )
+from hitchtrack.experiments.studies.side_shift_study import (
+    SideShiftStudy,
+    run_side_shift_study,
+    side_shift_specs,
+)
 from hitchtrack.experiments.studies.simulation_studies import (
     BASELINES,
     MOUNT_NAMES,
@@ -60,6 +68,7 @@ __all__ = [
     "MPC_STUDIES",
     "REPRODUCED_STUDIES",
     "ROBUSTNESS_STUDY",
+    "SIDE_SHIFT_STUDY",
     "SIMULATION_STUDY_NAMES",
     "StudyOutcome",
     "excluded_controllers",
@@ -67,6 +76,7 @@ __all__ = [
     "planned_runs",
     "run_experiment_study",
     "run_robustness",
+    "run_side_shift",
     "run_simulation_study",
 ]
 
@@ -76,10 +86,13 @@ EXPERIMENT_STUDIES = ("methods", "mounts", "rear-mpc", "ablation", "field")
 SIMULATION_STUDY_NAMES = ("horizon", "speed", "offsets")
 #: hitchtrack's study of robots the controllers do not know.
 ROBUSTNESS_STUDY = "robustness"
+#: hitchtrack's study of a side-shift frame under GNSS noise.
+SIDE_SHIFT_STUDY = "side-shift"
 #: The studies that checkpoint their runs (and resume from them).
 CHECKPOINTED_STUDIES = (*SIMULATION_STUDY_NAMES, ROBUSTNESS_STUDY)
 #: Every study, in the order they run and appear in the report.
-REPRODUCED_STUDIES = (*EXPERIMENT_STUDIES, *SIMULATION_STUDY_NAMES, ROBUSTNESS_STUDY)
+REPRODUCED_STUDIES = (*EXPERIMENT_STUDIES, *SIMULATION_STUDY_NAMES, ROBUSTNESS_STUDY,
+                      SIDE_SHIFT_STUDY)
 #: Parameter set of the experiment studies: the paper's experimental Tables.
 EXPERIMENT_PARAMETER_SET = "field"
 #: The studies with MPC cases (left out without CasADi).
@@ -120,7 +133,7 @@ class StudyOutcome:
     """
 
     name: str
-    result: StudyResult | SimulationStudy | RobustnessStudy
+    result: StudyResult | SimulationStudy | RobustnessStudy | SideShiftStudy
     data: dict[str, Any]
     runs: int
     notes: tuple[str, ...] = field(default=())
@@ -268,6 +281,31 @@ def run_robustness(grid: StudyGrid, *, checkpoint: str | None = None, workers: i
                         len(study.runs) + len(study.sensitivity), study.notes)
 
 
+def run_side_shift(grid: StudyGrid) -> StudyOutcome:
+    """Run the ``side-shift`` study: in full on the full grid, its ``--quick`` form otherwise.
+
+    Parameters
+    ----------
+    grid : StudyGrid
+        Which form (:data:`~hitchtrack.experiments.studies.simulation_studies.FULL_GRID`: three
+        seeds on the field path; otherwise one).
+
+    Returns
+    -------
+    StudyOutcome
+        The :class:`~hitchtrack.experiments.studies.side_shift_study.SideShiftStudy`, its JSON
+        with a ``"conditions"`` block.
+    """
+    quick = _robustness_quick(grid)
+    study = run_side_shift_study(quick=quick)
+    data = study.to_json()
+    data["conditions"] = {"runs": len(study.rows),
+                          "seeds": sorted({row.seed for row in study.rows}),
+                          "conditions": sorted({row.condition for row in study.rows}),
+                          "tools": sorted({row.tool for row in study.rows})}
+    return StudyOutcome(SIDE_SHIFT_STUDY, study, data, len(study.rows))
+
+
 def run_simulation_study(name: str, grid: StudyGrid, *, checkpoint: str | None = None,
                          horizon_study: HorizonStudy | None = None, engine: str = "auto",
                          workers: int = 1, scheduler: str | None = None,
@@ -357,6 +395,8 @@ def planned_runs(name: str, grid: StudyGrid, *, excluded: Sequence[str] = (),
         left_out = excluded_controllers(name, excluded)
         cases = [c for c in STUDIES[name].cases(None, None) if c.controller not in left_out]
         return f"{len(cases)} runs"
+    if name == SIDE_SHIFT_STUDY:
+        return f"{len(side_shift_specs(_robustness_quick(grid)))} runs"
     if name == ROBUSTNESS_STUDY:
         quick = _robustness_quick(grid)
         paths = 1 + (QUICK_EVALUATION_PATHS if quick else len(evaluation_paths()))

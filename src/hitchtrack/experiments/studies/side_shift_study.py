@@ -19,7 +19,8 @@ Each row has the worst transition (max |e| within ±10 m of a curvature transiti
 during the field path's deviations D1 and D2, the straight-row SD (the implement error's
 standard deviation on the straight rows, from :data:`ROW_SETTLE` after each row's start), the
 stroke used (p95 of |q|) and the shift travel ∫|dq/dt| dt. :func:`side_shift_targets` checks
-the targets (printed OK / SLOW).
+the targets (printed OK / SLOW). The study also keeps the traces of one run per arm around D1
+(:data:`CLOSEUP`) for its figure (:func:`hitchtrack.plots.plot_side_shift_study`).
 """
 
 from __future__ import annotations
@@ -41,9 +42,9 @@ from hitchtrack.params import MOUNTS
 from hitchtrack.paths import Path, field_path, validation_path
 from hitchtrack.paths.library import FIELD_SECTIONS
 
-__all__ = ["ARMS", "GNSS_NOISE", "ROW_SETTLE", "SideShiftRow", "SideShiftStudy",
-           "format_side_shift_table", "run_side_shift_study", "side_shift_specs",
-           "side_shift_targets"]
+__all__ = ["ARMS", "CLOSEUP", "CLOSEUP_MARGIN", "GNSS_NOISE", "ROW_SETTLE", "SideShiftRow",
+           "SideShiftStudy", "SideShiftTrace", "format_side_shift_table", "run_side_shift_study",
+           "side_shift_specs", "side_shift_targets"]
 
 #: The arms: label → shift controller (``None``: the robot alone, no frame).
 ARMS: dict[str, str | None] = {"robot only": None, "+ tool-steer": "tool-steer",
@@ -52,6 +53,11 @@ ARMS: dict[str, str | None] = {"robot only": None, "+ tool-steer": "tool-steer",
 GNSS_NOISE = (0.02, 0.0035)
 #: Straight-row SD leaves out the first metres of each straight row (the curve's transient) [m].
 ROW_SETTLE = 5.0
+#: The run whose traces the figure shows, each arm: condition, tool, mount, seed, and the
+#: section of the field path it shows.
+CLOSEUP = ("field", "cultivator", "RR", 0, "D1")
+#: The close-up's traces are kept this far before and after the section [m].
+CLOSEUP_MARGIN = 10.0
 #: The conditions: name → (path, ground, tools, parameter set).
 CONDITIONS: dict[str, tuple[str, str, tuple[str, ...], str]] = {
     "field": ("field", "tilled-soil", ("weeder", "cultivator"), "field"),
@@ -102,11 +108,36 @@ class SideShiftRow:
 
 
 @dataclass(frozen=True)
+class SideShiftTrace:
+    """One arm's run of the close-up (:data:`CLOSEUP`) around its section, for the figure.
+
+    Attributes
+    ----------
+    arm : str
+        A key of :data:`ARMS`.
+    time, implement_s, implement_error : ndarray
+        Every plant step within the section ± :data:`CLOSEUP_MARGIN`: time [s], the true
+        implement's abscissa [m] and signed error [m].
+    tick_time, shift : ndarray
+        The controller ticks over the same time: time [s] and the frame's true q [m] (0
+        without frame).
+    """
+
+    arm: str
+    time: np.ndarray
+    implement_s: np.ndarray
+    implement_error: np.ndarray
+    tick_time: np.ndarray
+    shift: np.ndarray
+
+
+@dataclass(frozen=True)
 class SideShiftStudy:
-    """The study's rows and its targets."""
+    """The study's rows, its targets and the close-up's traces."""
 
     rows: tuple[SideShiftRow, ...]
     quick: bool
+    closeup: tuple[SideShiftTrace, ...] = ()
 
     def select(self, **criteria: Any) -> list[SideShiftRow]:
         """The rows whose fields equal ``criteria``."""
@@ -164,6 +195,12 @@ def run_side_shift_study(*, quick: bool = False, threads: int | None = None
     specs = [spec for _, spec in labelled]
     runs = batch_runs(specs, threads)
     arms = {value: key for key, value in ARMS.items()}
+    condition_name, tool_name, mount_name, seed, section = CLOSEUP
+    shown = [spec for condition, spec in labelled
+             if (condition, spec.tool, spec.implement.name, spec.seed)
+             == (condition_name, tool_name, mount_name, seed)]
+    closeup = tuple(_closeup(spec, run, arms[spec.shift_controller], section)
+                    for spec, run in zip(shown, batch_runs(shown, threads, trace_every=1)))
     rows = []
     for (condition, spec), run in zip(labelled, runs):
         outcome = batch_outcome(spec, run)
@@ -178,7 +215,24 @@ def run_side_shift_study(*, quick: bool = False, threads: int | None = None
             outcome.status, max(finite) if finite else math.nan, sections["D1"],
             sections["D2"], _row_sd(s, errors, spec.path), outcome.median,
             outcome.shift_stroke_p95 or 0.0, outcome.shift_travel or 0.0))
-    return SideShiftStudy(tuple(rows), quick)
+    return SideShiftStudy(tuple(rows), quick, closeup)
+
+
+def _closeup(spec: RunSpec, run: Any, arm: str, section: str) -> SideShiftTrace:
+    """The traces of ``run`` within ``section`` ± :data:`CLOSEUP_MARGIN`."""
+    spans = {span.name: span for span in spec.path.segments}
+    members = FIELD_SECTIONS[section]
+    start = min(spans[member].start for member in members) - CLOSEUP_MARGIN
+    end = max(spans[member].end for member in members) + CLOSEUP_MARGIN
+    trace = run.trace
+    inside = (trace["implement_s"] >= start) & (trace["implement_s"] <= end)
+    time = trace["time"][inside]
+    ticks = run.ticks
+    near = ((ticks["time"] >= time[0]) & (ticks["time"] <= time[-1]) if time.size
+            else np.zeros(ticks["time"].shape, dtype=bool))
+    return SideShiftTrace(arm, time, trace["implement_s"][inside],
+                          trace["implement_error"][inside], ticks["time"][near],
+                          ticks["shift"][near])
 
 
 def _worst(rows: Sequence[SideShiftRow], name: str) -> float:
