@@ -148,16 +148,17 @@ def simulate_tracked(
                                          values[STEERING], t, "rtk-fixed"), t)
         speed = values[SPEED]
         yaw_rate = values[YAW_RATE]
-        frame: dict[str, object] = {}
+        reading_q: float | None = None
+        antenna: tuple[float, float] | None = None
         if framed:
             sensed = run.shift_observation(values)
-            antenna = (sensed[IMPLEMENT_X], sensed[IMPLEMENT_Y])
-            frame = {"shift": sensed[SHIFT],
-                     "implement_position": antenna if math.isfinite(antenna[0]) else None}
+            reading_q = sensed[SHIFT]
+            if math.isfinite(sensed[IMPLEMENT_X]):
+                antenna = (sensed[IMPLEMENT_X], sensed[IMPLEMENT_Y])
         tick = wallclock.perf_counter()
         command = tracker.step(reading.x, reading.y, reading.heading, speed, reading.steering,
                                t, yaw_rate, GnssFix(reading.fix_time, reading.quality),
-                               **frame)
+                               shift=reading_q, implement_position=antenna)
         elapsed = wallclock.perf_counter() - tick
         if not math.isfinite(command.steering):  # pragma: no cover - never, by design
             non_finite += 1
