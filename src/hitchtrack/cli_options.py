@@ -524,7 +524,8 @@ def _add_reproduce_parser(command: Callable[..., argparse.ArgumentParser]) -> No
         "numbers",
         "Run the paper's five experiment studies (parameter set 'field', the paper's "
         "experimental Tables) and its three simulation studies (horizon, speed, offsets, the "
-        "paper's simulation conditions); write NAME_table.txt, NAME.png and NAME.json per "
+        "paper's simulation conditions), then hitchtrack's own robustness and side-shift "
+        "studies; write NAME_table.txt, NAME.png and NAME.json per "
         f"study and {REPORT_NAME} to --out. Finished studies are kept and the simulation "
         "studies checkpoint every run, so an interrupted reproduce resumes where it stopped; "
         "with everything finished it only rebuilds the report. The full grids are hundreds of "
