@@ -20,9 +20,9 @@ absorbs what the robot cannot, every control period T:
    v κ_O(σ) (the compensated robot reference of the nominal implement,
    :func:`hitchtrack.paths.compensated.robot_reference`, read as the implement advances),
    plus the robot's present departure from it, r − v κ_O(σ_I), held; O moves along the
-   course ψ + β_R (the observed sideslip). :data:`PREDICTION_STEPS` steps, each an exact arc
-   at its midpoint's yaw rate. Then that point's signed distance e_a to the path there, and
-   the robot's heading ε_a against the tangent there;
+   course ψ + β_R (the observed sideslip, low-passed). :data:`PREDICTION_STEPS` steps, each
+   an exact arc at its midpoint's yaw rate. Then that point's signed distance e_a to the path
+   there, and the robot's heading ε_a against the tangent there;
 3. the shift that puts it on the path, q* = q_m − e_a / cos ε_a (the frame moves along the
    robot's y axis, which is ε_a off the path's normal);
 4. the work-sharing: q_c = q0 + (1 − w)(q* − q0), clipped to ±stroke. w = 1 gives all the
