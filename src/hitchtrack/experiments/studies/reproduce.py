@@ -11,9 +11,11 @@ The five experiment studies of ``hitchtrack compare --study`` (``methods``, ``mo
 took. :func:`hitchtrack.reports.reproduce.reproduce` writes their tables, figures and JSON and
 the report. hitchtrack's own studies, not the paper's, run last, each in its ``--quick`` form
 on any grid but the full one: ``robustness`` (sampled robots the controllers do not know,
-:mod:`hitchtrack.experiments.studies.robustness`, :func:`run_robustness`) and ``tradeoff``
-(Pareto fronts of accuracy against effort, :mod:`hitchtrack.experiments.studies.tradeoff`,
-:func:`run_tradeoff`).
+:mod:`hitchtrack.experiments.studies.robustness`, :func:`run_robustness`), ``side-shift``
+(the robot alone against a side-shift frame under GNSS noise,
+:mod:`hitchtrack.experiments.studies.side_shift_study`, :func:`run_side_shift`) and
+``tradeoff`` (Pareto fronts of accuracy against effort,
+:mod:`hitchtrack.experiments.studies.tradeoff`, :func:`run_tradeoff`).
 
 Grids
 -----
@@ -39,6 +41,11 @@ from hitchtrack.experiments.studies.robustness import (
     RobustnessStudy,
     run_robustness_study,
     study_variants,
+)
+from hitchtrack.experiments.studies.side_shift_study import (
+    SideShiftStudy,
+    run_side_shift_study,
+    side_shift_specs,
 )
 from hitchtrack.experiments.studies.simulation_studies import (
     BASELINES,
@@ -68,6 +75,7 @@ __all__ = [
     "MPC_STUDIES",
     "REPRODUCED_STUDIES",
     "ROBUSTNESS_STUDY",
+    "SIDE_SHIFT_STUDY",
     "SIMULATION_STUDY_NAMES",
     "TRADEOFF_STUDY",
     "StudyOutcome",
@@ -76,6 +84,7 @@ __all__ = [
     "planned_runs",
     "run_experiment_study",
     "run_robustness",
+    "run_side_shift",
     "run_simulation_study",
     "run_tradeoff",
 ]
@@ -86,13 +95,15 @@ EXPERIMENT_STUDIES = ("methods", "mounts", "rear-mpc", "ablation", "field")
 SIMULATION_STUDY_NAMES = ("horizon", "speed", "offsets")
 #: hitchtrack's study of robots the controllers do not know.
 ROBUSTNESS_STUDY = "robustness"
+#: hitchtrack's study of a side-shift frame under GNSS noise.
+SIDE_SHIFT_STUDY = "side-shift"
 #: hitchtrack's study of accuracy against effort over controller parameters.
 TRADEOFF_STUDY = "tradeoff"
 #: The studies that checkpoint their runs (and resume from them).
 CHECKPOINTED_STUDIES = (*SIMULATION_STUDY_NAMES, ROBUSTNESS_STUDY, TRADEOFF_STUDY)
 #: Every study, in the order they run and appear in the report.
 REPRODUCED_STUDIES = (*EXPERIMENT_STUDIES, *SIMULATION_STUDY_NAMES, ROBUSTNESS_STUDY,
-                      TRADEOFF_STUDY)
+                      SIDE_SHIFT_STUDY, TRADEOFF_STUDY)
 #: Parameter set of the experiment studies: the paper's experimental Tables.
 EXPERIMENT_PARAMETER_SET = "field"
 #: The studies with MPC cases (left out without CasADi).
@@ -133,7 +144,7 @@ class StudyOutcome:
     """
 
     name: str
-    result: StudyResult | SimulationStudy | RobustnessStudy | TradeoffStudy
+    result: StudyResult | SimulationStudy | RobustnessStudy | SideShiftStudy | TradeoffStudy
     data: dict[str, Any]
     runs: int
     notes: tuple[str, ...] = field(default=())
@@ -282,6 +293,30 @@ def run_robustness(grid: StudyGrid, *, checkpoint: str | None = None, workers: i
                         len(study.runs) + len(study.sensitivity), study.notes)
 
 
+def run_side_shift(grid: StudyGrid) -> StudyOutcome:
+    """Run the ``side-shift`` study: in full on the full grid, its ``--quick`` form otherwise.
+
+    Parameters
+    ----------
+    grid : StudyGrid
+        Which form (:data:`~hitchtrack.experiments.studies.simulation_studies.FULL_GRID`: three
+        seeds on the field path; otherwise one).
+
+    Returns
+    -------
+    StudyOutcome
+        The :class:`~hitchtrack.experiments.studies.side_shift_study.SideShiftStudy`, its JSON
+        with a ``"conditions"`` block.
+    """
+    study = run_side_shift_study(quick=_own_quick(grid))
+    data = study.to_json()
+    data["conditions"] = {"runs": len(study.rows),
+                          "seeds": sorted({row.seed for row in study.rows}),
+                          "conditions": sorted({row.condition for row in study.rows}),
+                          "tools": sorted({row.tool for row in study.rows})}
+    return StudyOutcome(SIDE_SHIFT_STUDY, study, data, len(study.rows))
+
+
 def run_tradeoff(grid: StudyGrid, *, checkpoint: str | None = None, workers: int = 1,
                  progress: bool = False) -> StudyOutcome:
     """Run the ``tradeoff`` study: in full on the full grid, its ``--quick`` form otherwise.
@@ -396,6 +431,8 @@ def planned_runs(name: str, grid: StudyGrid, *, excluded: Sequence[str] = (),
         left_out = excluded_controllers(name, excluded)
         cases = [c for c in STUDIES[name].cases(None, None) if c.controller not in left_out]
         return f"{len(cases)} runs"
+    if name == SIDE_SHIFT_STUDY:
+        return f"{len(side_shift_specs(_own_quick(grid)))} runs"
     if name == ROBUSTNESS_STUDY:
         quick = _own_quick(grid)
         paths = 1 + (QUICK_EVALUATION_PATHS if quick else len(evaluation_paths()))
