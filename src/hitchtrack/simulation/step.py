@@ -582,11 +582,12 @@ jitable(shift_observation)
 _LOOP_KERNELS = {function.__name__: function for function in (
     _rk4, _truth, _sense, _no_observation, _advance, env_reset, env_step)}
 _LOOPS: dict[str, dict[str, Any]] = {}
-#: The kernels of every plant step, inlined into their compiled callers: numba counts the
+#: The kernels of every plant step, inlined into ``env_step``: numba counts the
 #: references of every array passed to a kernel it calls (two atomic operations per array and
 #: call), which cost the step about 15 % before (``benchmarks/profile_step.py``). Inlined
-#: once each (``_advance`` has one ``_rk4`` call site), so that compiling stays quick.
-_INLINED = frozenset({"_truth", "env_step", "_advance", "_rk4"})
+#: once each (``_advance`` has one ``_rk4`` call site) and not ``env_step`` itself into the
+#: run loops (that tripled the compile time), so that compiling stays quick.
+_INLINED = frozenset({"_truth", "_advance", "_rk4"})
 
 
 def plant_loop(name: str) -> dict[str, Any]:
