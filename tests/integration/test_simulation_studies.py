@@ -134,3 +134,28 @@ def test_coarse_to_fine_search_scores_fewer_horizons_and_finds_the_grid_optimum(
     assert all(h in coarse or abs(h - centre) <= 0.5 + 1e-9 for h in scored)
     assert best == full.searches[0].optimal_horizon
     assert fast.searches[0].optimal_rmse == full.searches[0].optimal_rmse
+
+
+def test_reproduce_form_reuses_the_horizon_study_in_memory_and_keeps_no_cache(tmp_path):
+    from hitchtrack.experiments.studies.reproduce import simulation_outcome
+    from hitchtrack.experiments.studies.simulation_studies import (
+        run_simulation_study,
+        study_grid,
+    )
+
+    grid = study_grid(quick=True, horizons=(1.0, 2.0), speeds=(1.0,))
+    training = {"gentle": gentle()}
+    horizon = run_simulation_study("horizon", tmp_path, grid=grid, mounts=("FL",),
+                                   training_paths=training, cache=False)
+    assert horizon.cache is None and horizon.training_paths == ("gentle",)
+    assert horizon.runs == 2  # 1 mount × 1 speed × 2 s_h × 1 path
+    speed = run_simulation_study("speed", tmp_path, grid=grid, mounts=("FL",),
+                                 training_paths=training, paths={"tight": tight()},
+                                 horizons_from=horizon.result, cache=False, baselines=())
+    assert speed.runs == 1  # the evaluation run only: s_h* is the horizon study's
+    assert speed.result.horizons.searches == horizon.result.searches
+    assert not list(tmp_path.glob("study_horizon_cache_*.json"))
+    outcome = simulation_outcome(speed)
+    assert (outcome.name, outcome.runs) == ("speed", 1)
+    assert outcome.data["conditions"]["training_paths"] == ["gentle"]
+    assert outcome.data["runs"] == speed.result.to_json()["runs"]

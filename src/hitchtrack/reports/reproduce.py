@@ -53,8 +53,8 @@ from hitchtrack.experiments.studies.reproduce import (
     run_experiment_study,
     run_robustness,
     run_side_shift,
-    run_simulation_study,
     run_tradeoff,
+    simulation_outcome,
 )
 from hitchtrack.experiments.studies.robustness import (
     RobustnessStudy,
@@ -70,6 +70,7 @@ from hitchtrack.experiments.studies.simulation_studies import (
     HorizonStudy,
     SpeedStudy,
     StudyGrid,
+    run_simulation_study,
 )
 from hitchtrack.experiments.studies.tradeoff import TradeoffStudy, format_tradeoff_table
 from hitchtrack.io.outputs import write_json_atomic, write_text_atomic
@@ -202,8 +203,8 @@ def write_study_outputs(outcome: StudyOutcome, out: str, *, figures: bool = True
     Parameters
     ----------
     outcome : StudyOutcome
-        A study of :func:`hitchtrack.experiments.studies.reproduce.run_experiment_study` or
-        :func:`~hitchtrack.experiments.studies.reproduce.run_simulation_study`.
+        A study of :mod:`hitchtrack.experiments.studies.reproduce` (an experiment study,
+        a simulation study, ``robustness``, ``side-shift`` or ``tradeoff``).
     out : str
         The output folder.
     figures : bool
@@ -342,10 +343,12 @@ def reproduce(
             outcome = run_tradeoff(chosen, checkpoint=checkpoint, workers=workers,
                                    progress=progress)
         else:
-            outcome = run_simulation_study(name, chosen, checkpoint=checkpoint,
-                                           horizon_study=horizon_study, engine=engine,
-                                           workers=workers, scheduler=scheduler,
-                                           progress=progress)
+            # compare's function, with the horizon study's s_h (in memory or its JSON) and no
+            # s_h cache: every study's JSON holds all its runs, resumed or not.
+            outcome = simulation_outcome(run_simulation_study(
+                name, folder, grid=chosen, checkpoint=checkpoint, horizons_from=horizon_study,
+                cache=False, engine=engine, workers=workers, scheduler=scheduler,
+                progress=progress))
             if isinstance(outcome.result, HorizonStudy):  # the ``horizon`` study itself
                 horizon_study = outcome.result
         write_study_outputs(outcome, folder, figures=figures)

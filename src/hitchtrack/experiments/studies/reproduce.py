@@ -4,12 +4,14 @@ The five experiment studies of ``hitchtrack compare --study`` (``methods``, ``mo
 ``rear-mpc``, ``ablation``, ``field``, with the paper's experimental Tables: parameter set
 ``"field"``, :func:`run_experiment_study`) and the three simulation-section studies (``horizon``,
 ``speed``, ``offsets``, under their default
-:class:`~hitchtrack.experiments.studies.simulation_studies.SimulationConditions`,
-:func:`run_simulation_study`) on the grids of
-:class:`~hitchtrack.experiments.studies.simulation_studies.StudyGrid`. Each returns a
+:class:`~hitchtrack.experiments.studies.simulation_studies.SimulationConditions`) on the
+grids of :class:`~hitchtrack.experiments.studies.simulation_studies.StudyGrid`. Each becomes a
 :class:`StudyOutcome`: the result, its JSON (with the study's conditions) and how many runs it
-took. :func:`hitchtrack.reports.reproduce.reproduce` writes their tables, figures and JSON and
-the report. hitchtrack's own studies, not the paper's, run last, each in its ``--quick`` form
+took. The simulation studies run through
+:func:`~hitchtrack.experiments.studies.simulation_studies.run_simulation_study`, the function of
+``hitchtrack compare --study NAME`` (:func:`simulation_outcome` makes its result an outcome).
+:func:`hitchtrack.reports.reproduce.reproduce` writes their tables, figures and JSON and the
+report. hitchtrack's own studies, not the paper's, run last, each in its ``--quick`` form
 on any grid but the full one: ``robustness`` (sampled robots the controllers do not know,
 :mod:`hitchtrack.experiments.studies.robustness`, :func:`run_robustness`), ``side-shift``
 (the robot alone against a side-shift frame under GNSS noise,
@@ -30,7 +32,7 @@ import importlib.util
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Any, TypedDict
+from typing import Any
 
 from hitchtrack.experiments.studies import simulation_studies as studies
 from hitchtrack.experiments.studies.experiment_studies import STUDIES, StudyResult, run_study
@@ -53,7 +55,7 @@ from hitchtrack.experiments.studies.simulation_studies import (
     OFFSETS_COARSE_STEP,
     HorizonStudy,
     OffsetsStudy,
-    SimulationConditions,
+    SimulationStudyRun,
     SpeedStudy,
     StudyGrid,
     first_paths,
@@ -85,8 +87,8 @@ __all__ = [
     "run_experiment_study",
     "run_robustness",
     "run_side_shift",
-    "run_simulation_study",
     "run_tradeoff",
+    "simulation_outcome",
 ]
 
 #: The studies of ``hitchtrack compare --study`` from the paper's EXPERIMENTS section.
@@ -120,7 +122,7 @@ def mpc_available() -> bool:
     return importlib.util.find_spec("casadi") is not None
 
 
-#: What :func:`run_simulation_study` runs: one of the three simulation studies.
+#: The result of one of the three simulation studies.
 SimulationStudy = HorizonStudy | SpeedStudy | OffsetsStudy
 
 
@@ -157,10 +159,6 @@ def excluded_controllers(name: str, excluded: Sequence[str]) -> tuple[str, ...]:
 
 def _training(grid: StudyGrid) -> dict[str, Any]:
     return first_paths(training_paths(), grid.training_paths)
-
-
-def _evaluation(grid: StudyGrid) -> dict[str, Any]:
-    return first_paths(evaluation_paths(), grid.evaluation_paths)
 
 
 def run_experiment_study(name: str, *, workers: int = 1, progress: bool = False,
@@ -250,18 +248,6 @@ def _alternative_runs(name: str, rows: list[dict[str, Any]], *, workers: int, pr
     return merged, differ, len(study.records)
 
 
-class _SimulationOptions(TypedDict):
-    """The keyword arguments :func:`run_simulation_study` gives every simulation study."""
-
-    engine: str
-    workers: int
-    scheduler: str | None
-    progress: bool
-    checkpoint: str | None
-    conditions: SimulationConditions
-    horizons: tuple[float, ...]
-
-
 def _own_quick(grid: StudyGrid) -> bool:
     """Whether hitchtrack's own studies run their ``--quick`` form: on any grid but the full."""
     return grid.name != studies.FULL_GRID.name
@@ -342,69 +328,27 @@ def run_tradeoff(grid: StudyGrid, *, checkpoint: str | None = None, workers: int
     return StudyOutcome(TRADEOFF_STUDY, study, study.to_json(), len(study.runs))
 
 
-def run_simulation_study(name: str, grid: StudyGrid, *, checkpoint: str | None = None,
-                         horizon_study: HorizonStudy | None = None, engine: str = "auto",
-                         workers: int = 1, scheduler: str | None = None,
-                         progress: bool = False) -> StudyOutcome:
-    """Run simulation study ``name`` on ``grid`` in the paper's simulation conditions.
+def simulation_outcome(run: SimulationStudyRun) -> StudyOutcome:
+    """A simulation study, run by ``compare --study NAME``'s function, as a :class:`StudyOutcome`.
+
+    The function is
+    :func:`~hitchtrack.experiments.studies.simulation_studies.run_simulation_study`.
 
     Parameters
     ----------
-    name : str
-        One of :data:`SIMULATION_STUDY_NAMES`.
-    grid : StudyGrid
-        The grids and path counts.
-    checkpoint : str, optional
-        JSON-lines file of the finished runs (an interrupted study resumes from it).
-    horizon_study : HorizonStudy, optional
-        A finished ``horizon`` study whose s_h* ``speed`` and ``offsets`` reuse.
-    engine : {"auto", "batch", "scalar"}
-        Simulation engine.
-    workers : int
-        Local worker processes.
-    scheduler : str, optional
-        Address of a Dask scheduler.
-    progress : bool
-        A progress bar.
+    run : SimulationStudyRun
+        The ``horizon``, ``speed`` or ``offsets`` study.
 
     Returns
     -------
     StudyOutcome
-        The study's result and its JSON.
+        The study, its JSON with a ``"conditions"`` block that also names the training paths,
+        and its runs (the s_h search's included).
     """
-    conditions = SimulationConditions()
-    run: _SimulationOptions = {
-        "engine": engine, "workers": workers, "scheduler": scheduler, "progress": progress,
-        "checkpoint": checkpoint, "conditions": conditions, "horizons": grid.horizons}
-    training = _training(grid)
-    result: SimulationStudy
-    if name == "horizon":
-        horizon_result = studies.run_horizon_study(
-            mounts=MOUNT_NAMES, speeds=grid.speeds, paths=training,
-            wide_horizons=grid.wide_horizons, **run)
-        runs = len(horizon_result.runs)
-        result = horizon_result
-    elif name == "speed":
-        speed_result = studies.run_speed_study(
-            mounts=MOUNT_NAMES, speeds=grid.speeds, paths=_evaluation(grid),
-            training_paths=training, wide_horizons=grid.wide_horizons,
-            horizon_study=horizon_study, baselines=BASELINES, **run)
-        runs = len(speed_result.specs) + len(speed_result.horizons.runs)
-        result = speed_result
-    elif name == "offsets":
-        offsets_result = studies.run_offsets_study(
-            forward=grid.offsets, left=grid.offsets, speed=grid.offsets_speed,
-            paths=_evaluation(grid), training_paths=training, wide_horizons=(),
-            horizon_study=horizon_study, baselines=BASELINES, **run)
-        searched = offsets_result.horizons
-        runs = len(offsets_result.specs) + (len(searched.runs) if searched else 0)
-        result = offsets_result
-    else:
-        raise ValueError(f"unknown simulation study {name!r}; choose from "
-                         f"{list(SIMULATION_STUDY_NAMES)}")
-    data = result.to_json()
-    data["conditions"] = {**conditions.to_json(), "training_paths": list(training)}
-    return StudyOutcome(name, result, data, runs)
+    data = run.result.to_json()
+    data["conditions"] = {**run.result.conditions.to_json(),
+                          "training_paths": list(run.training_paths)}
+    return StudyOutcome(run.name, run.result, data, run.runs)
 
 
 def planned_runs(name: str, grid: StudyGrid, *, excluded: Sequence[str] = (),

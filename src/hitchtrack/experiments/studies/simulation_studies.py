@@ -1195,15 +1195,19 @@ class SimulationStudyRun:
         Simulation runs behind it (the s_h search's included).
     checkpoint : str
         The checkpoint file of its runs.
-    cache : str
-        The s_h search cache file (``study_horizon_cache_<hash>.json`` in the output folder).
+    cache : str or None
+        The s_h search cache file (``study_horizon_cache_<hash>.json`` in the output folder;
+        ``None`` when the call kept no cache).
+    training_paths : tuple of str
+        The paths of the s_h search.
     """
 
     name: str
     result: HorizonStudy | SpeedStudy | OffsetsStudy
     runs: int
     checkpoint: str
-    cache: str
+    cache: str | None
+    training_paths: tuple[str, ...]
 
 
 def run_simulation_study(
@@ -1219,7 +1223,8 @@ def run_simulation_study(
     horizon: float | None = None,
     coarse_step: float | None = None,
     full_horizon_search: bool = False,
-    horizons_from: str | os.PathLike[str] | None = None,
+    horizons_from: str | os.PathLike[str] | HorizonStudy | None = None,
+    cache: bool = True,
     baselines: Sequence[str] = BASELINES,
     engine: str = "auto",
     workers: int = 1,
@@ -1227,10 +1232,12 @@ def run_simulation_study(
     checkpoint: str | os.PathLike[str] | None = None,
     progress: bool = False,
 ) -> SimulationStudyRun:
-    """Run one simulation study as ``hitchtrack compare --study NAME`` does, into ``out``.
+    """Run one simulation study into ``out``, for ``compare --study NAME`` and ``reproduce``.
 
-    The s_h searches are cached in ``out`` (:func:`horizon_cache_name`) and reused by the next
-    study with the same conditions, training paths and s_h grid.
+    Both commands run their simulation studies through this function (``reproduce`` from
+    :func:`hitchtrack.reports.reproduce.reproduce`). The s_h searches are cached in ``out``
+    (:func:`horizon_cache_name`) and reused by the next study with the same conditions,
+    training paths and s_h grid (unless ``cache`` is off).
 
     Parameters
     ----------
@@ -1257,9 +1264,14 @@ def run_simulation_study(
         :data:`OFFSETS_COARSE_STEP`).
     full_horizon_search : bool
         ``offsets``: score every s_h of the grid at every point.
-    horizons_from : path-like, optional
-        A finished horizon study (its JSON or cache file) whose searches are reused (default:
-        the cache in ``out`` when it exists).
+    horizons_from : path-like or HorizonStudy, optional
+        A finished horizon study (its JSON or cache file, or the study) whose searches are
+        reused (default: the cache in ``out`` when it exists). Only searches made under the
+        same conditions, training paths and s_h grid are reused; the others run.
+    cache : bool
+        Read and write the s_h cache in ``out``. ``False`` (``reproduce``, whose studies reuse
+        s_h through ``horizons_from`` and hold all their runs): no cache file, and a study
+        reuses only ``horizons_from``.
     baselines : sequence of str
         Controllers run beside the predictive law in ``speed`` and ``offsets``.
     engine, workers, scheduler, progress
@@ -1270,7 +1282,7 @@ def run_simulation_study(
     Returns
     -------
     SimulationStudyRun
-        The study, its run count and its files.
+        The study, its run count (the s_h search's included), its files and training paths.
 
     Raises
     ------
@@ -1293,15 +1305,19 @@ def run_simulation_study(
                  (() if name == "offsets" else grid.wide_horizons))
     chosen_checkpoint = os.fspath(checkpoint) if checkpoint else os.path.join(
         folder, f"study_{name}_checkpoint.jsonl")
-    cache = os.path.join(folder, horizon_cache_name(conditions, tuple(training), grid.horizons))
+    cache_file = (os.path.join(folder, horizon_cache_name(conditions, tuple(training),
+                                                          grid.horizons)) if cache else None)
     reuse = None
-    if horizons_from:
+    if isinstance(horizons_from, HorizonStudy):
+        reuse = horizons_from
+    elif horizons_from:
         reuse = read_horizon_study(horizons_from)
-    elif os.path.exists(cache):
-        reuse = read_horizon_study(cache)
+    elif cache_file is not None and os.path.exists(cache_file):
+        reuse = read_horizon_study(cache_file)
 
     def keep(found: HorizonStudy) -> None:
-        write_json_atomic(found.merged(reuse).to_json(include_runs=False), cache)
+        if cache_file is not None:
+            write_json_atomic(found.merged(reuse).to_json(include_runs=False), cache_file)
 
     common: dict[str, Any] = {
         "horizons": grid.horizons, "wide_horizons": wide, "conditions": conditions,
@@ -1311,7 +1327,8 @@ def run_simulation_study(
     if name == "horizon":
         result = search_horizons(mounts, grid.speeds, paths=training, reuse=reuse, **common)
         keep(result)
-        return SimulationStudyRun(name, result, len(result.runs), chosen_checkpoint, cache)
+        return SimulationStudyRun(name, result, len(result.runs), chosen_checkpoint, cache_file,
+                                  tuple(training))
     evaluation = first_paths(paths if paths is not None else _default_evaluation_paths(),
                              grid.evaluation_paths)
     if name == "speed":
@@ -1327,4 +1344,5 @@ def run_simulation_study(
             on_horizons=keep, coarse_step=None if full_horizon_search else
             (coarse_step or OFFSETS_COARSE_STEP), **common)
     runs = len(result.specs) + (len(result.horizons.runs) if result.horizons else 0)
-    return SimulationStudyRun(name, result, runs, chosen_checkpoint, cache)
+    return SimulationStudyRun(name, result, runs, chosen_checkpoint, cache_file,
+                              tuple(training))
