@@ -14,7 +14,8 @@ sideslip observer, the predictive gains λ = 0.15, k_ψ = 0.6 of
 ``PREDICTIVE_PRESETS["simulation"]`` with s_h varied. ``speed`` and ``offsets`` also run
 backstepping and lateral servoing (their simulation parameters,
 :func:`~hitchtrack.controllers.registry.paper_params`) through the same grid. Every run goes
-through :func:`hitchtrack.experiments.running.sweep.run_specs`.
+through :func:`hitchtrack.experiments.running.sweep.run_specs`. ``hitchtrack compare --study
+NAME`` and ``hitchtrack reproduce`` both run a study with :func:`run_simulation_study`.
 
 Aggregates over paths (``docs/choices.md``): *median* is the median over runs of each run's
 median |e|, *iqr* the median over runs of each run's IQR of |e|, *median_q1* / *median_q3* the
