@@ -522,5 +522,5 @@ def plant_actuator(row: np.ndarray) -> tuple[float, float]:
 # kernel with array arguments costs atomic reference counts on each array).
 for _kernel_function in (_centre_of_gravity, plant_initial, plant_derivative, plant_actuator):
     jitable(_kernel_function)
-for _kernel_function in (_rear_axle, _true_sideslip, plant_outputs, plant_derivative_shifted):
-    jitable(_kernel_function, inline=True)
+for _inlined_function in (_rear_axle, _true_sideslip, plant_outputs, plant_derivative_shifted):
+    jitable(_inlined_function, inline=True)
