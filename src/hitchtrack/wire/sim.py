@@ -140,7 +140,7 @@ class WireSimRun:
     stop_time : float
         Simulated time of the stop [s] (NaN if none).
     stop_after_silence : float
-        Wall time from the first silent tick (GNSS or board) to the first stop command
+        Wall time from when the first silent tick was due (GNSS or board) to the first stop
         received [s] (NaN if no silence or no stop).
     stop_steering : float
         Set-point of that stop command [rad] (0 when the stop came with zero steering).
@@ -245,7 +245,10 @@ def robot_sim(scenario: Scenario, gnss: object, board: SteerServer, *, frame: Lo
         silent_gnss = _inside(options.gnss_silence, t)
         silent_board = _inside(options.board_silence, t)
         if (silent_gnss or silent_board) and math.isnan(silence_started):
-            silence_started = time.perf_counter()
+            # From when the first missing message was due: on a loaded machine the loop can
+            # get here late, and the silence would be measured short.
+            silence_started = (wall_start + t * options.time_scale if options.time_scale > 0.0
+                               else time.perf_counter())
         if not silent_board:
             board.send_raw(board.report(SteerReport(values[STEERING])))
         if not silent_gnss:
