@@ -150,8 +150,9 @@ def test_a_silence_ends_in_a_stop_and_the_loop_steers_again_when_it_ends(silent,
         SCENARIO, _tracker(**{timeout: 0.1}),
         options=WireSimOptions(time_scale=0.25, stop_ends=False, **{silent: (2.0, 1.0)}))
     assert summary.watchdog_reasons[reason] >= 1
-    # The last message came at 1.9 s (simulated): the stop 0.1 s of wall clock = 0.4 s later.
-    assert wire.stop_time == pytest.approx(1.9 + 0.1 / 0.25, abs=0.2 + WATCHDOG_SLACK / 0.25)
+    # The last message came at 1.9 s (simulated): the stop 0.1 s of wall clock = 0.4 s later
+    # (a loaded machine can also have the guidance stop earlier, when a tick came late).
+    assert wire.silence_stop_time == pytest.approx(1.9 + 0.1 / 0.25, abs=0.2 + WATCHDOG_SLACK / 0.25)
     assert wire.status == "completed"      # steered again to the end once it came back
 
 

@@ -138,12 +138,15 @@ class WireSimRun:
     unanswered : int
         Epochs whose command did not come within ``reply_timeout``.
     stop_time : float
-        Simulated time of the stop [s] (NaN if none).
+        Simulated time of the first stop [s] (NaN if none).
     stop_after_silence : float
         Wall time from when the first silent tick was due (GNSS or board) to the first stop
-        received [s] (NaN if no silence or no stop).
+        received after it [s] (NaN if no silence or no stop after it).
     stop_steering : float
-        Set-point of that stop command [rad] (0 when the stop came with zero steering).
+        Set-point of the first stop command [rad] (0 when the stop came with zero steering).
+    silence_stop_time : float
+        Simulated time of the first stop received after the silence began [s] (NaN if
+        none): the silence's stop, also when a late loop had the guidance stop earlier.
     """
 
     trace: PlantTrace
@@ -154,6 +157,7 @@ class WireSimRun:
     stop_time: float
     stop_after_silence: float
     stop_steering: float
+    silence_stop_time: float
 
 
 def _inside(window: tuple[float, float] | None, t: float) -> bool:
@@ -200,7 +204,7 @@ def robot_sim(scenario: Scenario, gnss: object, board: SteerServer, *, frame: Lo
     engaged_seen = False
     latencies: list[float] = []
     unanswered = ticks = 0
-    stop_time = stop_after_silence = math.nan
+    stop_time = stop_after_silence = silence_stop_time = math.nan
     stop_steering = math.nan
     silence_started = math.nan
     deadline = time.perf_counter() + options.connect_timeout
@@ -209,12 +213,13 @@ def robot_sim(scenario: Scenario, gnss: object, board: SteerServer, *, frame: Lo
     if board.peer is None:
         run.stop("no-guidance")
         return WireSimRun(run.finish(), run.status, 0, np.zeros(0), 0, math.nan, math.nan,
-                          math.nan)
+                          math.nan, math.nan)
     wall_start = time.perf_counter()
 
     def apply(received: list, t: float) -> bool:
         """Take the commands; True when the robot must stop."""
         nonlocal command, engaged_seen, stop_time, stop_after_silence, stop_steering
+        nonlocal silence_stop_time
         for steer, arrived in received:
             if steer.engaged:
                 command = steer.steering
@@ -223,8 +228,9 @@ def robot_sim(scenario: Scenario, gnss: object, board: SteerServer, *, frame: Lo
                 if math.isnan(stop_time):
                     stop_time = t
                     stop_steering = steer.steering
-                    if math.isfinite(silence_started):
-                        stop_after_silence = arrived - silence_started
+                if math.isfinite(silence_started) and math.isnan(silence_stop_time):
+                    silence_stop_time = t
+                    stop_after_silence = arrived - silence_started
                 if options.stop_ends:
                     return True
         return False
@@ -273,7 +279,7 @@ def robot_sim(scenario: Scenario, gnss: object, board: SteerServer, *, frame: Lo
                 break
         values = run.step(command)
     return WireSimRun(run.finish(), run.status, ticks, np.asarray(latencies), unanswered,
-                      stop_time, stop_after_silence, stop_steering)
+                      stop_time, stop_after_silence, stop_steering, silence_stop_time)
 
 
 def _free_port() -> int:
