@@ -146,13 +146,19 @@ def test_a_gnss_silence_ends_in_a_stop_with_zero_steering():
 ])
 def test_a_silence_ends_in_a_stop_and_the_loop_steers_again_when_it_ends(silent, timeout,
                                                                          reason):
+    # The watchdog's timeout 0.3 s of wall clock, the robot at half speed: the 1 s silence
+    # lasts 0.5 s of wall clock, and a tick late by less than 0.3 s (a loaded machine)
+    # stops nothing.
+    limit, scale = 0.3, 0.5
     wire, summary = run_loopback(
-        SCENARIO, _tracker(**{timeout: 0.1}),
-        options=WireSimOptions(time_scale=0.25, stop_ends=False, **{silent: (2.0, 1.0)}))
+        SCENARIO, _tracker(**{timeout: limit}),
+        options=WireSimOptions(time_scale=scale, stop_ends=False, **{silent: (2.0, 1.0)}))
     assert summary.watchdog_reasons[reason] >= 1
-    # The last message came at 1.9 s (simulated): the stop 0.1 s of wall clock = 0.4 s later
-    # (a loaded machine can also have the guidance stop earlier, when a tick came late).
-    assert wire.silence_stop_time == pytest.approx(1.9 + 0.1 / 0.25, abs=0.2 + WATCHDOG_SLACK / 0.25)
+    # The last message came at 1.9 s (simulated): the stop `limit` of wall clock later.
+    seen = (f"{wire.status}, first stop {wire.stop_time} s, {wire.ticks} epochs, "
+            f"{wire.unanswered} unanswered, {dict(summary.watchdog_reasons)}")
+    assert wire.silence_stop_time == pytest.approx(
+        1.9 + limit / scale, abs=0.2 + WATCHDOG_SLACK / scale), seen
     assert wire.status == "completed"      # steered again to the end once it came back
 
 
