@@ -23,7 +23,7 @@ from hitchtrack.params import ImplementPoint, SteeringActuatorParams
 from hitchtrack.paths import Arc, Path, Straight
 from hitchtrack.simulation import PlantRun, PoseSensor, Scenario, simulate
 from hitchtrack.simulation.batch import simulate_batch
-from hitchtrack.simulation.step import prepare_run
+from hitchtrack.simulation.step import compiled_loop, prepare_run
 
 pytestmark = pytest.mark.slow
 
@@ -50,6 +50,19 @@ def test_one_step_advances_one_control_period_and_holds_the_command():
     tau = scenario.actuator.time_constant
     expected = 0.1 * (1.0 - np.exp(-trace.time / tau))
     assert np.abs(trace.steering - expected).max() < 1e-8
+
+
+def test_warming_compiles_the_loop_and_leaves_the_run_as_it_was():
+    scenario = _scenario()
+    warmed, plain = PlantRun(scenario), PlantRun(scenario)
+    warmed.warm()
+    reset, step = compiled_loop(warmed.kernel.name)
+    assert reset.signatures and step.signatures   # compiled (or loaded) by warm()
+    assert warmed.t == 0.0 and warmed.running
+    first = (warmed.reset(), plain.reset())
+    assert first[0] == first[1]
+    for _ in range(20):
+        assert warmed.step(0.05) == plain.step(0.05)
 
 
 def test_kinematic_plant_runs_on_both_engines_identically():

@@ -166,6 +166,16 @@ class PlantRun:
                              "{remaining}]")
         self.started = wallclock.perf_counter()
 
+    def warm(self) -> None:
+        """Compile (or load from the cache) the loop's kernels now, this run untouched.
+
+        A loop driven in real time (the robot's simulator on the wire) calls it before its
+        clock starts, so that its first tick does not wait for the compiler.
+        """
+        spare = PlantRun(self.scenario)
+        spare.reset()
+        spare.step(self.start.steering)
+
     def reset(self) -> tuple[float, ...]:
         """Start the run; the first observation (``OBSERVATION_FIELDS``)."""
         self._stopped = ""

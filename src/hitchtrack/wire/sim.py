@@ -200,6 +200,7 @@ def robot_sim(scenario: Scenario, gnss: object, board: SteerServer, *, frame: Lo
     """
     options = options if options is not None else WireSimOptions()
     run = PlantRun(scenario)
+    run.warm()  # compiled before anyone waits on the robot
     command = run.start.steering
     engaged_seen = False
     latencies: list[float] = []
@@ -214,6 +215,11 @@ def robot_sim(scenario: Scenario, gnss: object, board: SteerServer, *, frame: Lo
         run.stop("no-guidance")
         return WireSimRun(run.finish(), run.status, 0, np.zeros(0), 0, math.nan, math.nan,
                           math.nan, math.nan)
+    # What the guidance sent before the robot ran (its watchdog's stops while it waited for
+    # the first fix) answers no epoch: dropped.
+    for _ in range(1000):
+        if not board.receive(0.0):
+            break
     wall_start = time.perf_counter()
 
     def apply(received: list, t: float) -> bool:
