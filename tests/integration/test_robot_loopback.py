@@ -207,3 +207,25 @@ def test_sigterm_leaves_the_steering_at_zero_and_the_log_complete(tmp_path):
     last = decode_commands("aog-udp", received[-1])[0]
     assert last.engaged is False and last.steering == 0.0
     assert log.read_text().splitlines()[-1].startswith("# end: signal")
+
+
+def test_the_robot_compiles_its_loop_before_it_waits_for_the_guidance(monkeypatch):
+    # Compiled on its first tick instead, the robot would answer nothing for seconds while
+    # the guidance's watchdog queued stops (a fresh install's first robot-sim).
+    from hitchtrack.simulation import PlantRun
+    from hitchtrack.wire.links import SteerServer
+    from hitchtrack.wire.loop import robot_frame
+    from hitchtrack.wire.sim import robot_sim
+
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as probe:
+        probe.bind(("127.0.0.1", 0))
+        port = probe.getsockname()[1]
+    board = SteerServer(f"aog-udp://127.0.0.1:{port}")
+    peers_when_warmed = []
+    monkeypatch.setattr(PlantRun, "warm", lambda self: peers_when_warmed.append(board.peer))
+    try:
+        run = robot_sim(SCENARIO, object(), board, frame=robot_frame(PATH),
+                        options=WireSimOptions(connect_timeout=0.05))
+    finally:
+        board.close()
+    assert run.status == "no-guidance" and peers_when_warmed == [None]
