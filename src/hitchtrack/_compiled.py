@@ -16,16 +16,19 @@ numba is a required dependency of hitchtrack: the laws are registered with it
 from __future__ import annotations
 
 import hashlib
+import os
 import sys
 import types
-from collections.abc import Callable, Mapping
-from typing import Any
+from collections.abc import Callable, Iterator, Mapping
+from contextlib import contextmanager
+from typing import Any, TextIO
 
 import numba
+from numba.core import event
 from numba.extending import register_jitable
 
-__all__ = ["FASTMATH", "compiled", "jitable", "reachable_sources", "rebound", "source_tag",
-           "specialised"]
+__all__ = ["COMPILE_NOTICE", "FASTMATH", "compile_notice", "compiled", "jitable",
+           "reachable_sources", "rebound", "source_tag", "specialised"]
 
 #: LLVM fast-math flags every compiled kernel gets: contraction to fused multiply–adds and no
 #: signed zeros. No reassociation (a sum keeps its order, so a run's result does not depend on
@@ -244,3 +247,38 @@ def compiled(function: Callable[..., Any], *, parallel: bool = False,
     copy.__module__ = function.__module__
     return numba.njit(cache=True, parallel=parallel, fastmath=set(FASTMATH),
                       error_model="numpy")(copy)
+
+
+#: What :func:`compile_notice` prints when numba starts compiling.
+COMPILE_NOTICE = ("hitchtrack: compiling the numerical kernels (after an install or a change of "
+                  "hitchtrack; cached for the next runs) ...")
+
+
+class _CompileNotice(event.Listener):  # type: ignore[misc]
+    """Prints :data:`COMPILE_NOTICE` once, at the first compilation in this process."""
+
+    def __init__(self, stream: TextIO) -> None:
+        self.stream = stream
+        self.process = os.getpid()
+        self.told = False
+
+    def on_start(self, event: Any) -> None:
+        if not self.told and os.getpid() == self.process:
+            self.told = True
+            print(COMPILE_NOTICE, file=self.stream, flush=True)
+
+    def on_end(self, event: Any) -> None:
+        pass
+
+
+@contextmanager
+def compile_notice(stream: TextIO | None = None) -> Iterator[None]:
+    """Within this block, say once on ``stream`` (standard error) when numba compiles.
+
+    A kernel loaded from numba's cache is not compiled and says nothing; the first run after
+    an install compiles for tens of seconds, which a command line should not spend silently.
+    Worker processes forked inside the block stay silent.
+    """
+    listener = _CompileNotice(sys.stderr if stream is None else stream)
+    with event.install_listener("numba:compile", listener):
+        yield

@@ -15,9 +15,11 @@ import os
 import sys
 import time
 from collections.abc import Sequence
+from contextlib import nullcontext
 from typing import Any
 
 from hitchtrack import cli_options as opt
+from hitchtrack._compiled import compile_notice
 from hitchtrack.cli_common import (
     _check_destinations,
     _done,
@@ -53,9 +55,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     handlers = {"simulate": _simulate, "tune": _tune, "paths": _paths, "sweep": _sweep,
                 "reproduce": _reproduce, "check": _check, "bound": _bound,
                 "evaluate": _evaluate, **ROBOT_HANDLERS}
+    notice = nullcontext() if getattr(options, "quiet", False) else compile_notice()
     try:
         _check_destinations(options)
-        return handlers.get(options.command, _compare)(options)
+        with notice:
+            return handlers.get(options.command, _compare)(options)
     except (ValueError, OSError, ImportError) as error:
         if isinstance(error, ImportError) and not isinstance(
                 error.__cause__ or error, ModuleNotFoundError):

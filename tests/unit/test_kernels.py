@@ -139,3 +139,31 @@ def test_polynomial_trigonometry_compiled_equals_python(rng):
     values = rng.uniform(-50.0, 50.0, 2000)
     expected = [(*poly_sincos(v), poly_atan2(v, 0.7)) for v in values.tolist()]
     np.testing.assert_array_equal(evaluate(values), np.array(expected))
+
+
+def test_a_compilation_is_announced_once_and_a_compiled_kernel_not_at_all():
+    import io
+
+    import numba
+
+    def first(x):  # type: ignore[no-untyped-def]
+        return x + 1.0
+
+    def second(x):  # type: ignore[no-untyped-def]
+        return x * 2.0
+
+    told = io.StringIO()
+    with _compiled.compile_notice(told):
+        assert numba.njit(first)(1.0) == 2.0       # compiled here
+        assert numba.njit(second)(1.0) == 2.0      # a second compilation: said already
+    assert told.getvalue() == _compiled.COMPILE_NOTICE + "\n"
+    quiet = io.StringIO()
+    with _compiled.compile_notice(quiet):
+        assert numba.njit(first)(3.0) == 4.0       # a new dispatcher: compiled again
+    assert quiet.getvalue() == _compiled.COMPILE_NOTICE + "\n"
+    outside = numba.njit(second)
+    silent = io.StringIO()
+    outside(1.0)                                   # compiled before the block
+    with _compiled.compile_notice(silent):
+        assert outside(2.0) == 4.0                 # already compiled: nothing to say
+    assert silent.getvalue() == ""
