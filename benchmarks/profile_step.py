@@ -9,8 +9,7 @@ the difference. Each number is the median of five repetitions.
 
 It also times the RK4 of the plant in the layout across runs ("lanes": the runs' states in
 structure-of-arrays form, the runs the innermost loop, as a vectorising compiler wants them),
-built from the same scalar kernels the engines' derivative calls
-(``external_forces_kernel``, ``dynamic_bicycle_derivative``), and prints how far its states
+with the engines' own ``_rk4`` on each lane's column, and prints how far its states
 are from the run-by-run RK4's: what the lanes layout would gain on the plant's part of a step.
 """
 
@@ -28,8 +27,6 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from bench_batch import offsets_specs
 
 from hitchtrack._compiled import compiled
-from hitchtrack.models import dynamic
-from hitchtrack.models.dynamic import dynamic_bicycle_derivative, external_forces_kernel
 from hitchtrack.paths.projection import MATCH_WINDOW, project_point, track_point
 from hitchtrack.simulation.batch import simulate_batch
 from hitchtrack.simulation.step import plant_loop, prepare_run
@@ -58,71 +55,12 @@ def _time_rk4(states, plant, profile, h, work, substeps):  # type: ignore[no-unt
     return total
 
 
-# Where the derivative's parameters are in a plant row.
-_ARM_X = dynamic.ROW_FIELDS.index("arm_x")
-_ARM_Y = dynamic.ROW_FIELDS.index("arm_y")
-_COG_TO_FRONT = dynamic.ROW_FIELDS.index("cog_to_front")
-_COG_TO_REAR = dynamic.ROW_FIELDS.index("cog_to_rear")
-_DEADBAND = dynamic.ROW_FIELDS.index("deadband")
-_DOWNHILL_DIRECTION = dynamic.ROW_FIELDS.index("downhill_direction")
-_DRAFT_FORCE = dynamic.ROW_FIELDS.index("draft_force")
-_DRAFT_SPACING = dynamic.ROW_FIELDS.index("draft_spacing")
-_LATERAL_STIFFNESS = dynamic.ROW_FIELDS.index("lateral_stiffness")
-_MASS = dynamic.ROW_FIELDS.index("mass")
-_MAX_ANGLE = dynamic.ROW_FIELDS.index("max_angle")
-_MAX_RATE = dynamic.ROW_FIELDS.index("max_rate")
-_SENSOR_OFFSET = dynamic.ROW_FIELDS.index("sensor_offset")
-_SLOPE_FORCE = dynamic.ROW_FIELDS.index("slope_force")
-_SPEED = dynamic.ROW_FIELDS.index("speed")
-_STIFFNESS_FRONT = dynamic.ROW_FIELDS.index("stiffness_front")
-_STIFFNESS_REAR = dynamic.ROW_FIELDS.index("stiffness_rear")
-_TIME_CONSTANT = dynamic.ROW_FIELDS.index("time_constant")
-_YAW_INERTIA = dynamic.ROW_FIELDS.index("yaw_inertia")
-
-
-def _lane_derivative(t, x, lane, u, rows, profile):  # type: ignore[no-untyped-def]
-    """dx/dt of lane ``lane`` of the states ``x`` (6 × lanes), rows (fields × lanes)."""
-    speed = rows[_SPEED, lane]
-    lateral, moment = external_forces_kernel(
-        t, x[2], x[3], x[4], speed, rows[_SLOPE_FORCE, lane],
-        rows[_DOWNHILL_DIRECTION, lane], rows[_DRAFT_FORCE, lane],
-        rows[_LATERAL_STIFFNESS, lane], rows[_ARM_X, lane], rows[_ARM_Y, lane],
-        profile, rows[_DRAFT_SPACING, lane])
-    return dynamic_bicycle_derivative(
-        x[2], x[3], x[4], x[5], u, speed, rows[_COG_TO_FRONT, lane],
-        rows[_COG_TO_REAR, lane], rows[_MASS, lane], rows[_YAW_INERTIA, lane],
-        rows[_STIFFNESS_FRONT, lane], rows[_STIFFNESS_REAR, lane], lateral, moment,
-        rows[_MAX_ANGLE, lane], rows[_TIME_CONSTANT, lane],
-        rows[_MAX_RATE, lane], rows[_DEADBAND, lane],
-        rows[_SENSOR_OFFSET, lane])
-
-
-def _lanes_rk4(states, rows, profile, h, substeps, commands):  # type: ignore[no-untyped-def]
-    """Every lane (column of ``states``) through ``substeps`` RK4 steps, lanes innermost."""
-    lanes = states.shape[1]
-    stage = np.empty(6)
-    k = np.empty((4, 6))
+def _lanes_rk4(states, rows, profile, h, substeps, commands, work):  # type: ignore[no-untyped-def]
+    """Every lane (column of ``states`` and ``rows``) through ``substeps`` RK4 steps of the
+    engines' ``_rk4``, the lanes the innermost loop."""
     for step in range(substeps):
-        t = step * h
-        for lane in range(lanes):
-            x = states[:, lane]
-            u = commands[lane]
-            (k[0, 0], k[0, 1], k[0, 2], k[0, 3], k[0, 4],
-             k[0, 5]) = _lane_derivative(t, x, lane, u, rows, profile)
-            for i in range(6):
-                stage[i] = x[i] + 0.5 * h * k[0, i]
-            (k[1, 0], k[1, 1], k[1, 2], k[1, 3], k[1, 4],
-             k[1, 5]) = _lane_derivative(t + 0.5 * h, stage, lane, u, rows, profile)
-            for i in range(6):
-                stage[i] = x[i] + 0.5 * h * k[1, i]
-            (k[2, 0], k[2, 1], k[2, 2], k[2, 3], k[2, 4],
-             k[2, 5]) = _lane_derivative(t + 0.5 * h, stage, lane, u, rows, profile)
-            for i in range(6):
-                stage[i] = x[i] + h * k[2, i]
-            (k[3, 0], k[3, 1], k[3, 2], k[3, 3], k[3, 4],
-             k[3, 5]) = _lane_derivative(t + h, stage, lane, u, rows, profile)
-            for i in range(6):
-                x[i] = x[i] + h / 6.0 * (k[0, i] + 2.0 * k[1, i] + 2.0 * k[2, i] + k[3, i])
+        for lane in range(states.shape[1]):
+            _rk4(step * h, states[:, lane], commands[lane], rows[:, lane], profile, h, work)
 
 
 def _runs_rk4(states, rows, profile, h, substeps, commands, work):  # type: ignore[no-untyped-def]
@@ -220,7 +158,6 @@ def main() -> None:
 
 def _lanes(scenarios, states, h) -> None:  # type: ignore[no-untyped-def]
     """Time the RK4 across runs against run by run on the same states; print both."""
-    globals()["_lane_derivative"] = numba.extending.register_jitable(_lane_derivative)
     lanes_kernel = compiled(_lanes_rk4, namespace=dict(globals()))
     runs_kernel = compiled(_runs_rk4, namespace=dict(globals()))
     rows = np.array([prepare_run(scenario, preview=0.0)[1].plant for scenario in scenarios])
@@ -239,7 +176,7 @@ def _lanes(scenarios, states, h) -> None:  # type: ignore[no-untyped-def]
     lane_times, run_times = [], []
     for _ in range(REPEATS):
         seconds, by_lanes = timed(lanes_kernel, picked.T.copy(), rows.T.copy(), profile, h,
-                                  steps, commands)
+                                  steps, commands, np.zeros((6, 6)))
         lane_times.append(seconds)
         seconds, by_runs = timed(runs_kernel, picked, rows, profile, h, steps, commands,
                                  np.zeros((6, 6)))
