@@ -7,10 +7,7 @@ and the implement's projection alone (``project_point`` from the last match, and
 of a step (truth, bookkeeping, and the sensor, observer and controller every tenth step) is
 the difference. Each number is the median of five repetitions.
 
-It also times the RK4 of the plant in the layout across runs ("lanes": the runs' states in
-structure-of-arrays form, the runs the innermost loop, as a vectorising compiler wants them),
-with the engines' own ``_rk4`` on each lane's column, and prints how far its states
-are from the run-by-run RK4's: what the lanes layout would gain on the plant's part of a step.
+``benchmarks/lanes.py`` times the plant's RK4 laid out across runs.
 """
 
 from __future__ import annotations
@@ -26,7 +23,6 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
 from bench_batch import offsets_specs
 
-from hitchtrack._compiled import compiled
 from hitchtrack.paths.projection import MATCH_WINDOW, project_point, track_point
 from hitchtrack.simulation.batch import simulate_batch
 from hitchtrack.simulation.step import plant_loop, prepare_run
@@ -53,21 +49,6 @@ def _time_rk4(states, plant, profile, h, work, substeps):  # type: ignore[no-unt
             _rk4(0.01 * k, x, 0.01, plant, profile, h, work)
         total += x[0]
     return total
-
-
-def _lanes_rk4(states, rows, profile, h, substeps, commands, work):  # type: ignore[no-untyped-def]
-    """Every lane (column of ``states`` and ``rows``) through ``substeps`` RK4 steps of the
-    engines' ``_rk4``, the lanes the innermost loop."""
-    for step in range(substeps):
-        for lane in range(states.shape[1]):
-            _rk4(step * h, states[:, lane], commands[lane], rows[:, lane], profile, h, work)
-
-
-def _runs_rk4(states, rows, profile, h, substeps, commands, work):  # type: ignore[no-untyped-def]
-    """The same, run by run with the engines' ``_rk4`` (states and rows one run per row)."""
-    for run in range(states.shape[0]):
-        for step in range(substeps):
-            _rk4(step * h, states[run], commands[run], rows[run], profile, h, work)
 
 
 @numba.njit
@@ -137,7 +118,6 @@ def main() -> None:
 
     print(f"RK4 of the plant      {_median(rk4) * 1e9:7.0f} ns per plant step "
           f"({substeps} sub-step(s))")
-    _lanes(scenarios, states, h)
     cases = [(tuple(scenario.path.geometry), run.trace["implement_x"],
               run.trace["implement_y"], scenario.start)
              for run, scenario in zip(traced, scenarios[:8])]
@@ -154,37 +134,6 @@ def main() -> None:
             return (time.process_time() - start) / count
 
         print(f"implement {label:<28} {_median(project) * 1e9:5.0f} ns per plant step")
-
-
-def _lanes(scenarios, states, h) -> None:  # type: ignore[no-untyped-def]
-    """Time the RK4 across runs against run by run on the same states; print both."""
-    lanes_kernel = compiled(_lanes_rk4, namespace=dict(globals()))
-    runs_kernel = compiled(_runs_rk4, namespace=dict(globals()))
-    rows = np.array([prepare_run(scenario, preview=0.0)[1].plant for scenario in scenarios])
-    profile = prepare_run(scenarios[0], preview=0.0)[1].profile
-    picked = states[np.linspace(0, states.shape[0] - 1, len(scenarios)).astype(int)]
-    commands = picked[:, 5] + 0.01
-    steps = 200
-
-    def timed(kernel, first, *arguments) -> tuple[float, np.ndarray]:  # type: ignore[no-untyped-def]
-        values = first.copy()
-        kernel(values.copy(), *arguments)  # compile or load
-        start = time.process_time()
-        kernel(values, *arguments)
-        return (time.process_time() - start) / (steps * len(scenarios)), values
-
-    lane_times, run_times = [], []
-    for _ in range(REPEATS):
-        seconds, by_lanes = timed(lanes_kernel, picked.T.copy(), rows.T.copy(), profile, h,
-                                  steps, commands, np.zeros((6, 6)))
-        lane_times.append(seconds)
-        seconds, by_runs = timed(runs_kernel, picked, rows, profile, h, steps, commands,
-                                 np.zeros((6, 6)))
-        run_times.append(seconds)
-    print(f"RK4 run by run        {np.median(run_times) * 1e9:7.0f} ns per sub-step "
-          f"({len(scenarios)} runs, {steps} sub-steps)")
-    print(f"RK4 across runs       {np.median(lane_times) * 1e9:7.0f} ns per sub-step "
-          f"(lanes innermost; largest state difference {np.abs(by_lanes.T - by_runs).max():.1e})")
 
 
 if __name__ == "__main__":

@@ -92,11 +92,24 @@ def poly_atan(x: float) -> float:
 
 def poly_atan2(y: float, x: float) -> float:
     """atan2(y, x) [rad] in (−π, π] in polynomial form (:func:`poly_atan` of y/x)."""
+    # poly_atan's arithmetic written out (one function without calls, which the compiler
+    # inlines into its callers).
+    t = y / x
+    a = abs(t)
+    big = a > _T3P8
+    middle = a > 0.66
+    r = -1.0 / a if big else ((a - 1.0) / (a + 1.0) if middle else a)
+    base = _PIO2 if big else (_PIO4 if middle else 0.0)
+    extra = _MOREBITS if big else (0.5 * _MOREBITS if middle else 0.0)
+    z = r * r
+    p = (((_P0 * z + _P1) * z + _P2) * z + _P3) * z + _P4
+    q = ((((z + _Q0) * z + _Q1) * z + _Q2) * z + _Q3) * z + _Q4
+    w = base + ((r * (z * p / q) + r) + extra)
+    w = -w if t < 0.0 else w
     if x > 0.0:
-        return poly_atan(y / x)
+        return w
     if x < 0.0:
-        t = poly_atan(y / x)
-        return t + _PI if y >= 0.0 else t - _PI
+        return w + _PI if y >= 0.0 else w - _PI
     if x == 0.0:
         return _PIO2 if y > 0.0 else (-_PIO2 if y < 0.0 else y)
     return x + y  # NaN

@@ -139,6 +139,28 @@ def test_checkpoint_resume_runs_nothing_twice(tmp_path, monkeypatch):
     assert len(calls) == 4
 
 
+def test_chunks_take_the_runs_path_by_path_and_outcomes_keep_the_spec_order(monkeypatch):
+    chunks = []
+
+    def recorded(specs, engine, threads):
+        chunks.append([spec.path_name for spec in specs])
+        return _fake_rows(specs, engine, threads)
+
+    monkeypatch.setattr(sweep_module, "_outcome_rows", recorded)
+    other = Path.from_segments([Straight(6), Arc(radius=-9, angle=0.5), Straight(6)])
+    grid = tiny_grid(paths={"a": tiny_path(), "b": other, "c": tiny_path()},
+                     horizons=(1.0, 2.0, 3.0, 4.0, 5.0))
+    by_path = build_specs(grid)                    # path after path
+    specs = [spec for trio in zip(by_path[:5], by_path[5:10], by_path[10:]) for spec in trio]
+    assert [spec.path_name for spec in specs[:3]] == ["a", "b", "c"]
+    outcomes = run_specs(specs, chunk_size=4, progress=False)
+    assert [outcome.median for outcome in outcomes] == pytest.approx(
+        [0.01 * spec.horizon_length for spec in specs])
+    order = [name for chunk in chunks for name in chunk]
+    assert order == sorted(order, key=["a", "b", "c"].index)  # path by path, first seen first
+    assert sum(len(chunk) for chunk in chunks) == len(specs)
+
+
 def test_json_and_csv_schema(tmp_path, monkeypatch):
     monkeypatch.setattr(sweep_module, "_outcome_rows", _fake_rows)
     result = run_sweep(tiny_grid())

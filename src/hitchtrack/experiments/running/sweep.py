@@ -347,12 +347,23 @@ def run_specs(
     from hitchtrack.experiments.running.parallel import default_workers
 
     threads = max(1, default_workers() // workers) if scheduler is None else 1
-    rows = run_tasks(None, list(specs), key=RunSpec.key, workers=workers, progress=progress,
-                     desc=desc, checkpoint=checkpoint, scheduler=scheduler,
-                     chunk_size=chunk_size, validate=RunOutcome.check_dict,
+    # Chunks take the runs path by path (in the order the paths first appear): the batch
+    # engine advances the runs of one path together (its lanes), a chunk of many paths in
+    # many small blocks.
+    first_seen: dict[int, int] = {}
+    for spec in specs:
+        first_seen.setdefault(id(spec.path), len(first_seen))
+    order = sorted(range(len(specs)), key=lambda index: first_seen[id(specs[index].path)])
+    rows = run_tasks(None, [specs[index] for index in order], key=RunSpec.key,
+                     workers=workers, progress=progress, desc=desc, checkpoint=checkpoint,
+                     scheduler=scheduler, chunk_size=chunk_size,
+                     validate=RunOutcome.check_dict,
                      chunk_function=functools.partial(_outcome_rows, engine=engine,
                                                       threads=threads))
-    return [RunOutcome.from_dict(row) for row in rows]
+    outcomes: list[RunOutcome | None] = [None] * len(specs)
+    for position, index in enumerate(order):
+        outcomes[index] = RunOutcome.from_dict(rows[position])
+    return [outcome for outcome in outcomes if outcome is not None]
 
 
 def run_distinct_specs(specs: Sequence[RunSpec], **options: Any) -> list[RunOutcome]:
