@@ -7,7 +7,9 @@ and the implement's projection alone (``project_point`` from the last match, and
 of a step (truth, bookkeeping, and the sensor, observer and controller every tenth step) is
 the difference. Each number is the median of five repetitions.
 
-``benchmarks/lanes.py`` times the plant's RK4 laid out across runs.
+The whole loop is timed twice: on runs of many paths and on runs of one path (the batch
+engine advances the runs of one path together, their plant's RK4 across the block).
+``benchmarks/lanes.py`` times that RK4 alone.
 """
 
 from __future__ import annotations
@@ -95,7 +97,20 @@ def main() -> None:
         return (time.process_time() - start) / steps
 
     print(f"whole loop            {_median(whole) * 1e9:7.0f} ns per plant step "
-          f"({RUNS} runs, 1 thread)")
+          f"({RUNS} runs, {len({id(scenario.path) for scenario in scenarios})} paths, "
+          "1 thread)")
+    one_path = [spec for spec in offsets_specs(40 * RUNS) if spec.path is specs[0].path][:RUNS]
+    scenarios_one = [spec.scenario() for spec in one_path]
+
+    def whole_one() -> float:
+        start = time.process_time()
+        runs = simulate_batch(scenarios_one, [spec.params for spec in one_path],
+                              [spec.sideslip for spec in one_path])
+        steps = sum(round(run.end_time / scenarios_one[0].dt) for run in runs)
+        return (time.process_time() - start) / steps
+
+    print(f"whole loop, one path  {_median(whole_one) * 1e9:7.0f} ns per plant step "
+          f"({len(one_path)} runs, 1 thread; a block of the batch engine holds one path)")
     traced = simulate_batch(scenarios[:8], params[:8], sideslip[:8], trace_every=1)
     _, arrays = prepare_run(scenarios[0], preview=0.0)
     trace = traced[0].trace

@@ -37,13 +37,12 @@ def _wrap_angle_compiled(angle):  # type: ignore[no-untyped-def]
 
 # -- Polynomial forms of atan2, sin and cos ------------------------------------------------
 #
-# The path kernels (arcs and clothoids of the projection) use these. libm's versions are
-# opaque calls to LLVM that stop the loop vectoriser (current llvmlite wheels ship no vector
-# math library); in scalar compiled code they are about as fast (the plant keeps libm's,
-# measured faster there, hitchtrack.models.dynamic). These forms are arithmetic, comparisons
-# and selects only, within about one unit in the last place of libm's
-# (tests/unit/test_kernels.py), and every engine calls the same ones, so the scalar and batch
-# engines keep agreeing to the bit. Plain Python floats
+# The path kernels (arcs and clothoids of the projection) and the dynamic plant's derivative
+# use these. libm's versions are opaque calls to LLVM that stop the loop vectoriser (current
+# llvmlite wheels ship no vector math library); in scalar compiled code they are about as fast.
+# These forms are arithmetic, comparisons and selects only, within about one unit in the last
+# place of libm's (tests/unit/test_kernels.py), and every engine calls the same ones, so the
+# scalar and batch engines keep agreeing to the bit. Plain Python floats
 # give the same values (the functions are ordinary Python too).
 
 _PI = math.pi
@@ -93,8 +92,8 @@ def poly_atan(x: float) -> float:
 def poly_atan2(y: float, x: float) -> float:
     """atan2(y, x) [rad] in (−π, π] in polynomial form (:func:`poly_atan` of y/x)."""
     # poly_atan's arithmetic written out (one function without calls, which the compiler
-    # inlines into its callers).
-    t = y / x
+    # inlines into its callers); x = 0 divides by 1 (t is not used then), not by zero.
+    t = y / (x if x != 0.0 else 1.0)
     a = abs(t)
     big = a > _T3P8
     middle = a > 0.66

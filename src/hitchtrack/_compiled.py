@@ -19,22 +19,26 @@ import hashlib
 import os
 import sys
 import types
+import warnings
 from collections.abc import Callable, Iterator, Mapping
 from contextlib import contextmanager
 from typing import Any, TextIO
 
 import numba
 from numba.core import event
+from numba.core.errors import NumbaIRAssumptionWarning
 from numba.extending import register_jitable
 
-__all__ = ["COMPILE_NOTICE", "FASTMATH", "compile_notice", "compiled", "jitable",
+__all__ = ["COMPILE_NOTICE", "FASTMATH", "compile_notice", "compiled", "inlined", "jitable",
            "reachable_sources", "rebound", "source_tag", "specialised"]
 
-#: LLVM fast-math flags every compiled kernel gets: contraction to fused multiply–adds and no
-#: signed zeros. No reassociation (a sum keeps its order, so a run's result does not depend on
-#: how a kernel was inlined or vectorised), no ``nnan``/``ninf`` (the kernels test for NaN and
-#: infinity), no approximate functions or reciprocals.
-FASTMATH = frozenset({"contract", "nsz"})
+#: LLVM fast-math flags every compiled kernel gets: none. Strict IEEE arithmetic, so that a
+#: run's result does not depend on how the compiler shaped the code around it: no contraction
+#: to fused multiply–adds (LLVM fuses differently in a loop vectorised across the batch's lanes
+#: and in one run's code, which changed results in the last bit), no reassociation, no
+#: ``nnan``/``ninf`` (the kernels test for NaN and infinity), no signed-zero or approximate
+#: shortcuts.
+FASTMATH: frozenset[str] = frozenset()
 
 
 def jitable(function: Callable[..., Any], *, inline: bool = False) -> Callable[..., Any]:
@@ -46,6 +50,42 @@ def jitable(function: Callable[..., Any], *, inline: bool = False) -> Callable[.
     """
     register_jitable(inline="always" if inline else "never")(function)
     return function
+
+
+def inlined(function: Callable[..., Any],
+            _copies: dict[Callable[..., Any], Callable[..., Any]] | None = None
+            ) -> Callable[..., Any]:
+    """A copy of ``function`` and of every hitchtrack kernel it calls, in turn, all inlined.
+
+    numba inlines the copies into their compiled callers at its own IR level (``jitable``
+    with ``inline``), before LLVM optimises: a loop whose body calls them becomes one body,
+    which LLVM's loop vectoriser can vectorise (it does not when the calls are inlined by LLVM
+    later). The same code, so the same arithmetic; it costs compile time (seconds per call
+    site of a large tree), so it is kept for one loop (the batch engine's lanes).
+    """
+    copies = {} if _copies is None else _copies
+    found = copies.get(function)
+    if found is not None:
+        return found
+    scope = dict(function.__globals__)
+    copy = types.FunctionType(function.__code__, scope, function.__name__,
+                              function.__defaults__, function.__closure__)
+    copy.__qualname__ = f"{function.__qualname__}__inlined"
+    copy.__doc__ = function.__doc__
+    copy.__module__ = function.__module__
+    copies[function] = copy
+    for name in _names(function.__code__):
+        value = scope.get(name)
+        if (isinstance(value, types.FunctionType)
+                and value.__module__.split(".")[0] == "hitchtrack"):
+            scope[name] = inlined(value, copies)
+    return jitable(copy, inline=True)
+
+
+# numba's SSA pass warns, pedantically, on the phi nodes of a kernel with branches inlined at
+# its IR level ("variable ... is not in scope"); the compiled code is right (the lanes agree
+# with the single runs to the bit, tests/integration/test_batch_agreement.py).
+warnings.filterwarnings("ignore", category=NumbaIRAssumptionWarning)
 
 
 def _python_function(value: Any) -> types.FunctionType | None:
@@ -153,7 +193,9 @@ def _binding_suffix(names: Mapping[str, Any]) -> str:
     for key in sorted(names):
         value = _python_function(names[key]) or names[key]
         label = (f"{getattr(value, '__module__', '')}.{getattr(value, '__qualname__', '')}"
-                 if isinstance(value, types.FunctionType) else type(value).__name__)
+                 if isinstance(value, types.FunctionType)
+                 else repr(value) if isinstance(value, (bool, int, float, str))
+                 else type(value).__name__)
         digest.update(f"{key}={label};".encode())
     return digest.hexdigest()[:8]
 

@@ -29,6 +29,7 @@ from typing import Any
 
 import numpy as np
 
+from hitchtrack._angles import poly_atan2, poly_sincos
 from hitchtrack._compiled import jitable
 from hitchtrack._validation import require_range
 from hitchtrack.laws._numeric import kernel
@@ -57,8 +58,10 @@ __all__ = [
     "external_forces_kernel",
     "plant_actuator",
     "plant_derivative",
+    "plant_derivative_lanes",
     "plant_derivative_shifted",
     "plant_initial",
+    "plant_lanes_ready",
     "plant_outputs",
     "plant_row",
     "quasi_steady_sideslip_gains",
@@ -346,11 +349,11 @@ def external_forces_kernel(time: float, heading: float, lateral_speed: float,
     lateral = 0.0
     moment = 0.0
     if slope_force != 0.0:
-        lateral += slope_force * math.sin(downhill_direction - heading)
+        lateral += slope_force * poly_sincos(downhill_direction - heading)[0]
     if draft_force != 0.0 or lateral_stiffness != 0.0:
         scale = tool_multiplier_kernel(time, speed, profile, spacing)
         tool_lateral_speed = lateral_speed + yaw_rate * arm_x
-        side = -lateral_stiffness * scale * math.atan2(tool_lateral_speed, speed)
+        side = -lateral_stiffness * scale * poly_atan2(tool_lateral_speed, speed)
         draft = draft_force * scale
         lateral += side
         # Moment of (−draft, side) applied at (arm_x, arm_y): arm_x·side + arm_y·draft.
@@ -378,13 +381,12 @@ def dynamic_bicycle_derivative(heading: float, lateral_speed: float, yaw_rate: f
     (:func:`~hitchtrack.models.actuator.actuator_rate_kernel`; ``command`` is the one reaching
     the actuator, after its dead time).
     """
-    slip_front = steering - math.atan2(lateral_speed + cog_to_front * yaw_rate, speed)
-    slip_rear = -math.atan2(lateral_speed - cog_to_rear * yaw_rate, speed)
+    slip_front = steering - poly_atan2(lateral_speed + cog_to_front * yaw_rate, speed)
+    slip_rear = -poly_atan2(lateral_speed - cog_to_rear * yaw_rate, speed)
     force_front = stiffness_front * slip_front
     force_rear = stiffness_rear * slip_rear
-    cos_delta = math.cos(steering)
-    cos_h = math.cos(heading)
-    sin_h = math.sin(heading)
+    cos_delta = poly_sincos(steering)[1]
+    sin_h, cos_h = poly_sincos(heading)
     return (
         speed * cos_h - lateral_speed * sin_h,
         speed * sin_h + lateral_speed * cos_h,
@@ -494,17 +496,62 @@ def plant_derivative_shifted(t: float, x: np.ndarray, u: float, row: np.ndarray,
     side-shift frame carrying it, :mod:`hitchtrack.models.side_shift`). With both 0 it is
     :func:`plant_derivative`, to the bit.
     """
-    speed = row[_SPEED]
+    (out[0], out[1], out[2], out[3], out[4], out[5]) = _plant_rates(
+        t, x[2], x[3], x[4], x[5], u, row[_SPEED], row[_COG_TO_FRONT], row[_COG_TO_REAR],
+        row[_MASS], row[_YAW_INERTIA], row[_STIFFNESS_FRONT], row[_STIFFNESS_REAR],
+        row[_MAX_ANGLE], row[_TIME_CONSTANT], row[_MAX_RATE], row[_SLOPE_FORCE],
+        row[_DOWNHILL_DIRECTION], row[_DRAFT_FORCE], row[_LATERAL_STIFFNESS], row[_ARM_X],
+        row[_ARM_Y] + tool_shift, row[_DRAFT_SPACING], row[_DEADBAND], row[_SENSOR_OFFSET],
+        table, tool_shift_rate)
+
+
+def plant_derivative_lanes(t: float, x: np.ndarray, lane: int, u: float, rows: np.ndarray,
+                           table: np.ndarray, out: np.ndarray) -> None:
+    """:func:`plant_derivative` of column ``lane`` of states and rows laid out across runs.
+
+    ``x`` and ``out`` are (STATE_SIZE, lanes), ``rows`` (ROW_FIELDS, lanes), for a row
+    :func:`plant_lanes_ready` accepts (no slope, no tool: the external forces are 0, as
+    :func:`external_forces_kernel` gives them then). The same arithmetic as
+    :func:`plant_derivative` on that column, to the bit; scalar loads and stores only, so that
+    a loop over the lanes vectorises (the batch engine's lanes,
+    :func:`hitchtrack.simulation.step.lanes_rk4`).
+    """
+    (out[0, lane], out[1, lane], out[2, lane], out[3, lane], out[4, lane],
+     out[5, lane]) = dynamic_bicycle_derivative(
+        x[2, lane], x[3, lane], x[4, lane], x[5, lane], u, rows[_SPEED, lane],
+        rows[_COG_TO_FRONT, lane], rows[_COG_TO_REAR, lane], rows[_MASS, lane],
+        rows[_YAW_INERTIA, lane], rows[_STIFFNESS_FRONT, lane], rows[_STIFFNESS_REAR, lane],
+        0.0, 0.0, rows[_MAX_ANGLE, lane], rows[_TIME_CONSTANT, lane], rows[_MAX_RATE, lane],
+        rows[_DEADBAND, lane], rows[_SENSOR_OFFSET, lane])
+
+
+def plant_lanes_ready(row: np.ndarray) -> bool:
+    """Whether :func:`plant_derivative_lanes` integrates this row's plant.
+
+    It does without dead time (the loop's commands then act at once), slope or tool.
+    """
+    return (row[_DEAD_TIME] == 0.0 and row[_SLOPE_FORCE] == 0.0 and row[_DRAFT_FORCE] == 0.0
+            and row[_LATERAL_STIFFNESS] == 0.0)
+
+
+def _plant_rates(t: float, heading: float, lateral_speed: float, yaw_rate: float,
+                 steering: float, u: float, speed: float, cog_to_front: float,
+                 cog_to_rear: float, mass: float, yaw_inertia: float, stiffness_front: float,
+                 stiffness_rear: float, max_angle: float, time_constant: float,
+                 max_rate: float, slope_force: float, downhill_direction: float,
+                 draft_force: float, lateral_stiffness: float, arm_x: float, arm_y: float,
+                 draft_spacing: float, deadband: float, sensor_offset: float, table: Any,
+                 tool_shift_rate: float) -> tuple[float, float, float, float, float, float]:
+    """dx/dt of the plant from the state's entries and the row's (the two forms above)."""
     # The lateral speed enters the tool forces only through the tool's own lateral speed.
     lateral, moment = external_forces_kernel(
-        t, x[2], x[3] + tool_shift_rate, x[4], speed, row[_SLOPE_FORCE],
-        row[_DOWNHILL_DIRECTION], row[_DRAFT_FORCE], row[_LATERAL_STIFFNESS], row[_ARM_X],
-        row[_ARM_Y] + tool_shift, table, row[_DRAFT_SPACING])
-    (out[0], out[1], out[2], out[3], out[4], out[5]) = dynamic_bicycle_derivative(
-        x[2], x[3], x[4], x[5], u, speed, row[_COG_TO_FRONT], row[_COG_TO_REAR], row[_MASS],
-        row[_YAW_INERTIA], row[_STIFFNESS_FRONT], row[_STIFFNESS_REAR], lateral, moment,
-        row[_MAX_ANGLE], row[_TIME_CONSTANT], row[_MAX_RATE], row[_DEADBAND],
-        row[_SENSOR_OFFSET])
+        t, heading, lateral_speed + tool_shift_rate, yaw_rate, speed, slope_force,
+        downhill_direction, draft_force, lateral_stiffness, arm_x, arm_y, table,
+        draft_spacing)
+    return dynamic_bicycle_derivative(
+        heading, lateral_speed, yaw_rate, steering, u, speed, cog_to_front, cog_to_rear, mass,
+        yaw_inertia, stiffness_front, stiffness_rear, lateral, moment, max_angle,
+        time_constant, max_rate, deadband, sensor_offset)
 
 
 def plant_actuator(row: np.ndarray) -> tuple[float, float]:
@@ -516,11 +563,14 @@ def plant_actuator(row: np.ndarray) -> tuple[float, float]:
     return row[_DEAD_TIME], row[_SENSOR_OFFSET]
 
 
-# libm's atan2, sin and cos here, not the polynomial forms of hitchtrack._angles: in the
-# compiled step they cost 22 ns more per derivative (numba calls them instead of inlining).
+# The polynomial atan2, sin and cos of hitchtrack._angles in the derivative (arithmetic and
+# selects only): the batch engine's loop over its lanes vectorises with them (inlined there,
+# hitchtrack.simulation.step.lanes_rk4), and every engine computes the same.
 # The small kernels of every plant step are inlined into their callers (a call of a compiled
 # kernel with array arguments costs atomic reference counts on each array).
-for _kernel_function in (_centre_of_gravity, plant_initial, plant_derivative, plant_actuator):
+for _kernel_function in (_centre_of_gravity, plant_initial, plant_derivative, plant_actuator,
+                         plant_lanes_ready):
     jitable(_kernel_function)
-for _inlined_function in (_rear_axle, _true_sideslip, plant_outputs, plant_derivative_shifted):
+for _inlined_function in (_rear_axle, _true_sideslip, plant_outputs, plant_derivative_shifted,
+                          plant_derivative_lanes, _plant_rates):
     jitable(_inlined_function, inline=True)

@@ -10,7 +10,12 @@ the loop of :mod:`hitchtrack.simulation.step` its state layout and four jitable 
   [rad/s] and the true sideslip angles β_R, β_F [rad];
 * ``plant_derivative(t, x, u, row, table, out)``: dx/dt under the command ``u`` [rad];
 * ``plant_actuator(row)``: the dead time [s] the loop delays commands by and the steering
-  sensor's offset [rad].
+  sensor's offset [rad];
+* optionally ``plant_derivative_lanes(t, x, lane, u, rows, table, out)``: the derivative of
+  column ``lane`` of states, rows and ``out`` laid out across runs (state × lanes), with the
+  arithmetic of ``plant_derivative`` to the bit for the rows ``plant_lanes_ready(row)``
+  accepts; the batch engine then integrates those runs of a block together in a loop that
+  vectorises (:func:`hitchtrack.simulation.step.lanes_rk4`), the others one by one.
 
 A robot carrying a side-shift frame is a plant too (:func:`framed_kernel`, named
 ``"<robot>+side-shift"``): the robot's state and row, then the frame's
@@ -77,6 +82,8 @@ class PlantKernel:
         ``plant_frame`` and ``plant_hold_shift`` (module docstring).
     framed : bool
         Whether the plant carries a side-shift frame.
+    lanes_derivative, lanes_ready : callable or None
+        ``plant_derivative_lanes`` and ``plant_lanes_ready`` (module docstring), or ``None``.
     """
 
     name: str
@@ -91,6 +98,8 @@ class PlantKernel:
     frame: Callable[..., tuple[float, float, float, float]] = no_frame
     hold_shift: Callable[..., None] = no_hold
     framed: bool = False
+    lanes_derivative: Callable[..., None] | None = None
+    lanes_ready: Callable[[np.ndarray], bool] | None = None
 
     def __post_init__(self) -> None:
         if self.row_fields[:1] != ("speed",):
@@ -107,7 +116,9 @@ class PlantKernel:
 def _kernel_of(name: str, module: Any, plant_type: type) -> PlantKernel:
     return PlantKernel(name, plant_type, module.STATE_SIZE, module.ROW_FIELDS, module.plant_row,
                        module.plant_initial, module.plant_outputs, module.plant_derivative,
-                       module.plant_actuator)
+                       module.plant_actuator,
+                       lanes_derivative=getattr(module, "plant_derivative_lanes", None),
+                       lanes_ready=getattr(module, "plant_lanes_ready", None))
 
 
 def framed_kernel(robot: PlantKernel, shifted_derivative: Callable[..., None]) -> PlantKernel:

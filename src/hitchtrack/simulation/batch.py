@@ -1,15 +1,19 @@
 """The batch engine: many closed-loop runs at once, in a compiled kernel.
 
 :func:`simulate_batch` advances a list of runs — different paths, speeds, implement points,
-gains, horizons, terrains, tools, sideslip sources and noise seeds — one run per thread of a
-numba ``prange``, each through the loop of :mod:`hitchtrack.simulation.step` (the kernels
-:func:`~hitchtrack.simulation.simulate` drives from Python)::
+gains, horizons, terrains, tools, sideslip sources and noise seeds — a block of up to
+:data:`LANES` runs per thread of a numba ``prange``, each run through the loop of
+:mod:`hitchtrack.simulation.step` (the kernels :func:`~hitchtrack.simulation.simulate` drives
+from Python)::
 
     observation = env_reset(...)
     while running:
         command = tick(observation)          # the registered kernel's tick
         shift = shift_tick(shift_observation(observation, ...))   # a frame's, or 0
         observation = env_step(command, shift, ...)
+
+with ``env_step``'s RK4 taken for the whole block at once (:func:`_run_block`,
+:func:`~hitchtrack.simulation.step.lanes_rk4`), to the bit what each run's own would give.
 
 The loop is compiled once per registered controller kernel, shift controller kernel and plant
 (:func:`_batch_kernel`),
@@ -32,7 +36,7 @@ import numba
 import numpy as np
 
 from hitchtrack._compiled import compiled, jitable, rebound
-from hitchtrack.controllers.kernel import ControllerKernel
+from hitchtrack.controllers.kernel import OBSERVATION_FIELDS, ControllerKernel
 from hitchtrack.controllers.registry import CONTROLLERS, kernel_of
 from hitchtrack.controllers.side_shift.kernel import ShiftControllerKernel
 from hitchtrack.controllers.side_shift.registry import shift_kernel_of
@@ -40,9 +44,10 @@ from hitchtrack.models.plants import PLANTS
 from hitchtrack.observers import SIDESLIP_SOURCES
 from hitchtrack.params import ImplementPoint
 from hitchtrack.simulation.scenario import Scenario
-from hitchtrack.simulation.step import (
+from hitchtrack.simulation.step import (  # the loop's kernels: _batch_kernel rebinds them
     CLOCK_FIELDS,
     H5,
+    LOOP_FIELDS,
     OVERFLOW,
     RUNNING,
     STATUS_NAMES,
@@ -51,6 +56,8 @@ from hitchtrack.simulation.step import (
     RunArrays,
     env_reset,
     env_step,
+    env_step_given,
+    lanes_rk4,
     plant_loop,
     prepare_run,
     shift_observation,
@@ -63,6 +70,15 @@ _SAMPLES = CLOCK_FIELDS.index("samples")
 _TRACED = CLOCK_FIELDS.index("traced")
 _TICK = CLOCK_FIELDS.index("tick")
 _LAST_TIME = CLOCK_FIELDS.index("last_time")
+_STEP = CLOCK_FIELDS.index("step")
+_DT = LOOP_FIELDS.index("dt")
+_SUBSTEPS = LOOP_FIELDS.index("substeps")
+_RATIO = LOOP_FIELDS.index("ratio")
+_OBSERVATION_SIZE = len(OBSERVATION_FIELDS)
+#: Whether the plant bound integrates its lanes together (_batch_kernel rebinds it).
+PLANT_HAS_LANES = False
+#: Most runs a thread advances together (a block, :func:`_run_block`).
+LANES = 64
 
 
 @dataclass(frozen=True)
@@ -119,13 +135,13 @@ def _capacity(scenario: Scenario) -> int:
 
 def _tick(row: np.ndarray, table: np.ndarray, state: np.ndarray, geometry: Any,
           info: np.ndarray, observation: Any) -> tuple[float, bool, int, bool]:
-    """Where :func:`_run_one` calls the controller: :func:`_batch_kernel` binds a tick here."""
+    """Where :func:`_run_block` calls the controller: :func:`_batch_kernel` binds a tick here."""
     raise NotImplementedError("the batch loop runs with a registered controller's tick bound")
 
 
 def _shift_tick(row: np.ndarray, table: np.ndarray, state: np.ndarray, geometry: Any,
                 info: np.ndarray, observation: Any) -> tuple[float, bool, int]:
-    """Where :func:`_run_one` calls the shift controller; :func:`_batch_kernel` binds one.
+    """Where :func:`_run_block` calls the shift controller; :func:`_batch_kernel` binds one.
 
     This one stands for no shift controller: the frame, if any, is held centred.
     """
@@ -135,63 +151,151 @@ def _shift_tick(row: np.ndarray, table: np.ndarray, state: np.ndarray, geometry:
 jitable(_shift_tick)
 
 
-def _run_one(run: int, loops: Any, plants: Any, profiles: Any, observers: Any, noise: Any,
-             steering_noise: Any, frame_noise: Any, states_x: Any, clocks: Any, pending: Any,
-             observer_states: Any, work: Any, samples: Any, traces: Any, ticks: Any,
-             rows: Any, tables: Any, states: Any, shift_rows: Any, shift_tables: Any,
-             shift_states: Any, geometry: Any) -> None:
-    """Run ``run`` to its end: the loop of :mod:`hitchtrack.simulation.step`, compiled.
+def _stored(observations: Any, lane: int, observation: Any) -> None:
+    """Keep a lane's observation tuple in row ``lane`` of ``observations``."""
+    for k in range(observations.shape[1]):
+        observations[lane, k] = observation[k]
 
-    ``_tick`` is bound to one controller's tick, ``_shift_tick`` to one shift controller's
-    (or none), ``env_reset`` / ``env_step`` to one plant's by :func:`_batch_kernel`.
+
+def _observation(row: Any) -> tuple[float, float, float, float, float, float, float, float,
+                                     float, float, float, float, float, float]:
+    """The observation tuple kept in ``row`` (:func:`_stored`)."""
+    return (row[0], row[1], row[2], row[3], row[4], row[5], row[6], row[7], row[8], row[9],
+            row[10], row[11], row[12], row[13])
+
+
+def plant_lanes_ready(row: Any) -> bool:
+    """Where :func:`_run_block` asks whether the plant's lanes take a run (bound per plant)."""
+    return False
+
+
+def _rk4_lanes(t: float, xs: Any, commands: Any, rows: Any, table: Any, h: float,
+               substeps: int, work: Any) -> None:
+    """Where :func:`_run_block` integrates its lanes together: none for this plant.
+
+    :func:`_batch_kernel` binds a plant's :func:`~hitchtrack.simulation.step.lanes_rk4`.
     """
-    loop = loops[run]
-    plant = plants[run]
-    profile = profiles[run]
-    observer = observers[run]
-    pose_noise = noise[run]
-    angle_noise = steering_noise[run]
-    shift_noise = frame_noise[run]
-    x = states_x[run]
-    clock = clocks[run]
-    in_flight = pending[run]
-    observer_state = observer_states[run]
-    scratch = work[run]
-    kept = samples[run]
-    trace = traces[run]
-    tick_rows = ticks[run]
-    row = rows[run]
-    table = tables[run]
-    state = states[run]
-    shift_row = shift_rows[run]
-    shift_table = shift_tables[run]
-    shift_state = shift_states[run]
-    info = np.zeros(8)
-    shift_info = np.zeros(8)
-    observation = env_reset(loop, plant, profile, observer, pose_noise, angle_noise,
-                            shift_noise, x, clock, in_flight, observer_state, scratch, kept,
-                            trace, tick_rows, geometry)
-    while clock[_STATUS] == RUNNING:
-        command, _, _, h5 = _tick(row, table, state, geometry, info, observation)
-        if not h5:
-            clock[_STATUS] = H5
+
+
+jitable(_stored)
+jitable(_observation, inline=True)
+jitable(_rk4_lanes)
+jitable(plant_lanes_ready)
+
+
+def _run_block(block: int, lanes: int, loops: Any, plants: Any, profiles: Any, observers: Any,
+               noise: Any, steering_noise: Any, frame_noise: Any, states_x: Any, clocks: Any,
+               pending: Any, observer_states: Any, work: Any, samples: Any, traces: Any,
+               ticks: Any, rows: Any, tables: Any, states: Any, shift_rows: Any,
+               shift_tables: Any, shift_states: Any, geometry: Any) -> None:
+    """Runs ``block·lanes`` to ``(block + 1)·lanes − 1`` to their ends, in lockstep.
+
+    Each run is the loop of :mod:`hitchtrack.simulation.step` (``env_reset``, then per tick
+    the controller's tick and ``env_step``); the runs of the block take their ticks together.
+    A run whose plant has a derivative across lanes (``PLANT_HAS_LANES``), whose actuator has
+    no dead time and whose sub-steps and table are the block's is a *fast lane*: the block's
+    RK4 (``_rk4_lanes``, :func:`~hitchtrack.simulation.step.lanes_rk4`) integrates the
+    fast lanes' plant over the tick at once, laid out across runs, and
+    :func:`~hitchtrack.simulation.step.env_step_given` takes the states it gives; the other
+    runs take ``env_step``. The same arithmetic either way. ``_tick`` is bound to one
+    controller's tick, ``_shift_tick`` to one shift controller's (or none), and the step's
+    kernels to one plant's by :func:`_batch_kernel`. All runs of a call share ``dt`` and the
+    control ratio.
+    """
+    first = block * lanes
+    count = min(lanes, loops.shape[0] - first)
+    size = states_x.shape[1]
+    xs = np.zeros((size, count))
+    lane_rows = np.zeros((plants.shape[1], count))
+    commands = np.zeros(count)
+    shifts = np.zeros(count)
+    lanes_work = np.zeros((5, size, count))
+    fast = np.zeros(count, dtype=np.bool_)
+    observations = np.zeros((count, _OBSERVATION_SIZE))
+    infos = np.zeros((count, 8))
+    shift_infos = np.zeros((count, 8))
+    table = profiles[first]
+    substeps = int(loops[first, _SUBSTEPS])
+    for lane in range(count):
+        run = first + lane
+        for k in range(plants.shape[1]):
+            lane_rows[k, lane] = plants[run, k]
+        fast[lane] = (PLANT_HAS_LANES and plant_lanes_ready(plants[run])
+                      and int(loops[run, _SUBSTEPS]) == substeps)
+        _stored(observations, lane, env_reset(
+            loops[run], plants[run], profiles[run], observers[run], noise[run],
+            steering_noise[run], frame_noise[run], states_x[run], clocks[run], pending[run],
+            observer_states[run], work[run], samples[run], traces[run], ticks[run], geometry))
+    ratio = int(loops[first, _RATIO])
+    dt = loops[first, _DT]
+    sub_dt = dt / substeps
+    history = np.zeros((ratio, size, count))
+    while True:
+        running = 0
+        for lane in range(count):
+            run = first + lane
+            clock = clocks[run]
+            if clock[_STATUS] != RUNNING:
+                continue
+            observation = _observation(observations[lane])
+            command, _, _, h5 = _tick(rows[run], tables[run], states[run], geometry,
+                                      infos[lane], observation)
+            if not h5:
+                clock[_STATUS] = H5
+                continue
+            shift, _, _ = _shift_tick(shift_rows[run], shift_tables[run], shift_states[run],
+                                      geometry, shift_infos[lane],
+                                      shift_observation(observation, clock, observation[6],
+                                                        observation[7]))
+            commands[lane] = command
+            shifts[lane] = shift
+            running += 1
+        if running == 0:
             break
-        shift, _, _ = _shift_tick(shift_row, shift_table, shift_state, geometry, shift_info,
-                                  shift_observation(observation, clock, observation[6],
-                                                    observation[7]))
-        observation = env_step(command, shift, loop, plant, profile, observer, pose_noise,
-                               angle_noise, shift_noise, x, clock, in_flight, observer_state,
-                               scratch, kept, trace, tick_rows, geometry)
+        # The fast lanes' plant over the tick, all ratio plant steps at once (their states
+        # after each step kept in ``history``), from the step every running lane is at.
+        step = -1
+        for lane in range(count):
+            run = first + lane
+            if fast[lane] and clocks[run, _STATUS] == RUNNING:
+                step = int(clocks[run, _STEP])
+                for i in range(size):
+                    xs[i, lane] = states_x[run, i]
+        if step >= 0:
+            for r in range(ratio):
+                _rk4_lanes((step + r) * dt, xs, commands, lane_rows, table, sub_dt, substeps,
+                           lanes_work)
+                history[r] = xs
+        # Then each running lane's tick: env_step, its plant steps from history in a fast lane.
+        for lane in range(count):
+            run = first + lane
+            if clocks[run, _STATUS] != RUNNING:
+                continue
+            if fast[lane]:
+                observation = env_step_given(
+                    history, lane, shifts[lane], loops[run], plants[run], observers[run],
+                    noise[run], steering_noise[run], frame_noise[run], states_x[run],
+                    clocks[run], observer_states[run], samples[run], traces[run], ticks[run],
+                    geometry)
+            else:
+                observation = env_step(
+                    commands[lane], shifts[lane], loops[run], plants[run], profiles[run],
+                    observers[run], noise[run], steering_noise[run], frame_noise[run],
+                    states_x[run], clocks[run], pending[run], observer_states[run], work[run],
+                    samples[run], traces[run], ticks[run], geometry)
+            _stored(observations, lane, observation)
 
 
-def _run_all(loops, plants, profiles, observers, noise, steering_noise, frame_noise, states_x,
-             clocks, pending, observer_states, work, samples, traces, ticks, rows, tables,
-             states, shift_rows, shift_tables, shift_states,
+def _run_all(lanes, loops, plants, profiles, observers, noise, steering_noise, frame_noise,
+             states_x, clocks, pending, observer_states, work, samples, traces, ticks, rows,
+             tables, states, shift_rows, shift_tables, shift_states,
              geometry):  # type: ignore[no-untyped-def]
-    for run in _prange(loops.shape[0]):
-        _run_one(run, loops, plants, profiles, observers, noise, steering_noise, frame_noise,
-                 states_x, clocks, pending, observer_states, work, samples, traces, ticks,
-                 rows, tables, states, shift_rows, shift_tables, shift_states, geometry)
+    blocks = (loops.shape[0] + lanes - 1) // lanes
+    for block in _prange(blocks):
+        _run_block(block, lanes, loops, plants, profiles, observers, noise, steering_noise,
+                   frame_noise, states_x, clocks, pending, observer_states, work, samples,
+                   traces, ticks, rows, tables, states, shift_rows, shift_tables,
+                   shift_states, geometry)
 
 
 # Sweeps fork worker processes after this process has run the parallel kernel: GNU OpenMP,
@@ -216,12 +320,17 @@ def _batch_kernel(plant: str, kernel: ControllerKernel,
     found = _KERNELS.get(key)
     if found is None:
         loop = plant_loop(plant)
-        one = rebound(_run_one, _tick=kernel.tick, env_reset=loop["env_reset"],
-                      env_step=loop["env_step"],
-                      _shift_tick=_shift_tick if shift is None else shift.tick)
+        lanes = lanes_rk4(plant)
+        one = rebound(_run_block, _tick=kernel.tick,
+                      _shift_tick=_shift_tick if shift is None else shift.tick,
+                      **{name: loop[name] for name in ("env_reset", "env_step",
+                                                       "env_step_given")},
+                      PLANT_HAS_LANES=lanes is not None,
+                      plant_lanes_ready=PLANTS[plant].lanes_ready or plant_lanes_ready,
+                      _rk4_lanes=_rk4_lanes if lanes is None else lanes)
         ticks = kernel.tick.__qualname__ + ("" if shift is None else shift.tick.__qualname__)
         tag = "".join(char if char.isalnum() else "_" for char in f"{plant}_{ticks}")
-        found = compiled(_run_all, parallel=True, namespace=dict(globals(), _run_one=one),
+        found = compiled(_run_all, parallel=True, namespace=dict(globals(), _run_block=one),
                          name=tag)
         _KERNELS[key] = found
     return found
@@ -305,7 +414,7 @@ def simulate_batch(
     if threads is not None:
         numba.set_num_threads(max(1, min(int(threads), numba.config.NUMBA_NUM_THREADS)))  # type: ignore[attr-defined]
     results: list[BatchRun | None] = [None] * len(scenarios)
-    groups: dict[tuple[int, str, int, int], list[int]] = {}
+    groups: dict[tuple[int, str, int, int, float, int], list[int]] = {}
     kernels: dict[int, ControllerKernel] = {}
     shift_kernels: dict[int, ShiftControllerKernel | None] = {id(None): None}
     for index, scenario in enumerate(scenarios):
@@ -315,10 +424,13 @@ def simulate_batch(
         chosen_shift = shifts[index]
         found_shift = None if chosen_shift is None else shift_kernel_of(chosen_shift)
         shift_kernels[id(found_shift)] = found_shift
+        # A kernel call's runs share the path, the plant, the ticks, dt and the control ratio
+        # (its blocks take their ticks and plant steps together).
         groups.setdefault((id(scenario.path), scenario.plant_kernel_name, id(kernel),
-                           id(found_shift)), []).append(index)
+                           id(found_shift), scenario.dt, scenario.control_ratio),
+                          []).append(index)
     packs: dict[tuple[Any, ...], Any] = {}
-    for (_, plant, kernel_id, shift_id), members in groups.items():
+    for (_, plant, kernel_id, shift_id, _, _), members in groups.items():
         kernel = kernels[kernel_id]
         shift_controller = shift_kernels[shift_id]
         path = scenarios[members[0]].path
@@ -350,8 +462,10 @@ def simulate_batch(
         shift_rows, shift_tables, shift_states = _shift_arrays(
             shift_controller, [scenarios[i] for i in members], [shifts[i] for i in members],
             path)
+        # Blocks of at most LANES runs, at least one per thread.
+        lanes = max(1, min(LANES, -(-len(members) // numba.get_num_threads())))
         _batch_kernel(plant, kernel, shift_controller)(
-            *arrays, rows, tables, states, shift_rows, shift_tables, shift_states,
+            lanes, *arrays, rows, tables, states, shift_rows, shift_tables, shift_states,
             tuple(path.geometry))
         clocks, samples, traces, ticks = arrays[8], arrays[12], arrays[13], arrays[14]
         for j, i in enumerate(members):

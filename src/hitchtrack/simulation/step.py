@@ -53,7 +53,7 @@ from typing import Any
 import numpy as np
 
 from hitchtrack._angles import wrap_angle
-from hitchtrack._compiled import compiled, jitable, specialised
+from hitchtrack._compiled import compiled, inlined, jitable, specialised
 from hitchtrack.controllers.kernel import (
     ARC_LENGTH,
     HAS_YAW_RATE,
@@ -67,6 +67,7 @@ from hitchtrack.controllers.kernel import (
 from hitchtrack.models.dynamic import (  # the default binding; plant_loop rebinds them
     plant_actuator,
     plant_derivative,
+    plant_derivative_lanes,
     plant_initial,
     plant_outputs,
 )
@@ -100,6 +101,8 @@ __all__ = [
     "compiled_loop",
     "env_reset",
     "env_step",
+    "env_step_given",
+    "lanes_rk4",
     "plant_loop",
     "prepare_run",
     "shift_observation",
@@ -495,6 +498,60 @@ def _advance(loop: Any, plant: Any, profile: Any, x: Any, clock: Any, pending: A
         clock[_ACTING] = acting
 
 
+def _plant_step_end(loop: Any, plant: Any, x: Any, clock: Any, geometry: Any, samples: Any,
+                    trace: Any) -> bool:
+    """After a plant step: the clock advanced, the truth recorded; whether the run goes on.
+
+    Past the time limit the run ends ``"timeout"`` (no truth recorded for that step).
+    """
+    step = int(clock[_STEP]) + 1
+    clock[_STEP] = step
+    clock[_TIME] = step * loop[_DT]
+    if clock[_TIME] > loop[_TIME_LIMIT]:
+        clock[_STATUS] = TIMEOUT
+        return False
+    _truth(loop, plant, x, clock, geometry, samples, trace)
+    return clock[_STATUS] == RUNNING
+
+
+def _rk4_lanes(t: float, xs: Any, commands: Any, rows: Any, table: Any, h: float,
+               substeps: int, work: Any) -> None:
+    """``substeps`` steps of :func:`_rk4` of every lane at once, states laid out across runs.
+
+    ``xs`` is (state, lanes), ``commands`` one per lane, ``rows`` (plant row, lanes), ``work``
+    (5, state, lanes). Lane by lane the arithmetic of :func:`_rk4` (the plant's
+    ``plant_derivative_lanes``, the same operations in the same order, every stage at ``t``
+    plus its offset), so a run gets the same state to the bit; the loops over the lanes
+    vectorise (:func:`lanes_rk4` compiles it with the derivative inlined). One call site of
+    the derivative, in a loop over the four stages, keeps the inlined body small.
+    """
+    size = xs.shape[0]
+    lanes = xs.shape[1]
+    half = 0.5 * h
+    sixth = h / 6.0
+    stage = work[4]
+    for _ in range(substeps):
+        for i in range(size):
+            for lane in range(lanes):
+                stage[i, lane] = xs[i, lane]
+        for k in range(4):
+            rates = work[k]
+            offset = 0.0 if k == 0 else (h if k == 3 else half)
+            for lane in range(lanes):
+                plant_derivative_lanes(t + offset, stage, lane, commands[lane], rows, table,
+                                       rates)
+            if k < 3:
+                weight = h if k == 2 else half
+                for i in range(size):
+                    for lane in range(lanes):
+                        stage[i, lane] = xs[i, lane] + weight * rates[i, lane]
+        for i in range(size):
+            for lane in range(lanes):
+                xs[i, lane] = xs[i, lane] + sixth * (work[0, i, lane] + 2.0 * work[1, i, lane]
+                                                     + 2.0 * work[2, i, lane]
+                                                     + work[3, i, lane])
+
+
 def env_reset(loop: Any, plant: Any, profile: Any, observer: Any, noise: Any,
               steering_noise: Any, frame_noise: Any, x: Any, clock: Any, pending: Any,
               observer_state: Any, work: Any, samples: Any, trace: Any, ticks: Any, geometry: Any
@@ -542,19 +599,32 @@ def env_step(command: float, shift_command: float, loop: Any, plant: Any, profil
     limit the run ends ``"timeout"``. Returns the next tick's observation (all NaN once the run
     has ended).
     """
-    dt = loop[_DT]
-    limit = loop[_TIME_LIMIT]
     plant_hold_shift(x, shift_command)
     for r in range(int(loop[_RATIO])):
         _advance(loop, plant, profile, x, clock, pending, work, command, r == 0)
-        step = int(clock[_STEP]) + 1
-        clock[_STEP] = step
-        clock[_TIME] = step * dt
-        if clock[_TIME] > limit:
-            clock[_STATUS] = TIMEOUT
+        if not _plant_step_end(loop, plant, x, clock, geometry, samples, trace):
             return _no_observation()
-        _truth(loop, plant, x, clock, geometry, samples, trace)
-        if clock[_STATUS] != RUNNING:
+    return _sense(loop, plant, observer, noise, steering_noise, frame_noise, x, clock,
+                  observer_state, ticks, geometry)
+
+
+def env_step_given(states: Any, lane: int, shift_command: float, loop: Any, plant: Any,
+                   observer: Any, noise: Any, steering_noise: Any, frame_noise: Any, x: Any,
+                   clock: Any, observer_state: Any, samples: Any, trace: Any, ticks: Any,
+                   geometry: Any
+                   ) -> tuple[float, float, float, float, float, float, float, float, float,
+                              float, float, float, float, float]:
+    """:func:`env_step` with its plant steps given, ``states[r, :, lane]`` after step r.
+
+    The batch engine's lanes integrate them (:func:`lanes_rk4`). The rest is
+    :func:`env_step`'s: the truth after every plant step, the end conditions, the next
+    observation.
+    """
+    plant_hold_shift(x, shift_command)
+    for r in range(int(loop[_RATIO])):
+        for i in range(x.shape[0]):
+            x[i] = states[r, i, lane]
+        if not _plant_step_end(loop, plant, x, clock, geometry, samples, trace):
             return _no_observation()
     return _sense(loop, plant, observer, noise, steering_noise, frame_noise, x, clock,
                   observer_state, ticks, geometry)
@@ -580,14 +650,15 @@ jitable(shift_observation)
 
 #: The kernels :func:`plant_loop` specialises (they call each other by these names).
 _LOOP_KERNELS = {function.__name__: function for function in (
-    _rk4, _truth, _sense, _no_observation, _advance, env_reset, env_step)}
+    _rk4, _truth, _sense, _no_observation, _advance, _plant_step_end, env_reset, env_step,
+    env_step_given)}
 _LOOPS: dict[str, dict[str, Any]] = {}
 #: The kernels of every plant step, inlined into ``env_step``: numba counts the
 #: references of every array passed to a kernel it calls (two atomic operations per array and
 #: call), which cost the step about 15 % before (``benchmarks/profile_step.py``). Inlined
 #: once each (``_advance`` has one ``_rk4`` call site) and not ``env_step`` itself into the
 #: run loops (that tripled the compile time), so that compiling stays quick.
-_INLINED = frozenset({"_truth", "_advance", "_rk4"})
+_INLINED = frozenset({"_truth", "_advance", "_rk4", "_plant_step_end"})
 
 
 def plant_loop(name: str) -> dict[str, Any]:
@@ -616,4 +687,25 @@ def compiled_loop(name: str) -> tuple[Any, Any]:
         found = (compiled(kernels["env_reset"], namespace=namespace, name=name),
                  compiled(kernels["env_step"], namespace=namespace, name=name))
         _COMPILED[name] = found
+    return found
+
+
+_LANES: dict[str, Any] = {}
+
+
+def lanes_rk4(name: str) -> Any:
+    """:func:`_rk4_lanes` of plant ``name`` compiled, its derivative inlined (or ``None``).
+
+    ``None`` for a plant without ``plant_derivative_lanes``
+    (:class:`~hitchtrack.models.plants.PlantKernel`). One compiled kernel per plant, called
+    by the batch engine's loops of every controller.
+    """
+    derivative = PLANTS[name].lanes_derivative
+    if derivative is None:
+        return None
+    found = _LANES.get(name)
+    if found is None:
+        namespace = dict(_rk4_lanes.__globals__, plant_derivative_lanes=inlined(derivative))
+        found = compiled(_rk4_lanes, namespace=namespace, name=name.replace("+", "_"))
+        _LANES[name] = found
     return found
