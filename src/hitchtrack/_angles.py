@@ -75,24 +75,17 @@ _C1, _C2, _C3, _C4, _C5, _C6 = (4.16666666666666019037e-02, -1.38888888888741095
 
 
 def poly_atan(x: float) -> float:
-    """atan(x) [rad] in polynomial form (Cephes' reduction and rational function)."""
-    a = abs(x)
-    big = a > _T3P8
-    middle = a > 0.66
-    r = -1.0 / a if big else ((a - 1.0) / (a + 1.0) if middle else a)
-    base = _PIO2 if big else (_PIO4 if middle else 0.0)
-    extra = _MOREBITS if big else (0.5 * _MOREBITS if middle else 0.0)
-    z = r * r
-    p = (((_P0 * z + _P1) * z + _P2) * z + _P3) * z + _P4
-    q = ((((z + _Q0) * z + _Q1) * z + _Q2) * z + _Q3) * z + _Q4
-    w = base + ((r * (z * p / q) + r) + extra)
-    return -w if x < 0.0 else w
+    """atan(x) [rad] in polynomial form (Cephes' reduction and rational function).
+
+    :func:`poly_atan2` of (x, 1): the same operations (x / 1 is exact).
+    """
+    return poly_atan2(x, 1.0)
 
 
 def poly_atan2(y: float, x: float) -> float:
-    """atan2(y, x) [rad] in (−π, π] in polynomial form (:func:`poly_atan` of y/x)."""
-    # poly_atan's arithmetic written out (one function without calls, which the compiler
-    # inlines into its callers); x = 0 divides by 1 (t is not used then), not by zero.
+    """atan2(y, x) [rad] in (−π, π] in polynomial form (Cephes' atan of y/x, by quadrant)."""
+    # One function without calls, which the compiler inlines into its callers; x = 0
+    # divides by 1 (t is not used then), not by zero.
     t = y / (x if x != 0.0 else 1.0)
     a = abs(t)
     big = a > _T3P8
