@@ -109,25 +109,25 @@ def main() -> None:
     by_runs = states.copy()
     runs(0.0, by_runs, commands, rows, table, h, SUBSTEPS, np.zeros((6, 6)))
 
-    def per_step(kernel: Any, first: np.ndarray, work: np.ndarray, across: bool) -> float:
+    def per_step(kernel: Any, first: np.ndarray, *arguments: Any) -> float:
         values = first.copy()
         start = time.process_time()
-        kernel(0.0, values, commands, rows.T.copy() if across else rows, table, h, SUBSTEPS,
-               work)
+        kernel(0.0, values, commands, *arguments)
         return (time.process_time() - start) / (SUBSTEPS * LANES)
 
-    seconds = np.median([per_step(runs, states, np.zeros((6, 6)), False)
+    seconds = np.median([per_step(runs, states, rows, table, h, SUBSTEPS, np.zeros((6, 6)))
                          for _ in range(REPEATS)])
     print(f"RK4 run by run (engines' _rk4)       {seconds * 1e9:6.0f} ns per sub-step "
           f"({LANES} runs, {SUBSTEPS} sub-steps, 1 thread)")
     for label, kernel in _forms():
         work = np.zeros((5, 6, LANES))
         start = time.perf_counter()
-        kernel(0.0, states.T.copy(), commands, rows.T.copy(), table, h, 1, work)
+        kernel(0.0, states.T.copy(), commands, rows.T.copy(), h, 1, work)
         compile_seconds = time.perf_counter() - start
-        seconds = np.median([per_step(kernel, states.T, work, True) for _ in range(REPEATS)])
+        seconds = np.median([per_step(kernel, states.T, rows.T.copy(), h, SUBSTEPS, work)
+                             for _ in range(REPEATS)])
         across = states.T.copy()
-        kernel(0.0, across, commands, rows.T.copy(), table, h, SUBSTEPS, work)
+        kernel(0.0, across, commands, rows.T.copy(), h, SUBSTEPS, work)
         machine = next(iter(kernel.inspect_asm().values()))
         vector = len(re.findall(r"\tv?\w+pd\t", machine))
         print(f"RK4 across runs, {label:<20} {seconds * 1e9:6.0f} ns per sub-step and lane; "

@@ -63,7 +63,7 @@ def test_rk4_across_runs_is_the_one_run_rk4_to_the_bit(lanes, seed, substeps, li
     by_runs = states.copy()
     _RUNS_RK4(t, by_runs, commands, rows, table, 0.01, substeps, np.zeros((6, 6)))
     across = states.T.copy()
-    lanes_rk4("dynamic")(t, across, commands, rows.T.copy(), table, 0.01, substeps,
+    lanes_rk4("dynamic")(t, across, commands, rows.T.copy(), 0.01, substeps,
                          np.zeros((5, 6, lanes)))
     assert np.array_equal(across.T, by_runs)
 

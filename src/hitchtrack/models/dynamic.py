@@ -496,17 +496,21 @@ def plant_derivative_shifted(t: float, x: np.ndarray, u: float, row: np.ndarray,
     side-shift frame carrying it, :mod:`hitchtrack.models.side_shift`). With both 0 it is
     :func:`plant_derivative`, to the bit.
     """
-    (out[0], out[1], out[2], out[3], out[4], out[5]) = _plant_rates(
-        t, x[2], x[3], x[4], x[5], u, row[_SPEED], row[_COG_TO_FRONT], row[_COG_TO_REAR],
-        row[_MASS], row[_YAW_INERTIA], row[_STIFFNESS_FRONT], row[_STIFFNESS_REAR],
-        row[_MAX_ANGLE], row[_TIME_CONSTANT], row[_MAX_RATE], row[_SLOPE_FORCE],
+    speed = row[_SPEED]
+    # The lateral speed enters the tool forces only through the tool's own lateral speed.
+    lateral, moment = external_forces_kernel(
+        t, x[2], x[3] + tool_shift_rate, x[4], speed, row[_SLOPE_FORCE],
         row[_DOWNHILL_DIRECTION], row[_DRAFT_FORCE], row[_LATERAL_STIFFNESS], row[_ARM_X],
-        row[_ARM_Y] + tool_shift, row[_DRAFT_SPACING], row[_DEADBAND], row[_SENSOR_OFFSET],
-        table, tool_shift_rate)
+        row[_ARM_Y] + tool_shift, table, row[_DRAFT_SPACING])
+    (out[0], out[1], out[2], out[3], out[4], out[5]) = dynamic_bicycle_derivative(
+        x[2], x[3], x[4], x[5], u, speed, row[_COG_TO_FRONT], row[_COG_TO_REAR], row[_MASS],
+        row[_YAW_INERTIA], row[_STIFFNESS_FRONT], row[_STIFFNESS_REAR], lateral, moment,
+        row[_MAX_ANGLE], row[_TIME_CONSTANT], row[_MAX_RATE], row[_DEADBAND],
+        row[_SENSOR_OFFSET])
 
 
 def plant_derivative_lanes(t: float, x: np.ndarray, lane: int, u: float, rows: np.ndarray,
-                           table: np.ndarray, out: np.ndarray) -> None:
+                           out: np.ndarray) -> None:
     """:func:`plant_derivative` of column ``lane`` of states and rows laid out across runs.
 
     ``x`` and ``out`` are (STATE_SIZE, lanes), ``rows`` (ROW_FIELDS, lanes), for a row
@@ -534,26 +538,6 @@ def plant_lanes_ready(row: np.ndarray) -> bool:
             and row[_LATERAL_STIFFNESS] == 0.0)
 
 
-def _plant_rates(t: float, heading: float, lateral_speed: float, yaw_rate: float,
-                 steering: float, u: float, speed: float, cog_to_front: float,
-                 cog_to_rear: float, mass: float, yaw_inertia: float, stiffness_front: float,
-                 stiffness_rear: float, max_angle: float, time_constant: float,
-                 max_rate: float, slope_force: float, downhill_direction: float,
-                 draft_force: float, lateral_stiffness: float, arm_x: float, arm_y: float,
-                 draft_spacing: float, deadband: float, sensor_offset: float, table: Any,
-                 tool_shift_rate: float) -> tuple[float, float, float, float, float, float]:
-    """dx/dt of the plant from the state's entries and the row's (the two forms above)."""
-    # The lateral speed enters the tool forces only through the tool's own lateral speed.
-    lateral, moment = external_forces_kernel(
-        t, heading, lateral_speed + tool_shift_rate, yaw_rate, speed, slope_force,
-        downhill_direction, draft_force, lateral_stiffness, arm_x, arm_y, table,
-        draft_spacing)
-    return dynamic_bicycle_derivative(
-        heading, lateral_speed, yaw_rate, steering, u, speed, cog_to_front, cog_to_rear, mass,
-        yaw_inertia, stiffness_front, stiffness_rear, lateral, moment, max_angle,
-        time_constant, max_rate, deadband, sensor_offset)
-
-
 def plant_actuator(row: np.ndarray) -> tuple[float, float]:
     """The actuator's dead time [s] and the steering sensor's offset [rad] of a plant row.
 
@@ -572,5 +556,5 @@ for _kernel_function in (_centre_of_gravity, plant_initial, plant_derivative, pl
                          plant_lanes_ready):
     jitable(_kernel_function)
 for _inlined_function in (_rear_axle, _true_sideslip, plant_outputs, plant_derivative_shifted,
-                          plant_derivative_lanes, _plant_rates):
+                          plant_derivative_lanes):
     jitable(_inlined_function, inline=True)

@@ -11,7 +11,7 @@ the loop of :mod:`hitchtrack.simulation.step` its state layout and four jitable 
 * ``plant_derivative(t, x, u, row, table, out)``: dx/dt under the command ``u`` [rad];
 * ``plant_actuator(row)``: the dead time [s] the loop delays commands by and the steering
   sensor's offset [rad];
-* optionally ``plant_derivative_lanes(t, x, lane, u, rows, table, out)``: the derivative of
+* optionally ``plant_derivative_lanes(t, x, lane, u, rows, out)``: the derivative of
   column ``lane`` of states, rows and ``out`` laid out across runs (state × lanes), with the
   arithmetic of ``plant_derivative`` to the bit for the rows ``plant_lanes_ready(row)``
   accepts; the batch engine then integrates those runs of a block together in a loop that

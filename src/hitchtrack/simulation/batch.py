@@ -75,8 +75,6 @@ _DT = LOOP_FIELDS.index("dt")
 _SUBSTEPS = LOOP_FIELDS.index("substeps")
 _RATIO = LOOP_FIELDS.index("ratio")
 _OBSERVATION_SIZE = len(OBSERVATION_FIELDS)
-#: Whether the plant bound integrates its lanes together (_batch_kernel rebinds it).
-PLANT_HAS_LANES = False
 #: Most runs a thread advances together (a block, :func:`_run_block`).
 LANES = 64
 
@@ -165,12 +163,15 @@ def _observation(row: Any) -> tuple[float, float, float, float, float, float, fl
 
 
 def plant_lanes_ready(row: Any) -> bool:
-    """Where :func:`_run_block` asks whether the plant's lanes take a run (bound per plant)."""
+    """Where :func:`_run_block` asks whether the plant's lanes take a run (bound per plant).
+
+    This one stands for a plant without lanes: no run.
+    """
     return False
 
 
-def _rk4_lanes(t: float, xs: Any, commands: Any, rows: Any, table: Any, h: float,
-               substeps: int, work: Any) -> None:
+def _rk4_lanes(t: float, xs: Any, commands: Any, rows: Any, h: float, substeps: int,
+               work: Any) -> None:
     """Where :func:`_run_block` integrates its lanes together: none for this plant.
 
     :func:`_batch_kernel` binds a plant's :func:`~hitchtrack.simulation.step.lanes_rk4`.
@@ -192,8 +193,8 @@ def _run_block(block: int, lanes: int, loops: Any, plants: Any, profiles: Any, o
 
     Each run is the loop of :mod:`hitchtrack.simulation.step` (``env_reset``, then per tick
     the controller's tick and ``env_step``); the runs of the block take their ticks together.
-    A run whose plant has a derivative across lanes (``PLANT_HAS_LANES``), whose actuator has
-    no dead time and whose sub-steps and table are the block's is a *fast lane*: the block's
+    A run whose plant row ``plant_lanes_ready`` accepts (the plant module's; none without a
+    derivative across lanes) and whose sub-steps are the block's is a *fast lane*: the block's
     RK4 (``_rk4_lanes``, :func:`~hitchtrack.simulation.step.lanes_rk4`) integrates the
     fast lanes' plant over the tick at once, laid out across runs, and
     :func:`~hitchtrack.simulation.step.env_step_given` takes the states it gives; the other
@@ -214,13 +215,12 @@ def _run_block(block: int, lanes: int, loops: Any, plants: Any, profiles: Any, o
     observations = np.zeros((count, _OBSERVATION_SIZE))
     infos = np.zeros((count, 8))
     shift_infos = np.zeros((count, 8))
-    table = profiles[first]
     substeps = int(loops[first, _SUBSTEPS])
     for lane in range(count):
         run = first + lane
         for k in range(plants.shape[1]):
             lane_rows[k, lane] = plants[run, k]
-        fast[lane] = (PLANT_HAS_LANES and plant_lanes_ready(plants[run])
+        fast[lane] = (plant_lanes_ready(plants[run])
                       and int(loops[run, _SUBSTEPS]) == substeps)
         _stored(observations, lane, env_reset(
             loops[run], plants[run], profiles[run], observers[run], noise[run],
@@ -263,7 +263,7 @@ def _run_block(block: int, lanes: int, loops: Any, plants: Any, profiles: Any, o
                     xs[i, lane] = states_x[run, i]
         if step >= 0:
             for r in range(ratio):
-                _rk4_lanes((step + r) * dt, xs, commands, lane_rows, table, sub_dt, substeps,
+                _rk4_lanes((step + r) * dt, xs, commands, lane_rows, sub_dt, substeps,
                            lanes_work)
                 history[r] = xs
         # Then each running lane's tick: env_step, its plant steps from history in a fast lane.
@@ -325,8 +325,8 @@ def _batch_kernel(plant: str, kernel: ControllerKernel,
                       _shift_tick=_shift_tick if shift is None else shift.tick,
                       **{name: loop[name] for name in ("env_reset", "env_step",
                                                        "env_step_given")},
-                      PLANT_HAS_LANES=lanes is not None,
-                      plant_lanes_ready=PLANTS[plant].lanes_ready or plant_lanes_ready,
+                      plant_lanes_ready=(plant_lanes_ready if lanes is None
+                                         else PLANTS[plant].lanes_ready),
                       _rk4_lanes=_rk4_lanes if lanes is None else lanes)
         ticks = kernel.tick.__qualname__ + ("" if shift is None else shift.tick.__qualname__)
         tag = "".join(char if char.isalnum() else "_" for char in f"{plant}_{ticks}")

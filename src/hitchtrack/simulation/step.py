@@ -514,8 +514,8 @@ def _plant_step_end(loop: Any, plant: Any, x: Any, clock: Any, geometry: Any, sa
     return clock[_STATUS] == RUNNING
 
 
-def _rk4_lanes(t: float, xs: Any, commands: Any, rows: Any, table: Any, h: float,
-               substeps: int, work: Any) -> None:
+def _rk4_lanes(t: float, xs: Any, commands: Any, rows: Any, h: float, substeps: int,
+               work: Any) -> None:
     """``substeps`` steps of :func:`_rk4` of every lane at once, states laid out across runs.
 
     ``xs`` is (state, lanes), ``commands`` one per lane, ``rows`` (plant row, lanes), ``work``
@@ -538,8 +538,7 @@ def _rk4_lanes(t: float, xs: Any, commands: Any, rows: Any, table: Any, h: float
             rates = work[k]
             offset = 0.0 if k == 0 else (h if k == 3 else half)
             for lane in range(lanes):
-                plant_derivative_lanes(t + offset, stage, lane, commands[lane], rows, table,
-                                       rates)
+                plant_derivative_lanes(t + offset, stage, lane, commands[lane], rows, rates)
             if k < 3:
                 weight = h if k == 2 else half
                 for i in range(size):
